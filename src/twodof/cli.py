@@ -1,0 +1,287 @@
+"""Command line: ``twodof design | analyze | reproduce``.
+
+Thin by design: parse, call the public API, print. Bad input of any kind is
+one line on stderr, ``twodof: error: ...``, and exit status 2; Ctrl-C is one
+line and status 130. No traceback reaches the user.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import sys
+
+import numpy as np
+
+from . import __version__
+from .errors import TwoDOFError
+
+EXIT_USAGE = 2
+
+
+class CLIError(TwoDOFError, ValueError):
+    """A command-line argument is malformed."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (its default prints the usage too)."""
+
+    def error(self, message):
+        raise CLIError(message)
+
+
+# ------------------------------------------------------------------ argument parsing
+
+def parse_coefficients(text: str, name: str) -> list[float]:
+    """Coefficients from "4.2359 0 0", "4.2359,0,0" or "[4.2359, 0, 0]"."""
+    body = text.strip()
+    if body.startswith("[") and body.endswith("]"):
+        body = body[1:-1]
+    tokens = [t for t in re.split(r"[\s,;]+", body) if t]
+    if not tokens:
+        raise CLIError(f"{name}: no coefficients given")
+    out = []
+    for t in tokens:
+        try:
+            v = float(t)
+        except ValueError:
+            raise CLIError(f"{name}: cannot parse {t!r} as a number") from None
+        if not math.isfinite(v):
+            raise CLIError(f"{name}: coefficients must be finite, got {t!r}")
+        out.append(v)
+    if all(v == 0 for v in out):
+        raise CLIError(f"{name}: the zero polynomial is not allowed")
+    return out
+
+
+def _positive(name):
+    def conv(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v) or v <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be finite and > 0, got {text!r}")
+        return v
+    return conv
+
+
+def _add_design_args(p):
+    p.add_argument("--num", required=True, help='plant numerator c(s), e.g. "1"')
+    p.add_argument("--den", required=True, help='plant denominator a(s), e.g. "4.2359 0 0"')
+    p.add_argument("--rho", required=True, type=_positive("--rho"), help="output weight rho > 0 (3.44)")
+    p.add_argument("--sigma", required=True, type=_positive("--sigma"),
+                   help="observer weight sigma > 0 (3.51)")
+    p.add_argument("--reference", default="step", choices=["step", "ramp", "sine"],
+                   help="reference modes p_r: s, s^2, s^2 + w0^2 (default step)")
+    p.add_argument("--w0", type=_positive("--w0"), help="sine reference frequency, rad/s")
+    p.add_argument("--poles", default="extended", choices=["extended", "separate"],
+                   help="closed-loop poles from (3.55) or (3.56) (default extended)")
+    p.add_argument("--delta-r", help='delta_r(s) for --poles separate, e.g. "1 10"')
+    p.add_argument("--a-bar", default="product", choices=["product", "lcm"],
+                   help="a_bar = a p_r (default) or lcm(a, p_r) (3.53)")
+    p.add_argument("--observer-roots", help='n-1 observer roots instead of sigma\'s, e.g. "-20"')
+
+
+def _design_from_args(args):
+    from .design import lqr_2dof
+    num = parse_coefficients(args.num, "--num")
+    den = parse_coefficients(args.den, "--den")
+    if args.reference == "sine" and args.w0 is None:
+        raise CLIError("--reference sine needs --w0 (rad/s)")
+    delta_r = parse_coefficients(args.delta_r, "--delta-r") if args.delta_r else None
+    obs = None
+    if args.observer_roots:
+        obs = []
+        for t in re.split(r"[\s,;]+", args.observer_roots.strip()):
+            if t:
+                try:
+                    obs.append(complex(t.replace("i", "j")))
+                except ValueError:
+                    raise CLIError(f"--observer-roots: cannot parse {t!r} as a number") from None
+        if not obs:
+            raise CLIError("--observer-roots: no roots given")
+    return lqr_2dof(num, den, args.rho, args.sigma, reference=args.reference, w0=args.w0,
+                    poles=args.poles, delta_r=delta_r, a_bar=args.a_bar, observer_roots=obs)
+
+
+def _complex_list(z):
+    return [[float(np.real(v)), float(np.imag(v))] for v in np.asarray(z)]
+
+
+def design_summary(ctrl) -> dict:
+    """The design as a JSON-ready dict (keys used by scripts: h, q, k, closed_loop_poles,
+    observer_poles, S_inf)."""
+    from .analysis import loop, margins
+    lp = loop(ctrl)
+    m = margins(lp)
+    d = ctrl.data
+    return {
+        "h": ctrl.h.tolist(), "q": ctrl.q.tolist(), "k": ctrl.k.tolist(),
+        "closed_loop_poles": _complex_list(ctrl.closed_loop_poles),
+        "observer_poles": _complex_list(ctrl.observer_poles),
+        "S_inf": m.S_inf, "w_S_inf": m.w_S,
+        "margins": m.as_dict(),
+        "plant": {"num": ctrl.num.tolist(), "den": ctrl.den.tolist()},
+        "rho": d.rho, "sigma": d.sigma, "reference": d.reference, "p_r": d.p_r.tolist(),
+        "poles_method": d.poles, "a_bar": d.a_bar_method,
+        "residuals": d.residuals,
+    }
+
+
+def _poly_text(p, var="s") -> str:
+    p = np.asarray(p, float)
+    n = p.size - 1
+    terms = []
+    for i, c in enumerate(p):
+        d = n - i
+        if c == 0 and n > 0:
+            continue
+        mono = "" if d == 0 else f" {var}" if d == 1 else f" {var}^{d}"
+        terms.append(f"{c:.10g}{mono}")
+    return " + ".join(terms).replace("+ -", "- ")
+
+
+def _roots_text(z) -> str:
+    return ", ".join(f"{v.real:.6g}" if abs(v.imag) < 1e-12 else f"{v.real:.6g}{v.imag:+.6g}j"
+                     for v in np.asarray(z))
+
+
+def _print_design(ctrl, s):
+    m = s["margins"]
+    print(f"plant      c(s) = {_poly_text(ctrl.num)}")
+    print(f"           a(s) = {_poly_text(ctrl.den)}")
+    print(f"design     rho = {s['rho']:g}, sigma = {s['sigma']:g}, reference {s['reference']} "
+          f"(p_r = {_poly_text(s['p_r'])}), poles {s['poles_method']}")
+    print(f"h(s) = {_poly_text(ctrl.h)}")
+    print(f"q(s) = {_poly_text(ctrl.q)}")
+    print(f"k(s) = {_poly_text(ctrl.k)}")
+    print(f"closed-loop poles (delta_F_bar): {_roots_text(ctrl.closed_loop_poles)}")
+    print(f"observer poles (q_hat):          {_roots_text(ctrl.observer_poles)}")
+    print(f"||S||inf = {s['S_inf']:.6f} at w = {s['w_S_inf']:.6g} rad/s")
+    gm = "inf" if m["gm"] is None else f"{m['gm']:.4g}"
+    print(f"margins    GM = {gm} (bound >= {m['gm_bound']:.4g}), "
+          f"GM_lower = {m['gm_lower']:.4g} (bound <= {m['gm_lower_bound']:.4g}), "
+          f"PM = {m['pm']:.2f} deg (bound >= {m['pm_bound']:.2f} deg)")
+
+
+# ------------------------------------------------------------------ commands
+
+def cmd_design(args):
+    ctrl = _design_from_args(args)
+    s = design_summary(ctrl)
+    if args.json:
+        print(json.dumps(s, indent=2))
+    else:
+        _print_design(ctrl, s)
+    return 0
+
+
+def cmd_analyze(args):
+    from . import analysis as A
+    from . import plots
+    from .pid import PD, PID
+    ctrl = _design_from_args(args)
+    lp = A.loop(ctrl, name="2DOF")
+    W_s = A.disturbance_weight(ctrl.num, ctrl.den, args.disturbance)
+    checks = [A.check_disturbance(lp, W_s), A.check_disturbance(lp, W_s, exact=True)]
+    s = design_summary(ctrl)
+    s["loop_checks"] = [{"equation": c.equation, "holds": c.holds, "failing": list(c.failing),
+                         "worst_margin": c.worst, "w_worst": c.w_worst} for c in checks]
+    extra = {}
+    if args.pd:
+        extra["PD"] = A.loop(PD(*args.pd), plant=(ctrl.num, ctrl.den))
+    if args.pid:
+        extra["PID"] = A.loop(PID(*args.pid), plant=(ctrl.num, ctrl.den))
+    for label, other in extra.items():
+        s.setdefault("compare", {})[label] = {"S_inf": other.S_inf if other.stable else None,
+                                              "stable": other.stable}
+    if args.plot:
+        fig = plots.analysis_figure(lp, W_s, extra=extra,
+                                    title=f"2DOF on {_poly_text(ctrl.num)} / ({_poly_text(ctrl.den)})")
+        plots.save(fig, args.plot)
+    if args.json:
+        print(json.dumps(s, indent=2))
+    else:
+        _print_design(ctrl, s)
+        for c in checks:
+            status = "holds" if c.holds else f"FAILS on {c.failing}"
+            print(f"check      {c.equation}: {status} (worst margin {c.worst:.3g} "
+                  f"at {c.w_worst:.3g} rad/s)")
+        for label, other in extra.items():
+            print(f"compare    {label}: ||S||inf = {other.S_inf:.4f}" if other.stable
+                  else f"compare    {label}: closed loop unstable")
+        if args.plot:
+            print(f"plot       {args.plot}")
+    return 0
+
+
+def cmd_reproduce(args):
+    from .report import build
+    path = build(args.out, progress=lambda msg: print(msg, file=sys.stderr))
+    print(path)
+    return 0
+
+
+def _three_floats(name, count):
+    def conv(text):
+        vals = parse_coefficients(text, name)
+        if len(vals) != count:
+            raise argparse.ArgumentTypeError(f"{name} needs {count} numbers, got {len(vals)}")
+        return vals
+    return conv
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="twodof", description="LQR-optimal 2DOF position control of robot manipulators")
+    p.add_argument("--version", action="version", version=f"twodof {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    d = sub.add_parser("design", help="design a robust LQR 2DOF controller (3.52)-(3.61)")
+    _add_design_args(d)
+    d.add_argument("--json", action="store_true", help="print a JSON object")
+    d.set_defaults(func=cmd_design)
+
+    a = sub.add_parser("analyze", help="loop analysis of a design, with Bode plots")
+    _add_design_args(a)
+    a.add_argument("--disturbance", type=_positive("--disturbance"), default=1.0,
+                   help="step input disturbance amplitude for W_s (3.68) (default 1)")
+    a.add_argument("--pd", type=_three_floats("--pd", 2), metavar='"KP KD"',
+                   help="compare with a PD controller")
+    a.add_argument("--pid", type=_three_floats("--pid", 3), metavar='"KP KI KD"',
+                   help="compare with a PID controller")
+    a.add_argument("--plot", metavar="FILE.png", help="write |L|, |S|, |C|, |W_s| to a figure")
+    a.add_argument("--json", action="store_true", help="print a JSON object")
+    a.set_defaults(func=cmd_analyze)
+
+    r = sub.add_parser("reproduce", help="recompute the dissertation's tables and figures")
+    r.add_argument("--out", default="report", help="output directory (default ./report)")
+    r.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("twodof: interrupted", file=sys.stderr)
+        return 130
+    except (TwoDOFError, OSError) as e:
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        print(f"twodof: error: {msg}", file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as e:  # a bug, not bad input: still one line unless asked
+        if os.environ.get("TWODOF_DEBUG"):
+            raise
+        print(f"twodof: internal error: {type(e).__name__}: {e} (set TWODOF_DEBUG=1 for a "
+              "traceback)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,80 @@
+"""Analog PD and PID baselines, sec. 3.7.1, 4.3.2, Table 4.8, 5.3.3.
+
+Both are 1DOF controllers: in the 2DOF structure (3.3) they have q = h
+(error feedback), so the loop analysis of :mod:`twodof.analysis` applies
+unchanged. The ideal PD Kp + Kd s is improper (deg h > deg k); the PID with
+a filtered derivative (B.5) is proper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import PolynomialController
+from .errors import DesignError
+
+__all__ = ["PD", "PID", "pd_from_bandwidth"]
+
+
+def _gain(v, name, allow_zero=True) -> float:
+    try:
+        g = float(v)
+    except (TypeError, ValueError) as e:
+        raise DesignError(f"{name} must be a number, got {v!r}") from e
+    if not math.isfinite(g) or g < 0 or (g == 0 and not allow_zero):
+        raise DesignError(f"{name} must be finite and {'>=' if allow_zero else '>'} 0, got {v!r}")
+    return g
+
+
+@dataclass(frozen=True, eq=False)
+class PD(PolynomialController):
+    """u = (Kp + Kd s) e: h = q = Kd s + Kp, k = 1.  Kp in N m/rad, Kd in N m s/rad."""
+
+    Kp: float = 0.0
+    Kd: float = 0.0
+
+    def __init__(self, Kp: float, Kd: float, name: str = "PD"):
+        Kp, Kd = _gain(Kp, "Kp", False), _gain(Kd, "Kd")
+        object.__setattr__(self, "Kp", Kp)
+        object.__setattr__(self, "Kd", Kd)
+        super().__init__(h=[Kd, Kp], q=[Kd, Kp], k=[1.0], name=name)
+
+
+@dataclass(frozen=True, eq=False)
+class PID(PolynomialController):
+    """u = (Kp + Ki/s + Kd s) e, or with a derivative filter (B.5) when N is given:
+
+    Kp (1 + 1/(Ti s) + Td s / (1 + Td s/N)), Ti = Kp/Ki, Td = Kd/Kp.
+    Ideal: h = q = Kd s² + Kp s + Ki, k = s.
+    """
+
+    Kp: float = 0.0
+    Ki: float = 0.0
+    Kd: float = 0.0
+    N: float | None = None
+
+    def __init__(self, Kp: float, Ki: float, Kd: float, N: float | None = None, name: str = "PID"):
+        Kp, Ki, Kd = _gain(Kp, "Kp", False), _gain(Ki, "Ki"), _gain(Kd, "Kd")
+        for f, v in (("Kp", Kp), ("Ki", Ki), ("Kd", Kd), ("N", N)):
+            object.__setattr__(self, f, v)
+        if N is None:
+            h = [Kd, Kp, Ki]
+            k = [1.0, 0.0]
+        else:
+            N = _gain(N, "N", False)
+            object.__setattr__(self, "N", N)
+            tf = Kd / Kp / N  # derivative filter time constant Td/N, s
+            # Kp + Ki/s + Kd s/(1 + tf s) over the common denominator s (1 + tf s)
+            h = np.polyadd(np.polyadd(np.polymul([Kp], [tf, 1.0, 0.0]),
+                                      np.polymul([Ki], [tf, 1.0])), [Kd, 0.0, 0.0])
+            k = [tf, 1.0, 0.0]
+        super().__init__(h=h, q=h, k=k, name=name)
+
+
+def pd_from_bandwidth(w: float, name: str = "PD") -> PD:
+    """Critically damped PD on a double integrator: Kp = w², Kd = 2w (3.7.1, 5.3.3)."""
+    w = _gain(w, "w", False)
+    return PD(w * w, 2 * w, name=name)

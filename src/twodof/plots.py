@@ -1,0 +1,121 @@
+"""Frequency-response figures in the layout of the dissertation (figs. 3.8,
+4.3, 4.7, 4.10, 5.3). Object-oriented matplotlib (no pyplot state), so it
+is safe in libraries, threads and headless CI.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .analysis import Loop, default_omega
+from .tf import TransferFunction
+
+__all__ = ["loop_gain_figure", "sensitivity_figure", "analysis_figure", "error_response_figure",
+           "save"]
+
+_STYLE = {"2DOF": dict(color="C0", lw=2.0), "PD": dict(color="C3", ls="--"),
+          "PID": dict(color="C2", ls="-."), "W_s": dict(color="k", ls=":", lw=1.5)}
+
+
+def _db(x):
+    return 20 * np.log10(np.maximum(np.abs(x), 1e-300))
+
+
+def _axes(fig, title):
+    ax = fig.add_subplot(1, 1, 1)
+    ax.set_xscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.set_xlabel("frequency ω (rad/s)")
+    ax.set_title(title)
+    return ax
+
+
+def loop_gain_figure(loops: dict, W_s: TransferFunction | None = None, omega=None,
+                     title: str = "Loop gain |L(jω)|") -> Figure:
+    """|L(jω)| of several controllers on one plant, with |W_s| (figs. 3.8, 4.3, 4.7)."""
+    first = next(iter(loops.values()))
+    omega = default_omega(first, 1500) if omega is None else omega
+    fig = Figure(figsize=(7, 4.2), layout="constrained")
+    ax = _axes(fig, title)
+    for label, lp in loops.items():
+        ax.plot(omega, _db(lp.L.freqresp(omega)), label=f"|L| {label}",
+                **_STYLE.get(label, {}))
+    if W_s is not None:
+        ax.plot(omega, _db(W_s.freqresp(omega)), label="|W_s| (disturbance weight)", **_STYLE["W_s"])
+    ax.axhline(0, color="0.5", lw=0.8)
+    ax.set_ylabel("magnitude (dB)")
+    ax.legend(loc="best")
+    return fig
+
+
+def sensitivity_figure(loops: dict, omega=None, title: str = "Sensitivity |S(jω)|") -> Figure:
+    """|S(jω)| with its peak ‖S‖∞ marked (fig. 5.3)."""
+    first = next(iter(loops.values()))
+    omega = default_omega(first, 1500) if omega is None else omega
+    fig = Figure(figsize=(7, 4.2), layout="constrained")
+    ax = _axes(fig, title)
+    for i, (label, lp) in enumerate(loops.items()):
+        pk = lp.S_peak
+        line, = ax.plot(omega, _db(lp.S.freqresp(omega)),
+                        label=f"|S| {label}  (‖S‖∞ = {pk.value:.4f} at {pk.omega:.3g} rad/s)",
+                        **_STYLE.get(label, {"color": f"C{i}"}))
+        ax.plot([pk.omega], [_db(pk.value)], "o", color=line.get_color())
+    ax.axhline(_db(2.0), color="0.4", ls=":", lw=1, label="‖S‖∞ = 2 (6 dB), (3.19)")
+    ax.set_ylabel("magnitude (dB)")
+    ax.legend(loc="lower right", fontsize=8)
+    return fig
+
+
+def analysis_figure(lp: Loop, W_s: TransferFunction | None = None, omega=None,
+                    extra: dict | None = None, title: str = "Loop analysis") -> Figure:
+    """|L|, |S|, |C| (and |W_s|) of one loop, plus |L| of comparison loops."""
+    omega = default_omega(lp, 1500) if omega is None else omega
+    fig = Figure(figsize=(8, 6), layout="constrained")
+    ax1 = fig.add_subplot(2, 1, 1)
+    ax2 = fig.add_subplot(2, 1, 2, sharex=ax1)
+    for ax in (ax1, ax2):
+        ax.set_xscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_ylabel("magnitude (dB)")
+    ax1.plot(omega, _db(lp.L.freqresp(omega)), label=f"|L| {lp.name}", **_STYLE["2DOF"])
+    for label, other in (extra or {}).items():
+        ax1.plot(omega, _db(other.L.freqresp(omega)), label=f"|L| {label}", **_STYLE.get(label, {}))
+    if W_s is not None:
+        ax1.plot(omega, _db(W_s.freqresp(omega)), label="|W_s|", **_STYLE["W_s"])
+    ax1.axhline(0, color="0.5", lw=0.8)
+    ax1.legend(loc="best", fontsize=8)
+    ax1.set_title(title)
+    pk = lp.S_peak
+    ax2.plot(omega, _db(lp.S.freqresp(omega)), label=f"|S|, ‖S‖∞ = {pk.value:.4f}", color="C1")
+    ax2.plot(omega, _db(lp.C.freqresp(omega)), label="|C|", color="C4")
+    ax2.plot([pk.omega], [_db(pk.value)], "o", color="C1")
+    ax2.axhline(_db(2.0), color="0.4", ls=":", lw=1)
+    ax2.set_xlabel("frequency ω (rad/s)")
+    ax2.legend(loc="best", fontsize=8)
+    return fig
+
+
+def error_response_figure(lp: Loop, w0: float, omega=None,
+                          title: str = "Tracking error response |e/r(jω)|") -> Figure:
+    """|E(jω)| with the notch at the reference frequency (fig. 4.10)."""
+    if omega is None:
+        omega = np.unique(np.concatenate([default_omega(lp, 1500),
+                                          w0 * (1 + np.linspace(-0.05, 0.05, 201))]))
+    fig = Figure(figsize=(7, 4.2), layout="constrained")
+    ax = _axes(fig, title)
+    ax.plot(omega, _db(lp.E.freqresp(omega)), color="C0", label="|e/r|")
+    ax.axvline(w0, color="C3", ls="--", lw=1, label=f"ω0 = {w0:g} rad/s")
+    ax.set_ylabel("magnitude (dB)")
+    ax.legend(loc="best")
+    return fig
+
+
+def save(fig: Figure, path) -> Path:
+    """Write a figure (format from the suffix, PNG at 120 dpi)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    return path

@@ -1,0 +1,53 @@
+"""Robot models: ``load(name, params)`` for "planar2" and "scara4".
+
+Parameter sets live in ``robots/data/<name>.toml`` with units and source.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from .base import RigidRobot, RobotError, read_parameter_file
+from .planar2 import Planar2
+from .scara4 import Scara4
+
+__all__ = ["load", "available", "RigidRobot", "RobotError", "Planar2", "Scara4"]
+
+_MODELS = {"planar2": Planar2, "scara4": Scara4}
+
+
+def available() -> list[str]:
+    """Names accepted by :func:`load`."""
+    return sorted(_MODELS)
+
+
+def load(name: str, params="real") -> RigidRobot:
+    """A robot model with the named parameter set.
+
+    Parameters
+    ----------
+    name : {"planar2", "scara4"}
+    params : "real", "nominal" or dict
+        "real" is the simulated plant, "nominal" the design values. A dict
+        overrides entries of the nominal set (unknown keys are an error);
+        array values make a batch of robot variants.
+    """
+    if name not in _MODELS:
+        raise RobotError(f"unknown robot {name!r}; available: {', '.join(available())}")
+    data = read_parameter_file(name)
+    if isinstance(params, str):
+        if params not in ("real", "nominal"):
+            raise RobotError(f"params must be 'real', 'nominal' or a dict, got {params!r}")
+        values = dict(data[params])
+    elif isinstance(params, Mapping):
+        values = dict(data["nominal"])
+        unknown = [k for k in params if k not in values and k != "g"]
+        if unknown:
+            raise RobotError(f"{name}: unknown parameters {unknown}; known: {sorted(values)}")
+        values.update(params)
+    else:
+        raise RobotError(f"params must be 'real', 'nominal' or a dict, got {type(params).__name__}")
+    values.setdefault("g", data.get("g", 9.8))
+    return _MODELS[name](params=values, joint_types=data["joint_types"],
+                         joint_names=data["joint_names"], joint_limits=data["joint_limits"],
+                         name=name, source=data.get("source", ""))

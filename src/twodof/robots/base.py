@@ -1,0 +1,183 @@
+"""The rigid-robot interface: H(q) q'' + C(q, q') q' + G(q) + Td = u, (2.1).
+
+A robot is an immutable model (parameters, joint data) whose methods are
+pure functions of the state. Every method broadcasts over leading batch axes:
+q of shape (..., n) gives H of shape (..., n, n), and any parameter may be an
+array of shape (B,) to model B parameter variants at once.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib import resources
+from types import MappingProxyType
+
+import numpy as np
+
+from ..errors import TwoDOFError
+
+__all__ = ["RigidRobot", "RobotError", "read_parameter_file"]
+
+
+class RobotError(TwoDOFError, ValueError):
+    """Unknown robot, unknown or invalid parameter."""
+
+
+def read_parameter_file(name: str) -> dict:
+    """The parameter file ``robots/data/<name>.toml`` as a dict."""
+    try:
+        text = resources.files(__package__).joinpath("data", f"{name}.toml").read_text()
+    except FileNotFoundError as e:
+        raise RobotError(f"no parameter file for robot {name!r}") from e
+    return tomllib.loads(text)
+
+
+@dataclass(frozen=True, eq=False)
+class RigidRobot:
+    """Base of the rigid robot models (2.1). Subclasses give H, C q', G.
+
+    Attributes
+    ----------
+    params : Mapping[str, float | ndarray]
+        Physical parameters in SI units (read-only), including gravity ``g``.
+    joint_types : tuple of "R" | "P"
+    joint_names : tuple of str
+    joint_limits : ndarray, shape (n, 2)
+        Joint ranges (rad or m) over which configuration-dependent terms are
+        bounded for the linear models (2.3).
+    """
+
+    params: Mapping
+    joint_types: tuple
+    joint_names: tuple
+    joint_limits: np.ndarray
+    name: str = "robot"
+    source: str = ""
+
+    #: parameter names of this model (subclasses set it)
+    PARAMETERS: tuple = ()
+    #: parameters that may be negative; all others are masses, lengths, inertias >= 0
+    SIGNED: tuple = ("g", "d0")
+
+    def __post_init__(self):
+        p = {}
+        for key, v in self.params.items():
+            arr = np.asarray(v, dtype=float)
+            if not np.all(np.isfinite(arr)):
+                raise RobotError(f"{self.name}: parameter {key} must be finite, got {v!r}")
+            if key not in self.SIGNED and np.any(arr < 0):
+                raise RobotError(f"{self.name}: parameter {key} must be >= 0, got {v!r}")
+            arr.setflags(write=False)
+            p[key] = float(arr) if arr.ndim == 0 else arr
+        missing = [k for k in self.PARAMETERS if k not in p]
+        if missing:
+            raise RobotError(f"{self.name}: missing parameters {missing}")
+        object.__setattr__(self, "params", MappingProxyType(p))
+        lim = np.asarray(self.joint_limits, dtype=float)
+        lim.setflags(write=False)
+        object.__setattr__(self, "joint_limits", lim)
+        object.__setattr__(self, "joint_types", tuple(self.joint_types))
+        object.__setattr__(self, "joint_names", tuple(self.joint_names))
+
+    # ------------------------------------------------------------------ model
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joint_types)
+
+    @property
+    def batch_shape(self) -> tuple:
+        """Broadcast shape of the array-valued parameters (() for one robot)."""
+        return np.broadcast_shapes(*(np.shape(v) for v in self.params.values()))
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """H(q), symmetric positive definite, shape (..., n, n)."""
+        raise NotImplementedError
+
+    def coriolis(self, q, qd) -> np.ndarray:
+        """The vector C(q, q') q' of Coriolis and centrifugal torques, shape (..., n)."""
+        raise NotImplementedError
+
+    def gravity(self, q) -> np.ndarray:
+        """G(q), shape (..., n)."""
+        raise NotImplementedError
+
+    def potential_energy(self, q) -> np.ndarray:
+        """V(q) with G = ∂V/∂q, J."""
+        raise NotImplementedError
+
+    # --------------------------------------------------------------- derived
+    def forward_dynamics(self, q, qd, u, td=0.0) -> np.ndarray:
+        """q'' = H⁻¹ (u − Td − C q' − G), (2.1)."""
+        q, qd = np.asarray(q, float), np.asarray(qd, float)
+        rhs = np.asarray(u, float) - np.asarray(td, float) - self.coriolis(q, qd) - self.gravity(q)
+        H = self.mass_matrix(q)
+        rhs = np.broadcast_to(rhs, H.shape[:-1])
+        return np.linalg.solve(H, rhs[..., None])[..., 0]
+
+    def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
+        """u = H q'' + C q' + G."""
+        H = self.mass_matrix(q)
+        return ((H @ np.asarray(qdd, float)[..., None])[..., 0] + self.coriolis(q, qd)
+                + self.gravity(q))
+
+    def kinetic_energy(self, q, qd) -> np.ndarray:
+        """½ q'ᵀ H(q) q', J."""
+        qd = np.asarray(qd, float)
+        return 0.5 * np.einsum("...i,...ij,...j->...", qd, self.mass_matrix(q), qd)
+
+    def energy(self, q, qd) -> np.ndarray:
+        """Total mechanical energy T + V, J."""
+        return self.kinetic_energy(q, qd) + self.potential_energy(q)
+
+    def christoffel(self, q, eps: float = 1e-3) -> np.ndarray:
+        """Christoffel symbols of the first kind h_ijk (2.2), shape (..., n, n, n).
+
+        h_ijk = ½ (∂H_ij/∂q_k + ∂H_ik/∂q_j − ∂H_jk/∂q_i), so that
+        (C q')_i = Σ_jk h_ijk q'_j q'_k. The derivatives of the mass matrix are
+        central differences with one Richardson step (error O(ε⁴) + rounding,
+        about 1e-13 relative), so any robot that gives H gets its Christoffel
+        symbols without hand-derived terms.
+        """
+        q = np.asarray(q, float)
+        n = self.n
+
+        def central(k, h):
+            e = np.zeros(n)
+            e[k] = h
+            return (self.mass_matrix(q + e) - self.mass_matrix(q - e)) / (2 * h)
+
+        dH = np.stack([(4 * central(k, eps / 2) - central(k, eps)) / 3 for k in range(n)], axis=-1)
+        # dH[..., i, j, k] = ∂H_ij/∂q_k
+        return 0.5 * (dH + np.swapaxes(dH, -1, -2) - np.moveaxis(dH, -1, -3))
+
+    def coriolis_matrix(self, q, qd) -> np.ndarray:
+        """C(q, q') with C_ij = Σ_k h_ijk q'_k; Ḣ − 2C is skew-symmetric."""
+        return np.einsum("...ijk,...k->...ij", self.christoffel(q), np.asarray(qd, float))
+
+    # ------------------------------------------------------------- variants
+    def with_params(self, **changes) -> "RigidRobot":
+        """A copy with some parameters replaced (arrays make a batch)."""
+        unknown = [k for k in changes if k not in self.params]
+        if unknown:
+            raise RobotError(f"{self.name}: unknown parameters {unknown}; known: "
+                             f"{sorted(self.params)}")
+        p = dict(self.params)
+        p.update(changes)
+        return type(self)(params=p, joint_types=self.joint_types, joint_names=self.joint_names,
+                          joint_limits=self.joint_limits, name=self.name, source=self.source)
+
+    def with_load(self, mL: float, JL: float) -> "RigidRobot":
+        """The robot carrying a load of mass mL (kg) and inertia JL (kg m²) at the end effector."""
+        for v, nm in ((mL, "mL"), (JL, "JL")):
+            if np.any(np.asarray(v, float) < 0) or not np.all(np.isfinite(v)):
+                raise RobotError(f"load {nm} must be finite and >= 0, got {v!r}")
+        return self.with_params(mL=mL, JL=JL)
+
+    def __repr__(self) -> str:
+        shape = self.batch_shape
+        batch = f", batch={shape}" if shape else ""
+        return f"<{type(self).__name__} {self.name!r} n={self.n}{batch}>"
+

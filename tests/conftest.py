@@ -1,0 +1,8 @@
+"""Shared test configuration: seeded, reproducible hypothesis runs."""
+
+from hypothesis import HealthCheck, settings
+
+# Seeded and reproducible: the same examples on every run and machine.
+settings.register_profile("twodof", derandomize=True, deadline=None, max_examples=200,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("twodof")

@@ -1,0 +1,181 @@
+"""Loop analysis (twodof.analysis): identities, the H-infinity norm against
+python-control, margins and their (3.18) bounds, loop conditions."""
+
+import control
+import numpy as np
+import pytest
+from hypothesis import given
+
+import twodof
+from twodof import analysis as A
+from twodof import poly
+from twodof.pid import PD, PID
+
+from strategies import coprime_plants, log_weights
+
+
+@pytest.fixture(scope="module")
+def table_3_1_loop():
+    return A.loop(twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4))
+
+
+def test_S_plus_C_is_one_and_E_is_one_minus_T(table_3_1_loop):
+    lp = table_3_1_loop
+    w = np.logspace(-3, 5, 400)
+    np.testing.assert_allclose(lp.S.freqresp(w) + lp.C.freqresp(w), 1, atol=1e-12)
+    np.testing.assert_allclose(lp.E.freqresp(w) + lp.T.freqresp(w), 1, atol=1e-12)
+    np.testing.assert_allclose(lp.S.freqresp(w), 1 / (1 + lp.L.freqresp(w)), rtol=1e-10)
+
+
+def test_S_inf_of_table_3_1_to_four_digits_beside_the_printed_value(table_3_1_loop):
+    """Printed S = 1.7382 (sec. 3.7.1) is a grid value; the supremum is 1.7404."""
+    pk = table_3_1_loop.S_peak
+    assert f"{pk.value:.4f}" == "1.7404"
+    assert abs(pk.value - 1.7382) / 1.7382 > 1e-3       # the printed value is not the supremum
+    # independent: python-control's Hamiltonian bisection (scipy method)
+    ref = control.system_norm(table_3_1_loop.S.to_control(), p="inf", method="scipy", tol=1e-12)
+    assert np.isclose(pk.value, ref, rtol=1e-9)
+    # and no grid point exceeds it
+    w = np.linspace(pk.omega * 0.8, pk.omega * 1.2, 200001)
+    assert np.max(table_3_1_loop.S.mag(w)) <= pk.value * (1 + 1e-14)
+
+
+@given(coprime_plants("step"), log_weights, log_weights)
+def test_hinf_norm_is_the_supremum_and_matches_python_control(plant, rho, sigma):
+    """Against a dense grid (a lower bound that must come within 1e-9 near our peak) and
+    python-control's Hamiltonian bisection, which is itself only good to ~1e-6 on these
+    badly scaled loops, worse on sharp peaks and heavy weights (seen: 1.0034751846 where
+    40-digit arithmetic gives 1.0034767493, and 373.6925 for 373.7292, as twodof does; see
+    the mpmath test below)."""
+    lp = A.loop(twodof.lqr_2dof(*plant, rho, sigma))
+    pk = lp.S_peak
+    w = np.logspace(-4, 6, 20001) * poly.natural_frequency(lp.delta)
+    assert np.max(lp.S.mag(w)) <= pk.value * (1 + 1e-12)
+    if np.isfinite(pk.omega):
+        near = pk.omega * (1 + np.linspace(-1e-3, 1e-3, 2001))
+        assert np.isclose(np.max(lp.S.mag(near)), pk.value, rtol=1e-9)
+    ref = control.system_norm(lp.S.to_control(), p="inf", method="scipy", tol=1e-12)
+    # ours is an attained value of |S| (checked above): it can only be missed peaks if lower
+    assert pk.value >= ref * (1 - 1e-9)
+    if max(rho, sigma) <= 1e6 and pk.value < 3:   # where the Hamiltonian test is well posed
+        assert np.isclose(pk.value, ref, rtol=1e-6)
+
+
+@pytest.mark.parametrize("num, den, rho, sigma", [([1], [1, 0, 0], 1e11, 1e4),
+                                                  ([-2], [0.21875, 0, 0], 1.0, 1e11),
+                                                  ([-1], [1, -5, 1, -5, 0], 10.0, 10.0),
+                                                  ([1, 2], [1, 3, -1, 2], 1e6, 1e2)])
+def test_hinf_norm_agrees_with_40_digit_arithmetic(num, den, rho, sigma):
+    """The peak of |S(jw)| located in 40-digit arithmetic (mpmath) on the same coefficients."""
+    mpmath = pytest.importorskip("mpmath")
+    lp = A.loop(twodof.lqr_2dof(num, den, rho, sigma))
+    pk = lp.S_peak
+    mpmath.mp.dps = 40
+    N = [mpmath.mpf(float(x)) for x in lp.S.num]
+    D = [mpmath.mpf(float(x)) for x in lp.S.den]
+
+    def horner(p, s):
+        acc = mpmath.mpc(0)
+        for c in p:
+            acc = acc * s + c
+        return acc
+
+    def mag(w):
+        s = mpmath.mpc(0, w)
+        return abs(horner(N, s) / horner(D, s))
+    w_star = mpmath.findroot(lambda w: mpmath.diff(mag, w), pk.omega)
+    assert np.isclose(pk.value, float(mag(w_star)), rtol=1e-13)
+    assert np.isclose(pk.omega, float(w_star), rtol=1e-5)
+
+
+def test_margins_match_python_control(table_3_1_loop):
+    m = A.margins(table_3_1_loop)
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(table_3_1_loop.L.to_control(),
+                                                          returnall=True)
+    assert np.isclose(m.gm_lower, gm[0], rtol=1e-8) and np.isclose(m.w_gm_lower, wpc[0], rtol=1e-8)
+    assert np.isclose(m.pm, pm[0], rtol=1e-8) and np.isclose(m.w_pm, wgc[0], rtol=1e-8)
+    assert np.isclose(m.w_S, wms[0], rtol=1e-6)
+    assert np.isclose(1 / m.S_inf, sm[0], rtol=1e-6)
+    assert m.gm == np.inf
+
+
+@given(coprime_plants("step"), log_weights, log_weights)
+def test_margins_satisfy_the_bounds_3_18(plant, rho, sigma):
+    """GM >= S/(S-1), gain-reduction margin <= S/(S+1), PM >= 2 asin(1/(2S)) [Wol95]."""
+    m = A.margins(A.loop(twodof.lqr_2dof(*plant, rho, sigma)))
+    assert m.gm >= m.gm_bound * (1 - 1e-9)
+    assert m.gm_lower <= m.gm_lower_bound * (1 + 1e-9)
+    assert m.pm >= m.pm_bound - 1e-7
+
+
+def test_disturbance_weight_is_4_7():
+    W = A.disturbance_weight([1], [13.0451, 0, 21.0014], 5.0)
+    np.testing.assert_allclose(W.num, [5.0])
+    np.testing.assert_allclose(W.den, [13.0451, 0, 21.0014, 0])
+
+
+def test_disturbance_check_finds_where_pd_fails():
+    """PD 900 + 60 s on 1/s^2 with W_s = 2/s^3: |L|/|W_s| = w |60 jw + 900| / 2, which is 1 at
+    w = 2.2222e-3 rad/s; below it (3.30) fails (no integral action)."""
+    lp = A.loop(PD(900, 60), plant=([1], [1, 0, 0]))
+    W = A.disturbance_weight([1], [1, 0, 0], 2.0)
+    chk = A.check_disturbance(lp, W, np.logspace(-5, 3, 2000))
+    assert not chk.holds
+    (lo, hi), = chk.failing
+    edge = np.roots([3600, 0, 810000, 0, -4])   # w^2 (900^2 + 3600 w^2) = 4
+    edge = edge[(edge.real > 0) & (abs(edge.imag) < 1e-12)].real[0]
+    assert np.isclose(lo, 1e-5) and np.isclose(hi, edge, rtol=1e-9)
+    pid = A.loop(PID(900, 900, 60), plant=([1], [1, 0, 0]))
+    assert A.check_disturbance(pid, W, np.logspace(-5, 3, 2000)).holds
+
+
+def test_unmodelled_dynamics_check_fails_where_the_uncertainty_is_large(table_3_1_loop):
+    """W_c = 20 s/(s + 100): large uncertainty from crossover up; (3.23) must fail where
+    |L W_c| >= |1 + L| and hold elsewhere, consistently with a direct evaluation."""
+    lp = table_3_1_loop
+    W_c = twodof.tf.TransferFunction([20.0, 0.0], [1.0, 100.0])
+    w = np.logspace(-2, 5, 3000)
+    chk = A.check_unmodelled(lp, W_c, w)
+    direct = np.abs(lp.L.freqresp(w) * W_c.freqresp(w)) < np.abs(1 + lp.L.freqresp(w))
+    assert chk.holds == bool(np.all(direct))
+    inside = np.zeros_like(direct)
+    for lo, hi in chk.failing:
+        inside |= (w >= lo) & (w <= hi)
+    assert np.array_equal(~direct, inside)
+    assert not chk.holds
+
+
+def test_noise_check_in_the_noise_band_and_exact(table_3_1_loop):
+    """W_eta = 10 s/(s + 1e4) has |W_eta| >= 1 above ~1e3 rad/s, where |L| ~ 1e-2: (3.33)
+    holds; W_eta = 1e4 s/(s + 1e2) reaches the crossover region, where it fails."""
+    quiet = twodof.tf.TransferFunction([10.0, 0], [1, 1e4])
+    loud = twodof.tf.TransferFunction([1e4, 0], [1, 1e2])
+    assert A.check_noise(table_3_1_loop, quiet).holds
+    assert A.check_noise(table_3_1_loop, quiet, exact=True).holds
+    assert not A.check_noise(table_3_1_loop, loud).holds
+    assert not A.check_noise(table_3_1_loop, loud, exact=True).holds
+
+
+def test_error_response_vanishes_at_the_sine_frequency():
+    """Fig. 4.10: the sine design's e/r is zero at w0 and small near it."""
+    ctrl = twodof.lqr_2dof([1], [4.2358756, 0.50192, 0.4964], 1e11, 1e4, reference="sine", w0=0.5)
+    lp = A.loop(ctrl)
+    assert abs(A.error_response(lp, [0.5])[0]) < 1e-9
+    assert abs(A.error_response(lp, [0.55])[0]) > 10 * abs(A.error_response(lp, [0.5])[0])
+
+
+def test_pd_loop_is_analyzed_like_a_2dof_loop():
+    lp = A.loop(PD(2000, 200), plant=([1], [13.0451, 0, 21.0014]))
+    np.testing.assert_allclose(poly.monic(lp.delta), poly.monic([13.0451, 200, 2021.0014]))
+    assert lp.stable and lp.S_inf < 2
+
+
+def test_loop_needs_a_plant_for_pid():
+    with pytest.raises(twodof.errors.DesignError, match="plant"):
+        A.loop(PD(1, 1))
+
+
+def test_to_control_round_trip(table_3_1_loop):
+    sys = table_3_1_loop.T.to_control()
+    w = np.array([0.3, 30.0, 300.0])
+    np.testing.assert_allclose(sys(1j * w), table_3_1_loop.T.freqresp(w), rtol=1e-12)

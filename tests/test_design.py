@@ -1,0 +1,224 @@
+"""The 2DOF design (twodof.design): dissertation tables, design identities,
+internal model principle, and LQR poles against scipy's Riccati solver."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy import linalg
+
+import twodof
+from twodof import poly, robots
+from twodof.analysis import loop
+from twodof.errors import DesignError, PlantError, WeightError
+from twodof.linearize import joint_models
+from twodof.report.compare import compare, load_printed
+
+from strategies import coprime_plants, log_weights
+
+PRINTED = load_printed()
+
+
+def _assert_printed(ctrl, table, suffix=""):
+    for name in ("h", "q", "k"):
+        for v, p in zip(getattr(ctrl, name), table[f"{name}{suffix}"]):
+            c = compare(v, p)
+            assert c.truncated, f"{name}{suffix}: {v!r} does not truncate to printed {p}"
+
+
+def test_table_3_1_to_every_printed_digit():
+    """Table 3.1: 1/s^2, step, rho = 1e11, sigma = 1e4 (sec. 3.7.1)."""
+    ctrl = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    _assert_printed(ctrl, PRINTED["table_3_1"])
+
+
+def test_table_4_6_to_every_printed_digit_with_the_unrounded_scara_model():
+    """Table 4.6 from the SCARA nominal model (Table A.2): H11 = 4.2358756, H22 = 0.841142.
+    The printed Table 4.4 rounds these; the unrounded ones give every digit."""
+    models = joint_models(robots.load("scara4", "nominal"))
+    for j in (0, 1):
+        ctrl = twodof.lqr_2dof(*models[j], 1e11, 1e4)
+        _assert_printed(ctrl, PRINTED["table_4_6"], str(j + 1))
+
+
+@pytest.mark.parametrize("joint, a2, tol", [(1, 4.2359, 1e-5), (2, 0.8411, 2e-4)])
+def test_table_4_6_with_the_rounded_table_4_4_model_differs_only_by_rounding(joint, a2, tol):
+    """With the printed (rounded) models the designs differ by ~3e-6 / ~3e-5: the rounding."""
+    ctrl = twodof.lqr_2dof([1], [a2, 0, 0], 1e11, 1e4)
+    t = PRINTED["table_4_6"]
+    rel = [compare(v, p).rel_diff for n in "hqk" for v, p in zip(getattr(ctrl, n), t[f"{n}{joint}"])]
+    assert max(rel) < tol
+    assert max(rel) > 1e-7      # and the rounding is really what differs
+
+
+def test_table_4_3_follows_from_the_loaded_nominal_models_except_a_k1_typo():
+    """Table 4.3 needs the nominal planar model with mL = 0.6, JL = 3; printed k1 = 52.9512
+    where the method gives 52.95000 (a typo: every other digit of the table agrees)."""
+    models = joint_models(robots.load("planar2", "nominal").with_load(0.6, 3.0))
+    t = PRINTED["table_4_3"]
+    for j, m in enumerate(models, start=1):
+        ctrl = twodof.lqr_2dof(*m, 1e11, 1e4)
+        for name in "hqk":
+            for i, (v, p) in enumerate(zip(getattr(ctrl, name), t[f"{name}{j}"])):
+                if (name, j, i) == ("k", 1, 1):
+                    assert abs(v - 52.9500) < 1e-4 and not compare(v, p).agrees
+                else:
+                    assert compare(v, p).truncated, (name, j, i, v, p)
+
+
+def test_chapter_5_poles_come_from_the_separate_variant():
+    """Sec. 5.3.3 prints [-125.74 +- 125.74j; -10]: (3.56) with delta_r = s + 10."""
+    ctrl = twodof.lqr_2dof([1], [1, 0, 0], 1e9, 1e4, poles="separate", delta_r=[1, 10])
+    got = np.sort_complex(ctrl.closed_loop_poles)
+    np.testing.assert_allclose(got, np.sort_complex([-125.74 - 125.74j, -125.74 + 125.74j, -10]),
+                               atol=5e-3)
+    ext = twodof.lqr_2dof([1], [1, 0, 0], 1e9, 1e4)
+    assert np.max(np.abs(ext.closed_loop_poles)) < 40       # (3.55) gives slow poles instead
+
+
+def _check_design(c, a, ctrl, p_r):
+    d = ctrl.data
+    lhs = poly.add(poly.mul(d.a_bar, d.k_bar), poly.mul(c, ctrl.h))
+    rhs = poly.mul(d.delta_F_bar, d.q_hat)
+    # rhs is a product of stable polynomials with positive leading coefficient: every
+    # coefficient is positive, so a coefficient-wise relative comparison is meaningful.
+    assert np.all(rhs > 0)
+    np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=0)
+    # internal model principle (3.37): p_r divides k and h - q
+    poly.divide(ctrl.k, p_r, rtol=1e-9)
+    poly.divide(poly.sub(ctrl.h, ctrl.q), p_r, rtol=1e-9)
+    lp = loop(ctrl)
+    assert lp.stable
+    assert ctrl.proper
+    w = np.logspace(-2, 3, 50)
+    np.testing.assert_allclose(lp.S.freqresp(w) + lp.C.freqresp(w), 1.0, rtol=0, atol=1e-9)
+    return lp
+
+
+@given(coprime_plants("step"), log_weights, log_weights)
+def test_robust_design_identities_for_step_references(plant, rho, sigma):
+    c, a = plant
+    ctrl = twodof.lqr_2dof(c, a, rho, sigma, reference="step")
+    lp = _check_design(c, a, ctrl, [1.0, 0.0])
+    assert np.isclose(lp.T.dcgain(), 1.0, rtol=1e-9)                   # T(0) = 1
+
+
+@given(coprime_plants("ramp"), log_weights, log_weights)
+def test_robust_design_identities_for_ramp_references(plant, rho, sigma):
+    c, a = plant
+    ctrl = twodof.lqr_2dof(c, a, rho, sigma, reference="ramp")
+    lp = _check_design(c, a, ctrl, [1.0, 0.0, 0.0])
+    # e/r = (a k + c (h - q)) / delta has a double zero at s = 0 (3.36)
+    poly.divide(lp.E.num, [1.0, 0.0, 0.0], rtol=1e-9)
+
+
+@given(st.floats(0.2, 5.0).flatmap(lambda w0: st.tuples(st.just(w0), coprime_plants("sine", w0))),
+       log_weights, log_weights)
+def test_robust_design_identities_for_sine_references(w0_plant, rho, sigma):
+    w0, (c, a) = w0_plant
+    ctrl = twodof.lqr_2dof(c, a, rho, sigma, reference="sine", w0=w0)
+    lp = _check_design(c, a, ctrl, [1.0, 0.0, w0 ** 2])
+    poly.divide(lp.E.num, [1.0, 0.0, w0 ** 2], rtol=1e-9)   # e/r blocks the sine (3.36)
+
+
+@pytest.mark.parametrize("rho", [1.0, 1e3, 1e6, 1e9, 1e11, 1e13])
+@pytest.mark.parametrize("num, den", [([1.0], [1.0, 0.0, 0.0]),
+                                      ([1.0], [3.5, 0.0, 34.3]),
+                                      ([2.0, 1.0], [1.0, 3.0, -2.0, 5.0]),
+                                      ([1.0, -1.0, 4.0], [0.5, 1.0, 2.0, 3.0, 1.0])])
+def test_lqr_poles_agree_with_scipy_riccati(num, den, rho):
+    """(3.50) against solve_continuous_are on a controllable canonical realization,
+    state weight rho C^T C (output weight rho), input weight 1."""
+    c, a = np.asarray(num, float), np.asarray(den, float)
+    n = a.size - 1
+    an = a / a[0]
+    A = np.zeros((n, n))
+    A[:-1, 1:] = np.eye(n - 1)
+    A[-1, :] = -an[1:][::-1]
+    B = np.zeros((n, 1))
+    B[-1, 0] = 1.0
+    C = np.zeros((1, n))
+    C[0, :c.size] = (c / a[0])[::-1]
+    P = linalg.solve_continuous_are(A, B, rho * C.T @ C, np.eye(1))
+    K = B.T @ P
+    care = np.sort_complex(np.linalg.eigvals(A - B @ K))
+    ours = np.sort_complex(twodof.lqr_poles(c, a, rho))
+    np.testing.assert_allclose(ours, care, rtol=1e-8)
+
+
+def test_observer_poles_and_their_reduced_order_selection():
+    full = twodof.observer_poles([1], [1, 0, 0], 1e4)
+    np.testing.assert_allclose(np.sort_complex(full), [-7.0710678118654755 - 7.0710678118654755j,
+                                                       -7.0710678118654755 + 7.0710678118654755j])
+    np.testing.assert_allclose(twodof.observer_poles([1], [1, 0, 0], 1e4, reduced=True),
+                               [-7.0710678118654755])
+
+
+def test_lcm_variant_removes_common_modes():
+    """a = s^2 already contains the step mode: lcm gives a_bar = a, p_r_bar = 1 (3.53)."""
+    ctrl = twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3, a_bar="lcm")
+    assert ctrl.data.p_r_bar.tolist() == [1.0]
+    assert poly.degree(ctrl.k) == 1             # k = k_bar, no extra integrator
+    lp = loop(ctrl)
+    assert lp.stable
+    poly.divide(poly.sub(ctrl.h, ctrl.q), [1, 0], rtol=1e-9)   # h - q still has the mode
+
+
+def test_minimal_h_hat_gives_another_zero_error_controller():
+    a, b = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4), \
+        twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4, h_hat="minimal")
+    np.testing.assert_allclose(a.h, b.h)                  # same loop (h, k)
+    assert poly.degree(b.q) < poly.degree(a.q)            # q_bar of least degree
+    assert np.isclose(loop(b).T.dcgain(), 1.0)
+
+
+def test_user_observer_roots_are_used():
+    ctrl = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4, observer_roots=[-50.0])
+    np.testing.assert_allclose(ctrl.observer_poles, [-50.0])
+    np.testing.assert_allclose(ctrl.data.q_hat, [1.0, 50.0])
+
+
+def test_pole_placement_3_38_to_3_43():
+    ctrl = twodof.place_2dof([1], [1, 0, 0], poles=[-3 + 4j, -3 - 4j], observer_roots=[-20])
+    lp = loop(ctrl)
+    np.testing.assert_allclose(poly.monic(lp.delta), poly.mul([1, 6, 25], [1, 20]), rtol=1e-12)
+    assert np.isclose(lp.T.dcgain(), 1.0)
+    # T = alpha c / delta_hat: the observer root cancels
+    assert np.isclose(lp.T(2j), 25.0 / ((2j) ** 2 + 6 * 2j + 25))
+
+
+def test_robust_pole_placement_with_given_poles():
+    ctrl = twodof.place_2dof([1], [1, 0, 0], poles=[-10, -20, -30], observer_roots=[-40],
+                             reference="step")
+    np.testing.assert_allclose(np.sort(ctrl.closed_loop_poles.real), [-30, -20, -10])
+    poly.divide(ctrl.k, [1, 0])
+
+
+def test_controller_arrays_are_read_only():
+    ctrl = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    with pytest.raises(ValueError):
+        ctrl.h[0] = 0.0
+    with pytest.raises(AttributeError):
+        ctrl.h = np.zeros(3)
+
+
+@pytest.mark.parametrize("kwargs, err, msg", [
+    (dict(num=[1, 1], den=[1, 3, 2]), PlantError, "not coprime"),
+    (dict(num=[1, 0, 0], den=[1, 0, 0]), PlantError, "improper"),
+    (dict(rho=0.0), WeightError, "rho"),
+    (dict(rho=-1.0), WeightError, "rho"),
+    (dict(sigma=float("nan")), WeightError, "sigma"),
+    (dict(reference="sine"), DesignError, "w0"),
+    (dict(reference="cubic"), DesignError, "unknown reference"),
+    (dict(reference=[1, 1]), DesignError, "imaginary axis"),
+    (dict(poles="separate"), DesignError, "delta_r"),
+    (dict(poles="separate", delta_r=[1, -10]), DesignError, "left half plane"),
+    (dict(num=[1, 0], den=[1, 2, 1]), DesignError, "reference mode"),
+    (dict(observer_roots=[1.0]), DesignError, "left half plane"),
+])
+def test_bad_input_is_named(kwargs, err, msg):
+    args = dict(num=[1], den=[1, 0, 0], rho=1e11, sigma=1e4)
+    args.update(kwargs)
+    with pytest.raises(err, match=msg):
+        twodof.lqr_2dof(args.pop("num"), args.pop("den"), args.pop("rho"), args.pop("sigma"),
+                        **args)

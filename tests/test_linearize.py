@@ -1,0 +1,70 @@
+"""Linear decoupled joint models (twodof.linearize), sec. 2.2."""
+
+import numpy as np
+import pytest
+
+from twodof import robots
+from twodof.linearize import LinearizeError, joint_models
+from twodof.report.compare import compare, load_printed
+
+PRINTED = load_printed()["models"]
+
+
+@pytest.mark.parametrize("name, keys", [
+    ("planar2", ["planar_joint1_den", "planar_joint2_den"]),
+    ("scara4", [f"scara_joint{i}_den" for i in range(1, 5)]),
+])
+def test_regulation_models_give_4_5_4_6_and_table_4_4(name, keys):
+    """Derived from the nominal parameters, no load; printed to 4 decimals (rounded)."""
+    for m, key in zip(joint_models(robots.load(name, "nominal")), keys):
+        for v, p in zip(m.den, PRINTED[key]):
+            assert compare(v, p).agrees, (name, m.joint, v, p)
+
+
+def test_unrounded_scara_inertias_are_those_of_table_a2():
+    m = joint_models(robots.load("scara4", "nominal"))
+    assert np.isclose(m[0].H_bar, 4.2358756, rtol=1e-12)
+    assert np.isclose(m[1].H_bar, 0.841142, rtol=1e-12)
+
+
+def test_loaded_planar_models_explain_table_4_3():
+    m = joint_models(robots.load("planar2", "nominal").with_load(0.6, 3.0))
+    np.testing.assert_allclose([m[0].H_bar, m[0].G_bar, m[1].H_bar, m[1].G_bar],
+                               [18.42119, 32.7026, 9.23723, 10.829], rtol=1e-9)
+
+
+def test_sinusoid_models_of_the_planar_robot_by_hand():
+    """Planar robot: c1 = -alpha (2 q1' q2' + q2'^2) sin q2, c2 = alpha q1'^2 sin q2, so with
+    the other joint at A sin(w t): joint 1 M2 = 2 alpha w2 A2, M3 = alpha w2^2 A2^2 (the
+    q2'^2 term), M1 = H12_bar w2^2 A2; joint 2 M2 = 0, M3 = alpha w1^2 A1^2, M1 = H12_bar w1^2 A1."""
+    r = robots.load("planar2", "nominal")
+    p = r.params
+    alpha = p["m2"] * p["l1"] * p["lc2"]
+    H12 = p["m2"] * (p["lc2"] ** 2 + p["l1"] * p["lc2"]) + p["J2"]
+    A, w = np.array([0.5, 0.4]), np.array([0.5, 0.8])
+    m1, m2 = joint_models(r, "sinusoid", A, w)
+    np.testing.assert_allclose([m1.M["M1"], m1.M["M2"], m1.M["M3"]],
+                               [H12 * w[1] ** 2 * A[1], 2 * alpha * w[1] * A[1],
+                                alpha * w[1] ** 2 * A[1] ** 2], rtol=1e-9)
+    np.testing.assert_allclose([m2.M["M1"], m2.M["M2"], m2.M["M3"]],
+                               [H12 * w[0] ** 2 * A[0], 0.0, alpha * w[0] ** 2 * A[0] ** 2],
+                               rtol=1e-9, atol=1e-12)
+    assert np.isclose(m1.den[2], m1.M["M1"] + m1.M["M3"] + 21.0014, rtol=1e-9)
+
+
+def test_held_joints_contribute_nothing_to_the_sinusoid_model():
+    r = robots.load("scara4", "nominal")
+    reg = joint_models(r)
+    sin = joint_models(r, "sinusoid", [0.5, 0.4, 0, 0], [0.5, 0.8, 0, 0])
+    np.testing.assert_allclose(sin[2].den, reg[2].den)        # d3 decoupled from 1, 2
+    assert sin[0].den[1] > 0 and sin[1].den[1] == 0
+
+
+def test_bad_arguments_are_named():
+    r = robots.load("planar2", "nominal")
+    with pytest.raises(LinearizeError, match="mode"):
+        joint_models(r, "tracking")
+    with pytest.raises(LinearizeError, match="amplitudes"):
+        joint_models(r, "sinusoid")
+    with pytest.raises(LinearizeError, match="shape"):
+        joint_models(r, "sinusoid", [1, 2, 3], [1, 2, 3])
