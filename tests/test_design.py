@@ -78,6 +78,11 @@ def test_chapter_5_poles_come_from_the_separate_variant():
 
 def _check_design(c, a, ctrl, p_r):
     d = ctrl.data
+    # (3.55): the extended spectral factor times its mirror is the factorized polynomial
+    rho = d.rho
+    Delta = poly.add(poly.mul(d.a_bar, poly.mirror(d.a_bar)), rho * poly.mul(c, poly.mirror(c)))
+    assert poly.relative_residual(poly.mul(d.delta_F_bar, poly.mirror(d.delta_F_bar)), Delta) < 1e-12
+    assert np.all(poly.roots(d.delta_F_bar).real < 0)
     lhs = poly.add(poly.mul(d.a_bar, d.k_bar), poly.mul(c, ctrl.h))
     rhs = poly.mul(d.delta_F_bar, d.q_hat)
     # rhs is a product of stable polynomials with positive leading coefficient: every

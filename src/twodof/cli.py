@@ -140,8 +140,9 @@ def _poly_text(p, var="s") -> str:
         d = n - i
         if c == 0 and n > 0:
             continue
-        mono = "" if d == 0 else f" {var}" if d == 1 else f" {var}^{d}"
-        terms.append(f"{c:.10g}{mono}")
+        mono = "" if d == 0 else f"{var}" if d == 1 else f"{var}^{d}"
+        coef = "" if (c == 1 and mono) else "-" if (c == -1 and mono) else f"{c:.10g} "
+        terms.append(f"{coef}{mono}".strip())
     return " + ".join(terms).replace("+ -", "- ")
 
 
