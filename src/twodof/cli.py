@@ -13,6 +13,7 @@ import math
 import os
 import re
 import sys
+import time
 
 import numpy as np
 
@@ -220,6 +221,70 @@ def cmd_analyze(args):
     return 0
 
 
+class _Progress:
+    """A one-line progress bar on stderr for runs that take long enough to need one."""
+
+    def __init__(self, label: str, stream=None):
+        self.label, self.stream = label, stream or sys.stderr
+        self.t0 = time.monotonic()
+        self.shown = False
+
+    def __call__(self, frac: float):
+        if time.monotonic() - self.t0 < 0.5 and not self.shown:
+            return
+        self.shown = True
+        filled = int(30 * frac)
+        self.stream.write(f"\r{self.label:<24} [{'#' * filled}{'.' * (30 - filled)}] {100 * frac:5.1f}%")
+        if frac >= 1:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def cmd_scenarios(args):
+    from .sim.scenario import available, load_scenario
+    for name in available():
+        scn = load_scenario(name)
+        ctrls = ", ".join(scn.controllers)
+        print(f"{name:<18} {scn.title} (figs. {scn.figures}) [{ctrls}]")
+    return 0
+
+
+def _metrics_table(results: dict) -> str:
+    lines = [f"{'controller':<10} {'joint':<7} {'max|e|':>10} {'ss end':>10} {'IAE':>10} "
+             f"{'peak|u|':>9}  settling after each phase (s)"]
+    for cname, res in results.items():
+        for jn, m in zip(res.joint_names, res.metrics()):
+            settle = ", ".join(f"{k} {v:.3g}" for k, v in m.settling.items())
+            lines.append(f"{cname:<10} {jn:<7} {m.max_abs_e:10.3e} {m.ss_end:10.3e} "
+                         f"{m.iae:10.3e} {m.peak_u:9.4g}  {settle}")
+    return "\n".join(lines)
+
+
+def cmd_simulate(args):
+    from pathlib import Path
+
+    from . import plots
+    from .sim.scenario import CONTROLLERS, load_scenario, simulate
+    scn = load_scenario(args.scenario)
+    which = [c for c in CONTROLLERS if c in scn.controllers] if args.controller == "all" \
+        else [args.controller]
+    out = Path(args.out) / scn.name
+    results = {}
+    for c in which:
+        res = simulate(scn, c, progress=_Progress(f"{scn.name} {c}"))
+        results[c] = res
+        res.save_csv(out / f"{c}.csv")
+        res.save_mat(out / f"{c}.mat")
+        res.save_metrics(out / f"{c}_metrics.json")
+    print(_metrics_table(results))
+    if args.plot:
+        fig = plots.time_response_figure(results, f"{scn.title} (figs. {scn.figures})")
+        path = plots.save(fig, out / f"{scn.name}.png")
+        print(f"figure     {path}")
+    print(f"results    {out}/")
+    return 0
+
+
 def cmd_reproduce(args):
     from .report import build
     path = build(args.out, progress=lambda msg: print(msg, file=sys.stderr))
@@ -257,6 +322,17 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--plot", metavar="FILE.png", help="write |L|, |S|, |C|, |W_s| to a figure")
     a.add_argument("--json", action="store_true", help="print a JSON object")
     a.set_defaults(func=cmd_analyze)
+
+    sc = sub.add_parser("scenarios", help="list the shipped experiments")
+    sc.set_defaults(func=cmd_scenarios)
+
+    sm = sub.add_parser("simulate", help="run an experiment (a shipped name or a .toml file)")
+    sm.add_argument("scenario", help="scenario name (see `twodof scenarios`) or path to a .toml")
+    sm.add_argument("--controller", default="all", choices=["pd", "pid", "2dof", "all"],
+                    help="which controller to simulate (default all)")
+    sm.add_argument("--out", default="results", help="output directory (default ./results)")
+    sm.add_argument("--plot", action="store_true", help="write the error/effort figure")
+    sm.set_defaults(func=cmd_simulate)
 
     r = sub.add_parser("reproduce", help="recompute the dissertation's tables and figures")
     r.add_argument("--out", default="report", help="output directory (default ./report)")

@@ -14,7 +14,7 @@ from .analysis import Loop, default_omega
 from .tf import TransferFunction
 
 __all__ = ["loop_gain_figure", "sensitivity_figure", "analysis_figure", "error_response_figure",
-           "save"]
+           "time_response_figure", "poles_figure", "save"]
 
 _STYLE = {"2DOF": dict(color="C0", lw=2.0), "PD": dict(color="C3", ls="--"),
           "PID": dict(color="C2", ls="-."), "W_s": dict(color="k", ls=":", lw=1.5)}
@@ -119,3 +119,59 @@ def save(fig: Figure, path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     return path
+
+
+_CTRL_COLORS = {"pd": "C3", "pid": "C2", "2dof": "C0"}
+_CTRL_LABEL = {"pd": "PD", "pid": "PID", "2dof": "2DOF"}
+
+
+def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
+    """Error e = r − q and control effort u per joint (rows), one column per
+    controller, shared axes per row — the layout of figs. 3.10–3.12, 4.4–4.6,
+    4.8, 4.9, 4.11–4.14 side by side. Events are dashed lines."""
+    names = [c for c in ("pd", "pid", "2dof") if c in results] + \
+        [c for c in results if c not in ("pd", "pid", "2dof")]
+    first = results[names[0]]
+    joints = range(first.n) if joints is None else joints
+    joints = list(joints)
+    rows = 2 * len(joints)
+    fig = Figure(figsize=(3.6 * len(names) + 1.2, 1.9 * rows + 0.8), layout="constrained")
+    axes = fig.subplots(rows, len(names), sharex=True, sharey="row", squeeze=False)
+    for c, name in enumerate(names):
+        res = results[name]
+        e, u = (res.e, res.u) if not res.batch else (res.e[0], res.u[0])
+        for k, j in enumerate(joints):
+            jn = res.joint_names[j]
+            unit = "m" if jn.startswith("d") else "rad"
+            for ax, data, ylabel in ((axes[2 * k, c], e[:, j], f"e {jn} ({unit})"),
+                                     (axes[2 * k + 1, c], u[:, j],
+                                      f"u {jn} ({'N' if unit == 'm' else 'N m'})")):
+                ax.plot(res.t, data, color=_CTRL_COLORS.get(name, "C0"), lw=1.1)
+                for label, t0 in res.phases.items():
+                    if label != "move":
+                        ax.axvline(t0, color="0.6", ls="--", lw=0.8)
+                ax.grid(True, alpha=0.3)
+                if c == 0:
+                    ax.set_ylabel(ylabel)
+        axes[0, c].set_title(_CTRL_LABEL.get(name, name))
+        axes[-1, c].set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def poles_figure(robot, t) -> Figure:
+    """Open-loop poles of the time-varying plant (3.67) over time (fig. 3.9)."""
+    p = robot.open_loop_poles(np.asarray(t, float))
+    fig = Figure(figsize=(5, 4.6), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    ax.plot(p[:, 0].real, p[:, 0].imag, color="C0", lw=1)
+    ax.plot(p[:, 1].real, p[:, 1].imag, color="C0", lw=1)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("Re")
+    ax.set_ylabel("Im")
+    ax.set_title("Fig. 3.9 — open-loop poles sin(0.5t)(cos 3t ± j sin 3t)")
+    ax.grid(True, alpha=0.3)
+    return fig

@@ -341,4 +341,6 @@ def chapter_5_design(ctx: Context) -> Section:
     return s
 
 
-SECTIONS = [linear_models, table_3_1, table_4_3, table_4_6, chapter_5_design]
+from .experiments import SECTIONS as _EXPERIMENTS  # noqa: E402
+
+SECTIONS = [linear_models, table_3_1, table_4_3, table_4_6, *_EXPERIMENTS, chapter_5_design]

@@ -1,4 +1,5 @@
-"""Robot models: ``load(name, params)`` for "planar2" and "scara4".
+"""Robot models: ``load(name, params)`` for "planar2", "scara4" and the
+time-varying plant "ch3-plant" of (3.67).
 
 Parameter sets live in ``robots/data/<name>.toml`` with units and source.
 """
@@ -10,10 +11,11 @@ from collections.abc import Mapping
 from .base import RigidRobot, RobotError, read_parameter_file
 from .planar2 import Planar2
 from .scara4 import Scara4
+from .tv2 import TimeVarying2
 
-__all__ = ["load", "available", "RigidRobot", "RobotError", "Planar2", "Scara4"]
+__all__ = ["load", "available", "RigidRobot", "RobotError", "Planar2", "Scara4", "TimeVarying2"]
 
-_MODELS = {"planar2": Planar2, "scara4": Scara4}
+_MODELS = {"planar2": Planar2, "scara4": Scara4, "ch3-plant": TimeVarying2}
 
 
 def available() -> list[str]:
@@ -26,7 +28,7 @@ def load(name: str, params="real") -> RigidRobot:
 
     Parameters
     ----------
-    name : {"planar2", "scara4"}
+    name : {"planar2", "scara4", "ch3-plant"}
     params : "real", "nominal" or dict
         "real" is the simulated plant, "nominal" the design values. A dict
         overrides entries of the nominal set (unknown keys are an error);
@@ -41,13 +43,14 @@ def load(name: str, params="real") -> RigidRobot:
         values = dict(data[params])
     elif isinstance(params, Mapping):
         values = dict(data["nominal"])
-        unknown = [k for k in params if k not in values and k != "g"]
+        unknown = [k for k in params if k not in values and k not in _MODELS[name].PARAMETERS]
         if unknown:
             raise RobotError(f"{name}: unknown parameters {unknown}; known: {sorted(values)}")
         values.update(params)
     else:
         raise RobotError(f"params must be 'real', 'nominal' or a dict, got {type(params).__name__}")
-    values.setdefault("g", data.get("g", 9.8))
+    if "g" in _MODELS[name].PARAMETERS:
+        values.setdefault("g", data.get("g", 9.8))
     return _MODELS[name](params=values, joint_types=data["joint_types"],
                          joint_names=data["joint_names"], joint_limits=data["joint_limits"],
                          name=name, source=data.get("source", ""))

@@ -11,12 +11,14 @@ from __future__ import annotations
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import ClassVar
 from importlib import resources
 from types import MappingProxyType
 
 import numpy as np
 
 from ..errors import TwoDOFError
+from . import kernels
 
 __all__ = ["RigidRobot", "RobotError", "read_parameter_file"]
 
@@ -56,10 +58,10 @@ class RigidRobot:
     name: str = "robot"
     source: str = ""
 
-    #: parameter names of this model (subclasses set it)
-    PARAMETERS: tuple = ()
+    #: parameter names of this model, in kernel order (subclasses set it)
+    PARAMETERS: ClassVar[tuple] = ()
     #: parameters that may be negative; all others are masses, lengths, inertias >= 0
-    SIGNED: tuple = ("g", "d0")
+    SIGNED: ClassVar[tuple] = ("g", "d0")
 
     def __post_init__(self):
         p = {}
@@ -92,36 +94,63 @@ class RigidRobot:
         """Broadcast shape of the array-valued parameters (() for one robot)."""
         return np.broadcast_shapes(*(np.shape(v) for v in self.params.values()))
 
-    def mass_matrix(self, q) -> np.ndarray:
+    #: index of the model's compiled kernel in :mod:`twodof.robots.kernels`
+    KIND: ClassVar[int] = -1
+
+    def param_matrix(self, shape=None) -> np.ndarray:
+        """Parameters as rows in kernel order, shape (*shape, P) (default: batch_shape)."""
+        shape = self.batch_shape if shape is None else shape
+        return np.stack([np.broadcast_to(np.asarray(self.params[k], float), shape)
+                         for k in self.PARAMETERS], -1)
+
+    def terms(self, q, qd=None, t=0.0):
+        """H(q) and b = C(q, q') q' + G(q) from the compiled kernel, broadcast over
+        the leading axes of q, q', t and the parameter batch."""
+        q = np.asarray(q, float)
+        qd = np.zeros_like(q) if qd is None else np.asarray(qd, float)
+        n = self.n
+        if q.shape[-1:] != (n,) or qd.shape[-1:] != (n,):
+            raise RobotError(f"{self.name}: q and qd need a last axis of length {n}, got "
+                             f"{q.shape} and {qd.shape}")
+        shape = np.broadcast_shapes(q.shape[:-1], qd.shape[:-1], self.batch_shape, np.shape(t))
+        M = int(np.prod(shape, dtype=int))
+        Q = np.broadcast_to(q, shape + (n,)).reshape(M, n)
+        QD = np.broadcast_to(qd, shape + (n,)).reshape(M, n)
+        T = np.broadcast_to(np.asarray(t, float), shape).reshape(M)
+        P = self.param_matrix(shape).reshape(M, -1)
+        H, b = kernels.evaluate(self.KIND, P, T, Q, QD)
+        return H.reshape(shape + (n, n)), b.reshape(shape + (n,))
+
+    def mass_matrix(self, q, t=0.0) -> np.ndarray:
         """H(q), symmetric positive definite, shape (..., n, n)."""
-        raise NotImplementedError
+        return self.terms(q, None, t)[0]
 
-    def coriolis(self, q, qd) -> np.ndarray:
-        """The vector C(q, q') q' of Coriolis and centrifugal torques, shape (..., n)."""
-        raise NotImplementedError
+    def gravity(self, q, t=0.0) -> np.ndarray:
+        """G(q) = b(q, 0), shape (..., n)."""
+        return self.terms(q, None, t)[1]
 
-    def gravity(self, q) -> np.ndarray:
-        """G(q), shape (..., n)."""
-        raise NotImplementedError
+    def coriolis(self, q, qd, t=0.0) -> np.ndarray:
+        """The vector C(q, q') q' of Coriolis and centrifugal torques = b(q, q') − G(q)."""
+        H, b = self.terms(q, qd, t)
+        return b - self.gravity(q, t)
 
     def potential_energy(self, q) -> np.ndarray:
         """V(q) with G = ∂V/∂q, J."""
         raise NotImplementedError
 
     # --------------------------------------------------------------- derived
-    def forward_dynamics(self, q, qd, u, td=0.0) -> np.ndarray:
-        """q'' = H⁻¹ (u − Td − C q' − G), (2.1)."""
-        q, qd = np.asarray(q, float), np.asarray(qd, float)
-        rhs = np.asarray(u, float) - np.asarray(td, float) - self.coriolis(q, qd) - self.gravity(q)
-        H = self.mass_matrix(q)
-        rhs = np.broadcast_to(rhs, H.shape[:-1])
+    def forward_dynamics(self, q, qd, u, td=0.0, t=0.0) -> np.ndarray:
+        """q'' = H⁻¹ (u − Td − C q' − G), (2.1). Torques in N m (N for prismatic joints)."""
+        H, b = self.terms(q, qd, t)
+        rhs = np.asarray(u, float) - np.asarray(td, float) - b
+        rhs = np.broadcast_to(rhs, np.broadcast_shapes(rhs.shape, b.shape))
+        H = np.broadcast_to(H, rhs.shape[:-1] + H.shape[-2:])
         return np.linalg.solve(H, rhs[..., None])[..., 0]
 
-    def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
+    def inverse_dynamics(self, q, qd, qdd, t=0.0) -> np.ndarray:
         """u = H q'' + C q' + G."""
-        H = self.mass_matrix(q)
-        return ((H @ np.asarray(qdd, float)[..., None])[..., 0] + self.coriolis(q, qd)
-                + self.gravity(q))
+        H, b = self.terms(q, qd, t)
+        return (H @ np.asarray(qdd, float)[..., None])[..., 0] + b
 
     def kinetic_energy(self, q, qd) -> np.ndarray:
         """½ q'ᵀ H(q) q', J."""

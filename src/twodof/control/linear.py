@@ -1,0 +1,106 @@
+"""Per-joint linear controllers in state-space form, as the engine runs them.
+
+Every linear controller of twodof — 2DOF u = (q r − h y)/k, PD, PID, analog
+or digital — is one joint's system with input w = (r, r', y, y') and output
+u: x' = A x + B w (analog) or x[k+1] = A x[k] + B w[k] (sampled at period T),
+u = C x + D w. The derivative inputs carry an improper part of relative
+degree −1 exactly (the PD's Kd s uses r' and the measured y'), so
+Kp + Kd s needs no filter.
+
+The strictly proper part is realized in observable canonical form with the
+common denominator k (q/k and h/k share its states): for monic
+k = s^m + a_{m−1} s^{m−1} + … + a_0, A has −a_{m−1..0} in its first column
+and ones on the superdiagonal, C = e_1ᵀ, and the columns of B are the
+numerator coefficients. scipy.signal.tf2ss gives the controllable form of
+single-input systems only; this MISO form is its transpose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import poly
+from ..errors import DesignError
+
+__all__ = ["JointSS", "joint_ss", "bank"]
+
+
+@dataclass(frozen=True, eq=False)
+class JointSS:
+    """One joint's controller: inputs (r, r', y, y'), output u; `T` None for analog."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    T: float | None = None
+    name: str = ""
+
+    @property
+    def order(self) -> int:
+        return self.A.shape[0]
+
+
+def _split(p, k):
+    """p/k = d1 s + d0 + rem/k with deg rem < deg k (p of degree ≤ deg k + 1)."""
+    p, k = poly.trim(p), poly.trim(k)
+    m = k.size - 1
+    if p.size - 1 > m + 1:
+        raise DesignError(f"controller numerator of degree {p.size - 1} exceeds deg k + 1 = {m + 1}")
+    if p.size - 1 >= m:
+        quo, rem = np.polydiv(p, k)
+    else:
+        quo, rem = np.zeros(1), p
+    quo = poly.pad(quo, 2)
+    rem = poly.pad(poly.trim(rem) if np.any(rem) else np.zeros(1), max(m, 1))[-max(m, 1):]
+    return quo[0], quo[1], rem
+
+
+def joint_ss(h, q, k, T: float | None = None, name: str = "") -> JointSS:
+    """State-space form of u = (q r − h y)/k; `T` marks a z-domain controller."""
+    k = poly.trim(np.asarray(k, float))
+    lead = k[0]
+    h, q, k = np.asarray(h, float) / lead, np.asarray(q, float) / lead, k / lead
+    m = k.size - 1
+    dq1, dq0, rq = _split(q, k)
+    dh1, dh0, rh = _split(h, k)
+    if T is not None and (dq1 != 0 or dh1 != 0):
+        raise DesignError("a digital controller must be proper (deg h, deg q <= deg k)")
+    A = np.zeros((m, m))
+    if m:
+        A[:, 0] = -k[1:]
+        A[:-1, 1:] = np.eye(m - 1)
+    B = np.zeros((m, 4))
+    if m:
+        B[:, 0] = rq[-m:]
+        B[:, 2] = -rh[-m:]
+    C = np.zeros((1, m))
+    if m:
+        C[0, 0] = 1.0
+    D = np.array([[dq0, dq1, -dh0, -dh1]])
+    return JointSS(A=A, B=B, C=C, D=D, T=T, name=name)
+
+
+def bank(joints) -> tuple:
+    """The controllers of n joints as one block-diagonal bank for the engine:
+    A (m, m), Bc (m, 4), Cc (m,), Dc (n, 4) and state offsets off (n + 1,); joint i
+    owns states off[i]:off[i+1] and reads its own (r_i, r'_i, y_i, y'_i). Also the
+    common period T (None for analog)."""
+    joints = list(joints)
+    n = len(joints)
+    Ts = {j.T for j in joints}
+    if len(Ts) != 1:
+        raise DesignError("all joint controllers must be analog, or digital with one period T")
+    off = np.zeros(n + 1, dtype=np.int64)
+    off[1:] = np.cumsum([j.order for j in joints])
+    m = int(off[-1])
+    A, Bc, Cc, Dc = np.zeros((m, m)), np.zeros((m, 4)), np.zeros(m), np.zeros((n, 4))
+    for i, j in enumerate(joints):
+        s = slice(off[i], off[i + 1])
+        A[s, s] = j.A
+        Bc[s] = j.B
+        Cc[s] = j.C[0]
+        Dc[i] = j.D[0]
+    return A, Bc, Cc, Dc, off, Ts.pop()

@@ -1,0 +1,237 @@
+"""Digital equivalents of analog controllers, appendix B, Table B.1.
+
+Methods (Table B.1): "impulse" invariant C(z) = T Z[C(s)]; "zoh" (step
+invariant) C(z) = (1 − z⁻¹) Z[C(s)/s]; "forward" difference s = (z − 1)/T;
+"backward" difference s = (z − 1)/(T z); "tustin" (trapezoidal)
+s = (2/T)(z − 1)/(z + 1), with optional prewarping at ω_p; "matched"
+pole–zero mapping z = e^{sT}.
+
+The three substitution methods are done here as polynomial substitution,
+multiplied through by (T(z + 1))^m, (T z)^m or T^m for m the largest degree,
+so a 2DOF controller keeps one common denominator k(z) and the coefficients
+come out in the unnormalized form of (B.2) that Table 4.7 prints. "zoh" and
+"impulse" call scipy.signal.cont2discrete (the impulse method adds the direct
+term D, which scipy refuses); "matched" is written here because
+python-control's version matches the DC gain, undefined for the integrators
+every zero-error 2DOF controller has: this one matches the gain after
+removing the poles and zeros at s = 0 and maps zeros at infinity to z = −1.
+
+Polynomials in z are highest power first.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+from . import poly
+from .design import PolynomialController
+from .errors import DesignError
+from .tf import TransferFunction
+
+__all__ = ["METHODS", "c2d", "DiscreteTF", "DigitalController", "discretize", "digital_pd",
+           "digital_pid"]
+
+METHODS = ("impulse", "zoh", "forward", "backward", "tustin", "matched")
+_ALIASES = {"step": "zoh", "step-invariant": "zoh", "impulse-invariant": "impulse",
+            "euler": "forward", "forward_diff": "forward", "backward_diff": "backward",
+            "bilinear": "tustin", "trapezoidal": "tustin", "pole-zero": "matched",
+            "matched-pz": "matched"}
+
+
+def _method(method: str) -> str:
+    m = _ALIASES.get(str(method).lower(), str(method).lower())
+    if m not in METHODS:
+        raise DesignError(f"unknown discretization method {method!r}; expected one of "
+                          f"{', '.join(METHODS)}")
+    return m
+
+
+def _check_T(T) -> float:
+    try:
+        T = float(T)
+    except (TypeError, ValueError) as e:
+        raise DesignError(f"sampling period T must be a number (s), got {T!r}") from e
+    if not math.isfinite(T) or T <= 0:
+        raise DesignError(f"sampling period T must be finite and > 0 (s), got {T!r}")
+    return T
+
+
+def _substitute(p, m, num_s, den_s):
+    """Σ p_i s^i with s = num_s/den_s, times den_s^m (m ≥ deg p)."""
+    p = poly.trim(p)
+    d = p.size - 1
+    out = np.zeros(1)
+    for i, c in enumerate(p):
+        power = d - i
+        term = c * poly.mul(*([num_s] * power), *([den_s] * (m - power)))
+        out = poly.add(out, term)
+    return poly.pad(out, m + 1)
+
+
+def _substitution(method, T, prewarp):
+    """(num_s, den_s) with s = num_s(z)/den_s(z), scaled so den_s carries the T of (B.2)."""
+    if method == "forward":
+        return np.array([1.0, -1.0]), np.array([T])
+    if method == "backward":
+        return np.array([1.0, -1.0]), np.array([T, 0.0])
+    c = 2.0 / T if prewarp is None else float(prewarp) / math.tan(float(prewarp) * T / 2)
+    # s = c (z - 1)/(z + 1) = 2 (z - 1) / ((2/c)(z + 1)); 2/c = T without prewarping
+    return np.array([2.0, -2.0]), (2.0 / c) * np.array([1.0, 1.0])
+
+
+def _matched(num, den, T):
+    z_s, p_s = poly.roots(num), poly.roots(den)
+    k0 = int(np.sum(np.abs(z_s) < 1e-12)) - int(np.sum(np.abs(p_s) < 1e-12))
+    zf, pf = z_s[np.abs(z_s) >= 1e-12], p_s[np.abs(p_s) >= 1e-12]
+    zz = np.exp(z_s * T)
+    pz = np.exp(p_s * T)
+    n_inf = p_s.size - z_s.size
+    zz = np.concatenate([zz, -np.ones(max(n_inf, 0))])
+    numz, denz = poly.from_roots(zz), poly.from_roots(pz)
+    # gain: G(s)/s^k0 at s -> 0 equals G(z)/((z-1)/T)^k0 at z -> 1
+    gs = num[0] / den[0] * np.prod(-zf) / np.prod(-pf)
+    zz_f = np.exp(zf * T)
+    pz_f = np.exp(pf * T)
+    gz = np.prod(1 - zz_f) / np.prod(1 - pz_f) * 2.0 ** max(n_inf, 0) * T ** k0
+    K = float(np.real(gs / gz))
+    return K * numz, denz
+
+
+def c2d(num, den, T, method: str = "tustin", prewarp: float | None = None):
+    """Discretize C(s) = num/den by a method of Table B.1; returns (num_z, den_z).
+
+    The substitution methods accept an improper C(s) of relative degree −1
+    (a PD); the others need a proper one. `prewarp` (rad/s) applies to Tustin.
+    """
+    T = _check_T(T)
+    method = _method(method)
+    num, den = poly.trim(np.asarray(num, float)), poly.as_poly(den, "denominator")
+    if prewarp is not None and method != "tustin":
+        raise DesignError("prewarp applies to the tustin method only")
+    if method in ("forward", "backward", "tustin"):
+        m = max(num.size, den.size) - 1
+        ns, ds = _substitution(method, T, prewarp)
+        return _substitute(num, m, ns, ds), _substitute(den, m, ns, ds)
+    if num.size > den.size:
+        raise DesignError(f"method {method!r} needs a proper transfer function")
+    if method == "matched":
+        return _matched(num, den, T)
+    if method == "zoh":
+        nz, dz, _ = signal.cont2discrete((num, den), T, method="zoh")
+        return poly.trim(nz[0]), dz
+    # impulse invariant: T Z[C_sp(s)] plus the direct term D
+    D = num[0] / den[0] if num.size == den.size else 0.0
+    sp = poly.sub(num, D * den) if D else num
+    if not np.any(sp):
+        return np.array([D]), np.ones(1)
+    nz, dz, _ = signal.cont2discrete((sp, den), T, method="impulse")
+    return poly.add(poly.trim(nz[0]), D * dz), dz
+
+
+@dataclass(frozen=True, eq=False)
+class DiscreteTF:
+    """num(z)/den(z) with sampling period T (s)."""
+
+    num: np.ndarray
+    den: np.ndarray
+    T: float
+
+    def freqresp(self, omega) -> np.ndarray:
+        z = np.exp(1j * np.asarray(omega, float) * self.T)
+        return np.polyval(self.num, z) / np.polyval(self.den, z)
+
+    def poles(self) -> np.ndarray:
+        return poly.roots(self.den)
+
+    def is_stable(self) -> bool:
+        return bool(np.all(np.abs(self.poles()) < 1))
+
+
+@dataclass(frozen=True, eq=False)
+class DigitalController:
+    """A digital 2DOF controller (B.2)–(B.3): k(z) u = q(z) r − h(z) y, period T (s).
+
+    PD (B.4) and PID (B.6) are the special case q = h. Arrays read-only.
+    """
+
+    h: np.ndarray
+    q: np.ndarray
+    k: np.ndarray
+    T: float
+    method: str = ""
+    name: str = "2DOF"
+
+    def __post_init__(self):
+        for f in ("h", "q", "k"):
+            a = np.array(poly.as_poly(getattr(self, f), f))
+            a.setflags(write=False)
+            object.__setattr__(self, f, a)
+        object.__setattr__(self, "T", _check_T(self.T))
+        if max(self.h.size, self.q.size) > self.k.size:
+            raise DesignError("improper digital controller: deg h, deg q must be <= deg k")
+
+
+def discretize(obj, T, method: str = "tustin", prewarp: float | None = None):
+    """Digital equivalent of a controller or transfer function (Table B.1).
+
+    A 2DOF/PD/PID controller gives a :class:`DigitalController` with h(z),
+    q(z), k(z) of (B.2) (one common denominator); a TransferFunction or a
+    (num, den) pair gives a :class:`DiscreteTF`.
+    """
+    T = _check_T(T)
+    m_ = _method(method)
+    if isinstance(obj, PolynomialController):
+        if m_ in ("forward", "backward", "tustin"):
+            m = max(obj.h.size, obj.q.size, obj.k.size) - 1
+            ns, ds = _substitution(m_, T, prewarp)
+            if prewarp is not None and m_ != "tustin":
+                raise DesignError("prewarp applies to the tustin method only")
+            h, q, k = (_substitute(p, m, ns, ds) for p in (obj.h, obj.q, obj.k))
+        else:
+            hn, hd = c2d(obj.h, obj.k, T, m_, prewarp)
+            qn, qd = c2d(obj.q, obj.k, T, m_, prewarp)
+            k = poly.monic(hd)
+            if poly.relative_residual(poly.monic(qd), k, w0=1.0) > 1e-9:
+                raise DesignError("q/k and h/k did not map to one denominator")
+            h, q = hn / hd[0], qn / qd[0]
+        return DigitalController(h=poly.trim(h), q=poly.trim(q), k=poly.trim(k), T=T, method=m_,
+                                 name=obj.name)
+    if isinstance(obj, TransferFunction):
+        num, den = obj.num, obj.den
+    else:
+        num, den = obj
+    nz, dz = c2d(num, den, T, m_, prewarp)
+    return DiscreteTF(num=nz, den=dz, T=T)
+
+
+def digital_pd(Kp: float, Kd: float, T: float, name: str = "PD") -> DigitalController:
+    """u(k) = Kp e(k) + Kd (e(k) − e(k−1))/T, (B.4): backward difference of Kp + Kd s."""
+    T = _check_T(T)
+    a = [Kp + Kd / T, -Kd / T]
+    return DigitalController(h=a, q=a, k=[1.0, 0.0], T=T, method="backward", name=name)
+
+
+def digital_pid(Kp: float, Ki: float, Kd: float, N: float, T: float,
+                name: str = "PID") -> DigitalController:
+    """PID with filtered derivative (B.5), forward difference on the integral and
+    backward on the derivative, (B.6)–(B.8):
+
+    u(k) = −α4 u(k−1) − α5 u(k−2) + α1 e(k) + α2 e(k−1) + α3 e(k−2),
+    β = Td/(Td + N T), γ = N β, Td = Kd/Kp.
+    """
+    T = _check_T(T)
+    if not (Kp > 0 and N > 0):
+        raise DesignError(f"digital PID needs Kp > 0 and N > 0, got Kp = {Kp}, N = {N}")
+    Td = Kd / Kp
+    beta = Td / (Td + N * T)
+    gamma = N * beta
+    a1 = Kp * (1 + gamma)
+    a2 = T * Ki - (1 + beta) * Kp - 2 * Kp * gamma
+    a3 = Kp * beta - T * Ki * beta + Kp * gamma
+    a4, a5 = -(1 + beta), beta
+    return DigitalController(h=[a1, a2, a3], q=[a1, a2, a3], k=[1.0, a4, a5], T=T,
+                             method="B.6", name=name)

@@ -1,0 +1,215 @@
+"""Reference trajectories with their derivatives, per joint.
+
+Each reference maps times t (s) to (r, r', r'') of shape (len(t), n). All
+are vectorized numpy; the engine samples them once on its time grid.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import TwoDOFError
+
+__all__ = ["TrajectoryError", "Reference", "Hold", "Step", "LSPB", "Poly9", "Sine", "PerJoint",
+           "POLY9"]
+
+
+class TrajectoryError(TwoDOFError, ValueError):
+    """Inconsistent reference parameters."""
+
+
+#: 126 s^5 - 420 s^6 + 540 s^7 - 315 s^8 + 70 s^9: the order-9 polynomial from 0 to 1 on
+#: [0, 1] with zero derivatives up to the 4th at both ends (assumption 5.1).
+POLY9 = np.array([70.0, -315.0, 540.0, -420.0, 126.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def _vec(x, name):
+    a = np.atleast_1d(np.asarray(x, dtype=float))
+    if a.ndim != 1 or not np.all(np.isfinite(a)):
+        raise TrajectoryError(f"{name} must be a finite number or list of numbers, got {x!r}")
+    return a
+
+
+class Reference:
+    """Base: ``evaluate(t) -> (r, rd, rdd)``, each of shape (len(t), n)."""
+
+    n: int
+
+    def evaluate(self, t):
+        raise NotImplementedError
+
+    def end_time(self) -> float:
+        """Time after which the reference is constant (inf for periodic ones)."""
+        return 0.0
+
+
+@dataclass(frozen=True)
+class Hold(Reference):
+    """Constant set-point."""
+
+    value: np.ndarray
+
+    def __post_init__(self):
+        object.__setattr__(self, "value", _vec(self.value, "value"))
+
+    @property
+    def n(self):
+        return self.value.size
+
+    def evaluate(self, t):
+        t = np.atleast_1d(np.asarray(t, float))
+        r = np.broadcast_to(self.value, (t.size, self.n)).copy()
+        z = np.zeros_like(r)
+        return r, z, z.copy()
+
+
+@dataclass(frozen=True)
+class Step(Reference):
+    """Step from `start` to `goal` at t0 (derivatives are zero except at t0)."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    t0: float = 0.0
+
+    def __post_init__(self):
+        for f in ("start", "goal"):
+            object.__setattr__(self, f, _vec(getattr(self, f), f))
+        if self.start.shape != self.goal.shape:
+            raise TrajectoryError("start and goal need the same number of joints")
+
+    @property
+    def n(self):
+        return self.start.size
+
+    def end_time(self):
+        return self.t0
+
+    def evaluate(self, t):
+        t = np.atleast_1d(np.asarray(t, float))[:, None]
+        r = np.where(t >= self.t0, self.goal, self.start)
+        z = np.zeros_like(r)
+        return r, z, z.copy()
+
+
+@dataclass(frozen=True)
+class _Move(Reference):
+    start: np.ndarray
+    goal: np.ndarray
+    t0: float
+    tf: float
+
+    def __post_init__(self):
+        for f in ("start", "goal"):
+            object.__setattr__(self, f, _vec(getattr(self, f), f))
+        if self.start.shape != self.goal.shape:
+            raise TrajectoryError("start and goal need the same number of joints")
+        if not (math.isfinite(self.t0) and math.isfinite(self.tf)) or self.tf <= self.t0:
+            raise TrajectoryError(f"a move needs t0 < tf, got t0 = {self.t0}, tf = {self.tf}")
+
+    @property
+    def n(self):
+        return self.start.size
+
+    def end_time(self):
+        return self.tf
+
+    def _shape(self, t):
+        """s(τ) and its first two derivatives in τ ∈ [0, 1] (scalar profile)."""
+        raise NotImplementedError
+
+    def evaluate(self, t):
+        t = np.atleast_1d(np.asarray(t, float))
+        T = self.tf - self.t0
+        tau = np.clip((t - self.t0) / T, 0.0, 1.0)
+        s, ds, dds = self._shape(tau)
+        inside = ((t > self.t0) & (t < self.tf))[:, None]
+        d = self.goal - self.start
+        r = self.start + d * s[:, None]
+        rd = np.where(inside, d * ds[:, None] / T, 0.0)
+        rdd = np.where(inside, d * dds[:, None] / T ** 2, 0.0)
+        return r, rd, rdd
+
+
+@dataclass(frozen=True)
+class Poly9(_Move):
+    """Order-9 polynomial move from `start` (t ≤ t0) to `goal` (t ≥ tf) with zero
+    velocity, acceleration, jerk and snap at both ends (assumption 5.1)."""
+
+    def _shape(self, tau):
+        return (np.polyval(POLY9, tau), np.polyval(np.polyder(POLY9), tau),
+                np.polyval(np.polyder(POLY9, 2), tau))
+
+
+@dataclass(frozen=True)
+class LSPB(_Move):
+    """Linear segment with parabolic blends [Cra86]: constant acceleration for the
+    first and last `blend` fraction of the move (0 < blend ≤ 0.5), constant
+    velocity between."""
+
+    blend: float = 0.25
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not (0.0 < self.blend <= 0.5):
+            raise TrajectoryError(f"LSPB blend must be in (0, 0.5], got {self.blend}")
+
+    def _shape(self, tau):
+        b = self.blend
+        a = 1.0 / (b * (1.0 - b))      # normalized acceleration: s(1) = 1
+        s = np.where(tau < b, 0.5 * a * tau ** 2,
+                     np.where(tau <= 1 - b, a * b * (tau - b / 2), 1 - 0.5 * a * (1 - tau) ** 2))
+        ds = np.where(tau < b, a * tau, np.where(tau <= 1 - b, a * b, a * (1 - tau)))
+        dds = np.where(tau < b, a, np.where(tau <= 1 - b, 0.0, -a))
+        return s, ds, dds
+
+
+@dataclass(frozen=True)
+class Sine(Reference):
+    """offset + A sin(ω t + φ) per joint (ω in rad/s)."""
+
+    amplitude: np.ndarray
+    omega: np.ndarray
+    phase: np.ndarray = 0.0
+    offset: np.ndarray = 0.0
+
+    def __post_init__(self):
+        A = _vec(self.amplitude, "amplitude")
+        n = A.size
+        for f in ("omega", "phase", "offset"):
+            v = np.broadcast_to(_vec(getattr(self, f), f), (n,)).copy()
+            object.__setattr__(self, f, v)
+        object.__setattr__(self, "amplitude", A)
+
+    @property
+    def n(self):
+        return self.amplitude.size
+
+    def end_time(self):
+        return math.inf if np.any(self.amplitude != 0) else 0.0
+
+    def evaluate(self, t):
+        t = np.atleast_1d(np.asarray(t, float))[:, None]
+        ph = self.omega * t + self.phase
+        A, w = self.amplitude, self.omega
+        return (self.offset + A * np.sin(ph), A * w * np.cos(ph), -A * w * w * np.sin(ph))
+
+
+@dataclass(frozen=True)
+class PerJoint(Reference):
+    """One single-joint reference per joint (e.g. sines on 1, 2 and holds on 3, 4)."""
+
+    parts: tuple
+
+    @property
+    def n(self):
+        return sum(p.n for p in self.parts)
+
+    def end_time(self):
+        return max(p.end_time() for p in self.parts)
+
+    def evaluate(self, t):
+        outs = [p.evaluate(t) for p in self.parts]
+        return tuple(np.concatenate([o[i] for o in outs], axis=1) for i in range(3))

@@ -1,0 +1,121 @@
+"""The dissertation's conclusions from its simulations, asserted on the shipped
+scenarios. Each test names the figure it stands for. "Zero" steady-state error
+is below 1e-4 rad (or m), the largest |e| over the 0.1 s before each event and
+at the end."""
+
+import numpy as np
+import pytest
+
+import twodof
+from twodof import analysis as A
+from twodof.sim.scenario import _design_plants, load_scenario, simulate
+
+ZERO = 1e-4
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {name: simulate(name, "all") for name in
+            ("ch3-example", "planar-rigid", "scara-regulation", "scara-sine", "scara-bench")}
+
+
+def _checkpoints(m):
+    return dict(m.ss_before, end=m.ss_end)
+
+
+@pytest.mark.parametrize("name, fig", [("ch3-example", "3.12"), ("planar-rigid", "4.6"),
+                                       ("scara-regulation", "4.8, 4.9"), ("scara-bench", "4.14")])
+def test_2dof_has_zero_steady_state_error_before_each_event_and_at_the_end(runs, name, fig):
+    """Figs. 3.12, 4.6, 4.8, 4.9, 4.14."""
+    res = runs[name]["2dof"]
+    for j, m in enumerate(res.metrics()):
+        if j in load_scenario(name).locked:
+            continue
+        for where, e in _checkpoints(m).items():
+            assert e < ZERO, f"fig. {fig}: 2DOF |e| = {e:.2e} on {res.joint_names[j]} at {where}"
+
+
+@pytest.mark.parametrize("name, fig", [("ch3-example", "3.10"), ("planar-rigid", "4.5"),
+                                       ("scara-regulation", "4.8 (PD assumed)")])
+def test_pd_keeps_a_steady_state_error_under_gravity_load_and_disturbance(runs, name, fig):
+    """Figs. 3.10, 4.5: the error grows with the load and the disturbance."""
+    res = runs[name]["pd"]
+    for jn, m in zip(res.joint_names, res.metrics()):
+        assert m.ss_end > ZERO, f"fig. {fig}: PD reaches zero error on {jn}"
+        first = min(m.ss_before.values()) if m.ss_before else 0.0
+        assert m.ss_end > first, f"fig. {fig}: PD error on {jn} does not grow after the events"
+
+
+def test_pd_on_the_planar_robot_has_a_gravity_error_before_the_load(runs):
+    """Fig. 4.5: the planar robot is in a vertical plane, PD cannot hold it exactly."""
+    for m in runs["planar-rigid"]["pd"].metrics():
+        assert m.ss_before["load@4s"] > ZERO
+
+
+@pytest.mark.parametrize("name, fig", [("planar-rigid", "4.4"),
+                                       ("scara-regulation", "4.8 (PID assumed)")])
+def test_pid_reaches_zero_error_but_settles_slower_than_2dof_after_the_disturbance(runs, name,
+                                                                                   fig):
+    """Fig. 4.4: PID nulls the error (given time: the run is extended to 60 s) but its
+    settling after the 5 N m disturbance is longer than the 2DOF's."""
+    pid = simulate(name, "pid", duration=60.0).metrics()
+    tdof = runs[name]["2dof"].metrics()
+    ev = "disturbance@6s"
+    for j, (mp, m2) in enumerate(zip(pid, tdof)):
+        assert mp.ss_end < ZERO, f"fig. {fig}: PID does not reach zero error on joint {j + 1}"
+        assert mp.settling[ev] > m2.settling[ev], \
+            f"fig. {fig}: PID settles in {mp.settling[ev]:.3g} s, 2DOF in {m2.settling[ev]:.3g} s"
+
+
+def test_pid_on_the_time_varying_plant_is_slow_and_not_zero_error(runs):
+    """Fig. 3.11: the plant varies too fast for the PID to null the error despite the IMP,
+    and it rejects the disturbance more slowly than the 2DOF (fig. 3.12)."""
+    pid = runs["ch3-example"]["pid"].metrics()[0]
+    tdof = runs["ch3-example"]["2dof"].metrics()[0]
+    assert pid.ss_end > ZERO
+    assert pid.settling["disturbance@5s"] > tdof.settling["disturbance@5s"]
+
+
+def test_control_effort_of_the_chapter_3_example_meets_the_criterion(runs):
+    """Sec. 3.7.1: |u| <= 4, and the three controllers use similar effort (figs. 3.10-3.12)."""
+    peaks = [runs["ch3-example"][c].metrics()[0].peak_u for c in ("pd", "pid", "2dof")]
+    assert max(peaks) <= 4.0 and max(peaks) / min(peaks) < 1.25
+
+
+def test_only_joint_3_is_disturbed_by_the_load_in_scara_regulation(runs):
+    """Sec. 4.4.3, figs. 4.8, 4.9: only d3 has gravity, so only its error rises at 4 s."""
+    res = runs["scara-regulation"]["2dof"]
+    win = (res.t >= 4.0) & (res.t < 6.0)
+    peak = np.abs(res.e[win]).max(axis=0)
+    assert peak[2] > 100 * np.delete(peak, 2).max()
+
+
+def test_scara_sine_error_response_is_zero_at_w0_and_tracking_error_is_below_1_percent(runs):
+    """Fig. 4.10: e/r of the linear loop vanishes at w0; fig. 4.11: after the transients
+    (t >= 20 s) the nonlinear tracking error is below 1 % of the amplitude."""
+    scn = load_scenario("scara-sine")
+    plants = _design_plants(scn)
+    c = scn.controllers["2dof"]
+    res = runs["scara-sine"]["2dof"]
+    for j in (0, 1):
+        w0, amp = float(scn.reference.omega[j]), float(scn.reference.amplitude[j])
+        lp = A.loop(twodof.lqr_2dof(*plants[j], c["rho"][j], c["sigma"][j], reference="sine",
+                                    w0=w0))
+        assert abs(A.error_response(lp, [w0])[0]) < 1e-9
+        assert np.abs(res.e[res.t >= 20.0, j]).max() < 0.01 * amp
+
+
+def test_bench_2dof_nulls_the_error_long_before_the_pid(runs):
+    """Fig. 4.13 vs 4.14 (simulated, digital at 1 ms): 4 s after the move the PID's residual
+    is still over 100 times the 2DOF's."""
+    pid = runs["scara-bench"]["pid"].metrics()
+    tdof = runs["scara-bench"]["2dof"].metrics()
+    for j in (0, 1):
+        assert pid[j].ss_end > 100 * tdof[j].ss_end
+
+
+def test_bench_pd_without_friction_has_no_error(runs):
+    """Fig. 4.12 shows a PD error on the real robot, attributed to friction and the harmonic
+    drives; without them (and without gravity on joints 1, 2) the simulated PD has none."""
+    for j in (0, 1):
+        assert runs["scara-bench"]["pd"].metrics()[j].ss_end < ZERO
