@@ -43,7 +43,7 @@ def test_S_inf_of_table_3_1_to_four_digits_beside_the_printed_value(table_3_1_lo
 @given(coprime_plants("step"), log_weights, log_weights)
 def test_hinf_norm_is_the_supremum_and_matches_python_control(plant, rho, sigma):
     """Against a dense grid (a lower bound that must come within 1e-9 near our peak) and
-    python-control's Hamiltonian bisection, which is itself only good to ~1e-6 on these
+    python-control's Hamiltonian bisection, which is itself only good to ~1e-5 on these
     badly scaled loops, worse on sharp peaks and heavy weights (seen: 1.0034751846 where
     40-digit arithmetic gives 1.0034767493, and 373.6925 for 373.7292, as twodof does; see
     the mpmath test below)."""
@@ -58,7 +58,7 @@ def test_hinf_norm_is_the_supremum_and_matches_python_control(plant, rho, sigma)
     # ours is an attained value of |S| (checked above): it can only be missed peaks if lower
     assert pk.value >= ref * (1 - 1e-9)
     if max(rho, sigma) <= 1e6 and pk.value < 3:   # where the Hamiltonian test is well posed
-        assert np.isclose(pk.value, ref, rtol=1e-6)
+        assert np.isclose(pk.value, ref, rtol=1e-5)
 
 
 @pytest.mark.parametrize("num, den, rho, sigma", [([1], [1, 0, 0], 1e11, 1e4),

@@ -2,35 +2,36 @@
 
 import pytest
 
-from twodof.report import build
-from twodof.report.sections import SECTIONS, Context
+from twodof.report import render
 
 
 @pytest.fixture(scope="module")
-def sections(tmp_path_factory):
-    ctx = Context(out=tmp_path_factory.mktemp("report"))
-    return ctx, [fn(ctx) for fn in SECTIONS]
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    (out / "notes.txt").write_text("mine")
+    path, sections = render(out)
+    return out, path, sections
 
 
-def test_every_claim_of_the_report_holds(sections):
-    _, secs = sections
+def test_every_claim_of_the_report_holds(report):
+    _, _, secs = report
     failed = [(s.title, c.text, c.detail) for s in secs for c in s.claims if not c.holds]
     assert not failed
-    assert sum(len(s.claims) for s in secs) >= 15
+    assert sum(len(s.claims) for s in secs) >= 60
 
 
-def test_report_writes_index_and_figures(tmp_path):
-    path = build(tmp_path / "out")
+def test_report_writes_index_and_figures(report):
+    out, path, _ = report
     html = path.read_text()
-    assert path.name == "index.html" and "Table 3.1" in html and "Table 4.6" in html
-    for png in ("fig3_8_loop_gain.png", "fig4_3_loop_gain.png", "fig4_7_loop_gain.png",
-                "fig5_3_sensitivity.png"):
-        assert (tmp_path / "out" / png).stat().st_size > 10_000
-        assert png in html
+    assert path.name == "index.html"
+    for title in ("Table 3.1", "Table 4.3", "Table 4.6", "figs. 4.4–4.6", "figs. 5.4, 5.5"):
+        assert title in html
+    figures = sorted(p.name for p in out.glob("*.png"))
+    assert len(figures) >= 12
+    for png in figures:
+        assert (out / png).stat().st_size > 10_000 and png in html
 
 
-def test_report_keeps_files_the_user_put_in_the_output_directory(tmp_path):
-    mine = tmp_path / "notes.txt"
-    mine.write_text("mine")
-    build(tmp_path)
-    assert mine.read_text() == "mine"
+def test_report_keeps_files_the_user_put_in_the_output_directory(report):
+    out, _, _ = report
+    assert (out / "notes.txt").read_text() == "mine"

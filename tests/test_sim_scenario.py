@@ -9,10 +9,11 @@ import twodof
 from twodof.cli import main
 from twodof.sim.scenario import ScenarioError, available, load_scenario, simulate
 
-SHIPPED = ["ch3-example", "planar-rigid", "scara-regulation", "scara-sine", "scara-bench"]
+SHIPPED = ["ch3-example", "planar-rigid", "scara-regulation", "scara-sine", "scara-bench",
+           "planar-flexible"]
 
 
-def test_every_experiment_of_chapters_3_and_4_is_shipped():
+def test_every_experiment_of_the_dissertation_is_shipped():
     assert sorted(available()) == sorted(SHIPPED)
     for name in SHIPPED:
         scn = load_scenario(name)

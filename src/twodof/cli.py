@@ -271,7 +271,10 @@ def cmd_simulate(args):
     out = Path(args.out) / scn.name
     results = {}
     for c in which:
-        res = simulate(scn, c, progress=_Progress(f"{scn.name} {c}"))
+        res = simulate(scn, c, progress=_Progress(f"{scn.name} {c}"), on_diverge="mark")
+        if "diverged_at" in res.meta:
+            print(f"warning    {c}: the closed loop diverged at t = {res.meta['diverged_at'][0]:.4f}"
+                  " s; results stop there", file=sys.stderr)
         results[c] = res
         res.save_csv(out / f"{c}.csv")
         res.save_mat(out / f"{c}.mat")
@@ -328,7 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sm = sub.add_parser("simulate", help="run an experiment (a shipped name or a .toml file)")
     sm.add_argument("scenario", help="scenario name (see `twodof scenarios`) or path to a .toml")
-    sm.add_argument("--controller", default="all", choices=["pd", "pid", "2dof", "all"],
+    sm.add_argument("--controller", default="all", choices=["pd", "pid", "2dof", "rigid-2dof", "all"],
                     help="which controller to simulate (default all)")
     sm.add_argument("--out", default="results", help="output directory (default ./results)")
     sm.add_argument("--plot", action="store_true", help="write the error/effort figure")

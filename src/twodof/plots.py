@@ -121,22 +121,26 @@ def save(fig: Figure, path) -> Path:
     return path
 
 
-_CTRL_COLORS = {"pd": "C3", "pid": "C2", "2dof": "C0"}
-_CTRL_LABEL = {"pd": "PD", "pid": "PID", "2dof": "2DOF"}
+_CTRL_COLORS = {"pd": "C3", "pid": "C2", "2dof": "C0", "rigid-2dof": "C1"}
+_CTRL_LABEL = {"pd": "PD", "pid": "PID", "2dof": "2DOF", "rigid-2dof": "rigid-robot 2DOF"}
 
 
 def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
     """Error e = r − q and control effort u per joint (rows), one column per
-    controller, shared axes per row — the layout of figs. 3.10–3.12, 4.4–4.6,
-    4.8, 4.9, 4.11–4.14 side by side. Events are dashed lines."""
-    names = [c for c in ("pd", "pid", "2dof") if c in results] + \
-        [c for c in results if c not in ("pd", "pid", "2dof")]
+    controller, y axes shared per row — the layout of figs. 3.10–3.12, 4.4–4.6,
+    4.8, 4.9, 4.11–4.14, 5.4, 5.5 side by side. Events are dashed lines. A run
+    that diverged keeps its own y axis and says when it diverged."""
+    order = ("pd", "pid", "2dof", "rigid-2dof")
+    names = [c for c in order if c in results] + [c for c in results if c not in order]
     first = results[names[0]]
-    joints = range(first.n) if joints is None else joints
-    joints = list(joints)
+    joints = list(range(first.n) if joints is None else joints)
     rows = 2 * len(joints)
     fig = Figure(figsize=(3.6 * len(names) + 1.2, 1.9 * rows + 0.8), layout="constrained")
-    axes = fig.subplots(rows, len(names), sharex=True, sharey="row", squeeze=False)
+    axes = fig.subplots(rows, len(names), sharex=True, squeeze=False)
+    healthy = [c for c, nm in enumerate(names) if "diverged_at" not in results[nm].meta]
+    for row in range(rows):
+        for c in healthy[1:]:
+            axes[row, c].sharey(axes[row, healthy[0]])
     for c, name in enumerate(names):
         res = results[name]
         e, u = (res.e, res.u) if not res.batch else (res.e[0], res.u[0])
@@ -153,7 +157,13 @@ def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
                 ax.grid(True, alpha=0.3)
                 if c == 0:
                     ax.set_ylabel(ylabel)
-        axes[0, c].set_title(_CTRL_LABEL.get(name, name))
+        head = _CTRL_LABEL.get(name, name)
+        if "diverged_at" in res.meta:
+            td = res.meta["diverged_at"][0]
+            head += f" — diverged at {td:.2f} s"
+            for row in range(rows):
+                axes[row, c].axvline(td, color="C3", lw=1.2)
+        axes[0, c].set_title(head)
         axes[-1, c].set_xlabel("time (s)")
     if title:
         fig.suptitle(title)

@@ -14,7 +14,7 @@ from pathlib import Path
 from .html import page
 from .sections import SECTIONS, Context
 
-__all__ = ["build"]
+__all__ = ["build", "render"]
 
 _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's data "
           "(C. J. V. Bisso, <i>Controle de posição de robôs manipuladores rígidos e com "
@@ -38,6 +38,11 @@ def _write_atomic(path: Path, text: str):
 
 def build(out="report", progress=None, sections=None) -> Path:
     """Compute every section and write ``out/index.html``; returns its path."""
+    return render(out, progress, sections)[0]
+
+
+def render(out="report", progress=None, sections=None):
+    """As :func:`build`, returning (path, the computed sections with their claims)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(out=out)
@@ -48,4 +53,4 @@ def build(out="report", progress=None, sections=None) -> Path:
         done.append(fn(ctx))
     path = out / "index.html"
     _write_atomic(path, page("twodof — reproduction of the dissertation", _INTRO, done))
-    return path
+    return path, done

@@ -36,7 +36,7 @@ def _metrics_rows(results):
 
 def _run(ctx, s: Section, name: str, fig_name: str):
     scn = load_scenario(name)
-    results = simulate(scn, "all")
+    results = simulate(scn, "all", on_diverge="mark")
     s.p(f"Scenario <code>{esc(name)}</code> (<code>twodof simulate {esc(name)} --plot</code>): "
         f"{esc(scn.title)}. Steady-state values are the largest |e| over the "
         f"{results['2dof'].window:g} s before each event and at the end; settling is the time "
@@ -196,3 +196,57 @@ def scara_bench(ctx) -> Section:
 
 
 SECTIONS = [ch3_example, planar_rigid, scara_regulation, scara_sine, scara_bench]
+
+
+def planar_flexible(ctx) -> Section:
+    """Sec. 5.3.4, figs. 5.4, 5.5: cascade control of the flexible-joint planar robot."""
+    from dataclasses import replace
+
+    import twodof
+    from .. import robots
+    from ..sim.engine import simulate_system
+    from ..sim.references import Hold
+    s = Section("planar-flexible", "Sec. 5.3.4, figs. 5.4, 5.5 — flexible joints, cascade "
+                                   "control on inverse dynamics")
+    scn, res = _run(ctx, s, "planar-flexible", "fig5_4_5_flexible.png")
+    s.p("2DOF and PD are the cascade (5.8)–(5.15) with 2DOF or PD controllers in both stages, "
+        "the linearizing maps computed with the nominal K, J and link parameters; "
+        "rigid-robot 2DOF is the planar-rigid design (4.5), (4.6) applied to the links directly.")
+    mpd = res["pd"].metrics()
+    _zero_error_2dof(s, res["2dof"], "5.5")
+    for jn, m in zip(res["pd"].joint_names, mpd):
+        worst = max(dict(m.ss_before, end=m.ss_end).values())
+        s.claim(f"the PD cascade does not reach zero error on {jn}: it grows with the load and "
+                "the disturbance (fig. 5.4)", worst > TOL and m.ss_end > m.ss_before["load@4s"],
+                f"{m.ss_before['load@4s']:.1e} before the load, {m.ss_end:.1e} at the end")
+    mv = (res["2dof"].t >= scn.reference.t0) & (res["2dof"].t <= scn.reference.tf)
+    for j, jn in enumerate(res["2dof"].joint_names):
+        a, b = (float(np.nanmax(np.abs(res[c].u[mv, j]))) for c in ("2dof", "pd"))
+        s.claim(f"during the polynomial move the 2DOF cascade's peak |u| on {jn} is below the "
+                "PD's (sec. 5.3.4)", a < b, f"{a:.2f} vs {b:.2f} N m")
+    rig = res["rigid-2dof"]
+    s.claim("a rigid-robot 2DOF design applied directly to the flexible robot loses stability: "
+            "the cascade is needed", "diverged_at" in rig.meta,
+            f"diverged at t = {rig.meta.get('diverged_at', [float('nan')])[0]:.2f} s")
+    real = robots.load("planar2-flexible", "real")
+    fails = []
+    for kp, kd in ((50, 5), (200, 20), (2000, 200), (20000, 2000)):
+        r = simulate_system(real, [twodof.PD(kp, kd)] * 2, Hold([0.0, 0.0]), duration=10.0,
+                            dt=1e-4, record_every=100, on_diverge="mark")
+        fails.append(bool(r.status[0]) or float(np.nanmax(np.abs(r.e))) > 1.0)
+    s.claim("PD on link position and speed fails whatever the gains (sec. 5.2): every pair "
+            "tried, Kp from 50 to 20000, diverges or lets the arm fall", all(fails))
+    ext = replace(scn, controllers=dict(scn.controllers, **{
+        "2dof": dict(scn.controllers["2dof"], poles="extended")}))
+    e = simulate(ext, "2dof", on_diverge="mark")
+    s.p("The pole variant decides: with the (3.55) factorization in both stages (rotor poles at "
+        "~68 rad/s, no faster than the link loop) the cascade "
+        + (f"diverges at t = {e.meta['diverged_at'][0]:.2f} s." if "diverged_at" in e.meta
+           else "stays stable.")
+        + " With (3.56) and δ_r = s + 10 (rotor poles at ~560 rad/s) it meets every claim above.")
+    s.claim("with (3.55) in both stages the cascade loses stability, with (3.56) it does not",
+            "diverged_at" in e.meta and "diverged_at" not in res["2dof"].meta)
+    return s
+
+
+SECTIONS = [*SECTIONS, planar_flexible]

@@ -323,8 +323,8 @@ def chapter_5_design(ctx: Context) -> Section:
         "those of the (3.56) variant with δ_r = s + 10, whose ‖S‖∞ is about 1.32, not 1.723; "
         "(3.55) gives 1.79. No variant gives both printed numbers; the poles decide, since the "
         "variant matters for the cascade: with (3.55) the rotor loop (~68 rad/s) is no faster "
-        "than the link loop and the cascade of chapter 5 loses stability (shown by simulation "
-        "when the flexible-joint robot is added).")
+        "than the link loop and the cascade of chapter 5 loses stability (simulated in the "
+        "next section).")
     sep = lqr_2dof(*plant, 1e9, SIGMA, poles="separate", delta_r=[1.0, 10.0])
     target = np.array([complex(-125.74, 125.74), complex(-125.74, -125.74), -10.0])
     got = np.sort_complex(sep.closed_loop_poles)
@@ -343,4 +343,6 @@ def chapter_5_design(ctx: Context) -> Section:
 
 from .experiments import SECTIONS as _EXPERIMENTS  # noqa: E402
 
-SECTIONS = [linear_models, table_3_1, table_4_3, table_4_6, *_EXPERIMENTS, chapter_5_design]
+_CH5 = _EXPERIMENTS[-1]
+SECTIONS = [linear_models, table_3_1, table_4_3, table_4_6, *_EXPERIMENTS[:-1], chapter_5_design,
+            _CH5]

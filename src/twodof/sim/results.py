@@ -71,6 +71,7 @@ class SimResult:
     band: float = 1e-4         #: settling band (rad or m)
     status: np.ndarray = None
     meta: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)   #: more trajectories, e.g. qM and z_d
 
     @property
     def e(self) -> np.ndarray:
@@ -87,9 +88,14 @@ class SimResult:
 
     # ------------------------------------------------------------------ metrics
     def _joint_metrics(self, e, u) -> list:
+        """Metrics per joint; samples past a marked divergence are NaN and count as
+        unsettled, so the figures of a diverged run say so (inf, nan)."""
         t = self.t
         out = []
         end = t[-1]
+
+        def peak(x):
+            return float(np.max(x)) if x.size and not np.any(np.isnan(x)) else math.nan
         for j in range(self.n):
             ae = np.abs(e[:, j])
             ss_before = {}
@@ -97,8 +103,8 @@ class SimResult:
                 if label == "move":
                     continue
                 mask = (t >= t0 - self.window) & (t < t0)
-                ss_before[label] = float(ae[mask].max()) if mask.any() else math.nan
-            ss_end = float(ae[t >= end - self.window].max())
+                ss_before[label] = peak(ae[mask]) if mask.any() else math.nan
+            ss_end = peak(ae[t >= end - self.window])
             settling = {}
             for label, t0 in self.phases.items():
                 after = t >= t0
@@ -108,17 +114,20 @@ class SimResult:
                 if not seg.any():
                     continue
                 tt, aa = t[seg], ae[seg]
-                over = np.flatnonzero(aa > self.band)
+                over = np.flatnonzero(~(aa <= self.band))        # NaN counts as outside
                 if over.size == 0:
                     settling[label] = 0.0
                 elif over[-1] == aa.size - 1:
                     settling[label] = math.inf          # still outside the band at the phase end
                 else:
                     settling[label] = float(tt[over[-1] + 1] - t0)
-            iae = float(np.sum(0.5 * (ae[1:] + ae[:-1]) * np.diff(t)))
-            out.append(JointMetrics(max_abs_e=float(ae.max()), iae=iae,
-                                    peak_u=float(np.abs(u[:, j]).max()), ss_before=ss_before,
-                                    ss_end=ss_end, settling=settling))
+            ok = ~np.isnan(ae)
+            iae = float(np.sum((0.5 * (ae[1:] + ae[:-1]) * np.diff(t))[ok[1:] & ok[:-1]]))
+            out.append(JointMetrics(max_abs_e=float(np.max(ae[ok])) if ok.any() else math.nan,
+                                    iae=iae if ok.all() else math.inf,
+                                    peak_u=float(np.max(np.abs(u[ok, j]))) if ok.any() else
+                                    math.nan, ss_before=ss_before, ss_end=ss_end,
+                                    settling=settling))
         return out
 
     def metrics(self, variant: int | None = None) -> list:
@@ -130,6 +139,7 @@ class SimResult:
 
     def metrics_dict(self) -> dict:
         return {"scenario": self.scenario, "controller": self.controller,
+                "diverged_at": self.meta.get("diverged_at"),
                 "settling_band": self.band, "steady_state_window": self.window,
                 "phases": self.phases,
                 "joints": {name: m.as_dict() for name, m in zip(self.joint_names, self.metrics())}}
@@ -139,7 +149,7 @@ class SimResult:
         pick = (lambda a: a[v]) if self.batch else (lambda a: a)
         cols = {"t": self.t}
         for name, arr in (("r", self.r), ("q", self.q), ("qd", self.qd), ("u", self.u),
-                          ("e", self.e)):
+                          ("e", self.e), *self.extra.items()):
             a = pick(arr)
             for j, jn in enumerate(self.joint_names):
                 cols[f"{name}_{jn}"] = a[:, j]
@@ -162,6 +172,7 @@ class SimResult:
         """MATLAB .mat (v5) with t, r, q, qd, u, e (batch arrays keep their variant axis)."""
         path = Path(path)
         data = {"t": self.t, "r": self.r, "q": self.q, "qd": self.qd, "u": self.u, "e": self.e,
+                **self.extra,
                 "joint_names": np.array(self.joint_names, dtype=object),
                 "scenario": self.scenario, "controller": self.controller}
         _atomic(path, lambda tmp: scipy.io.savemat(tmp, data, do_compression=True, appendmat=False))

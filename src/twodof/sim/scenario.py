@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import robots
+from ..control.cascade import cascade_2dof, cascade_pd
 from ..design import lqr_2dof
 from ..discrete import digital_pd, digital_pid, discretize
 from ..errors import TwoDOFError
@@ -30,7 +31,7 @@ from .references import LSPB, Hold, Poly9, Sine, Step, TrajectoryError
 __all__ = ["ScenarioError", "Scenario", "available", "load_scenario", "build_plant",
            "build_controllers", "simulate", "CONTROLLERS"]
 
-CONTROLLERS = ("pd", "pid", "2dof")
+CONTROLLERS = ("pd", "pid", "2dof", "rigid-2dof")
 
 
 class ScenarioError(TwoDOFError, ValueError):
@@ -155,6 +156,8 @@ class Scenario:
     events: tuple
     controllers: dict = field(default_factory=dict)
     n: int = 0
+    record_every: int = 1
+    flexible: bool = False
 
     @property
     def digital(self) -> bool:
@@ -234,7 +237,14 @@ def _parse(data: dict, origin: str) -> Scenario:
     sample_time = sim.number("sample_time", 0.0, nonneg=True)
     discretization = sim.string("discretization", "tustin")
     q0 = sim.numbers("initial_q", n, default=None)
+    record_every = sim.number("record_every", 1.0, positive=True)
+    if record_every != int(record_every):
+        raise ScenarioError(f"{origin}: [simulation] record_every must be an integer")
     sim.done()
+    flexible = isinstance(plant, robots.FlexibleRobot)
+    if flexible and sample_time:
+        raise ScenarioError(f"{origin}: [simulation] sample_time: the flexible-joint cascade "
+                            "runs analog controllers")
     if abs(round(duration / dt) * dt - duration) > 1e-9 * duration:
         raise ScenarioError(f"{origin}: [simulation] duration must be a multiple of dt")
     if sample_time and abs(round(sample_time / dt) * dt - sample_time) > 1e-9 * sample_time:
@@ -270,7 +280,24 @@ def _parse(data: dict, origin: str) -> Scenario:
         if not ctrl_tab.has(cname):
             continue
         r = _Reader(ctrl_tab.get(cname), f"[controllers.{cname}]", origin)
-        if cname == "2dof":
+        if flexible and cname in ("2dof", "pd", "pid"):
+            if cname == "pid":
+                raise ScenarioError(f"{origin}: [controllers.pid] is not defined for a flexible "
+                                    "robot (use 2dof or pd cascades, or rigid-2dof)")
+            if cname == "2dof":
+                c = {"rigid_rho": r.number("rigid_rho", positive=True),
+                     "rigid_sigma": r.number("rigid_sigma", positive=True),
+                     "rotor_rho": r.number("rotor_rho", positive=True),
+                     "rotor_sigma": r.number("rotor_sigma", positive=True),
+                     "poles": r.string("poles", "separate", choices=("extended", "separate")),
+                     "delta_r": r.numbers("delta_r", 2, default=np.array([1.0, 10.0]))}
+            else:
+                c = {"rigid_w": r.number("rigid_w", positive=True),
+                     "rotor_w": r.number("rotor_w", positive=True)}
+            r.done()
+            controllers[cname] = c
+            continue
+        if cname in ("2dof", "rigid-2dof"):
             c = {"rho": r.numbers("rho", n), "sigma": r.numbers("sigma", n),
                  "reference": r.strings("reference", n, "step", choices=("step", "ramp", "sine")),
                  "poles": r.string("poles", "extended", choices=("extended", "separate")),
@@ -298,7 +325,8 @@ def _parse(data: dict, origin: str) -> Scenario:
                     params=params, locked=locked, torque_limit=torque_limit, design=design,
                     duration=duration, dt=dt, sample_time=sample_time,
                     discretization=discretization, q0=q0, reference=reference,
-                    events=tuple(events), controllers=controllers, n=n)
+                    events=tuple(events), controllers=controllers, n=n,
+                    record_every=int(record_every), flexible=flexible)
 
 
 def _reference(r: _Reader, n: int):
@@ -331,13 +359,19 @@ def build_plant(scn: Scenario):
     return robots.load(scn.model, scn.params)
 
 
+def _design_robot(scn: Scenario):
+    """The design model (nominal parameters, optional load)."""
+    rob = robots.load(scn.model, scn.design["params"])
+    return rob.with_load(*scn.design["load"]) if scn.design.get("load") else rob
+
+
 def _design_plants(scn: Scenario):
     d = scn.design
     if "num" in d:
         return [(d["num"], d["den"])] * scn.n
-    rob = robots.load(scn.model, d["params"])
-    if d["load"]:
-        rob = rob.with_load(*d["load"])
+    rob = _design_robot(scn)
+    if scn.flexible:
+        rob = rob.rigid              # a rigid-robot design for the rigid-2dof case
     modes = d["mode"]
     out = [None] * scn.n
     if "regulation" in modes:
@@ -364,13 +398,19 @@ def build_controllers(scn: Scenario, which: str = "2dof") -> list:
                             f"{', '.join(scn.controllers)})")
     c = scn.controllers[which]
     T = scn.sample_time
+    if scn.flexible and which in ("2dof", "pd"):
+        model = _design_robot(scn)
+        if which == "2dof":
+            return cascade_2dof(model, c["rigid_rho"], c["rigid_sigma"], c["rotor_rho"],
+                                c["rotor_sigma"], poles=c["poles"], delta_r=tuple(c["delta_r"]))
+        return cascade_pd(model, c["rigid_w"], c["rotor_w"])
     out = []
-    plants = _design_plants(scn) if which == "2dof" else None
+    plants = _design_plants(scn) if which in ("2dof", "rigid-2dof") else None
     for j in range(scn.n):
         if j in scn.locked:
             out.append(None)
             continue
-        if which == "2dof":
+        if which in ("2dof", "rigid-2dof"):
             ref = c["reference"][j]
             w0 = float(scn.reference.omega[j]) if ref == "sine" else None
             ctrl = lqr_2dof(*plants[j], c["rho"][j], c["sigma"][j], reference=ref, w0=w0,
@@ -388,7 +428,7 @@ def build_controllers(scn: Scenario, which: str = "2dof") -> list:
     return out
 
 
-def simulate(scenario, controller: str = "2dof", *, progress=None, record_every: int = 1,
+def simulate(scenario, controller: str = "2dof", *, progress=None, record_every: int | None = None,
              params: dict | None = None, on_diverge: str = "raise",
              duration: float | None = None):
     """Run a scenario (name, path or Scenario) with one controller ("pd", "pid",
@@ -401,7 +441,8 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every:
                             on_diverge=on_diverge, duration=duration)
                 for c in CONTROLLERS if c in scn.controllers}
     if controller not in CONTROLLERS:
-        raise ScenarioError(f"unknown controller {controller!r}; expected pd, pid, 2dof or all")
+        raise ScenarioError(f"unknown controller {controller!r}; expected "
+                            f"{', '.join(CONTROLLERS)} or all")
     plant = build_plant(scn)
     if params:
         plant = plant.with_params(**params)
@@ -409,6 +450,6 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every:
     return simulate_system(plant, ctrls, scn.reference, duration=duration or scn.duration,
                            dt=scn.dt,
                            events=scn.events, torque_limit=scn.torque_limit, q0=scn.q0,
-                           locked=scn.locked, record_every=record_every, scenario=scn.name,
-                           controller_name=controller, progress=progress,
+                           locked=scn.locked, record_every=record_every or scn.record_every,
+                           scenario=scn.name, controller_name=controller, progress=progress,
                            on_diverge=on_diverge)
