@@ -1,4 +1,5 @@
-"""Command line: ``twodof design | analyze | reproduce``.
+"""Command line: ``twodof design | analyze | scenarios | simulate | discretize |
+export | run | reproduce``.
 
 Thin by design: parse, call the public API, print. Bad input of any kind is
 one line on stderr, ``twodof: error: ...``, and exit status 2; Ctrl-C is one
@@ -174,6 +175,9 @@ def _print_design(ctrl, s):
 
 def cmd_design(args):
     ctrl = _design_from_args(args)
+    if args.save:
+        from .ctrlfile import save_controller
+        save_controller(ctrl, args.save)
     s = design_summary(ctrl)
     if args.json:
         print(json.dumps(s, indent=2))
@@ -288,6 +292,62 @@ def cmd_simulate(args):
     return 0
 
 
+def cmd_discretize(args):
+    from pathlib import Path
+
+    from .ctrlfile import ControllerFileError, load_controller, save_controller
+    from .design import PolynomialController
+    from .discrete import discretize
+    ctrl = load_controller(args.file)
+    if not isinstance(ctrl, PolynomialController):
+        raise ControllerFileError(f"{args.file}: already digital (domain z)")
+    dc = discretize(ctrl, args.T, args.method, prewarp=args.prewarp)
+    out = Path(args.out) if args.out else Path(args.file).with_name(
+        Path(args.file).stem + "-digital.toml")
+    save_controller(dc, out)
+    print(f"h(z) = {_poly_text(dc.h, 'z')}")
+    print(f"q(z) = {_poly_text(dc.q, 'z')}")
+    print(f"k(z) = {_poly_text(dc.k, 'z')}")
+    print(f"T = {dc.T:g} s, method {dc.method}")
+    print(f"saved      {out}")
+    return 0
+
+
+def cmd_export(args):
+    from .ctrlfile import load_controller
+    from .export import export_c
+    dc = load_controller(args.file)
+    paths = export_c(dc, args.out, prefix=args.prefix, form=args.form)
+    for p in paths:
+        print(p)
+    return 0
+
+
+def cmd_run(args):
+    from pathlib import Path
+
+    from .runtime.run import prepare_run
+    from .sim.scenario import load_scenario
+    scn = load_scenario(args.scenario)
+    log = args.log or str(Path("results") / f"{scn.name}-run")
+    loop, scn = prepare_run(scn, rate=args.rate, controller=args.controller, log=log)
+    print(f"running    {scn.name}, {args.controller}, {args.rate:g} Hz, "
+          f"{'real time' if not args.no_realtime else 'back to back'}", file=sys.stderr)
+    rep = loop.run(args.duration or scn.duration, realtime=not args.no_realtime)
+    ct = rep.cycle_time
+    print(f"cycles     {rep.cycles} at T = {rep.period * 1e3:g} ms")
+    print(f"missed     {rep.missed} deadlines ({100 * rep.miss_fraction:.3f} %)")
+    print("cycle time " + ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in ct.items()))
+    if rep.lateness:
+        print("wake-up    " + ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in rep.lateness.items()))
+    for f in rep.log_files:
+        print(f"log        {f}")
+    if rep.interrupted:
+        print("twodof: interrupted (the log holds the cycles done)", file=sys.stderr)
+        return 130
+    return 0
+
+
 def cmd_reproduce(args):
     from .report import build
     path = build(args.out, progress=lambda msg: print(msg, file=sys.stderr))
@@ -312,7 +372,38 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("design", help="design a robust LQR 2DOF controller (3.52)-(3.61)")
     _add_design_args(d)
     d.add_argument("--json", action="store_true", help="print a JSON object")
+    d.add_argument("--save", metavar="FILE.toml", help="write the controller file")
     d.set_defaults(func=cmd_design)
+
+    z = sub.add_parser("discretize", help="digital equivalent of a controller file (Table B.1)")
+    z.add_argument("file", help="analog controller file (twodof design --save)")
+    z.add_argument("--T", required=True, type=_positive("--T"), help="sampling period, s")
+    z.add_argument("--method", default="tustin",
+                   choices=["impulse", "zoh", "forward", "backward", "tustin", "matched"])
+    z.add_argument("--prewarp", type=_positive("--prewarp"), help="Tustin prewarping, rad/s")
+    z.add_argument("--out", help="digital controller file (default: FILE-digital.toml)")
+    z.set_defaults(func=cmd_discretize)
+
+    x = sub.add_parser("export", help="generate code of a digital controller file")
+    x.add_argument("file", help="digital controller file (twodof discretize)")
+    x.add_argument("--lang", default="c", choices=["c"])
+    x.add_argument("--out", required=True, help="output directory")
+    x.add_argument("--prefix", help="C identifier prefix (default twodof_<kind>)")
+    x.add_argument("--form", default="B.3", choices=["B.3", "direct"],
+                   help="2DOF difference equations: (B.3) or k u = q r - h y")
+    x.set_defaults(func=cmd_export)
+
+    rn = sub.add_parser("run", help="run a scenario's digital controllers in the real-time loop "
+                                    "against the simulated robot")
+    rn.add_argument("scenario", help="scenario name or .toml (rigid robots)")
+    rn.add_argument("--rate", type=_positive("--rate"), default=1000.0, help="Hz (default 1000)")
+    rn.add_argument("--duration", type=_positive("--duration"), help="s (default: the scenario's)")
+    rn.add_argument("--controller", default="2dof", choices=["pd", "pid", "2dof"])
+    rn.add_argument("--log", default=None, help="log path without suffix (writes .csv and .mat; "
+                                                "default results/<scenario>-run)")
+    rn.add_argument("--no-realtime", action="store_true",
+                    help="run the cycles back to back instead of on deadlines")
+    rn.set_defaults(func=cmd_run)
 
     a = sub.add_parser("analyze", help="loop analysis of a design, with Bode plots")
     _add_design_args(a)

@@ -164,8 +164,12 @@ class DigitalController:
     T: float
     method: str = ""
     name: str = "2DOF"
+    kind: str = "2dof"     #: "2dof", "pd" (B.4) or "pid" (B.6)
+    source: dict = None    #: provenance: the analog polynomials, plant and weights
 
     def __post_init__(self):
+        if self.kind not in ("2dof", "pd", "pid"):
+            raise DesignError(f"kind must be 2dof, pd or pid, got {self.kind!r}")
         for f in ("h", "q", "k"):
             a = np.array(poly.as_poly(getattr(self, f), f))
             a.setflags(write=False)
@@ -198,8 +202,18 @@ def discretize(obj, T, method: str = "tustin", prewarp: float | None = None):
             if poly.relative_residual(poly.monic(qd), k, w0=1.0) > 1e-9:
                 raise DesignError("q/k and h/k did not map to one denominator")
             h, q = hn / hd[0], qn / qd[0]
+        from .pid import PD, PID
+        kind = "pd" if isinstance(obj, PD) else "pid" if isinstance(obj, PID) else "2dof"
+        source = {"h": obj.h.tolist(), "q": obj.q.tolist(), "k": obj.k.tolist()}
+        if getattr(obj, "num", None) is not None:
+            source.update(plant_num=obj.num.tolist(), plant_den=obj.den.tolist())
+        data = getattr(obj, "data", None)
+        if data is not None:
+            source.update(rho=data.rho, sigma=data.sigma, reference=data.reference)
+        if prewarp is not None:
+            source["prewarp"] = float(prewarp)
         return DigitalController(h=poly.trim(h), q=poly.trim(q), k=poly.trim(k), T=T, method=m_,
-                                 name=obj.name)
+                                 name=obj.name, kind=kind, source=source)
     if isinstance(obj, TransferFunction):
         num, den = obj.num, obj.den
     else:
@@ -212,7 +226,8 @@ def digital_pd(Kp: float, Kd: float, T: float, name: str = "PD") -> DigitalContr
     """u(k) = Kp e(k) + Kd (e(k) − e(k−1))/T, (B.4): backward difference of Kp + Kd s."""
     T = _check_T(T)
     a = [Kp + Kd / T, -Kd / T]
-    return DigitalController(h=a, q=a, k=[1.0, 0.0], T=T, method="backward", name=name)
+    return DigitalController(h=a, q=a, k=[1.0, 0.0], T=T, method="backward", name=name,
+                             kind="pd")
 
 
 def digital_pid(Kp: float, Ki: float, Kd: float, N: float, T: float,
@@ -234,4 +249,4 @@ def digital_pid(Kp: float, Ki: float, Kd: float, N: float, T: float,
     a3 = Kp * beta - T * Ki * beta + Kp * gamma
     a4, a5 = -(1 + beta), beta
     return DigitalController(h=[a1, a2, a3], q=[a1, a2, a3], k=[1.0, a4, a5], T=T,
-                             method="B.6", name=name)
+                             method="B.6", name=name, kind="pid")

@@ -341,8 +341,35 @@ def chapter_5_design(ctx: Context) -> Section:
     return s
 
 
+def table_4_7(ctx: Context) -> Section:
+    """Table 4.7 and appendix C: the digital SCARA controllers (Tustin, T = 1 ms)."""
+    from ..discrete import discretize
+    s = Section("table-4-7", "Table 4.7 and appendix C — digital 2DOF controllers, Tustin at 1 ms")
+    models = joint_models(robots.load("scara4", "nominal"))
+    digital = [discretize(lqr_2dof(*models[j], RHO, SIGMA), 1e-3, "tustin") for j in (0, 1)]
+    s.p("The Table 4.6 designs discretized by the trapezoidal rule (B.2) at T = 1 ms with "
+        "<code>twodof.discretize(ctrl, 1e-3, 'tustin')</code>, coefficients in the unnormalized "
+        "form of (B.2). Appendix C lists the same coefficients to 15 digits, as loaded into the "
+        "robot's XOberon program.")
+    for key, label in (("table_4_7", "Table 4.7"), ("appendix_c", "appendix C")):
+        pr = ctx.printed[key]
+        rows, comps = [], []
+        for j, dc in enumerate(digital, start=1):
+            for name in ("h", "q", "k"):
+                r, c = _compare_rows(f"{name}{j}(z)", getattr(dc, name), pr[f"{name}{j}"])
+                rows += r
+                comps += c
+        s.add(f"<h3>{esc(label)}</h3>")
+        s.add(table(_CMP_HEAD, [[c.replace("s<sup>", "z<sup>").replace("[s]", "[z]")
+                                 for c in row] for row in rows]))
+        s.claim(f"{label} comes out of discretize to every printed digit",
+                all(c.agrees for c in comps),
+                f"largest relative difference {max(c.rel_diff for c in comps):.1e}")
+    return s
+
+
 from .experiments import SECTIONS as _EXPERIMENTS  # noqa: E402
 
 _CH5 = _EXPERIMENTS[-1]
-SECTIONS = [linear_models, table_3_1, table_4_3, table_4_6, *_EXPERIMENTS[:-1], chapter_5_design,
-            _CH5]
+SECTIONS = [linear_models, table_3_1, table_4_3, table_4_6, table_4_7, *_EXPERIMENTS[:-1],
+            chapter_5_design, _CH5]

@@ -205,3 +205,32 @@ def run(kind, P, q, qd, xc, uhold, A, Bc, Cc, Dc, off, digital, ns, step0, t0, d
                     _control(Cc, Dc, off, xx, rr, rrd, qq, qv, umax, u)
                     for j in range(n):
                         out_u[bi, k, j] = u[j]
+
+
+@njit(cache=True)
+def advance(kind, p, t0, q, qd, u, td, free, dt, nsub):
+    """Advance one rigid robot by nsub RK4 steps of dt under a held torque u (ZOH);
+    q, qd updated in place. The simulated hardware of the run-time loop uses this."""
+    n = q.size
+    H = np.empty((n, n))
+    b = np.empty(n)
+    rhs = np.empty(n)
+    Mw = np.empty((n, n + 1))
+    idx = np.empty(n, np.int64)
+    kq = np.zeros((4, n))
+    kqd = np.zeros((4, n))
+    qs = np.empty(n)
+    qds = np.empty(n)
+    for i in range(nsub):
+        t = t0 + i * dt
+        for st in range(4):
+            h = 0.0 if st == 0 else (0.5 * dt if st < 3 else dt)
+            for j in range(n):
+                qs[j] = q[j] + (h * kq[st - 1, j] if st > 0 else 0.0)
+                qds[j] = qd[j] + (h * kqd[st - 1, j] if st > 0 else 0.0)
+            _plant_deriv(kind, p, t + h, qs, qds, u, td, free, H, b, rhs, kqd[st], Mw, idx)
+            for j in range(n):
+                kq[st, j] = qds[j] if free[j] else 0.0
+        for j in range(n):
+            q[j] += dt / 6.0 * (kq[0, j] + 2 * kq[1, j] + 2 * kq[2, j] + kq[3, j])
+            qd[j] += dt / 6.0 * (kqd[0, j] + 2 * kqd[1, j] + 2 * kqd[2, j] + kqd[3, j])

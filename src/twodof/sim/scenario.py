@@ -390,14 +390,15 @@ def _design_plants(scn: Scenario):
     return out
 
 
-def build_controllers(scn: Scenario, which: str = "2dof") -> list:
+def build_controllers(scn: Scenario, which: str = "2dof", sample_time: float | None = None) -> list:
     """One controller per joint (None for locked joints), analog or digital as the
-    scenario says."""
+    scenario says, or digital at `sample_time` (s) when given. A digital PID without
+    N in the file takes N = 3, appendix C's value."""
     if which not in scn.controllers:
         raise ScenarioError(f"{scn.origin}: no [controllers.{which}] (has: "
                             f"{', '.join(scn.controllers)})")
     c = scn.controllers[which]
-    T = scn.sample_time
+    T = scn.sample_time if sample_time is None else float(sample_time)
     if scn.flexible and which in ("2dof", "pd"):
         model = _design_robot(scn)
         if which == "2dof":
@@ -420,9 +421,7 @@ def build_controllers(scn: Scenario, which: str = "2dof") -> list:
             out.append(digital_pd(c["Kp"][j], c["Kd"][j], T) if T else PD(c["Kp"][j], c["Kd"][j]))
         else:
             if T:
-                if c["N"] is None:
-                    raise ScenarioError(f"{scn.origin}: [controllers.pid] a digital PID needs N")
-                out.append(digital_pid(c["Kp"][j], c["Ki"][j], c["Kd"][j], c["N"], T))
+                out.append(digital_pid(c["Kp"][j], c["Ki"][j], c["Kd"][j], c["N"] or 3.0, T))
             else:
                 out.append(PID(c["Kp"][j], c["Ki"][j], c["Kd"][j], N=c["N"]))
     return out

@@ -1,0 +1,319 @@
+"""Digital controllers that run: one ``step`` per sample, explicit state.
+
+- :class:`Digital2DOF`: the 2DOF difference equations (B.3), structure of
+  figs. B.2/B.3: w = (q/k) r, x = (h/k) y, u = w − x; or, with
+  ``form="direct"``, k(z) u = q(z) r − h(z) y. Why two forms: in (B.3) both
+  filters carry the integrator of k, so in regulation at a nonzero set-point
+  w and x ramp without bound while u = w − x stays put (appendix C's code
+  does this; after ~1e7 samples the ramps have eaten about 7 digits of the
+  difference). The direct form has only bounded states. Both give the same
+  transfer functions.
+- :class:`DigitalPD` (B.4) and :class:`DigitalPID` (B.5)–(B.8).
+- :class:`RampFilter`: the set-point rate limiter of appendix C.
+
+Coefficients are an immutable :class:`Coefficients` snapshot held by
+reference; ``set_coefficients`` swaps the reference, and ``step`` reads it
+once, so a change from another thread is seen whole or not at all. State is
+plain preallocated arrays (no allocation per step). Saturation to ±umax with
+anti-windup: the recursion remembers the applied (saturated) torque.
+``reset(y0, r0, u0)`` puts the state where a controller that had run with
+constant inputs (r0, y0) and output u0 would be, so a switch between
+controllers is bumpless.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..discrete import DigitalController, digital_pd, digital_pid
+from ..errors import DesignError
+
+__all__ = ["Coefficients", "Digital2DOF", "DigitalPD", "DigitalPID", "RampFilter",
+           "from_digital"]
+
+
+@dataclass(frozen=True, eq=False)
+class Coefficients:
+    """h(z), q(z), k(z) of (B.2), highest power first, all of length m + 1."""
+
+    h: tuple
+    q: tuple
+    k: tuple
+    T: float
+
+    @classmethod
+    def of(cls, h, q, k, T) -> Coefficients:
+        k = np.asarray(k, float)
+        m = k.size - 1
+        pad = lambda p: np.concatenate([np.zeros(m + 1 - len(p)), np.asarray(p, float)])  # noqa: E731
+        h, q = pad(h), pad(q)
+        for name, p in (("h", h), ("q", q), ("k", k)):
+            if p.size != m + 1 or not np.all(np.isfinite(p)):
+                raise DesignError(f"digital controller: {name} must be {m + 1} finite numbers")
+        if k[0] == 0:
+            raise DesignError("digital controller: k(z) must have a nonzero leading coefficient")
+        if not (math.isfinite(T) and T > 0):
+            raise DesignError(f"digital controller: T must be > 0, got {T!r}")
+        return cls(tuple(h.tolist()), tuple(q.tolist()), tuple(k.tolist()), float(T))
+
+    @property
+    def order(self) -> int:
+        return len(self.k) - 1
+
+
+class _Base:
+    """Shared state handling: histories (newest first) and the coefficient reference."""
+
+    kind = "digital"
+
+    def __init__(self, coeffs: Coefficients, umax: float = math.inf, name: str = ""):
+        self._c = coeffs
+        self.umax = float(umax)
+        if not self.umax > 0:
+            raise DesignError(f"umax must be > 0, got {umax!r}")
+        self.name = name or self.kind
+        m1 = coeffs.order + 1
+        self._r = [0.0] * m1       # r(k), r(k-1), ...
+        self._y = [0.0] * m1
+        self._a = [0.0] * m1       # w (B.3) or u (direct)
+        self._b = [0.0] * m1       # x (B.3)
+        self.u = 0.0               #: last applied output
+
+    @property
+    def coefficients(self) -> Coefficients:
+        return self._c
+
+    @property
+    def T(self) -> float:
+        return self._c.T
+
+    def set_coefficients(self, coeffs: Coefficients):
+        """Replace the polynomials or gains (same order): one reference swap."""
+        if coeffs.order != self._c.order:
+            raise DesignError(f"new coefficients have order {coeffs.order}, the controller "
+                              f"{self._c.order}: build a new controller instead")
+        self._c = coeffs
+
+    def _sat(self, u):
+        return self.umax if u > self.umax else (-self.umax if u < -self.umax else u)
+
+    def state(self) -> dict:
+        """A copy of the explicit state."""
+        return {"r": list(self._r), "y": list(self._y), "a": list(self._a), "b": list(self._b),
+                "u": self.u}
+
+
+class Digital2DOF(_Base):
+    """The digital 2DOF controller (B.2)–(B.3), one ``step`` per sample T."""
+
+    kind = "2dof"
+
+    def __init__(self, coeffs: Coefficients, umax: float = math.inf, name: str = "2DOF",
+                 form: str = "B.3"):
+        if form not in ("B.3", "direct"):
+            raise DesignError(f"form must be 'B.3' or 'direct', got {form!r}")
+        super().__init__(coeffs, umax, name)
+        self.form = form
+
+    def step(self, r: float, y: float, r_dot=None, y_dot=None) -> float:
+        """u(k) from r(k), y(k) (speeds unused: the 2DOF law needs positions only)."""
+        c = self._c                                     # one read: never a torn update
+        h, q, k = c.h, c.q, c.k
+        R, Y, A, B = self._r, self._y, self._a, self._b
+        m = len(k) - 1
+        for i in range(m, 0, -1):
+            R[i] = R[i - 1]
+            Y[i] = Y[i - 1]
+            A[i] = A[i - 1]
+            B[i] = B[i - 1]
+        R[0] = r
+        Y[0] = y
+        if self.form == "B.3":
+            w = q[0] * R[0]
+            x = h[0] * Y[0]
+            for i in range(1, m + 1):
+                w += q[i] * R[i] - k[i] * A[i]
+                x += h[i] * Y[i] - k[i] * B[i]
+            w /= k[0]
+            x /= k[0]
+            u = w - x
+            us = self._sat(u)
+            A[0] = w + (us - u)                        # anti-windup: w absorbs the excess
+            B[0] = x
+        else:
+            s = q[0] * R[0] - h[0] * Y[0]
+            for i in range(1, m + 1):
+                s += q[i] * R[i] - h[i] * Y[i] - k[i] * A[i]
+            u = s / k[0]
+            us = self._sat(u)
+            A[0] = us                                  # anti-windup: remember what was applied
+        self.u = us
+        return us
+
+    def reset(self, y0: float, r0: float | None = None, u0: float = 0.0):
+        """State of a controller that ran with constant inputs (r0, y0) and gave u0.
+
+        Direct form: past r = r0, y = y0, u = u0. (B.3): with k(1) = 0 a constant
+        input drives w(p) = W0 + s p through k(z) w = q(z) r0, so
+        s_w = −q(1) r0 / Σ_i i k_i (k_i the coefficient of delay i), likewise s_x for
+        h, y0; the histories hold those ramps with w − x = u0 at the last sample.
+        Without an integrator the filters have steady states and u0 cannot be chosen.
+        """
+        r0 = y0 if r0 is None else r0
+        c = self._c
+        m = c.order
+        k = np.asarray(c.k)
+        self._r[:] = [float(r0)] * (m + 1)
+        self._y[:] = [float(y0)] * (m + 1)
+        if self.form == "direct":
+            self._a[:] = [float(u0)] * (m + 1)
+            self._b[:] = [0.0] * (m + 1)
+        else:
+            k1 = float(np.sum(k))
+            qs, hs = float(np.sum(c.q)) * r0, float(np.sum(c.h)) * y0
+            if abs(k1) > 1e-12 * np.max(np.abs(k)):
+                self._a[:] = [qs / k1] * (m + 1)
+                self._b[:] = [hs / k1] * (m + 1)
+            else:
+                jk = float(np.sum(np.arange(m + 1) * k))
+                sw, sx = -qs / jk, -hs / jk
+                # slot j holds the value at sample n - 1 - j (n: the next step)
+                self._a[:] = [float(u0) - j * sw for j in range(m + 1)]
+                self._b[:] = [-j * sx for j in range(m + 1)]
+        self.u = float(u0)
+
+
+class DigitalPD(_Base):
+    """(B.4): u(k) = Kp e(k) + Kd (e(k) − e(k−1))/T, e = r − y.
+
+    With ``derivative="measured"`` the derivative term is Kd (r' − y') from the
+    measured speeds, as the XOberon PD of appendix C is called with them.
+
+    A PD has no state that could hold a given torque, so a bumpless switch to it
+    (``reset(y0, r0, u0)``) adds the difference u0 − u_PD as a bias that decays
+    with time constant `bumpless_tau` (s): the standard bumpless transfer.
+    """
+
+    kind = "pd"
+
+    def __init__(self, Kp, Kd, T, umax=math.inf, name="PD", derivative="difference",
+                 bumpless_tau=0.05):
+        if derivative not in ("difference", "measured"):
+            raise DesignError("derivative must be 'difference' (B.4) or 'measured'")
+        if not bumpless_tau > 0:
+            raise DesignError("bumpless_tau must be > 0 (s)")
+        d = digital_pd(Kp, Kd, T)
+        super().__init__(Coefficients.of(d.h, d.q, d.k, T), umax, name)
+        self.Kp, self.Kd, self.derivative = float(Kp), float(Kd), derivative
+        self.bias = 0.0
+        self._decay = math.exp(-T / bumpless_tau)
+
+    def set_gains(self, Kp, Kd):
+        d = digital_pd(Kp, Kd, self.T)
+        self.Kp, self.Kd = float(Kp), float(Kd)
+        self.set_coefficients(Coefficients.of(d.h, d.q, d.k, self.T))
+
+    def step(self, r, y, r_dot=None, y_dot=None) -> float:
+        c = self._c
+        e = r - y
+        if self.derivative == "measured":
+            if r_dot is None or y_dot is None:
+                raise DesignError("a PD with measured derivative needs r_dot and y_dot")
+            u = self.Kp * e + self.Kd * (r_dot - y_dot)
+        else:
+            # h = q = [Kp + Kd/T, -Kd/T], k = [1, 0]
+            u = c.h[0] * e + c.h[1] * (self._r[0] - self._y[0])
+        if self.bias:
+            u += self.bias
+            self.bias *= self._decay
+        self._r[0], self._y[0] = r, y
+        self.u = self._sat(u)
+        return self.u
+
+    def reset(self, y0, r0=None, u0=0.0, r_dot=0.0, y_dot=0.0):
+        """Previous error = the current one (no derivative kick), and the bias u0 − u_PD
+        (decaying with `bumpless_tau`) so that the first output is u0."""
+        r0 = y0 if r0 is None else r0
+        self._r[0], self._y[0] = float(r0), float(y0)
+        e = float(r0) - float(y0)
+        u_pd = self.Kp * e + (self.Kd * (r_dot - y_dot) if self.derivative == "measured" else 0.0)
+        self.bias = float(u0) - u_pd
+        self.u = float(u0)
+
+
+class DigitalPID(_Base):
+    """(B.6)–(B.8): u(k) = −α4 u(k−1) − α5 u(k−2) + α1 e(k) + α2 e(k−1) + α3 e(k−2)."""
+
+    kind = "pid"
+
+    def __init__(self, Kp, Ki, Kd, N, T, umax=math.inf, name="PID"):
+        d = digital_pid(Kp, Ki, Kd, N, T)
+        super().__init__(Coefficients.of(d.h, d.q, d.k, T), umax, name)
+        self.gains = (float(Kp), float(Ki), float(Kd), float(N))
+
+    def set_gains(self, Kp, Ki, Kd, N=None):
+        N = self.gains[3] if N is None else N
+        d = digital_pid(Kp, Ki, Kd, N, self.T)
+        self.gains = (float(Kp), float(Ki), float(Kd), float(N))
+        self.set_coefficients(Coefficients.of(d.h, d.q, d.k, self.T))
+
+    def step(self, r, y, r_dot=None, y_dot=None) -> float:
+        c = self._c
+        E, U = self._r, self._a                         # e history, u history
+        E[2], E[1], E[0] = E[1], E[0], r - y
+        a1, a2, a3 = c.h
+        a4, a5 = c.k[1], c.k[2]
+        u = -a4 * U[0] - a5 * U[1] + a1 * E[0] + a2 * E[1] + a3 * E[2]
+        us = self._sat(u)
+        U[1], U[0] = U[0], us                           # anti-windup: applied torque
+        self.u = us
+        return us
+
+    def reset(self, y0, r0=None, u0=0.0):
+        """Past errors = the current one, past outputs = u0 (appendix C's InitPID)."""
+        r0 = y0 if r0 is None else r0
+        e0 = float(r0) - float(y0)
+        self._r[:] = [e0, e0, e0]
+        self._a[:] = [float(u0), float(u0), 0.0]
+        self.u = float(u0)
+
+
+@dataclass
+class RampFilter:
+    """Set-point rate limiter (appendix C's ``RF.RampFilter``): the filtered set-point
+    moves towards the requested one by at most `rate` (rad/s or m/s) per second."""
+
+    rate: float
+    T: float
+    value: float = 0.0
+
+    def __post_init__(self):
+        if not (self.rate > 0 and self.T > 0):
+            raise DesignError("RampFilter needs rate > 0 and T > 0")
+
+    def reset(self, value: float):
+        self.value = float(value)
+
+    def __call__(self, target: float) -> float:
+        d = self.rate * self.T
+        self.value += min(max(target - self.value, -d), d)
+        return self.value
+
+
+def from_digital(dc: DigitalController, umax: float = math.inf, form: str = "B.3"):
+    """The running controller for a designed digital controller: Digital2DOF, or
+    DigitalPD / DigitalPID for the (B.4) / (B.6) kinds (gains read back from the
+    coefficients)."""
+    T = dc.T
+    if dc.kind == "pd":
+        h0, h1 = dc.h
+        return DigitalPD(h0 + h1, -h1 * T, T, umax=umax, name=dc.name)
+    if dc.kind == "pid":
+        pid = DigitalPID(1.0, 0.0, 1.0, 3.0, T, umax=umax, name=dc.name)
+        pid.set_coefficients(Coefficients.of(dc.h, dc.q, dc.k, T))
+        pid.gains = None          # only the coefficients are known
+        return pid
+    return Digital2DOF(Coefficients.of(dc.h, dc.q, dc.k, T), umax=umax, name=dc.name, form=form)

@@ -1,0 +1,5 @@
+"""Code generation for digital controllers."""
+
+from .c import export_c
+
+__all__ = ["export_c"]

@@ -1,0 +1,46 @@
+"""``twodof run``: a scenario's controllers, digital at the loop rate, in the
+real-time loop against the scenario's robot simulated as hardware (the bench
+experiment of sec. 4.4.4 without the bench)."""
+
+from __future__ import annotations
+
+from ..control.digital import from_digital
+from ..sim.scenario import ScenarioError, build_controllers, build_plant, load_scenario
+from .hardware import SimulatedRobot
+from .loop import ControlLoop
+
+__all__ = ["prepare_run", "run_scenario"]
+
+
+def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=None, umax=None):
+    """The loop for one controller of a (rigid-robot) scenario, checked and ready.
+
+    Controllers are discretized at T = 1/rate (Tustin for 2DOF, (B.4) for PD,
+    (B.6) for PID); the plant advances by T per cycle in RK4 steps no longer than
+    the scenario's dt. Returns (ControlLoop, Scenario).
+    """
+    scn = load_scenario(scenario)
+    if scn.flexible:
+        raise ScenarioError(f"{scn.origin}: `twodof run` drives rigid robots; the flexible "
+                            "cascade is simulated with `twodof simulate`")
+    if not rate > 0:
+        raise ScenarioError(f"rate must be > 0 (Hz), got {rate!r}")
+    T = 1.0 / rate
+    digital = build_controllers(scn, controller, sample_time=T)
+    limits = scn.torque_limit if umax is None else umax
+    ctrls = [None if d is None else
+             from_digital(d, umax=float(limits[j]) if limits is not None else float("inf"))
+             for j, d in enumerate(digital)]
+    plant = build_plant(scn)
+    r0 = scn.reference.evaluate([0.0])[0][0]
+    hw = SimulatedRobot(plant, T, substeps=max(1, int(round(T / scn.dt))),
+                        q0=r0 if scn.q0 is None else scn.q0, locked=scn.locked,
+                        events=scn.events)
+    return ControlLoop(hw, ctrls, rate, setpoint=scn.reference, log=log), scn
+
+
+def run_scenario(scenario, rate: float = 1000.0, duration: float | None = None,
+                 controller: str = "2dof", log=None, realtime: bool = True, umax=None):
+    """Prepare and run; returns (LoopReport, ControlLoop)."""
+    loop, scn = prepare_run(scenario, rate, controller, log, umax)
+    return loop.run(duration or scn.duration, realtime=realtime), loop

@@ -1,0 +1,162 @@
+"""Discretization, Table B.1 (twodof.discrete): Table 4.7, scipy, python-control."""
+
+import control
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy import signal
+
+import twodof
+from twodof import poly, robots
+from twodof.discrete import METHODS, c2d, digital_pd, digital_pid, discretize
+from twodof.errors import DesignError
+from twodof.linearize import joint_models
+from twodof.report.compare import compare, load_printed
+
+PRINTED = load_printed()
+
+
+@pytest.mark.parametrize("table", ["table_4_7", "appendix_c"])
+def test_tustin_at_1ms_of_table_4_6_gives_table_4_7(table):
+    """Table 4.7 (8 digits) and the 15-digit coefficients of appendix C's Init2DOF."""
+    models = joint_models(robots.load("scara4", "nominal"))
+    t = PRINTED[table]
+    for j in (1, 2):
+        dc = discretize(twodof.lqr_2dof(*models[j - 1], 1e11, 1e4), 1e-3, "tustin")
+        for name in "hqk":
+            for v, p in zip(getattr(dc, name), t[f"{name}{j}"]):
+                assert compare(v, p).agrees, (table, name, j, v, p)
+
+
+def test_tustin_is_b2_for_second_order_blocks():
+    """(B.2): the z^2 coefficient of h(z) is 4 h1 + 2 T h2 + T^2 h3, etc."""
+    h, k, T = np.array([3.0, 5.0, 7.0]), np.array([1.0, 2.0, 0.0]), 0.01
+    hz, kz = c2d(h, k, T, "tustin")
+    np.testing.assert_allclose(hz, [4 * h[0] + 2 * T * h[1] + T ** 2 * h[2],
+                                    -8 * h[0] + 2 * T ** 2 * h[2],
+                                    4 * h[0] - 2 * T * h[1] + T ** 2 * h[2]])
+    np.testing.assert_allclose(kz, [4 + 4 * T, -8, 4 - 4 * T])
+
+
+@st.composite
+def stable_tfs(draw, proper="strict"):
+    n = draw(st.integers(1, 4))
+    poles = []
+    while len(poles) < n:
+        if n - len(poles) >= 2 and draw(st.booleans()):
+            re, im = draw(st.floats(-8, -0.2)), draw(st.floats(0.1, 8))
+            poles += [complex(re, im), complex(re, -im)]
+        else:
+            poles.append(complex(draw(st.floats(-8, -0.2)), 0))
+    m = n - 1 if proper == "strict" else n
+    # zeros away from the origin: a zero at s = 0 makes python-control's DC-gain matching 0/0
+    zeros = [complex(draw(st.sampled_from([-1, 1])) * draw(st.floats(0.2, 8)), 0)
+             for _ in range(m)]
+    den = np.real(np.poly(poles))
+    num = draw(st.floats(0.2, 5)) * (np.real(np.poly(zeros)) if zeros else np.ones(1))
+    return num, den
+
+
+def _rel(a, b):
+    n = max(a.size, b.size)
+    a, b = poly.pad(a, n), poly.pad(b, n)
+    return np.max(np.abs(a - b)) / np.max(np.abs(b))
+
+
+@given(stable_tfs(), st.floats(1e-3, 0.05),
+       st.sampled_from([("zoh", "zoh"), ("tustin", "bilinear"), ("forward", "euler"),
+                        ("backward", "backward_diff"), ("impulse", "impulse")]))
+def test_every_method_agrees_with_scipy_cont2discrete(tf, T, methods):
+    """On sampling periods of 1 to 50 ms. Below that scipy's state-space route loses digits
+    to discrete poles crowding z = 1 (seen: 3e-10 at T = 1e-4, where the polynomial
+    substitution here is exact)."""
+    ours, theirs = methods
+    num, den = tf
+    nz, dz = c2d(num, den, T, ours)
+    sn, sd, _ = signal.cont2discrete((num, den), T, method=theirs)
+    lead = dz[0]
+    assert _rel(nz / lead, poly.trim(sn[0]) / sd[0]) < 1e-10
+    assert _rel(dz / lead, sd / sd[0]) < 1e-10
+
+
+@given(stable_tfs(proper="biproper"), st.floats(1e-3, 0.05))
+def test_matched_agrees_with_python_control_where_it_applies(tf, T):
+    """python-control matches the DC gain and maps no zeros at infinity, so compare on
+    biproper plants without poles at the origin (where both conventions coincide)."""
+    num, den = tf
+    nz, dz = c2d(num, den, T, "matched")
+    sysd = control.sample_system(control.tf(num.tolist(), den.tolist()), T, method="matched")
+    pn, pd = np.asarray(sysd.num[0][0], float), np.asarray(sysd.den[0][0], float)
+    assert _rel(nz / dz[0], pn / pd[0]) < 1e-9
+    assert _rel(dz / dz[0], pd / pd[0]) < 1e-9
+
+
+def test_matched_handles_integrators_by_the_gain_without_them():
+    """k(s) of a zero-error 2DOF has a pole at s = 0: DC gain is infinite, so the gain of
+    G(s)/s^k0 at 0 is matched instead; the poles map to e^{sT}."""
+    c = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    dc = discretize(c, 1e-3, "matched")
+    np.testing.assert_allclose(np.sort(np.roots(dc.k).real),
+                               np.sort(np.exp(np.roots(c.k) * 1e-3).real), rtol=1e-12)
+    # h/k ~ h(0)/(k'(0) s) near s = 0  <->  h(1)/((z-1)/T k~(1))
+    gs = c.h[-1] / c.k[-2]
+    gz = np.polyval(dc.h, 1.0) / np.polyval(np.polyder(dc.k), 1.0) / 1e-3
+    assert np.isclose(gs, gz, rtol=1e-9)
+
+
+@given(stable_tfs(proper="biproper"), st.floats(1e-4, 1.0))
+def test_tustin_maps_a_stable_controller_to_a_stable_one(tf, T):
+    nz, dz = c2d(*tf, T, "tustin")
+    assert np.all(np.abs(np.roots(dz)) < 1)
+
+
+def test_tustin_with_prewarping_is_exact_at_the_prewarp_frequency():
+    num, den, T, w = [10.0, 3.0], [1.0, 2.0, 50.0], 0.05, 7.0
+    d = discretize((num, den), T, "tustin", prewarp=w)
+    assert np.isclose(d.freqresp([w])[0], np.polyval(num, 1j * w) / np.polyval(den, 1j * w),
+                      rtol=1e-12)
+    plain = discretize((num, den), T, "tustin")
+    assert not np.isclose(plain.freqresp([w])[0], d.freqresp([w])[0], rtol=1e-6)
+
+
+def test_digital_pd_is_b4_and_the_backward_difference_of_kp_plus_kd_s():
+    T = 1e-3
+    a = digital_pd(4000, 100, T)
+    b = discretize(twodof.PD(4000, 100), T, "backward")
+    np.testing.assert_allclose(a.h / a.k[0], b.h / b.k[0], rtol=1e-14)
+    np.testing.assert_allclose(a.h, [4000 + 100 / T, -100 / T])
+
+
+def test_digital_pid_is_b5_discretized_as_b6_to_b8():
+    """Forward difference on 1/(Ti s), backward on Td s/(1 + Td s/N), (B.5)."""
+    Kp, Ki, Kd, N, T = 4000.0, 800.0, 60.0, 3.0, 1e-3
+    d = digital_pid(Kp, Ki, Kd, N, T)
+    Ti, Td = Kp / Ki, Kd / Kp
+    for z in (0.3 + 0.2j, 1.7, -0.4j + 0.9):
+        s_f, s_b = (z - 1) / T, (z - 1) / (T * z)
+        want = Kp * (1 + 1 / (Ti * s_f) + Td * s_b / (1 + Td * s_b / N))
+        assert np.isclose(np.polyval(d.h, z) / np.polyval(d.k, z), want, rtol=1e-12)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_every_method_keeps_one_denominator_for_a_2dof_controller(method):
+    c = twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3)
+    d = discretize(c, 1e-2, method)
+    assert d.h.size <= d.k.size and d.q.size <= d.k.size
+    # q/k and h/k are each the method's map of q(s)/k(s), h(s)/k(s)
+    for p, pz in ((c.q, d.q), (c.h, d.h)):
+        nz, dz = c2d(p, c.k, 1e-2, method)
+        w = np.array([0.7, 3.0])
+        zz = np.exp(1j * w * 1e-2)
+        np.testing.assert_allclose(np.polyval(pz, zz) / np.polyval(d.k, zz),
+                                   np.polyval(nz, zz) / np.polyval(dz, zz), rtol=1e-8)
+
+
+@pytest.mark.parametrize("bad, msg", [(dict(T=0.0), "T must be"), (dict(method="euler2"), "unknown"),
+                                      (dict(method="zoh", prewarp=3.0), "prewarp")])
+def test_bad_discretization_arguments_are_named(bad, msg):
+    args = dict(T=1e-3, method="tustin")
+    args.update(bad)
+    with pytest.raises(DesignError, match=msg):
+        discretize(([1.0], [1.0, 1.0]), **args)

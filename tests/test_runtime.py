@@ -1,0 +1,143 @@
+"""The run-time loop of appendix C (twodof.runtime): against the engine, bumpless
+switching, whole coefficient updates from another thread, logs, Ctrl-C."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+import scipy.io
+
+from twodof import robots
+from twodof.cli import main
+from twodof.control.digital import Coefficients, Digital2DOF, from_digital
+from twodof.runtime import ControlLoop, SimulatedRobot
+from twodof.runtime.run import run_scenario
+from twodof.sim.references import Hold
+from twodof.sim.scenario import build_controllers, build_plant, load_scenario, simulate
+
+T = 1e-3
+BENCH = load_scenario("scara-bench")
+
+
+def _controllers(which):
+    return [None if d is None else from_digital(d)
+            for d in build_controllers(BENCH, which, sample_time=T)]
+
+
+def _bench_loop(which):
+    hw = SimulatedRobot(build_plant(BENCH), T, q0=BENCH.q0, locked=BENCH.locked)
+    return ControlLoop(hw, _controllers(which), 1000.0, BENCH.reference)
+
+
+@pytest.mark.parametrize("which", ["pd", "pid", "2dof"])
+def test_loop_against_simulated_hardware_equals_the_engine(which):
+    """The same bench run two ways: the (B.3)/(B.4)/(B.6) step objects in the loop, and
+    the engine's state-space controllers (fig. 4.12-4.14 layout)."""
+    loop = _bench_loop(which)
+    loop.run(3.0, realtime=False)
+    eng = simulate(BENCH, which, duration=3.0)
+    q_loop = loop.last_log["q"]
+    np.testing.assert_allclose(q_loop, eng.q[:-1], atol=1e-9)
+
+
+@pytest.mark.parametrize("frm, to", [("pid", "2dof"), ("2dof", "pid"), ("pd", "2dof"),
+                                     ("2dof", "pd"), ("pid", "pd")])
+def test_switching_controllers_is_bumpless(frm, to):
+    """At 1.5 s joint 1 changes controller: |du| at the switch is below what the new
+    controller changes u in one sample right after; without reset it jumps by newtons."""
+    jumps = {}
+    for bumpless in (True, False):
+        loop = _bench_loop(frm)
+        loop.run(1.5, realtime=False)
+        before = loop.last_log["u"][-1, 0]
+        loop.request_switch(0, _controllers(to)[0], bumpless=bumpless)
+        loop.run(0.01, realtime=False)
+        u = loop.last_log["u"][:, 0]
+        jumps[bumpless] = (abs(u[0] - before), np.max(np.abs(np.diff(u[:4]))))
+    jump, next_change = jumps[True]
+    assert jump < next_change
+    assert jumps[False][0] > 100 * jump
+
+
+def test_coefficient_changes_from_another_thread_are_applied_whole():
+    """While the loop runs (real time), another thread sends new coefficients for joint 1
+    many times: version v is u = v (r - y) with k = [c_v], h = q = [v c_v]; every logged
+    sample must be one version, never a mix."""
+    rng = np.random.default_rng(1)
+    versions = [Coefficients.of([v * c], [v * c], [c], T)
+                for v, c in zip(range(1, 60), rng.uniform(0.5, 3.0, 59))]
+    hw = SimulatedRobot(robots.load("ch3-plant", {"wr": 0.0}), T, q0=[0.0])
+    loop = ControlLoop(hw, [Digital2DOF(versions[0])], 1000.0, Hold([0.01]))
+    stop = threading.Event()
+
+    def writer():
+        i = 0
+        while not stop.is_set():
+            loop.request_coefficients(0, versions[i % len(versions)])
+            i += 1
+            time.sleep(2e-4)          # a few requests per cycle, as from a real client
+    th = threading.Thread(target=writer)
+    th.start()
+    try:
+        rep = loop.run(0.5, realtime=True)
+    finally:
+        stop.set()
+        th.join()
+    log = loop.last_log
+    gain = log["u"][:, 0] / (log["r"][:, 0] - log["q"][:, 0])
+    assert np.all(np.abs(gain - np.round(gain)) < 1e-6)
+    assert len(np.unique(np.round(gain))) > 5 and rep.changes_applied > 50
+
+
+def test_real_time_run_writes_a_log_matlab_can_read(tmp_path):
+    """`twodof run scara-bench` in real time: the .mat log has t, set-point, position,
+    speed and u per joint."""
+    rep, _ = run_scenario("scara-bench", rate=1000, duration=0.5, log=tmp_path / "bench")
+    assert rep.cycles == 500
+    m = scipy.io.loadmat(tmp_path / "bench.mat")
+    for key in ("t", "r", "q", "qd", "u", "controller"):
+        assert key in m
+    assert m["q"].shape == (500, 4) and m["t"].size == 500
+    assert np.all(m["controller"][:, :2] == 3) and np.all(m["controller"][:, 2:] == 0)
+    csv = np.genfromtxt(tmp_path / "bench.csv", delimiter=",", names=True)
+    np.testing.assert_allclose(csv["q_theta1"], m["q"][:, 0], rtol=1e-11)
+
+
+def test_ctrl_c_keeps_the_log(tmp_path):
+    """An interrupt in cycle 200 ends the run; the 199 cycles done are in the log."""
+    class Interrupting(SimulatedRobot):
+        def read_state(self):
+            if self.t > 0.1985:
+                raise KeyboardInterrupt
+            return super().read_state()
+    hw = Interrupting(build_plant(BENCH), T, q0=BENCH.q0, locked=BENCH.locked)
+    loop = ControlLoop(hw, _controllers("2dof"), 1000.0, BENCH.reference, log=tmp_path / "x")
+    rep = loop.run(1.0, realtime=False)
+    assert rep.interrupted and rep.cycles == 199
+    assert scipy.io.loadmat(tmp_path / "x.mat")["q"].shape == (199, 4)
+
+
+def test_run_cli_prints_deadlines_and_writes_the_log(tmp_path, capsys):
+    assert main(["run", "scara-bench", "--rate", "1000", "--duration", "0.3", "--log",
+                 str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    assert "missed" in out and "cycle time p50" in out and (tmp_path / "r.mat").exists()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["run", "planar-flexible", "--duration", "0.1"], "rigid robots"),
+    (["run", "nope"], "unknown scenario"),
+    (["run", "scara-bench", "--rate", "0"], "--rate"),
+])
+def test_run_cli_errors_are_one_line(argv, words, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and words in err
+
+
+def test_loop_rejects_a_controller_of_another_period():
+    hw = SimulatedRobot(robots.load("ch3-plant", {"wr": 0.0}), T)
+    c = Digital2DOF(Coefficients.of([1.0], [1.0], [1.0], 2e-3))
+    with pytest.raises(Exception, match="period"):
+        ControlLoop(hw, [c], 1000.0, Hold([0.0]))
