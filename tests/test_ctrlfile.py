@@ -82,8 +82,8 @@ GOOD = dumps(discretize(twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4), 1e-3))
     (lambda t: t.replace('kind = "2dof"', 'kind = "lqg"'), "kind: must be one of"),
     (lambda t: t.replace("T = 0.001", "T = -0.001"), "[digital] T: must be > 0"),
     (lambda t: t.replace("T = 0.001", 'T = "fast"'), "[digital] T: must be a finite number"),
-    (lambda t: t.replace("[digital]", "[digitally]"), "missing 'digital'"),
-    (lambda t: t.replace("h = [", "h = [true, "), "[polynomials] h: must be a non-empty list"),
+    (lambda t: t.replace("[digital]", "[digitally]"), "missing key 'digital'"),
+    (lambda t: t.replace("h = [", "h = [true, "), "[polynomials] h: must be a list of numbers"),
     (lambda t: t.replace("-8.0", "-8.000001"), "[check] sha256 does not match"),
     (lambda t: t.replace("[polynomials]", "[polynomials"), "not valid TOML"),
 ])

@@ -14,14 +14,14 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import re
-import tempfile
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
+from ._io import atomic_write_text
+from ._tables import TableReader
 from .design import Controller2DOF, DesignData, PolynomialController
 from .discrete import DigitalController
 from .errors import TwoDOFError
@@ -133,69 +133,13 @@ def dumps(ctrl) -> str:
 
 def save_controller(ctrl, path) -> Path:
     """Write a controller file (atomically: an interrupted save leaves the old file)."""
-    path = Path(path)
-    text = dumps(ctrl)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return atomic_write_text(path, dumps(ctrl))
 
 
 # ------------------------------------------------------------------ reading
 
-class _R:
-    def __init__(self, d, where, origin):
-        if not isinstance(d, dict):
-            raise ControllerFileError(f"{origin}: {where} must be a table")
-        self.d, self.where, self.origin = d, where, origin
-
-    def err(self, key, msg):
-        return ControllerFileError(f"{self.origin}: {self.where} {key}: {msg}")
-
-    def get(self, key, required=True):
-        if key not in self.d:
-            if required:
-                raise ControllerFileError(f"{self.origin}: missing {key!r} in {self.where}")
-            return None
-        return self.d[key]
-
-    def str(self, key, choices=None, required=True):
-        v = self.get(key, required)
-        if v is None:
-            return None
-        if not isinstance(v, str):
-            raise self.err(key, f"must be a string, got {v!r}")
-        if choices and v not in choices:
-            raise self.err(key, f"must be one of {', '.join(choices)}, got {v!r}")
-        return v
-
-    def num(self, key, required=True, positive=False):
-        v = self.get(key, required)
-        if v is None:
-            return None
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.err(key, f"must be a finite number, got {v!r}")
-        if positive and v <= 0:
-            raise self.err(key, f"must be > 0, got {v!r}")
-        return float(v)
-
-    def arr(self, key, required=True):
-        v = self.get(key, required)
-        if v is None:
-            return None
-        if not isinstance(v, list) or not v or not all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise self.err(key, f"must be a non-empty list of numbers, got {v!r}")
-        a = np.array(v, dtype=float)
-        if not np.all(np.isfinite(a)):
-            raise self.err(key, "must be finite")
-        return a
+def _R(table, where, origin):
+    return TableReader(table, where, origin, ControllerFileError)
 
 
 def loads(text: str, origin: str = "controller file"):
@@ -205,26 +149,26 @@ def loads(text: str, origin: str = "controller file"):
     except tomllib.TOMLDecodeError as e:
         raise ControllerFileError(f"{origin}: not valid TOML: {e}") from e
     top = _R(data, "the top level", origin)
-    if top.str("format") != FORMAT:
+    if top.string("format") != FORMAT:
         raise ControllerFileError(f"{origin}: format must be {FORMAT!r}")
-    version = top.get("version")
+    version = top.get("version", None)
     if version != VERSION:
         raise ControllerFileError(f"{origin}: version {version!r} is not supported (this twodof "
                                   f"reads version {VERSION})")
-    kind = top.str("kind", ("2dof", "pd", "pid", "polynomial"))
-    domain = top.str("domain", ("s", "z"))
-    name = top.str("name", required=False) or kind.upper()
+    kind = top.string("kind", choices=("2dof", "pd", "pid", "polynomial"))
+    domain = top.string("domain", choices=("s", "z"))
+    name = top.string("name", None) or kind.upper()
     pol = _R(top.get("polynomials"), "[polynomials]", origin)
-    polys = {k: pol.arr(k) for k in ("h", "q", "k")}
+    polys = {k: pol.numbers(k, scalar=False) for k in ("h", "q", "k")}
     T = None
     if domain == "z":
         dig = _R(top.get("digital"), "[digital]", origin)
-        T = dig.num("T", positive=True)
-        method = dig.str("method")
+        T = dig.number("T", positive=True)
+        method = dig.string("method")
     chk = data.get("check")
     if chk is not None:
         c = _R(chk, "[check]", origin)
-        if c.str("sha256") != _digest(polys, T):
+        if c.string("sha256") != _digest(polys, T):
             raise ControllerFileError(f"{origin}: [check] sha256 does not match the coefficients "
                                       "(the file was edited): restore them, or delete [check] "
                                       "to accept the change")
@@ -241,9 +185,9 @@ def loads(text: str, origin: str = "controller file"):
         if kind in ("pd", "pid"):
             g = _R(top.get("gains"), "[gains]", origin)
             if kind == "pd":
-                c = PD(g.num("Kp"), g.num("Kd"), name=name)
+                c = PD(g.number("Kp"), g.number("Kd"), name=name)
             else:
-                c = PID(g.num("Kp"), g.num("Ki"), g.num("Kd"), N=g.num("N", required=False),
+                c = PID(g.number("Kp"), g.number("Ki"), g.number("Kd"), N=g.number("N", None),
                         name=name)
             for k in ("h", "q", "k"):
                 if not np.array_equal(getattr(c, k), polys[k]):
@@ -255,19 +199,21 @@ def loads(text: str, origin: str = "controller file"):
         plant = _R(top.get("plant"), "[plant]", origin)
         des = _R(top.get("design"), "[design]", origin)
         dp = _R(des.get("polynomials"), "[design.polynomials]", origin)
-        arrays = {k: dp.arr(k, required=k != "delta_r") for k in _ARRAYS}
-        residuals = des.get("residuals", required=False) or {}
+        arrays = {k: dp.numbers(k, **({"default": None} if k == "delta_r" else {}), scalar=False)
+                  for k in _ARRAYS}
+        residuals = des.get("residuals", None) or {}
         if not isinstance(residuals, dict):
             raise ControllerFileError(f"{origin}: [design.residuals] must be a table")
-        data_ = DesignData(method=des.str("method"), rho=des.num("rho", required=False),
-                           sigma=des.num("sigma", required=False),
-                           reference=des.str("reference"), poles=des.str("poles"),
-                           a_bar_method=des.str("a_bar"), h_hat_choice=des.str("h_hat"),
-                           w0=des.num("w0", required=False), residuals=dict(residuals),
+        data_ = DesignData(method=des.string("method"), rho=des.number("rho", None),
+                           sigma=des.number("sigma", None),
+                           reference=des.string("reference"), poles=des.string("poles"),
+                           a_bar_method=des.string("a_bar"), h_hat_choice=des.string("h_hat"),
+                           w0=des.number("w0", None), residuals=dict(residuals),
                            **arrays)
         from . import poly
         return Controller2DOF(h=polys["h"], q=polys["q"], k=polys["k"], name=name,
-                              num=plant.arr("num"), den=plant.arr("den"),
+                              num=plant.numbers("num", scalar=False),
+                              den=plant.numbers("den", scalar=False),
                               closed_loop_poles=poly.roots(arrays["delta_F_bar"]),
                               observer_poles=poly.roots(arrays["q_hat"]), data=data_)
     except TwoDOFError as e:

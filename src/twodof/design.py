@@ -25,7 +25,7 @@ from .errors import AccuracyWarning, DesignError, PlantError, PolynomialError, W
 
 __all__ = [
     "PolynomialController", "Controller2DOF", "DesignData",
-    "check_plant", "check_weight", "reference_modes",
+    "check_plant", "check_weight", "check_positive", "reference_modes",
     "lqr_factor", "lqr_poles", "observer_factor", "observer_poles",
     "place_2dof", "lqr_2dof", "robust_2dof",
 ]
@@ -169,15 +169,20 @@ def check_plant(num, den) -> tuple[np.ndarray, np.ndarray]:
     return c, a
 
 
-def check_weight(value, name: str) -> float:
-    """A weight ρ or σ must be a finite number > 0 (3.47)."""
+def check_positive(value, name: str, error=DesignError, unit: str = "") -> float:
+    """`value` as a float, or `error` naming it unless it is a finite number > 0."""
     try:
         v = float(value)
     except (TypeError, ValueError) as e:
-        raise WeightError(f"{name} must be a number, got {value!r}") from e
+        raise error(f"{name} must be a number{unit}, got {value!r}") from e
     if not math.isfinite(v) or v <= 0:
-        raise WeightError(f"{name} must be finite and > 0, got {value!r}")
+        raise error(f"{name} must be finite and > 0{unit}, got {value!r}")
     return v
+
+
+def check_weight(value, name: str) -> float:
+    """A weight ρ or σ must be a finite number > 0 (3.47)."""
+    return check_positive(value, name, WeightError)
 
 
 def reference_modes(reference="step", w0: float | None = None) -> tuple[np.ndarray, str]:

@@ -28,7 +28,7 @@ import numpy as np
 from scipy import signal
 
 from . import poly
-from .design import PolynomialController
+from .design import PolynomialController, check_positive
 from .errors import DesignError
 from .tf import TransferFunction
 
@@ -51,13 +51,7 @@ def _method(method: str) -> str:
 
 
 def _check_T(T) -> float:
-    try:
-        T = float(T)
-    except (TypeError, ValueError) as e:
-        raise DesignError(f"sampling period T must be a number (s), got {T!r}") from e
-    if not math.isfinite(T) or T <= 0:
-        raise DesignError(f"sampling period T must be finite and > 0 (s), got {T!r}")
-    return T
+    return check_positive(T, "sampling period T", DesignError, " (s)")
 
 
 def _substitute(p, m, num_s, den_s):

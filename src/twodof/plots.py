@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from ._io import atomic_write
+
 from .analysis import Loop, default_omega
 from .tf import TransferFunction
 
@@ -114,11 +116,9 @@ def error_response_figure(lp: Loop, w0: float, omega=None,
 
 
 def save(fig: Figure, path) -> Path:
-    """Write a figure (format from the suffix, PNG at 120 dpi)."""
+    """Write a figure atomically (format from the suffix, PNG at 120 dpi)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    return path
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format=path.suffix[1:] or "png"))
 
 
 _CTRL_COLORS = {"pd": "C3", "pid": "C2", "2dof": "C0", "rigid-2dof": "C1"}

@@ -14,6 +14,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from .._io import atomic_write_text
 from ..discrete import DigitalController
 from ..errors import TwoDOFError
 
@@ -257,6 +258,6 @@ double {P}_step({P}_state *s, double r, double y);
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     hp, cp = out / f"{P}.h", out / f"{P}.c"
-    hp.write_text(header)
-    cp.write_text(source)
+    atomic_write_text(hp, header)
+    atomic_write_text(cp, source)
     return hp, cp

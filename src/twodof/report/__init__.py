@@ -7,10 +7,9 @@ To add a section, write a function ``(Context) -> Section`` in
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
+from .._io import atomic_write_text
 from .html import page
 from .sections import SECTIONS, Context
 
@@ -22,18 +21,6 @@ _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's
           "liberdade</i>, UFSC 1999) and shown beside the printed value. Where they differ, "
           "the section says exactly what differs and why; the method is never bent to hit a "
           "printed number.</p>")
-
-
-def _write_atomic(path: Path, text: str):
-    """Write via a temporary file and rename, so an interrupted run never leaves half a file."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def build(out="report", progress=None, sections=None) -> Path:
@@ -52,5 +39,5 @@ def render(out="report", progress=None, sections=None):
             progress(f"reproduce: {fn.__doc__.splitlines()[0] if fn.__doc__ else fn.__name__}")
         done.append(fn(ctx))
     path = out / "index.html"
-    _write_atomic(path, page("twodof — reproduction of the dissertation", _INTRO, done))
+    atomic_write_text(path, page("twodof — reproduction of the dissertation", _INTRO, done))
     return path, done

@@ -21,8 +21,6 @@ import collections
 import csv
 import gc
 import math
-import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
+from .._io import atomic_write
 from ..errors import TwoDOFError
 
 __all__ = ["ControlLoop", "LoopReport", "LoopError", "CONTROLLER_CODES"]
@@ -226,16 +225,7 @@ class ControlLoop:
         base.parent.mkdir(parents=True, exist_ok=True)
         mat, csvp = base.with_suffix(".mat"), base.with_suffix(".csv")
 
-        def atomic(path, write):
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-            os.close(fd)
-            try:
-                write(tmp)
-                os.replace(tmp, path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
-        atomic(mat, lambda tmp: scipy.io.savemat(
+        atomic_write(mat, lambda tmp: scipy.io.savemat(
             tmp, {**data, "joint_names": np.array(names, dtype=object), "T": self.T,
                   "controller_codes": np.array(list(CONTROLLER_CODES), dtype=object)},
             do_compression=True, appendmat=False))
@@ -249,5 +239,5 @@ class ControlLoop:
                     w.writerow([f"{data['t'][i]:.9g}"] + [f"{v:.12g}" for a in ("r", "q", "qd", "u")
                                                           for v in data[a][i]]
                                + [int(v) for v in data["controller"][i]])
-        atomic(csvp, write_csv)
+        atomic_write(csvp, write_csv)
         return (str(csvp), str(mat))

@@ -5,13 +5,13 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import scipy.io
+
+from .._io import atomic_write
 
 __all__ = ["SimResult", "JointMetrics"]
 
@@ -34,18 +34,6 @@ class JointMetrics:
             return None if (isinstance(v, float) and not math.isfinite(v)) else float(v)
         return {k: clean(getattr(self, k)) for k in
                 ("max_abs_e", "iae", "peak_u", "ss_before", "ss_end", "settling")}
-
-
-def _atomic(path: Path, write):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,7 +153,7 @@ class SimResult:
                 w = csv.writer(f)
                 w.writerow(cols.keys())
                 w.writerows(zip(*(np.char.mod("%.12g", c) for c in cols.values())))
-        _atomic(path, write)
+        atomic_write(path, write)
         return path
 
     def save_mat(self, path) -> Path:
@@ -175,11 +163,11 @@ class SimResult:
                 **self.extra,
                 "joint_names": np.array(self.joint_names, dtype=object),
                 "scenario": self.scenario, "controller": self.controller}
-        _atomic(path, lambda tmp: scipy.io.savemat(tmp, data, do_compression=True, appendmat=False))
+        atomic_write(path, lambda tmp: scipy.io.savemat(tmp, data, do_compression=True, appendmat=False))
         return path
 
     def save_metrics(self, path) -> Path:
         path = Path(path)
         text = json.dumps(self.metrics_dict(), indent=2)
-        _atomic(path, lambda tmp: Path(tmp).write_text(text))
+        atomic_write(path, lambda tmp: Path(tmp).write_text(text))
         return path

@@ -10,7 +10,6 @@ file runs by path. Joints in files are numbered from 1, as in the text.
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -22,6 +21,7 @@ from .. import robots
 from ..control.cascade import cascade_2dof, cascade_pd
 from ..design import lqr_2dof
 from ..discrete import digital_pd, digital_pid, discretize
+from .._tables import TableReader
 from ..errors import TwoDOFError
 from ..linearize import joint_models
 from ..pid import PD, PID
@@ -38,6 +38,10 @@ class ScenarioError(TwoDOFError, ValueError):
     """A scenario is unknown or its file is malformed."""
 
 
+def _reader(table, where, origin):
+    return TableReader(table, where, origin, ScenarioError)
+
+
 def _pkg_dir():
     return resources.files("twodof").joinpath("scenarios")
 
@@ -45,91 +49,6 @@ def _pkg_dir():
 def available() -> list[str]:
     """Names of the shipped scenarios."""
     return sorted(p.name[:-5] for p in _pkg_dir().iterdir() if p.name.endswith(".toml"))
-
-
-# ------------------------------------------------------------------ validation helpers
-
-class _Reader:
-    """Typed access to one table of the file, with errors that name the field."""
-
-    def __init__(self, table, where: str, origin: str):
-        if not isinstance(table, dict):
-            raise ScenarioError(f"{origin}: {where} must be a table")
-        self.t, self.where, self.origin = table, where, origin
-        self.used = set()
-
-    def _err(self, key, msg):
-        return ScenarioError(f"{self.origin}: {self.where} {key}: {msg}")
-
-    def has(self, key):
-        return key in self.t
-
-    def get(self, key, default=...):
-        self.used.add(key)
-        if key not in self.t:
-            if default is ...:
-                raise ScenarioError(f"{self.origin}: missing key {key!r} in {self.where}")
-            return default
-        return self.t[key]
-
-    def number(self, key, default=..., positive=False, nonneg=False):
-        v = self.get(key, default)
-        if v is default and default is not ...:
-            return v
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self._err(key, f"must be a finite number, got {v!r}")
-        if positive and v <= 0:
-            raise self._err(key, f"must be > 0, got {v!r}")
-        if nonneg and v < 0:
-            raise self._err(key, f"must be >= 0, got {v!r}")
-        return float(v)
-
-    def string(self, key, default=..., choices=None):
-        v = self.get(key, default)
-        if v is default and default is not ...:
-            return v
-        if not isinstance(v, str):
-            raise self._err(key, f"must be a string, got {v!r}")
-        if choices and v not in choices:
-            raise self._err(key, f"must be one of {', '.join(choices)}, got {v!r}")
-        return v
-
-    def numbers(self, key, n=None, default=..., nonneg=False):
-        v = self.get(key, default)
-        if v is default and default is not ...:
-            return v
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
-            v = [v] * (n or 1)
-        if not isinstance(v, list) or not v or not all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise self._err(key, f"must be a list of numbers, got {v!r}")
-        a = np.asarray(v, float)
-        if not np.all(np.isfinite(a)):
-            raise self._err(key, f"must be finite, got {v!r}")
-        if n is not None and a.size != n:
-            raise self._err(key, f"needs {n} values (one per joint), got {a.size}")
-        if nonneg and np.any(a < 0):
-            raise self._err(key, f"must be >= 0, got {v!r}")
-        return a
-
-    def strings(self, key, n, default=..., choices=None):
-        v = self.get(key, default)
-        if v is default and default is not ...:
-            return v
-        if isinstance(v, str):
-            v = [v] * n
-        if not isinstance(v, list) or len(v) != n or not all(isinstance(x, str) for x in v):
-            raise self._err(key, f"must be a string or a list of {n} strings, got {v!r}")
-        if choices:
-            for x in v:
-                if x not in choices:
-                    raise self._err(key, f"must be one of {', '.join(choices)}, got {x!r}")
-        return list(v)
-
-    def done(self):
-        extra = sorted(set(self.t) - self.used)
-        if extra:
-            raise ScenarioError(f"{self.origin}: unknown key {extra[0]!r} in {self.where}")
 
 
 # ------------------------------------------------------------------ the scenario
@@ -189,11 +108,11 @@ def load_scenario(spec) -> Scenario:
 
 
 def _parse(data: dict, origin: str) -> Scenario:
-    top = _Reader(data, "the top level", origin)
+    top = _reader(data, "the top level", origin)
     name = top.string("name")
     title = top.string("title", "")
     figures = top.string("figures", "")
-    rob = _Reader(top.get("robot"), "[robot]", origin)
+    rob = _reader(top.get("robot"), "[robot]", origin)
     model = rob.string("model", choices=robots.available())
     params = rob.get("params", "real")
     if not (params in ("real", "nominal") or isinstance(params, dict)):
@@ -217,7 +136,7 @@ def _parse(data: dict, origin: str) -> Scenario:
             raise ScenarioError(f"{origin}: [robot] torque_limit must be > 0")
     rob.done()
 
-    des = _Reader(top.get("design"), "[design]", origin)
+    des = _reader(top.get("design"), "[design]", origin)
     design = {}
     if des.has("num") or des.has("den"):
         design["num"] = des.numbers("num")
@@ -231,7 +150,7 @@ def _parse(data: dict, origin: str) -> Scenario:
         design["load"] = None if load is None else (float(load[0]), float(load[1]))
     des.done()
 
-    sim = _Reader(top.get("simulation"), "[simulation]", origin)
+    sim = _reader(top.get("simulation"), "[simulation]", origin)
     duration = sim.number("duration", positive=True)
     dt = sim.number("dt", positive=True)
     sample_time = sim.number("sample_time", 0.0, nonneg=True)
@@ -250,14 +169,14 @@ def _parse(data: dict, origin: str) -> Scenario:
     if sample_time and abs(round(sample_time / dt) * dt - sample_time) > 1e-9 * sample_time:
         raise ScenarioError(f"{origin}: [simulation] sample_time must be a multiple of dt")
 
-    reference = _reference(_Reader(top.get("reference"), "[reference]", origin), n)
+    reference = _reference(_reader(top.get("reference"), "[reference]", origin), n)
 
     events = []
     ev_list = top.get("events", [])
     if not isinstance(ev_list, list):
         raise ScenarioError(f"{origin}: events must be an array of tables [[events]]")
     for i, ev in enumerate(ev_list):
-        r = _Reader(ev, f"[[events]] #{i + 1}", origin)
+        r = _reader(ev, f"[[events]] #{i + 1}", origin)
         t = r.number("t", nonneg=True)
         if t > duration:
             raise ScenarioError(f"{origin}: [[events]] #{i + 1} t = {t} is after the end "
@@ -274,12 +193,12 @@ def _parse(data: dict, origin: str) -> Scenario:
         r.done()
         events.append(Event(t=t, kind=kind, values=values))
 
-    ctrl_tab = _Reader(top.get("controllers"), "[controllers]", origin)
+    ctrl_tab = _reader(top.get("controllers"), "[controllers]", origin)
     controllers = {}
     for cname in CONTROLLERS:
         if not ctrl_tab.has(cname):
             continue
-        r = _Reader(ctrl_tab.get(cname), f"[controllers.{cname}]", origin)
+        r = _reader(ctrl_tab.get(cname), f"[controllers.{cname}]", origin)
         if flexible and cname in ("2dof", "pd", "pid"):
             if cname == "pid":
                 raise ScenarioError(f"{origin}: [controllers.pid] is not defined for a flexible "
@@ -329,7 +248,7 @@ def _parse(data: dict, origin: str) -> Scenario:
                     record_every=int(record_every), flexible=flexible)
 
 
-def _reference(r: _Reader, n: int):
+def _reference(r: TableReader, n: int):
     kind = r.string("kind", choices=("poly9", "lspb", "step", "sine", "hold"))
     try:
         if kind in ("poly9", "lspb"):
