@@ -151,7 +151,7 @@ def _positive_real_roots(p, tol=1e-7) -> np.ndarray:
     return np.sort(r[r > 0])
 
 
-def _candidates(G: TransferFunction, w0: float, Ns, Ds) -> np.ndarray:
+def _candidates(Ns, Ds) -> np.ndarray:
     """Scaled frequencies where a peak of |G(jω)| may sit."""
     Pn, Pd = _x_poly(Ns), _x_poly(Ds)
     crit = poly.sub(poly.mul(np.polyder(Pn) if Pn.size > 1 else [0.0], Pd),
@@ -192,7 +192,7 @@ def hinf_norm(G: TransferFunction) -> Peak:
         x = np.asarray(x, dtype=float)
         return np.abs(np.polyval(Ns, 1j * x) / np.polyval(Ds, 1j * x))
 
-    pts = _candidates(G, w0, Ns, Ds)
+    pts = _candidates(Ns, Ds)
     vals = mag(pts)
     best_val, best_w = float(mag(0.0)), 0.0
     n = pts.size

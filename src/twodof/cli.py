@@ -355,7 +355,7 @@ def cmd_reproduce(args):
     return 0
 
 
-def _three_floats(name, count):
+def _floats(name, count):
     def conv(text):
         vals = parse_coefficients(text, name)
         if len(vals) != count:
@@ -409,9 +409,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_design_args(a)
     a.add_argument("--disturbance", type=_positive("--disturbance"), default=1.0,
                    help="step input disturbance amplitude for W_s (3.68) (default 1)")
-    a.add_argument("--pd", type=_three_floats("--pd", 2), metavar='"KP KD"',
+    a.add_argument("--pd", type=_floats("--pd", 2), metavar='"KP KD"',
                    help="compare with a PD controller")
-    a.add_argument("--pid", type=_three_floats("--pid", 3), metavar='"KP KI KD"',
+    a.add_argument("--pid", type=_floats("--pid", 3), metavar='"KP KI KD"',
                    help="compare with a PID controller")
     a.add_argument("--plot", metavar="FILE.png", help="write |L|, |S|, |C|, |W_s| to a figure")
     a.add_argument("--json", action="store_true", help="print a JSON object")

@@ -254,8 +254,21 @@ class DigitalPID(_Base):
         super().__init__(Coefficients.of(d.h, d.q, d.k, T), umax, name)
         self.gains = (float(Kp), float(Ki), float(Kd), float(N))
 
+    @classmethod
+    def from_coefficients(cls, coeffs: Coefficients, umax=math.inf, name="PID") -> DigitalPID:
+        """A PID known only by its (B.6) coefficients (e.g. read from a file)."""
+        if coeffs.order != 2:
+            raise DesignError(f"a (B.6) PID has order 2, got {coeffs.order}")
+        obj = cls.__new__(cls)
+        _Base.__init__(obj, coeffs, umax, name)
+        obj.gains = None
+        return obj
+
     def set_gains(self, Kp, Ki, Kd, N=None):
-        N = self.gains[3] if N is None else N
+        if N is None:
+            if self.gains is None:
+                raise DesignError("this PID was built from coefficients: give N")
+            N = self.gains[3]
         d = digital_pid(Kp, Ki, Kd, N, self.T)
         self.gains = (float(Kp), float(Ki), float(Kd), float(N))
         self.set_coefficients(Coefficients.of(d.h, d.q, d.k, self.T))
@@ -312,8 +325,5 @@ def from_digital(dc: DigitalController, umax: float = math.inf, form: str = "B.3
         h0, h1 = dc.h
         return DigitalPD(h0 + h1, -h1 * T, T, umax=umax, name=dc.name)
     if dc.kind == "pid":
-        pid = DigitalPID(1.0, 0.0, 1.0, 3.0, T, umax=umax, name=dc.name)
-        pid.set_coefficients(Coefficients.of(dc.h, dc.q, dc.k, T))
-        pid.gains = None          # only the coefficients are known
-        return pid
+        return DigitalPID.from_coefficients(Coefficients.of(dc.h, dc.q, dc.k, T), umax, dc.name)
     return Digital2DOF(Coefficients.of(dc.h, dc.q, dc.k, T), umax=umax, name=dc.name, form=form)

@@ -202,8 +202,8 @@ def planar_flexible(ctx) -> Section:
     """Sec. 5.3.4, figs. 5.4, 5.5: cascade control of the flexible-joint planar robot."""
     from dataclasses import replace
 
-    import twodof
     from .. import robots
+    from ..pid import PD
     from ..sim.engine import simulate_system
     from ..sim.references import Hold
     s = Section("planar-flexible", "Sec. 5.3.4, figs. 5.4, 5.5 — flexible joints, cascade "
@@ -231,7 +231,7 @@ def planar_flexible(ctx) -> Section:
     real = robots.load("planar2-flexible", "real")
     fails = []
     for kp, kd in ((50, 5), (200, 20), (2000, 200), (20000, 2000)):
-        r = simulate_system(real, [twodof.PD(kp, kd)] * 2, Hold([0.0, 0.0]), duration=10.0,
+        r = simulate_system(real, [PD(kp, kd)] * 2, Hold([0.0, 0.0]), duration=10.0,
                             dt=1e-4, record_every=100, on_diverge="mark")
         fails.append(bool(r.status[0]) or float(np.nanmax(np.abs(r.e))) > 1.0)
     s.claim("PD on link position and speed fails whatever the gains (sec. 5.2): every pair "
