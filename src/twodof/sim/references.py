@@ -26,6 +26,14 @@ class TrajectoryError(TwoDOFError, ValueError):
 POLY9 = np.array([70.0, -315.0, 540.0, -420.0, 126.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
+def _endpoints(ref):
+    """Check and freeze `start` and `goal` of a move or step."""
+    for f in ("start", "goal"):
+        object.__setattr__(ref, f, _vec(getattr(ref, f), f))
+    if ref.start.shape != ref.goal.shape:
+        raise TrajectoryError("start and goal need the same number of joints")
+
+
 def _vec(x, name):
     a = np.atleast_1d(np.asarray(x, dtype=float))
     if a.ndim != 1 or not np.all(np.isfinite(a)):
@@ -75,10 +83,7 @@ class Step(Reference):
     t0: float = 0.0
 
     def __post_init__(self):
-        for f in ("start", "goal"):
-            object.__setattr__(self, f, _vec(getattr(self, f), f))
-        if self.start.shape != self.goal.shape:
-            raise TrajectoryError("start and goal need the same number of joints")
+        _endpoints(self)
 
     @property
     def n(self):
@@ -102,10 +107,7 @@ class _Move(Reference):
     tf: float
 
     def __post_init__(self):
-        for f in ("start", "goal"):
-            object.__setattr__(self, f, _vec(getattr(self, f), f))
-        if self.start.shape != self.goal.shape:
-            raise TrajectoryError("start and goal need the same number of joints")
+        _endpoints(self)
         if not (math.isfinite(self.t0) and math.isfinite(self.tf)) or self.tf <= self.t0:
             raise TrajectoryError(f"a move needs t0 < tf, got t0 = {self.t0}, tf = {self.tf}")
 
