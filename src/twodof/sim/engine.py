@@ -58,7 +58,7 @@ class Event:
         return f"{self.kind}@{self.t:g}s"
 
 
-def as_joint_ss(c, dt=None) -> JointSS:
+def as_joint_ss(c) -> JointSS:
     """A joint controller as JointSS: analog (h, q, k) polynomials, a digital controller
     (with attribute T and z-domain h, q, k), a JointSS, or None (a locked joint)."""
     if c is None:
@@ -70,7 +70,7 @@ def as_joint_ss(c, dt=None) -> JointSS:
     return joint_ss(c.h, c.q, c.k, T=T, name=getattr(c, "name", ""))
 
 
-def _check_common(duration, dt, record_every, on_diverge, events, n):
+def _check_common(duration, dt, record_every, on_diverge, events):
     for name, v in (("duration", duration), ("dt", dt)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise SimulationError(f"{name} must be a finite number > 0 (s), got {v!r}")
@@ -91,6 +91,13 @@ def _check_common(duration, dt, record_every, on_diverge, events, n):
             raise SimulationError(f"event {ev.label} is outside the run 0..{duration} s")
     bounds = [0] + [int(round(ev.t / dt)) for ev in events] + [nsteps]
     return nsteps, events, bounds
+
+
+def _param_rows(rigid, nb):
+    """The rigid model's parameters as nb contiguous kernel rows (a single robot repeated,
+    or one row per batch variant)."""
+    P = rigid.param_matrix(rigid.batch_shape).reshape(-1, len(rigid.PARAMETERS))
+    return np.ascontiguousarray(np.broadcast_to(P, (nb, P.shape[1])))
 
 
 def _limits(torque_limit, n):
@@ -189,7 +196,7 @@ def simulate_system(robot, controllers, reference: Reference, *, duration: float
     n = robot.n
     if reference.n != n:
         raise SimulationError(f"the reference has {reference.n} joints, the robot {n}")
-    nsteps, events, bounds = _check_common(duration, dt, record_every, on_diverge, events, n)
+    nsteps, events, bounds = _check_common(duration, dt, record_every, on_diverge, events)
     umax = _limits(torque_limit, n)
     shape = robot.batch_shape
     nb = int(np.prod(shape, dtype=int)) if shape else 1
@@ -259,9 +266,7 @@ def _rigid(robot, controllers, q, qd, locked, umax, out, meta, status, nb, n, ev
     meta.update(T=T, locked=list(locked))
 
     def call(rob, td, c0, m, Rr, Rrd, Rrdd, Uff):
-        P = np.ascontiguousarray(np.broadcast_to(
-            rob.param_matrix(rob.batch_shape).reshape(-1, len(rob.PARAMETERS)),
-            (nb, len(rob.PARAMETERS))))
+        P = _param_rows(rob, nb)
         kernel.run(rob.KIND, P, q, qd, xc, uhold, A, Bc, Cc, Dc, off, digital, ns, c0, c0 * dt,
                    dt, m, Rr, Rrd, td, umax, free, record_every, out["q"], out["qd"], out["u"],
                    out["r"], status)
@@ -317,9 +322,7 @@ def _flexible(robot, controllers, q, qd, qM0, qMd0, umax, out, extra, meta, stat
 
     def call(rob, td, c0, m, Rr, Rrd, Rrdd, Uff):
         shape = (nb,)
-        P = np.ascontiguousarray(np.broadcast_to(
-            rob.rigid.param_matrix(rob.batch_shape).reshape(-1, len(rob.rigid.PARAMETERS)),
-            (nb, len(rob.rigid.PARAMETERS))))
+        P = _param_rows(rob.rigid, nb)
         K = np.ascontiguousarray(np.broadcast_to(rob.K, shape + (n,)), dtype=float)
         J = np.ascontiguousarray(np.broadcast_to(rob.J, shape + (n,)), dtype=float)
         flex_kernel.run_flex(rob.rigid.KIND, P, K, J, Pn, Kn, Jn, mode, q, qd, qM, qMd, x1, x2,
