@@ -161,13 +161,18 @@ def test_a_diverging_variant_can_be_marked_instead(double_integrator):
 @pytest.mark.parametrize("kw, msg", [(dict(dt=-1e-3), "dt"), (dict(duration=0.0), "duration"),
                                      (dict(record_every=0), "record_every"),
                                      (dict(events=[Event(99, "load")]), "outside"),
-                                     (dict(events=[Event(1, "explode")]), "unknown event"),
                                      (dict(torque_limit=-1.0), "torque limits")])
 def test_bad_setups_are_named(double_integrator, table_3_1, kw, msg):
     args = dict(duration=2.0, dt=1e-3)
     args.update(kw)
     with pytest.raises(SimulationError, match=msg):
         simulate_system(double_integrator, [table_3_1], Hold([0.0]), **args)
+
+
+def test_an_unknown_event_kind_is_refused_when_the_event_is_made():
+    from twodof.sim.events import EventError
+    with pytest.raises(EventError, match="unknown event kind 'explode'"):
+        Event(1, "explode")
 
 
 def test_results_save_csv_mat_and_metrics(tmp_path, double_integrator, table_3_1):
@@ -184,6 +189,6 @@ def test_results_save_csv_mat_and_metrics(tmp_path, double_integrator, table_3_1
     np.testing.assert_allclose(mat["e"], res.e)
     m = json.loads((tmp_path / "m.json").read_text())
     assert set(m["joints"]["y"]) == {"max_abs_e", "iae", "peak_u", "ss_before", "ss_end",
-                                     "settling"}
+                                     "settling", "at_limit"}
     assert "disturbance@2s" in m["joints"]["y"]["ss_before"]
     assert not list(tmp_path.glob(".*tmp"))          # atomic writes leave no temporaries

@@ -61,6 +61,12 @@ class CascadeController:
         return (bank([joint_ss(c.h, c.q, c.k) for c in self.link]),
                 bank([joint_ss(c.h, c.q, c.k) for c in self.rotor]))
 
+    def engine_form(self):
+        """(link JointSS, rotor JointSS, nominal model, z_d' needed) for the engine."""
+        link = [joint_ss(c.h, c.q, c.k) for c in self.link]
+        rotor = [joint_ss(c.h, c.q, c.k) for c in self.rotor]
+        return link, rotor, self.model, self.needs_zd_dot
+
     @property
     def needs_zd_dot(self) -> bool:
         """True when a rotor controller uses the derivative of its reference."""

@@ -24,7 +24,7 @@ import numpy as np
 from .. import poly
 from ..errors import DesignError
 
-__all__ = ["JointSS", "joint_ss", "bank"]
+__all__ = ["JointSS", "joint_ss", "bank", "as_joint_ss"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,3 +104,17 @@ def bank(joints) -> tuple:
         Cc[s] = j.C[0]
         Dc[i] = j.D[0]
     return A, Bc, Cc, Dc, off, Ts.pop()
+
+
+def as_joint_ss(c) -> JointSS:
+    """A joint controller as JointSS: anything with polynomials h, q, k (analog, or digital
+    with a period T), a JointSS itself (it has A, B, C, D), or None (a locked joint)."""
+    if c is None:
+        return JointSS(A=np.zeros((0, 0)), B=np.zeros((0, 4)), C=np.zeros((1, 0)),
+                       D=np.zeros((1, 4)), T=None, name="none")
+    if all(hasattr(c, f) for f in ("A", "B", "C", "D")):
+        return c
+    if not all(hasattr(c, f) for f in ("h", "q", "k")):
+        raise DesignError(f"a joint controller needs polynomials h, q, k or a state-space form, "
+                          f"got {type(c).__name__}")
+    return joint_ss(c.h, c.q, c.k, T=getattr(c, "T", None), name=getattr(c, "name", ""))

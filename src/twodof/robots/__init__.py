@@ -1,13 +1,21 @@
-"""Robot models: ``load(name, params)`` for "planar2", "scara4" and the
-time-varying plant "ch3-plant" of (3.67).
+"""Robot models: ``load(name, params)`` for the registered kinds ("planar2",
+"scara4", the time-varying plant "ch3-plant" of (3.67)) and the flexible-joint
+sets built over them ("planar2-flexible").
 
-Parameter sets live in ``robots/data/<name>.toml`` with units and source.
+Parameter sets live in ``robots/data/<name>.toml`` with units and source. A
+new rigid kind is one module: its class decorated with
+:func:`~twodof.robots.registry.robot_kind` and its compiled kernel functions
+(see :mod:`twodof.robots.registry`), plus its parameter file.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 
+from importlib import resources
+
+from . import registry
 from .base import RigidRobot, RobotError, read_parameter_file
 from .flexible import FlexibleRobot
 from .planar2 import Planar2
@@ -15,15 +23,31 @@ from .scara4 import Scara4
 from .tv2 import TimeVarying2
 
 __all__ = ["load", "available", "flexible", "RigidRobot", "FlexibleRobot", "RobotError",
-           "Planar2", "Scara4", "TimeVarying2"]
+           "Planar2", "Scara4", "TimeVarying2", "registry"]
 
-_MODELS = {"planar2": Planar2, "scara4": Scara4, "ch3-plant": TimeVarying2}
-_FLEXIBLE = ("planar2-flexible",)
+
+@functools.cache
+def _flexible_sets() -> tuple:
+    """Parameter files that put flexible joints over a rigid kind (they name a ``base``)."""
+    out = []
+    for p in resources.files(__package__).joinpath("data").iterdir():
+        if p.name.endswith(".toml") and "base" in read_parameter_file(p.name[:-5]):
+            out.append(p.name[:-5])
+    return tuple(out)
 
 
 def available() -> list[str]:
     """Names accepted by :func:`load`."""
-    return sorted([*_MODELS, *_FLEXIBLE])
+    return sorted([*registry.kinds(), *_flexible_sets()])
+
+
+def _data(name: str) -> dict:
+    data = registry.get(name).data
+    if isinstance(data, Mapping):
+        return dict(data)
+    if data is None:
+        raise RobotError(f"robot kind {name!r} has no parameter set: build it with its class")
+    return read_parameter_file(data)
 
 
 def flexible(robot: RigidRobot, K, J) -> FlexibleRobot:
@@ -43,28 +67,30 @@ def load(name: str, params="real") -> RigidRobot:
         overrides entries of the nominal set (unknown keys are an error);
         array values make a batch of robot variants.
     """
-    if name in _FLEXIBLE:
-        return _load_flexible(name, params)
-    if name not in _MODELS:
+    if not isinstance(name, str):
+        raise RobotError(f"robot name must be a string, got {name!r}")
+    if name not in registry.kinds():
+        if name in _flexible_sets():
+            return _load_flexible(name, params)
         raise RobotError(f"unknown robot {name!r}; available: {', '.join(available())}")
-    data = read_parameter_file(name)
+    cls = registry.get(name).cls
+    data = _data(name)
     if isinstance(params, str):
         if params not in ("real", "nominal"):
             raise RobotError(f"params must be 'real', 'nominal' or a dict, got {params!r}")
         values = dict(data[params])
     elif isinstance(params, Mapping):
         values = dict(data["nominal"])
-        unknown = [k for k in params if k not in values and k not in _MODELS[name].PARAMETERS]
+        unknown = [k for k in params if k not in values and k not in cls.PARAMETERS]
         if unknown:
             raise RobotError(f"{name}: unknown parameters {unknown}; known: {sorted(values)}")
         values.update(params)
     else:
         raise RobotError(f"params must be 'real', 'nominal' or a dict, got {type(params).__name__}")
-    if "g" in _MODELS[name].PARAMETERS:
+    if "g" in cls.PARAMETERS:
         values.setdefault("g", data.get("g", 9.8))
-    return _MODELS[name](params=values, joint_types=data["joint_types"],
-                         joint_names=data["joint_names"], joint_limits=data["joint_limits"],
-                         name=name, source=data.get("source", ""))
+    return cls(params=values, joint_types=data["joint_types"], joint_names=data["joint_names"],
+               joint_limits=data["joint_limits"], name=name, source=data.get("source", ""))
 
 
 def _load_flexible(name: str, params) -> FlexibleRobot:

@@ -8,6 +8,8 @@ array of shape (B,) to model B parameter variants at once.
 
 from __future__ import annotations
 
+import copy
+import functools
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -18,7 +20,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..errors import TwoDOFError
-from . import kernels
+from . import registry
 
 __all__ = ["RigidRobot", "RobotError", "read_parameter_file"]
 
@@ -28,7 +30,12 @@ class RobotError(TwoDOFError, ValueError):
 
 
 def read_parameter_file(name: str) -> dict:
-    """The parameter file ``robots/data/<name>.toml`` as a dict."""
+    """The parameter file ``robots/data/<name>.toml`` as a dict (a fresh copy)."""
+    return copy.deepcopy(_parameter_file(name))
+
+
+@functools.cache
+def _parameter_file(name: str) -> dict:
     try:
         text = resources.files(__package__).joinpath("data", f"{name}.toml").read_text()
     except FileNotFoundError as e:
@@ -94,8 +101,33 @@ class RigidRobot:
         """Broadcast shape of the array-valued parameters (() for one robot)."""
         return np.broadcast_shapes(*(np.shape(v) for v in self.params.values()))
 
-    #: index of the model's compiled kernel in :mod:`twodof.robots.kernels`
-    KIND: ClassVar[int] = -1
+    #: the registered kind (:func:`twodof.robots.registry.robot_kind`); None: unregistered
+    KIND: ClassVar[object] = None
+
+    @property
+    def key(self) -> str:
+        """Dispatch key of this model's compiled dynamics (an error if unregistered)."""
+        return registry.key_of(self)
+
+    @property
+    def nconst(self) -> int:
+        """Length of the constants vector of the kernel protocol."""
+        registry.key_of(self)
+        return type(self).KIND.nconst
+
+    # ------------------------------------------------------------- engine protocol
+    @property
+    def kind(self):
+        """The registered robot kind (its compiled kernel functions)."""
+        return registry.kind_of(self)
+
+    #: False: the engine integrates H q'' + C q' + G + Td = u (2.1)
+    FLEXIBLE: ClassVar[bool] = False
+
+    def engine_rows(self, nb: int):
+        """(P, K, J): parameter rows for nb batch members; K, J are empty for rigid joints."""
+        return (_rows(self.param_matrix(self.batch_shape).reshape(-1, len(self.PARAMETERS)), nb),
+                np.zeros((nb, 0)), np.zeros((nb, 0)))
 
     def param_matrix(self, shape=None) -> np.ndarray:
         """Parameters as rows in kernel order, shape (*shape, P) (default: batch_shape)."""
@@ -118,7 +150,13 @@ class RigidRobot:
         QD = np.broadcast_to(qd, shape + (n,)).reshape(M, n)
         T = np.broadcast_to(np.asarray(t, float), shape).reshape(M)
         P = self.param_matrix(shape).reshape(M, -1)
-        H, b = kernels.evaluate(self.KIND, P, T, Q, QD)
+        X = np.ascontiguousarray(np.concatenate([Q, QD], axis=1))
+        H = np.empty((M, n, n))
+        b = np.empty((M, n))
+        from ..sim.specialize import engine_for
+        engine_for(registry.kind_of(self)).eval_terms(np.ascontiguousarray(P),
+                                                      np.ascontiguousarray(T), X, H, b,
+                                                      self.nconst)
         return H.reshape(shape + (n, n)), b.reshape(shape + (n,))
 
     def mass_matrix(self, q, t=0.0) -> np.ndarray:
@@ -210,3 +248,7 @@ class RigidRobot:
         batch = f", batch={shape}" if shape else ""
         return f"<{type(self).__name__} {self.name!r} n={self.n}{batch}>"
 
+
+def _rows(P, nb):
+    """Rows of P (one, or one per batch member) as nb contiguous rows."""
+    return np.ascontiguousarray(np.broadcast_to(P, (nb, P.shape[-1])), dtype=float)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import RigidRobot, RobotError
+from .base import RigidRobot, RobotError, _rows
 
 __all__ = ["FlexibleRobot"]
 
@@ -66,6 +66,24 @@ class FlexibleRobot:
     @property
     def batch_shape(self) -> tuple:
         return np.broadcast_shapes(self.rigid.batch_shape, self.K.shape[:-1], self.J.shape[:-1])
+
+    # ------------------------------------------------------------- engine protocol
+    @property
+    def kind(self):
+        """The rigid model's registered kind: the engine runs Spong's model over it."""
+        return self.rigid.kind
+
+    #: True: the engine integrates Spong's model (2.17)-(2.18)
+    FLEXIBLE = True
+
+    @property
+    def nconst(self) -> int:
+        return self.rigid.nconst
+
+    def engine_rows(self, nb: int):
+        """(P, K, J) rows for nb batch members."""
+        P = self.rigid.engine_rows(nb)[0]
+        return P, _rows(self.K.reshape(-1, self.n), nb), _rows(self.J.reshape(-1, self.n), nb)
 
     # ------------------------------------------------------------------ dynamics
     def forward_dynamics(self, q, qd, qM, qMd, u, td=0.0, t=0.0):

@@ -13,22 +13,52 @@ H12 = m2 lc2² + mL l2² + J2 + JL + α cos q2, which equals (4.2) when mL = 0.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from . import kernels
 from .base import RigidRobot
+from .registry import robot_kind
 
 __all__ = ["Planar2"]
 
 
+@njit(cache=True, inline="always")
+def planar2_prepare(p, c):
+    """Constants of (4.2)–(4.3): α, H11 − 2α cos q2, H22, and the two gravity gains."""
+    m1, m2, l1, l2, lc1, lc2, J1, J2, mL, JL, g = (p[0], p[1], p[2], p[3], p[4], p[5], p[6],
+                                                    p[7], p[8], p[9], p[10])
+    c[0] = m2 * l1 * lc2 + mL * l1 * l2                                      # α (4.3)
+    c[1] = (m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2) + mL * (l1 * l1 + l2 * l2)
+            + J1 + J2 + JL)
+    c[2] = m2 * lc2 * lc2 + mL * l2 * l2 + J2 + JL                           # H22
+    c[3] = g * (m1 * lc1 + (m2 + mL) * l1)                                   # G1 on cos q1
+    c[4] = g * (m2 * lc2 + mL * l2)                                          # G on cos(q1 + q2)
+
+
+@njit(cache=True, inline="always")
+def planar2_dynamics(c, t, x, H, b):
+    alpha = c[0]
+    c2, s2 = math.cos(x[1]), math.sin(x[1])
+    H[0, 0] = c[1] + 2.0 * alpha * c2
+    H[0, 1] = c[2] + alpha * c2
+    H[1, 0] = H[0, 1]
+    H[1, 1] = c[2]
+    g12 = c[4] * math.cos(x[0] + x[1])
+    qd0, qd1 = x[2], x[3]
+    b[0] = -alpha * (2.0 * qd0 * qd1 + qd1 * qd1) * s2 + c[3] * math.cos(x[0]) + g12
+    b[1] = alpha * qd0 * qd0 * s2 + g12
+
+
+@robot_kind("planar2", prepare=planar2_prepare, dynamics=planar2_dynamics, nconst=5,
+            data="planar2")
 @dataclass(frozen=True, eq=False)
 class Planar2(RigidRobot):
-    """Dynamics in :func:`twodof.robots.kernels.planar2_terms`."""
+    """Dynamics in :func:`planar2_dynamics`."""
 
     PARAMETERS = ("m1", "m2", "l1", "l2", "lc1", "lc2", "J1", "J2", "mL", "JL", "g")
-    KIND = kernels.PLANAR2
 
     def potential_energy(self, q):
         q = np.asarray(q, float)

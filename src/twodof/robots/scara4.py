@@ -12,24 +12,66 @@ JL = 0 this is (A.2) exactly and H is the mass matrix of a Lagrangian.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from . import kernels
 from .base import RigidRobot
 from .kinematics import dh_chain
+from .registry import robot_kind
 
 __all__ = ["Scara4"]
 
 
+@njit(cache=True, inline="always")
+def scara4_prepare(p, c):
+    """aux1, aux2, aux3, m_a of (A.4), the coupling inertia J4 + JL and m_a g."""
+    J1, J2, J3, J4, m1, m2, m3, m4 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]
+    l1, l2, lc1, lc2 = p[8], p[9], p[10], p[11]      # p[12] = d0 is kinematic only
+    mL, JL, g = p[13], p[14], p[15]
+    ma = m3 + m4 + mL                                                             # (A.4)
+    Ja = J3 + J4 + JL
+    c[0] = J1 + J2 + Ja + (m2 + ma) * l1 * l1 + m2 * lc2 * lc2 + ma * l2 * l2 + m1 * lc1 * lc1
+    c[1] = m2 * l1 * lc2 + ma * l2 * l1
+    c[2] = J2 + Ja + m2 * lc2 * lc2 + ma * l2 * l2
+    c[3] = ma
+    c[4] = J4 + JL
+    c[5] = ma * g
+
+
+@njit(cache=True, inline="always")
+def scara4_dynamics(c, t, x, H, b):
+    aux2 = c[1]
+    c2, s2 = math.cos(x[1]), math.sin(x[1])
+    for i in range(4):
+        for j in range(4):
+            H[i, j] = 0.0
+    H[0, 0] = c[0] + 2.0 * aux2 * c2                                              # (A.3)
+    H[0, 1] = c[2] + aux2 * c2
+    H[1, 0] = H[0, 1]
+    H[1, 1] = c[2]
+    H[2, 2] = c[3]
+    H[0, 3] = c[4]
+    H[3, 0] = c[4]
+    H[1, 3] = c[4]
+    H[3, 1] = c[4]
+    H[3, 3] = c[4]
+    qd0, qd1 = x[4], x[5]
+    b[0] = -(2.0 * aux2 * s2 * qd0 * qd1 + aux2 * s2 * qd1 * qd1)                 # (A.2): -c1
+    b[1] = aux2 * qd0 * qd0 * s2
+    b[2] = c[5]
+    b[3] = 0.0
+
+
+@robot_kind("scara4", prepare=scara4_prepare, dynamics=scara4_dynamics, nconst=6, data="scara4")
 @dataclass(frozen=True, eq=False)
 class Scara4(RigidRobot):
-    """Dynamics in :func:`twodof.robots.kernels.scara4_terms`."""
+    """Dynamics in :func:`scara4_dynamics`."""
 
     PARAMETERS = ("J1", "J2", "J3", "J4", "m1", "m2", "m3", "m4", "l1", "l2", "lc1", "lc2",
                   "d0", "mL", "JL", "g")
-    KIND = kernels.SCARA4
 
     def aux(self):
         """aux1, aux2, aux3, m_a, J_a of (A.4)."""

@@ -9,22 +9,39 @@ its nominal design model is the double integrator (3.66).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from . import kernels
 from .base import RigidRobot, RobotError
+from .registry import robot_kind
 
 __all__ = ["TimeVarying2"]
 
 
+@njit(cache=True, inline="always")
+def tv2_prepare(p, c):
+    c[0] = p[0]
+    c[1] = p[1]
+
+
+@njit(cache=True, inline="always")
+def tv2_dynamics(c, t, x, H, b):
+    """y'' + a1(t) y' + a2(t) y: open-loop poles sin(wr t)(cos(wa t) ± j sin(wa t)), (3.67)."""
+    rad = math.sin(c[0] * t)
+    re = rad * math.cos(c[1] * t)
+    H[0, 0] = 1.0
+    b[0] = -2.0 * re * x[1] + rad * rad * x[0]
+
+
+@robot_kind("ch3-plant", prepare=tv2_prepare, dynamics=tv2_dynamics, nconst=2, data="ch3-plant")
 @dataclass(frozen=True, eq=False)
 class TimeVarying2(RigidRobot):
-    """Dynamics in :func:`twodof.robots.kernels.tv2_terms`. Parameters wr, wa in rad/s."""
+    """Dynamics in :func:`tv2_dynamics`. Parameters wr, wa in rad/s."""
 
     PARAMETERS = ("wr", "wa")
-    KIND = kernels.TV2
 
     def open_loop_poles(self, t) -> np.ndarray:
         """The two poles at time t (s), shape (..., 2), fig. 3.9."""

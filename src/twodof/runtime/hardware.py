@@ -17,8 +17,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ..errors import TwoDOFError
-from ..robots.base import RigidRobot
-from ..sim import kernel
+from ..sim import layout
+from ..sim.bank import open_loop
+from ..sim.specialize import engine_for
 
 __all__ = ["JointState", "HardwareInterface", "SimulatedRobot", "HardwareError"]
 
@@ -49,11 +50,11 @@ class HardwareInterface(Protocol):
 
 
 class SimulatedRobot:
-    """A rigid robot model as hardware: RK4 substeps of the engine's plant kernel.
+    """A robot model as hardware: RK4 substeps of the simulation engine's compiled core.
 
     Parameters
     ----------
-    robot : RigidRobot
+    robot : RigidRobot or FlexibleRobot
         The simulated plant (single robot, not a batch).
     period : float
         Control period T (s): each ``write_command`` advances the plant by T.
@@ -62,10 +63,11 @@ class SimulatedRobot:
     q0, qd0 : initial state; locked : joints held fixed (0-based).
     events : sequence of twodof.sim.Event
         Loads, disturbances (Td of (2.1)) and parameter changes, applied at the first
-        period that starts at or after their time.
+        period that starts at or after their time (each event applies itself, as in
+        the engine).
     """
 
-    def __init__(self, robot: RigidRobot, period: float, substeps: int = 1, q0=None, qd0=None,
+    def __init__(self, robot, period: float, substeps: int = 1, q0=None, qd0=None,
                  locked=(), events=()):
         if robot.batch_shape:
             raise HardwareError("a simulated robot is one robot, not a batch")
@@ -75,38 +77,63 @@ class SimulatedRobot:
         self.robot = robot
         self.joint_names = tuple(robot.joint_names)
         self.period, self.substeps = float(period), substeps
-        self.q = np.zeros(n) if q0 is None else np.array(q0, float)
-        self.qd = np.zeros(n) if qd0 is None else np.array(qd0, float)
+        q = np.zeros(n) if q0 is None else np.array(q0, float)
+        qd = np.zeros(n) if qd0 is None else np.array(qd0, float)
+        blocks = [q, qd]
+        if robot.FLEXIBLE:
+            blocks += [np.asarray(robot.equilibrium_rotor(q), float), qd.copy()]
+        self._x = np.ascontiguousarray(np.concatenate(blocks))[None, :]
         self.free = np.ones(n, np.bool_)
         for j in locked:
             self.free[j] = False
         self.t = 0.0
-        self._p = np.ascontiguousarray(robot.param_matrix(()), dtype=float)
         self._events = sorted(events, key=lambda e: e.t)
-        self._td = np.zeros(n)
-        # compile (or load) the kernel now, not in the first cycle of a real-time loop
-        kernel.advance(robot.KIND, self._p, 0.0, self.q.copy(), self.qd.copy(), np.zeros(n),
-                       self._td, self.free, period / substeps, 1)
+        self._td = np.zeros((1, n))
+        self._plant()
+        self._ctrl = open_loop(n, np.full(n, np.inf))
+        self._ref = np.zeros((4, 2 * substeps + 1, n))      # u_ff is the held command
+        self._state = layout.State(self._x, np.zeros((1, n)), np.zeros((1, 3), np.int64))
+        self._rec = layout.Rec(0, *(np.zeros((1, 0, n)) for _ in range(5)))
+        self._met = layout.Met(1.0, np.zeros((2, 0)), np.zeros((2, 0)), np.zeros((1, n, 6)),
+                               np.zeros((1, n, 0)), np.zeros((1, n, 0), np.int64),
+                               np.full(n, np.inf))
+        self._engine = engine_for(robot.kind, bool(robot.FLEXIBLE))
+        # compile (or load) the core now, not in the first cycle of a real-time loop
+        self._advance(self._x.copy(), 0.0)
+
+    def _plant(self):
+        P, K, J = self.robot.engine_rows(1)
+        self._p = layout.Plant(P, K, J, self._td, self.free, self.robot.nconst)
+
+    def _advance(self, x, t0):
+        st = layout.State(x, self._state.uhold, self._state.status)
+        dr = layout.Drive(0, t0, self.period / self.substeps, self.substeps, self._ref, False)
+        self._engine.run_serial(self._p, self._ctrl, dr, st, self._rec, self._met)
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._x[0, :self.robot.n]
+
+    @property
+    def qd(self) -> np.ndarray:
+        n = self.robot.n
+        return self._x[0, n:2 * n]
 
     def read_state(self) -> JointState:
         return JointState(self.q.copy(), self.qd.copy())
 
     def write_command(self, effort) -> None:
         u = np.ascontiguousarray(effort, dtype=float)
-        if u.shape != self.q.shape or not np.all(np.isfinite(u)):
-            raise HardwareError(f"command must be {self.q.size} finite torques, got {effort!r}")
+        if u.shape != (self.robot.n,) or not np.all(np.isfinite(u)):
+            raise HardwareError(f"command must be {self.robot.n} finite torques, got {effort!r}")
+        changed = False
         while self._events and self._events[0].t <= self.t + 1e-12:
-            ev = self._events.pop(0)
-            if ev.kind == "disturbance":
-                self._td = np.broadcast_to(np.asarray(ev.values["torque"], float),
-                                           self.q.shape).copy()
-            else:
-                self.robot = (self.robot.with_load(ev.values["mL"], ev.values["JL"])
-                              if ev.kind == "load" else self.robot.with_params(**ev.values))
-                self._p = np.ascontiguousarray(self.robot.param_matrix(()), dtype=float)
-        dt = self.period / self.substeps
-        kernel.advance(self.robot.KIND, self._p, self.t, self.q, self.qd, u, self._td, self.free,
-                       dt, self.substeps)
+            self.robot, self._td = self._events.pop(0).apply(self.robot, self._td)
+            changed = True
+        if changed:
+            self._plant()
+        self._ref[layout.UFF] = u
+        self._advance(self._x, self.t)
         self.t += self.period
-        if not (np.all(np.abs(self.q) < kernel.QMAX) and np.all(np.isfinite(self.qd))):
+        if self._state.status[0, 0] or not np.all(np.abs(self._x) < layout.QMAX):
             raise HardwareError(f"the simulated robot diverged at t = {self.t:.4f} s")

@@ -1,15 +1,18 @@
-"""The simulation engine: a rigid robot in closed loop with one linear
-controller per joint, events, saturation, batches of parameter variants.
+"""The simulation engine: a robot (rigid or flexible, one or a batch of
+parameter variants) in closed loop with its controllers, with events,
+saturation, locked joints and feed-forward torques.
 
-The plant is integrated with fixed-step RK4 (step `dt`); controllers are
-analog (their states integrated with the plant) or digital (sampled with
-zero-order hold every T, a multiple of dt). Events split the run into
-segments of constant parameters and disturbance; each segment is one call
-of a compiled kernel (:mod:`twodof.sim.kernel` for rigid robots,
-:mod:`twodof.sim.flex_kernel` for flexible joints), which loops over the
-batch in parallel. Linear controllers reach the kernels as state-space
-matrices, the form every one of them has; the per-sample ``step()`` objects
-serve the run-time loop.
+A run is described by one :class:`RunPlan` (robot, controllers, reference,
+events, limits, recording) and executed by :func:`run`. The plant is
+integrated with fixed-step RK4 (step `dt`); controllers are analog (their
+states integrated with the plant) or digital (sampled with zero-order hold
+every T, a multiple of dt). Events split the run into segments of constant
+parameters and disturbance; each segment is one call of the compiled core
+(:mod:`twodof.sim.core`, compiled for the robot's kind by
+:mod:`twodof.sim.specialize`). Robots reach the core through their engine
+protocol (``kind``, ``FLEXIBLE``, ``engine_rows``, ``nconst``), controllers
+as linear banks (:mod:`twodof.sim.bank`): the engine knows neither robot nor
+controller classes.
 """
 
 from __future__ import annotations
@@ -20,15 +23,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.cascade import CascadeController
-from ..control.linear import JointSS, bank, joint_ss
 from ..errors import TwoDOFError
-from ..robots.flexible import FlexibleRobot
-from . import flex_kernel, kernel
+from . import layout
+from .bank import control_for
+from .events import Event
 from .references import Reference
-from .results import SimResult
+from .results import SimResult, finish_metrics
+from .specialize import engine_for
 
-__all__ = ["Event", "SimulationError", "SimulationDiverged", "simulate_system", "as_joint_ss"]
+__all__ = ["Event", "SimulationError", "SimulationDiverged", "RunPlan", "run",
+           "simulate_system"]
+
+#: below this many batch members a run is serial: threads cost more than they save
+PARALLEL_MIN = 64
 
 
 class SimulationError(TwoDOFError, ValueError):
@@ -39,109 +46,161 @@ class SimulationDiverged(TwoDOFError, RuntimeError):
     """The closed loop left every reasonable bound."""
 
 
-@dataclass(frozen=True)
-class Event:
-    """Something that happens at time t (s).
+def _positive_time(name, v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+        raise SimulationError(f"{name} must be a finite number > 0 (s), got {v!r}")
+    return float(v)
 
-    kind "load": values mL (kg), JL (kg m²) attached to the end effector;
-    "disturbance": values torque (per joint, N m or N), a step input
-    disturbance Td of (2.1) from t on (replaces the previous one);
-    "params": robot parameters replaced from t on.
+
+@dataclass(frozen=True, eq=False)
+class RunPlan:
+    """Everything one simulation needs.
+
+    Parameters
+    ----------
+    robot : RigidRobot or FlexibleRobot
+        The simulated plant (its parameters may be arrays of shape (B,)).
+    controllers : sequence of n controllers, a cascade, or None
+        Per joint: an analog PolynomialController, a digital controller, a
+        JointSS, or None for a locked joint (analog and digital may not
+        mix). A flexible robot also takes a CascadeController (5.8)–(5.15)
+        or None (open loop).
+    reference : Reference
+        r(t), r'(t), r''(t) for every joint (rad or m).
+    duration, dt : float
+        Simulated time and RK4 step, s.
+    events : sequence of Event
+    torque_limit : float or sequence, optional
+        |u| ≤ limit per joint (N m or N); None or inf: none.
+    q0, qd0 : sequence, optional
+        Initial link state (default: r(0) and 0).
+    qM0, qMd0 : sequence, optional
+        Initial rotor positions and speeds of a flexible robot (default: the
+        static equilibrium K (qM − q) = G(q), and the link speeds).
+    locked : sequence of int
+        Joints held fixed (q' = q'' = 0), e.g. SCARA joints 3, 4 on the bench.
+    record_every : int
+        Keep every k-th step of the trajectories.
+    metrics_only : bool
+        Keep no trajectories: the metrics, computed while the run goes, are all
+        a batch of 10^5 variants needs memory for.
+    on_diverge : {"raise", "mark"}
+        Raise SimulationDiverged, or mark the variant in ``result.status``.
+    feedforward : callable, optional
+        u_ff(t) -> array (len(t), n) added to the controllers' torque (N m).
+    band, window : float
+        Settling band (rad or m) and steady-state window (s) of the metrics.
+    scenario, controller_name : str
+        Labels carried into the result.
+    progress : callable, optional
+        Called with the fraction done (the run is then cut in ~1 s chunks).
     """
 
-    t: float
-    kind: str
-    values: dict = field(default_factory=dict)
+    robot: object
+    controllers: object
+    reference: Reference
+    duration: float
+    dt: float = 1e-3
+    events: Sequence[Event] = ()
+    torque_limit: object = None
+    q0: object = None
+    qd0: object = None
+    qM0: object = None
+    qMd0: object = None
+    locked: Sequence[int] = ()
+    record_every: int = 1
+    metrics_only: bool = False
+    on_diverge: str = "raise"
+    feedforward: Callable | None = None
+    band: float = 1e-4
+    window: float = 0.1
+    scenario: str = ""
+    controller_name: str = ""
+    progress: Callable[[float], None] | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        duration = _positive_time("duration", self.duration)
+        dt = _positive_time("dt", self.dt)
+        object.__setattr__(self, "duration", duration)
+        object.__setattr__(self, "dt", dt)
+        re = self.record_every
+        if isinstance(re, bool) or not isinstance(re, (int, np.integer)) or re < 1:
+            raise SimulationError(f"record_every must be an integer >= 1, got {re!r}")
+        if self.on_diverge not in ("raise", "mark"):
+            raise SimulationError(f"on_diverge must be 'raise' or 'mark', got "
+                                  f"{self.on_diverge!r}")
+        if self.nsteps > 10**9:
+            raise SimulationError(f"duration/dt = {duration / dt:.3g} steps is more than this "
+                                  "engine runs in one call (1e9)")
+        if abs(self.nsteps * dt - duration) > 1e-9 * duration:
+            raise SimulationError(f"duration {duration} s is not a multiple of dt = {dt} s")
+        if not self.metrics_only and self.nsteps % re:
+            raise SimulationError("the number of steps must be a multiple of record_every")
+        n = self.robot.n
+        if getattr(self.reference, "n", None) != n:
+            raise SimulationError(f"the reference has {getattr(self.reference, 'n', '?')} "
+                                  f"joints, the robot {n}")
+        for ev in self.events:
+            if not isinstance(ev, Event):
+                raise SimulationError(f"events must be Event objects, got {ev!r}")
+            if not (0 <= ev.t <= duration):
+                raise SimulationError(f"event {ev.label} is outside the run 0..{duration} s")
+        for name in ("band", "window"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 or \
+                    not math.isfinite(v):
+                raise SimulationError(f"{name} must be a finite number > 0, got {v!r}")
 
     @property
-    def label(self) -> str:
-        return f"{self.kind}@{self.t:g}s"
+    def nsteps(self) -> int:
+        return int(round(self.duration / self.dt))
+
+    @property
+    def n(self) -> int:
+        return self.robot.n
 
 
-def as_joint_ss(c) -> JointSS:
-    """A joint controller as JointSS: analog (h, q, k) polynomials, a digital controller
-    (with attribute T and z-domain h, q, k), a JointSS, or None (a locked joint)."""
-    if c is None:
-        return JointSS(A=np.zeros((0, 0)), B=np.zeros((0, 4)), C=np.zeros((1, 0)),
-                       D=np.zeros((1, 4)), T=None, name="none")
-    if isinstance(c, JointSS):
-        return c
-    T = getattr(c, "T", None)
-    return joint_ss(c.h, c.q, c.k, T=T, name=getattr(c, "name", ""))
-
-
-def _check_common(duration, dt, record_every, on_diverge, events):
-    for name, v in (("duration", duration), ("dt", dt)):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise SimulationError(f"{name} must be a finite number > 0 (s), got {v!r}")
-    if not (isinstance(record_every, int) and record_every >= 1):
-        raise SimulationError(f"record_every must be an integer >= 1, got {record_every!r}")
-    if on_diverge not in ("raise", "mark"):
-        raise SimulationError(f"on_diverge must be 'raise' or 'mark', got {on_diverge!r}")
-    nsteps = int(round(duration / dt))
-    if abs(nsteps * dt - duration) > 1e-9 * duration:
-        raise SimulationError(f"duration {duration} s is not a multiple of dt = {dt} s")
-    if nsteps % record_every:
-        raise SimulationError("the number of steps must be a multiple of record_every")
-    events = sorted(events, key=lambda e: e.t)
-    for ev in events:
-        if ev.kind not in ("load", "disturbance", "params"):
-            raise SimulationError(f"unknown event kind {ev.kind!r} (load, disturbance, params)")
-        if not (0 <= ev.t <= duration):
-            raise SimulationError(f"event {ev.label} is outside the run 0..{duration} s")
-    bounds = [0] + [int(round(ev.t / dt)) for ev in events] + [nsteps]
-    return nsteps, events, bounds
-
-
-def _param_rows(rigid, nb):
-    """The rigid model's parameters as nb contiguous kernel rows (a single robot repeated,
-    or one row per batch variant)."""
-    P = rigid.param_matrix(rigid.batch_shape).reshape(-1, len(rigid.PARAMETERS))
-    return np.ascontiguousarray(np.broadcast_to(P, (nb, P.shape[1])))
+def _vector(v, n, name, default):
+    if v is None:
+        return np.array(default, float)
+    a = np.asarray(v, float)
+    try:
+        a = np.broadcast_to(a, a.shape[:-1] + (n,)) if a.ndim else np.full(n, float(a))
+    except ValueError:
+        raise SimulationError(f"{name} needs {n} values (one per joint), got {np.shape(v)}") \
+            from None
+    if not np.all(np.isfinite(a)):
+        raise SimulationError(f"{name} must be finite, got {v!r}")
+    return a
 
 
 def _limits(torque_limit, n):
-    umax = np.full(n, np.inf) if torque_limit is None else \
-        np.broadcast_to(np.asarray(torque_limit, float), (n,)).copy()
+    if torque_limit is None:
+        return np.full(n, np.inf)
+    umax = np.asarray(torque_limit, float)
+    try:
+        umax = np.broadcast_to(umax, (n,)).copy()
+    except ValueError:
+        raise SimulationError(f"torque_limit needs 1 or {n} values, got {umax.size}") from None
     if np.any(~(umax > 0)):
         raise SimulationError(f"torque limits must be > 0, got {umax.tolist()}")
     return umax
 
 
-def _drive(robot, events, bounds, dt, nsteps, reference, feedforward, call, status, progress,
-           on_diverge, joint_names):
-    """Run the segments between events; `call(rob, td, c0, m, Rr, Rrd, Rrdd, Uff)` runs one
-    chunk of m steps from global step c0 in the compiled kernel."""
-    n = len(joint_names)
-    rob, td = robot, np.zeros(n)
-    done = 0
-    chunk = max(1, int(round(1.0 / dt)))          # ~1 s chunks keep progress alive
-    for seg in range(len(bounds) - 1):
-        if seg > 0:
-            ev = events[seg - 1]
-            if ev.kind == "load":
-                rob = rob.with_load(ev.values.get("mL", 0.0), ev.values.get("JL", 0.0))
-            elif ev.kind == "params":
-                rob = rob.with_params(**ev.values)
-            else:
-                td = np.broadcast_to(np.asarray(ev.values.get("torque", 0.0), float), (n,)).copy()
-        for c0 in range(bounds[seg], bounds[seg + 1], chunk):
-            m = min(bounds[seg + 1], c0 + chunk) - c0
-            tt = c0 * dt + 0.5 * dt * np.arange(2 * m + 1)
-            Rr, Rrd, Rrdd = (np.ascontiguousarray(a) for a in reference.evaluate(tt))
-            Uff = np.zeros((tt.size, n)) if feedforward is None else \
-                np.ascontiguousarray(np.broadcast_to(feedforward(tt), (tt.size, n)), dtype=float)
-            call(rob, td, c0, m, Rr, Rrd, Rrdd, Uff)
-            done += m
-            if progress is not None:
-                progress(done / nsteps)
-            if np.any(status[:, 0]) and on_diverge == "raise":
-                b = int(np.flatnonzero(status[:, 0])[0])
-                which = f" (variant {b})" if status.shape[0] > 1 else ""
-                raise SimulationDiverged(
-                    f"simulation diverged at t = {status[b, 1] * dt:.4f} s on joint "
-                    f"{joint_names[status[b, 2]]}{which}: a position or speed left the bound "
-                    f"{kernel.QMAX:g}")
+def _initial_state(plan, nb, r0, flexible):
+    """The flat states (q, q', [q_M, q_M']) of every member, controllers at zero."""
+    n = plan.n
+    q = np.broadcast_to(_vector(plan.q0, n, "q0", r0), (nb, n))
+    qd = np.broadcast_to(_vector(plan.qd0, n, "qd0", np.zeros(n)), (nb, n))
+    blocks = [q, qd]
+    if flexible:
+        qM = plan.robot.equilibrium_rotor(q) if plan.qM0 is None else \
+            _vector(plan.qM0, n, "qM0", None)
+        qMd = qd if plan.qMd0 is None else _vector(plan.qMd0, n, "qMd0", None)
+        blocks += [np.broadcast_to(qM, (nb, n)), np.broadcast_to(qMd, (nb, n))]
+    elif plan.qM0 is not None or plan.qMd0 is not None:
+        raise SimulationError("qM0 and qMd0 are rotor states of a flexible robot")
+    return np.concatenate(blocks, axis=1)
 
 
 def _phases(reference, events, duration):
@@ -154,181 +213,127 @@ def _phases(reference, events, duration):
     return phases
 
 
-def simulate_system(robot, controllers, reference: Reference, *, duration: float,
-                    dt: float = 1e-3, events: Sequence[Event] = (), torque_limit=None,
-                    q0=None, qd0=None, locked: Sequence[int] = (), record_every: int = 1,
-                    scenario: str = "", controller_name: str = "", on_diverge: str = "raise",
-                    progress: Callable[[float], None] | None = None, band: float = 1e-4,
-                    window: float = 0.1, feedforward=None, qM0=None, qMd0=None) -> SimResult:
-    """Simulate `robot` (possibly a batch of parameter variants) in closed loop.
+def _sample_range(t, lo, hi):
+    """[k_lo, k_hi): the samples t_k with lo <= t_k < hi (empty: (0, 0))."""
+    k = np.flatnonzero((t >= lo) & (t < hi))
+    return (int(k[0]), int(k[-1]) + 1) if k.size else (0, 0)
 
-    Parameters
-    ----------
-    robot : RigidRobot or FlexibleRobot
-        The simulated plant (its parameters may be arrays of shape (B,)).
-    controllers : sequence of n controllers, a CascadeController, or None
-        Per joint: an analog PolynomialController, a digital controller, a
-        JointSS, or None for a locked joint (analog and digital may not
-        mix). A flexible robot takes a CascadeController (5.8)–(5.15), n
-        per-joint analog controllers applied directly to the links, or None
-        (open loop).
-    reference : Reference
-        r(t), r'(t), r''(t) for every joint (rad or m).
-    duration, dt : float
-        Simulated time and RK4 step, s.
-    events : sequence of Event
-    torque_limit : float or sequence, optional
-        |u| ≤ limit per joint (N m or N); inf means none.
-    q0, qd0 : sequence, optional
-        Initial link state (default: r(0) and 0).
-    qM0, qMd0 : sequence, optional
-        Initial rotor positions and speeds of a flexible robot (default: the
-        static equilibrium K (qM − q) = G(q), and the link speeds).
-    locked : sequence of int
-        Joints held fixed (q' = q'' = 0), e.g. SCARA joints 3, 4 on the bench.
-    record_every : int
-        Keep every k-th step (batches of thousands need not keep every step).
-    on_diverge : {"raise", "mark"}
-        Raise SimulationDiverged, or mark the variant in ``result.status``.
-    feedforward : callable, optional
-        u_ff(t) -> array (len(t), n) added to the controller's torque.
-    """
-    n = robot.n
-    if reference.n != n:
-        raise SimulationError(f"the reference has {reference.n} joints, the robot {n}")
-    nsteps, events, bounds = _check_common(duration, dt, record_every, on_diverge, events)
-    umax = _limits(torque_limit, n)
+
+def _metric_arrays(nb, n, phases, plan, umax):
+    """The core's metric accumulators, with the sample ranges of the windows (before each
+    event, the final one) and of the phases (from each start to the next later one)."""
+    t = np.arange(plan.nsteps + 1) * plan.dt
+    end, w = plan.duration, plan.window
+    labels = [k for k in phases if k != "move"]
+    windows = [(phases[k] - w, phases[k]) for k in labels] + [(end - w, math.inf)]
+    starts = list(phases.values())
+    spans = [(t0, min([t1 for t1 in starts if t1 > t0], default=math.inf)) for t0 in starts]
+    WB = np.array([_sample_range(t, lo, hi) for lo, hi in windows], np.int64).T.reshape(2, -1)
+    PB = np.array([_sample_range(t, lo, hi) for lo, hi in spans], np.int64).T.reshape(2, -1)
+    return layout.Met(float(plan.band), np.ascontiguousarray(WB), np.ascontiguousarray(PB),
+                      np.zeros((nb, n, 6)), np.full((nb, n, WB.shape[1]), -np.inf),
+                      np.full((nb, n, PB.shape[1]), -1, np.int64), umax), labels
+
+
+def run(plan: RunPlan) -> SimResult:
+    """Execute a :class:`RunPlan`; returns its :class:`SimResult`."""
+    robot, n, dt, N = plan.robot, plan.n, plan.dt, plan.nsteps
     shape = robot.batch_shape
     nb = int(np.prod(shape, dtype=int)) if shape else 1
-    r0, rd0, _ = reference.evaluate(np.array([0.0]))
-    q = np.broadcast_to(r0[0] if q0 is None else np.asarray(q0, float), (nb, n)).copy()
-    qd = np.broadcast_to(np.zeros(n) if qd0 is None else np.asarray(qd0, float), (nb, n)).copy()
-    nrec = nsteps // record_every + 1
-    out = {k: np.zeros((nb, nrec, n)) for k in ("q", "qd", "u", "r")}
-    out["q"][:, 0], out["qd"][:, 0], out["r"][:, 0] = q, qd, r0[0]
-    status = np.zeros((nb, 3), dtype=np.int64)
-    extra, meta = {}, {"dt": dt, "record_every": record_every}
-    if isinstance(robot, FlexibleRobot):
-        _flexible(robot, controllers, q, qd, qM0, qMd0, umax, out, extra, meta, status, nb, n,
-                  events, bounds, dt, nsteps, reference, feedforward, record_every, progress,
-                  on_diverge)
-    else:
-        _rigid(robot, controllers, q, qd, locked, umax, out, meta, status, nb, n, events,
-               bounds, dt, nsteps, reference, feedforward, record_every, progress, on_diverge,
-               r0, rd0)
-    t = np.arange(nrec) * dt * record_every
-    for b in np.flatnonzero(status[:, 0]):      # marked divergence: no data past it
-        k0 = int(status[b, 1]) // record_every + 1
+    flexible = bool(robot.FLEXIBLE)
+    engine = engine_for(robot.kind, flexible)
+    umax = _limits(plan.torque_limit, n)
+    free = np.ones(n, dtype=np.bool_)
+    for j in plan.locked:
+        if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < n:
+            raise SimulationError(f"locked joint {j!r} out of range 0..{n - 1}")
+        free[j] = False
+    ctrl, meta = control_for(robot, plan.controllers, free, umax, dt, SimulationError)
+    events = sorted(plan.events, key=lambda e: e.t)
+    bounds = [0] + [int(round(ev.t / dt)) for ev in events] + [N]
+    # the reference on the half-step grid the RK4 stages need, once for the whole run
+    tt = 0.5 * dt * np.arange(2 * N + 1)
+    REF = np.zeros((4, tt.size, n))
+    REF[layout.R], REF[layout.RD], REF[layout.RDD] = plan.reference.evaluate(tt)
+    if plan.feedforward is not None:
+        try:
+            REF[layout.UFF] = np.broadcast_to(plan.feedforward(tt), (tt.size, n))
+        except ValueError:
+            raise SimulationError(f"feedforward(t) must return an array ({tt.size}, {n})") \
+                from None
+        if not np.all(np.isfinite(REF[layout.UFF])):
+            raise SimulationError("feedforward torques must be finite")
+    R = REF[layout.R]
+    x0 = _initial_state(plan, nb, R[0], flexible)
+    if np.any(x0[:, n:2 * n][:, ~free] != 0):
+        raise SimulationError("locked joints must start at rest")
+    x = np.ascontiguousarray(np.concatenate([x0, np.zeros((nb, int(ctrl.BN.sum())))],
+                                            axis=1))
+    st = layout.State(x, np.zeros((nb, n)), np.zeros((nb, 3), dtype=np.int64))
+    every = 0 if plan.metrics_only else int(plan.record_every)
+    nrec = N // every + 1 if every else 0
+    rec_extra = flexible and every > 0
+    rec = layout.Rec(every, np.zeros((nb, nrec, n)), np.zeros((nb, nrec, n)),
+                     np.zeros((nb, nrec, n)), np.zeros((nb, nrec if rec_extra else 0, n)),
+                     np.zeros((nb, nrec if rec_extra else 0, n)))
+    phases = _phases(plan.reference, events, plan.duration)
+    met, event_labels = _metric_arrays(nb, n, phases, plan, umax)
+    runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
+    td = np.zeros((nb, n))
+    chunk = max(1, int(round(1.0 / dt))) if plan.progress is not None else max(N, 1)
+    done = 0
+    for seg in range(len(bounds) - 1):
+        if seg > 0:
+            robot, td = events[seg - 1].apply(robot, td)
+        P, K, J = robot.engine_rows(nb)
+        plant = layout.Plant(P, K, J, np.ascontiguousarray(td), free, robot.nconst)
+        a, b = bounds[seg], bounds[seg + 1]
+        for c0 in range(a, max(b, a + 1), chunk):
+            m = min(b, c0 + chunk) - c0
+            last = seg == len(bounds) - 2 and c0 + m == b
+            if m == 0 and not last:
+                continue
+            dr = layout.Drive(c0, c0 * dt, dt, m, REF[:, 2 * c0:2 * (c0 + m) + 1], last)
+            runner(plant, ctrl, dr, st, rec, met)
+            done += m
+            if plan.progress is not None:
+                plan.progress(done / max(N, 1))
+            if plan.on_diverge == "raise" and np.any(st.status[:, 0]):
+                b_ = int(np.flatnonzero(st.status[:, 0])[0])
+                which = f" (variant {b_})" if nb > 1 else ""
+                raise SimulationDiverged(
+                    f"simulation diverged at t = {st.status[b_, 1] * dt:.4f} s on joint "
+                    f"{plan.robot.joint_names[st.status[b_, 2]]}{which}: a position or speed "
+                    f"left the bound {layout.QMAX:g}")
+    status = st.status
+    t = np.arange(nrec) * dt * every if every else np.zeros(0)
+    out = {"q": rec.q, "qd": rec.qd, "u": rec.u}
+    extra = {"qM": rec.qM, "z_d": rec.zd} if rec_extra else {}
+    if ctrl.ns and every and nrec > 1:
+        out["u"][:, 0] = out["u"][:, 1]          # the first held torque, not the zero before it
+    for b_ in np.flatnonzero(status[:, 0]):      # marked divergence: no data from there on
+        k0 = -(-int(status[b_, 1]) // every) if every else 0
         for arr in (*out.values(), *extra.values()):
-            arr[b, k0:] = np.nan
+            arr[b_, k0:] = np.nan
+    meta.update(dt=dt, record_every=every, locked=list(plan.locked), metrics_only=every == 0)
     if np.any(status[:, 0]):
         meta["diverged_at"] = (status[:, 1] * dt).tolist()
+    metrics = finish_metrics(met, status, phases, event_labels, dt)
     squeeze = (lambda a: a[0]) if not shape else (lambda a: a.reshape(shape + a.shape[1:]))
-    return SimResult(t=t, r=out["r"][0], q=squeeze(out["q"]), qd=squeeze(out["qd"]),
-                     u=squeeze(out["u"]), joint_names=tuple(robot.joint_names),
-                     phases=_phases(reference, events, duration), scenario=scenario,
-                     controller=controller_name, status=status[:, 0].copy(), band=band,
-                     window=window, meta=meta, extra={k: squeeze(v) for k, v in extra.items()})
+    r_rec = R[::2 * every] if every else np.zeros((0, n))
+    return SimResult(t=t, r=r_rec, q=squeeze(out["q"]), qd=squeeze(out["qd"]),
+                     u=squeeze(out["u"]), joint_names=tuple(plan.robot.joint_names),
+                     phases=phases, scenario=plan.scenario, controller=plan.controller_name,
+                     status=status[:, 0].copy(), band=plan.band, window=plan.window, meta=meta,
+                     extra={k: squeeze(v) for k, v in extra.items()}, batch_shape=shape,
+                     metrics_data=metrics)
 
 
-def _rigid(robot, controllers, q, qd, locked, umax, out, meta, status, nb, n, events, bounds,
-           dt, nsteps, reference, feedforward, record_every, progress, on_diverge, r0, rd0):
-    if feedforward is not None:
-        raise SimulationError("feedforward torques are supported for flexible robots only")
-    if controllers is None or len(controllers) != n:
-        raise SimulationError(f"{robot.name} has {n} joints, got "
-                              f"{0 if controllers is None else len(controllers)} controllers")
-    free = np.ones(n, dtype=np.bool_)
-    for j in locked:
-        if not 0 <= j < n:
-            raise SimulationError(f"locked joint {j} out of range 0..{n - 1}")
-        free[j] = False
-    joints = [as_joint_ss(None if not free[j] else c) for j, c in enumerate(controllers)]
-    Ts = {jc.T for jc, f in zip(joints, free) if f}
-    if len(Ts) > 1:
-        raise SimulationError("controllers must all be analog or all digital with one period T")
-    T = Ts.pop() if Ts else None
-    joints = [jc if jc.T == T else JointSS(jc.A, jc.B, jc.C, jc.D, T=T) for jc in joints]
-    A, Bc, Cc, Dc, off, _ = bank(joints)
-    digital = T is not None
-    ns = 1
-    if digital:
-        ns = int(round(T / dt))
-        if ns < 1 or abs(ns * dt - T) > 1e-9 * T:
-            raise SimulationError(f"the sample period T = {T} s must be a multiple of dt = {dt} s")
-    if np.any(qd[:, ~free] != 0):
-        raise SimulationError("locked joints must start at rest")
-    xc = np.zeros((nb, A.shape[0]))
-    uhold = np.zeros((nb, n))
-    if not digital:   # u(0) with the controller states at zero
-        u0 = Dc[:, 0] * r0[0] + Dc[:, 1] * rd0[0] + Dc[:, 2] * q + Dc[:, 3] * qd
-        out["u"][:, 0] = np.clip(u0, -umax, umax)
-    meta.update(T=T, locked=list(locked))
-
-    def call(rob, td, c0, m, Rr, Rrd, Rrdd, Uff):
-        P = _param_rows(rob, nb)
-        kernel.run(rob.KIND, P, q, qd, xc, uhold, A, Bc, Cc, Dc, off, digital, ns, c0, c0 * dt,
-                   dt, m, Rr, Rrd, td, umax, free, record_every, out["q"], out["qd"], out["u"],
-                   out["r"], status)
-    _drive(robot, events, bounds, dt, nsteps, reference, None, call, status, progress,
-           on_diverge, robot.joint_names)
-    if digital and out["u"].shape[1] > 1:
-        out["u"][:, 0] = out["u"][:, 1]
-
-
-def _flexible(robot, controllers, q, qd, qM0, qMd0, umax, out, extra, meta, status, nb, n, events,
-              bounds, dt, nsteps, reference, feedforward, record_every, progress, on_diverge):
-    none = (np.zeros((0, 0)), np.zeros((0, 4)), np.zeros(0), np.zeros((n, 4)),
-            np.zeros(n + 1, dtype=np.int64))
-    if controllers is None:
-        mode, b1, b2, need, nominal = 0, none, none, False, None
-    elif isinstance(controllers, CascadeController):
-        mode = 2
-        (A1, B1, C1, D1, off1, T1), (A2, B2, C2, D2, off2, T2) = controllers.banks()
-        if T1 is not None or T2 is not None:
-            raise SimulationError("the cascade runs analog controllers")
-        b1, b2 = (A1, B1, C1, D1, off1), (A2, B2, C2, D2, off2)
-        need = controllers.needs_zd_dot
-        nominal = controllers.model
-        if nominal.n != n or nominal.rigid.KIND != robot.rigid.KIND:
-            raise SimulationError("the cascade's nominal model is not of the simulated robot")
-    else:
-        if len(controllers) != n:
-            raise SimulationError(f"{robot.name} has {n} joints, got {len(controllers)} "
-                                  "controllers")
-        joints = [as_joint_ss(c) for c in controllers]
-        if any(j.T is not None for j in joints):
-            raise SimulationError("controllers applied to a flexible robot must be analog")
-        A1, B1, C1, D1, off1, _ = bank(joints)
-        mode, b1, b2, need, nominal = 1, (A1, B1, C1, D1, off1), none, False, None
-    if nominal is None:
-        Pn = np.zeros(len(robot.rigid.PARAMETERS))
-        Kn = Jn = np.ones(n)
-    else:
-        Pn = np.ascontiguousarray(nominal.rigid.param_matrix(()), dtype=float)
-        Kn, Jn = np.asarray(nominal.K, float), np.asarray(nominal.J, float)
-    if qM0 is None:
-        qM = np.asarray(robot.equilibrium_rotor(q), float)
-        qM = np.broadcast_to(qM, (nb, n)).copy()
-    else:
-        qM = np.broadcast_to(np.asarray(qM0, float), (nb, n)).copy()
-    qMd = qd.copy() if qMd0 is None else np.broadcast_to(np.asarray(qMd0, float), (nb, n)).copy()
-    x1 = np.zeros((nb, b1[0].shape[0]))
-    x2 = np.zeros((nb, b2[0].shape[0]))
-    extra["qM"] = np.zeros_like(out["q"])
-    extra["z_d"] = np.zeros_like(out["q"])
-    extra["qM"][:, 0] = qM
-    meta.update(T=None, mode=("open loop", "rigid", "cascade")[mode], zd_dot_needed=bool(need))
-
-    def call(rob, td, c0, m, Rr, Rrd, Rrdd, Uff):
-        shape = (nb,)
-        P = _param_rows(rob.rigid, nb)
-        K = np.ascontiguousarray(np.broadcast_to(rob.K, shape + (n,)), dtype=float)
-        J = np.ascontiguousarray(np.broadcast_to(rob.J, shape + (n,)), dtype=float)
-        flex_kernel.run_flex(rob.rigid.KIND, P, K, J, Pn, Kn, Jn, mode, q, qd, qM, qMd, x1, x2,
-                             *b1, *b2, need, c0, c0 * dt, dt, m, Rr, Rrd, Rrdd, Uff, td, umax,
-                             record_every, out["q"], out["qd"], extra["qM"], out["u"], out["r"],
-                             extra["z_d"], status)
-    _drive(robot, events, bounds, dt, nsteps, reference, feedforward, call, status, progress,
-           on_diverge, robot.joint_names)
-    out["u"][:, 0] = out["u"][:, 1] if out["u"].shape[1] > 1 else 0.0
+def simulate_system(robot, controllers, reference: Reference, **options) -> SimResult:
+    """Simulate `robot` in closed loop: ``run(RunPlan(robot, controllers, reference,
+    **options))``; the options are the fields of :class:`RunPlan`."""
+    try:
+        plan = RunPlan(robot, controllers, reference, **options)
+    except TypeError as e:
+        raise SimulationError(f"simulate_system: {e}") from None
+    return run(plan)

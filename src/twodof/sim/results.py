@@ -12,8 +12,9 @@ import numpy as np
 import scipy.io
 
 from .._io import atomic_write
+from . import layout
 
-__all__ = ["SimResult", "JointMetrics"]
+__all__ = ["SimResult", "JointMetrics", "BatchMetrics", "finish_metrics"]
 
 
 @dataclass(frozen=True)
@@ -21,29 +22,89 @@ class JointMetrics:
     """Per-joint figures of merit (rad or m for errors, N m or N for torques, s for times)."""
 
     max_abs_e: float
-    iae: float                 #: ∫ |e| dt over the whole run
+    iae: float                 #: ∫ |e| dt over the whole run (trapezoid on the dt grid)
     peak_u: float
     ss_before: dict            #: event label -> max |e| in the window just before it
     ss_end: float              #: max |e| in the final window
     settling: dict             #: phase label -> time from the phase start until |e| stays <= band
+    at_limit: int = 0          #: samples with |u| at the torque limit
 
     def as_dict(self) -> dict:
         def clean(v):
             if isinstance(v, dict):
                 return {k: clean(x) for k, x in v.items()}
+            if isinstance(v, int):
+                return v
             return None if (isinstance(v, float) and not math.isfinite(v)) else float(v)
         return {k: clean(getattr(self, k)) for k in
-                ("max_abs_e", "iae", "peak_u", "ss_before", "ss_end", "settling")}
+                ("max_abs_e", "iae", "peak_u", "ss_before", "ss_end", "settling", "at_limit")}
+
+
+@dataclass(frozen=True, eq=False)
+class BatchMetrics:
+    """The metrics of every variant as arrays (variants, joints), as the core computed
+    them on every step. ss_before and settling map labels to such arrays."""
+
+    max_abs_e: np.ndarray
+    iae: np.ndarray
+    peak_u: np.ndarray
+    ss_before: dict
+    ss_end: np.ndarray
+    settling: dict
+    at_limit: np.ndarray
+    diverged: np.ndarray       #: (variants,) bool
+    diverged_at: np.ndarray    #: (variants,) s, NaN where the run did not diverge
+
+    def joint(self, v: int, j: int) -> JointMetrics:
+        return JointMetrics(max_abs_e=float(self.max_abs_e[v, j]), iae=float(self.iae[v, j]),
+                            peak_u=float(self.peak_u[v, j]),
+                            ss_before={k: float(a[v, j]) for k, a in self.ss_before.items()},
+                            ss_end=float(self.ss_end[v, j]),
+                            settling={k: float(a[v, j]) for k, a in self.settling.items()},
+                            at_limit=int(self.at_limit[v, j]))
+
+
+def finish_metrics(met, status, phases: dict, event_labels, dt) -> BatchMetrics:
+    """Turn the core's accumulators into :class:`BatchMetrics`. A variant that diverged
+    at sample s has no data from s on: a window or phase reaching past s gives NaN (a
+    window) or inf (never settled), its IAE is inf."""
+    div = status[:, 0] != 0
+    s = np.where(div, status[:, 1], np.iinfo(np.int64).max)      # first invalid sample
+    windows = {}
+    for w, label in enumerate([*event_labels, "end"]):
+        lo, hi = met.WB[:, w]
+        vals = met.WIN[:, :, w].copy()
+        vals[(s < hi) | (hi <= lo)] = math.nan                   # reaches past s, or empty
+        windows[label] = vals
+    settling = {}
+    for p, (label, t0) in enumerate(phases.items()):
+        lo, hi = met.PB[:, p]
+        if hi <= lo:                                             # no sample in the phase
+            continue
+        over = met.OVER[:, :, p]
+        val = np.where(over < 0, 0.0,
+                       np.where(over == hi - 1, math.inf, (over + 1) * dt - t0))
+        val[s < hi] = math.inf
+        settling[label] = val
+    ACC = met.ACC
+    iae = ACC[:, :, layout.IAE].copy()
+    iae[div] = math.inf
+    return BatchMetrics(max_abs_e=ACC[:, :, layout.MAXE].copy(), iae=iae,
+                        peak_u=ACC[:, :, layout.PEAKU].copy(),
+                        ss_before={k: windows[k] for k in event_labels}, ss_end=windows["end"],
+                        settling=settling, at_limit=ACC[:, :, layout.SAT].astype(np.int64),
+                        diverged=div, diverged_at=np.where(div, status[:, 1] * dt, math.nan))
 
 
 @dataclass(frozen=True, eq=False)
 class SimResult:
-    """Trajectories of one run (arrays (N, n)) or of a batch ((B, N, n)).
+    """Trajectories of one run (arrays (N, n)) or of a batch ((B, N, n)), and the
+    metrics of every variant.
 
     t (s), r reference, q and qd joint positions and speeds, u applied torque,
     e = r − q. `phases` maps a label to its start time (the end of the
     reference move, each event), `status` is 0 per variant, or 1 where it
-    diverged.
+    diverged. A metrics-only run has no trajectories (N = 0).
     """
 
     t: np.ndarray
@@ -60,6 +121,8 @@ class SimResult:
     status: np.ndarray = None
     meta: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)   #: more trajectories, e.g. qM and z_d
+    batch_shape: tuple = ()
+    metrics_data: BatchMetrics = None
 
     @property
     def e(self) -> np.ndarray:
@@ -68,62 +131,21 @@ class SimResult:
 
     @property
     def batch(self) -> bool:
-        return self.q.ndim == 3
+        return bool(self.batch_shape)
 
     @property
     def n(self) -> int:
         return self.q.shape[-1]
 
     # ------------------------------------------------------------------ metrics
-    def _joint_metrics(self, e, u) -> list:
-        """Metrics per joint; samples past a marked divergence are NaN and count as
-        unsettled, so the figures of a diverged run say so (inf, nan)."""
-        t = self.t
-        out = []
-        end = t[-1]
-
-        def peak(x):
-            return float(np.max(x)) if x.size and not np.any(np.isnan(x)) else math.nan
-        for j in range(self.n):
-            ae = np.abs(e[:, j])
-            ss_before = {}
-            for label, t0 in self.phases.items():
-                if label == "move":
-                    continue
-                mask = (t >= t0 - self.window) & (t < t0)
-                ss_before[label] = peak(ae[mask]) if mask.any() else math.nan
-            ss_end = peak(ae[t >= end - self.window])
-            settling = {}
-            for label, t0 in self.phases.items():
-                after = t >= t0
-                later = [t1 for t1 in self.phases.values() if t1 > t0]
-                stop = min(later) if later else math.inf
-                seg = after & (t < stop)
-                if not seg.any():
-                    continue
-                tt, aa = t[seg], ae[seg]
-                over = np.flatnonzero(~(aa <= self.band))        # NaN counts as outside
-                if over.size == 0:
-                    settling[label] = 0.0
-                elif over[-1] == aa.size - 1:
-                    settling[label] = math.inf          # still outside the band at the phase end
-                else:
-                    settling[label] = float(tt[over[-1] + 1] - t0)
-            ok = ~np.isnan(ae)
-            iae = float(np.sum((0.5 * (ae[1:] + ae[:-1]) * np.diff(t))[ok[1:] & ok[:-1]]))
-            out.append(JointMetrics(max_abs_e=float(np.max(ae[ok])) if ok.any() else math.nan,
-                                    iae=iae if ok.all() else math.inf,
-                                    peak_u=float(np.max(np.abs(u[ok, j]))) if ok.any() else
-                                    math.nan, ss_before=ss_before, ss_end=ss_end,
-                                    settling=settling))
-        return out
-
     def metrics(self, variant: int | None = None) -> list:
-        """JointMetrics per joint (of one batch variant, by default the first)."""
-        if self.batch:
-            v = 0 if variant is None else variant
-            return self._joint_metrics(self.e[v], self.u[v])
-        return self._joint_metrics(self.e, self.u)
+        """JointMetrics per joint (of one batch variant, by default the first), computed
+        on every integration step while the run went."""
+        v = 0 if variant is None else int(variant)
+        nv = self.metrics_data.max_abs_e.shape[0]
+        if not -nv <= v < nv:
+            raise IndexError(f"variant {v} out of range 0..{nv - 1}")
+        return [self.metrics_data.joint(v, j) for j in range(self.n)]
 
     def metrics_dict(self) -> dict:
         return {"scenario": self.scenario, "controller": self.controller,
@@ -132,8 +154,13 @@ class SimResult:
                 "phases": self.phases,
                 "joints": {name: m.as_dict() for name, m in zip(self.joint_names, self.metrics())}}
 
+    def _need_trajectories(self):
+        if self.meta.get("metrics_only"):
+            raise ValueError("a metrics-only result has no trajectories to save")
+
     # ------------------------------------------------------------------ files
     def _columns(self, v=None):
+        self._need_trajectories()
         pick = (lambda a: a[v]) if self.batch else (lambda a: a)
         cols = {"t": self.t}
         for name, arr in (("r", self.r), ("q", self.q), ("qd", self.qd), ("u", self.u),
@@ -158,6 +185,7 @@ class SimResult:
 
     def save_mat(self, path) -> Path:
         """MATLAB .mat (v5) with t, r, q, qd, u, e (batch arrays keep their variant axis)."""
+        self._need_trajectories()
         path = Path(path)
         data = {"t": self.t, "r": self.r, "q": self.q, "qd": self.qd, "u": self.u, "e": self.e,
                 **self.extra,
