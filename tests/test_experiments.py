@@ -8,7 +8,7 @@ import pytest
 
 import twodof
 from twodof import analysis as A
-from twodof.sim.scenario import _design_plants, load_scenario, simulate
+from twodof.sim.scenario import DesignContext, load_scenario, simulate
 
 ZERO = 1e-4
 
@@ -94,12 +94,12 @@ def test_scara_sine_error_response_is_zero_at_w0_and_tracking_error_is_below_1_p
     """Fig. 4.10: e/r of the linear loop vanishes at w0; fig. 4.11: after the transients
     (t >= 20 s) the nonlinear tracking error is below 1 % of the amplitude."""
     scn = load_scenario("scara-sine")
-    plants = _design_plants(scn)
-    c = scn.controllers["2dof"]
+    plants = DesignContext(scn).plants()
+    c = scn.controllers["2dof"].spec
     res = runs["scara-sine"]["2dof"]
     for j in (0, 1):
         w0, amp = float(scn.reference.omega[j]), float(scn.reference.amplitude[j])
-        lp = A.loop(twodof.lqr_2dof(*plants[j], c["rho"][j], c["sigma"][j], reference="sine",
+        lp = A.loop(twodof.lqr_2dof(*plants[j], c.rho[j], c.sigma[j], reference="sine",
                                     w0=w0))
         assert abs(A.error_response(lp, [w0])[0]) < 1e-9
         assert np.abs(res.e[res.t >= 20.0, j]).max() < 0.01 * amp

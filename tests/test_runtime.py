@@ -126,7 +126,7 @@ def test_run_cli_prints_deadlines_and_writes_the_log(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["run", "planar-flexible", "--duration", "0.1"], "rigid robots"),
+    (["run", "planar-flexible", "--duration", "0.1"], "is a cascade: it runs analog"),
     (["run", "nope"], "unknown scenario"),
     (["run", "scara-bench", "--rate", "0"], "--rate"),
 ])

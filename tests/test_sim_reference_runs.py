@@ -18,12 +18,11 @@ import pytest
 
 import twodof
 from twodof.runtime.run import run_scenario
-from twodof.sim.scenario import CONTROLLERS, available, load_scenario
+from twodof.sim.scenario import available, load_scenario
 
 REF = np.load(Path(__file__).parent / "data" / "reference_runs.npz")
 EVERY = int(REF["_every"])
-CASES = [(s, c) for s in available() for c in CONTROLLERS
-         if f"{s}/{c}/q" in REF.files]
+CASES = [(s, c) for s in available() for c in load_scenario(s).controllers]
 
 
 @pytest.mark.parametrize("scenario, controller", CASES)

@@ -11,27 +11,46 @@ joint_models                         linear joint models (2.8), (2.12)
 robots.load                          robot models
 simulate, sim.simulate_system        nonlinear simulation of scenarios / closed loops
 discretize                           digital controllers, Table B.1
+
+The names are imported when first used (PEP 562), so ``import twodof`` and
+the command line start in milliseconds, before numpy, scipy and numba load.
 """
 
-from . import robots, sim
-from .analysis import loop, margins
-from .discrete import DigitalController, discretize
-from .design import (Controller2DOF, DesignData, PolynomialController, lqr_2dof, lqr_factor,
-                     lqr_poles, observer_factor, observer_poles, place_2dof, robust_2dof)
-from .errors import (AccuracyWarning, DesignError, PlantError, PolynomialError, TwoDOFError,
-                     WeightError)
-from .linearize import JointModel, joint_models
-from .pid import PD, PID
-from .sim import simulate
-from .tf import TransferFunction
+from __future__ import annotations
 
-__version__ = "0.1.0"
+import importlib
 
-__all__ = [
-    "lqr_2dof", "place_2dof", "robust_2dof", "lqr_poles", "lqr_factor", "observer_poles",
-    "observer_factor", "Controller2DOF", "PolynomialController", "DesignData", "PD", "PID",
-    "loop", "margins", "joint_models", "JointModel", "robots", "TransferFunction", "sim",
-    "simulate", "discretize", "DigitalController",
-    "TwoDOFError", "PolynomialError", "PlantError", "WeightError", "DesignError",
-    "AccuracyWarning", "__version__",
-]
+__version__ = "0.2.0"
+
+_LAZY = {
+    "lqr_2dof": "design", "place_2dof": "design", "robust_2dof": "design",
+    "lqr_poles": "design", "lqr_factor": "design", "observer_poles": "design",
+    "observer_factor": "design", "Controller2DOF": "design",
+    "PolynomialController": "design", "DesignData": "design",
+    "PD": "pid", "PID": "pid",
+    "loop": "analysis", "margins": "analysis",
+    "joint_models": "linearize", "JointModel": "linearize",
+    "TransferFunction": "tf",
+    "simulate": "sim", "discretize": "discrete", "DigitalController": "discrete",
+    "TwoDOFError": "errors", "PolynomialError": "errors", "PlantError": "errors",
+    "WeightError": "errors", "DesignError": "errors", "AccuracyWarning": "errors",
+}
+_SUBMODULES = ("robots", "sim", "analysis", "poly", "design", "discrete", "control", "plots",
+               "report", "runtime", "export", "ctrlfile", "linearize", "pid", "tf", "errors")
+
+__all__ = [*_LAZY, "robots", "sim", "__version__"]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module 'twodof' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted([*__all__, *_SUBMODULES])

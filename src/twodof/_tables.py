@@ -7,7 +7,17 @@ import math
 
 import numpy as np
 
-__all__ = ["TableReader"]
+__all__ = ["TableReader", "MAX_LIST"]
+
+#: the longest list of numbers a file may hold (polynomials of degree 100 are beyond any
+#: design here; longer lists are junk or an attack on memory)
+MAX_LIST = 101
+
+
+def _short(v, width=60) -> str:
+    """repr(v), cut to `width` characters for one-line messages."""
+    r = repr(v)
+    return r if len(r) <= width else r[:width - 3] + "..."
 
 
 class TableReader:
@@ -40,7 +50,7 @@ class TableReader:
         if v is default and default is not ...:
             return v
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self._err(key, f"must be a finite number, got {v!r}")
+            raise self._err(key, f"must be a finite number, got {_short(v)}")
         if positive and v <= 0:
             raise self._err(key, f"must be > 0, got {v!r}")
         if nonneg and v < 0:
@@ -52,42 +62,50 @@ class TableReader:
         if v is default and default is not ...:
             return v
         if not isinstance(v, str):
-            raise self._err(key, f"must be a string, got {v!r}")
+            raise self._err(key, f"must be a string, got {_short(v)}")
         if choices and v not in choices:
-            raise self._err(key, f"must be one of {', '.join(choices)}, got {v!r}")
+            raise self._err(key, f"must be one of {', '.join(choices)}, got {_short(v)}")
         return v
 
-    def numbers(self, key, n=None, default=..., nonneg=False, scalar=True):
+    def numbers(self, key, n=None, default=..., nonneg=False, scalar=True, positive=False):
         """A list of finite numbers (a scalar is repeated n times when `scalar`)."""
         v = self.get(key, default)
         if v is default and default is not ...:
             return v
         if scalar and isinstance(v, (int, float)) and not isinstance(v, bool):
             v = [v] * (n or 1)
-        if not isinstance(v, list) or not v or not all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise self._err(key, f"must be a list of numbers, got {v!r}")
-        a = np.asarray(v, float)
-        if not np.all(np.isfinite(a)):
-            raise self._err(key, f"must be finite, got {v!r}")
+        a = self.numbers_value(key, v)
         if n is not None and a.size != n:
             raise self._err(key, f"needs {n} values (one per joint), got {a.size}")
         if nonneg and np.any(a < 0):
-            raise self._err(key, f"must be >= 0, got {v!r}")
+            raise self._err(key, f"must be >= 0, got {_short(v)}")
+        if positive and np.any(a <= 0):
+            raise self._err(key, f"must be > 0, got {_short(v)}")
+        return a
+
+    def numbers_value(self, key, v):
+        """`v` checked to be a non-empty list of finite numbers (at most MAX_LIST)."""
+        if not isinstance(v, list) or not v or not all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            raise self._err(key, f"must be a list of numbers, got {_short(v)}")
+        if len(v) > MAX_LIST:
+            raise self._err(key, f"has {len(v)} values, more than the {MAX_LIST} accepted")
+        a = np.asarray(v, float)
+        if not np.all(np.isfinite(a)):
+            raise self._err(key, f"must be finite, got {_short(v)}")
         return a
 
     def strings(self, key, n, default=..., choices=None):
+        """n strings (a single string is repeated n times)."""
         v = self.get(key, default)
-        if v is default and default is not ...:
-            return v
         if isinstance(v, str):
             v = [v] * n
         if not isinstance(v, list) or len(v) != n or not all(isinstance(x, str) for x in v):
-            raise self._err(key, f"must be a string or a list of {n} strings, got {v!r}")
+            raise self._err(key, f"must be a string or a list of {n} strings, got {_short(v)}")
         if choices:
             for x in v:
                 if x not in choices:
-                    raise self._err(key, f"must be one of {', '.join(choices)}, got {x!r}")
+                    raise self._err(key, f"must be one of {', '.join(choices)}, got {_short(x)}")
         return list(v)
 
     def done(self):

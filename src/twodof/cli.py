@@ -1,9 +1,20 @@
 """Command line: ``twodof design | analyze | scenarios | simulate | discretize |
-export | run | reproduce``.
+export | accept | run | reproduce``.
 
-Thin by design: parse, call the public API, print. Bad input of any kind is
-one line on stderr, ``twodof: error: ...``, and exit status 2; Ctrl-C is one
-line and status 130. No traceback reaches the user.
+Thin by design: parse, call the public API, print. The error contract, one
+for every command:
+
+- bad input of any kind (a library error, an unreadable or malformed file,
+  a number out of range, a failed numerical step on the user's data, memory
+  exhausted by the request) is one line on stderr, ``twodof: error: ...``
+  naming the field or argument, and exit status 2; warnings raised on the
+  way are folded into that line, or printed one line each on success;
+- Ctrl-C is one line and status 130, SIGTERM one line and 143: the signal
+  handling is in place before numpy, scipy or numba is imported;
+- a bug (an exception no input should cause) is one line and status 1
+  (``TWODOF_DEBUG=1`` shows its traceback).
+
+Only the standard library is imported at module level.
 """
 
 from __future__ import annotations
@@ -13,19 +24,24 @@ import json
 import math
 import os
 import re
+import signal
 import sys
 import time
+import warnings
 
-import numpy as np
+EXIT_USAGE, EXIT_BUG, EXIT_INT, EXIT_TERM = 2, 1, 130, 143
+PLOT_FORMATS = ("png", "pdf", "svg")
+METHODS = ("impulse", "zoh", "forward", "backward", "tustin", "matched")
+#: the longest polynomial accepted on the command line (degree 20)
+MAX_COEFFICIENTS = 21
 
-from . import __version__
-from .errors import TwoDOFError
 
-EXIT_USAGE = 2
-
-
-class CLIError(TwoDOFError, ValueError):
+class CLIError(ValueError):
     """A command-line argument is malformed."""
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,6 +49,10 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message):
         raise CLIError(message)
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    pass
 
 
 # ------------------------------------------------------------------ argument parsing
@@ -45,47 +65,86 @@ def parse_coefficients(text: str, name: str) -> list[float]:
     tokens = [t for t in re.split(r"[\s,;]+", body) if t]
     if not tokens:
         raise CLIError(f"{name}: no coefficients given")
+    if len(tokens) > MAX_COEFFICIENTS:
+        raise CLIError(f"{name}: {len(tokens)} coefficients, more than the {MAX_COEFFICIENTS} "
+                       "(degree 20) accepted")
     out = []
     for t in tokens:
         try:
             v = float(t)
         except ValueError:
-            raise CLIError(f"{name}: cannot parse {t!r} as a number") from None
+            raise CLIError(f"{name}: cannot parse {t[:20]!r} as a number") from None
         if not math.isfinite(v):
             raise CLIError(f"{name}: coefficients must be finite, got {t!r}")
+        if v != 0 and not 1e-150 < abs(v) < 1e150:
+            raise CLIError(f"{name}: coefficient {t!r} is outside 1e-150..1e150")
         out.append(v)
     if all(v == 0 for v in out):
         raise CLIError(f"{name}: the zero polynomial is not allowed")
     return out
 
 
-def _positive(name):
+def _positive(name, lo=0.0, hi=math.inf, unit=""):
     def conv(text):
         try:
             v = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v) or v <= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be finite and > 0, got {text!r}")
+        if not math.isfinite(v) or v <= lo or v > hi:
+            rng = f"> {lo:g}" if hi == math.inf else f"in ({lo:g}, {hi:g}]"
+            raise argparse.ArgumentTypeError(f"{name} must be finite and {rng}{unit}, got "
+                                             f"{text!r}")
         return v
     return conv
 
 
+def _floats(name, count):
+    def conv(text):
+        vals = parse_coefficients(text, name)
+        if len(vals) != count:
+            raise argparse.ArgumentTypeError(f"{name} needs {count} numbers, got {len(vals)}")
+        return vals
+    return conv
+
+
+def _plot_path(name):
+    def conv(text):
+        suffix = text.rsplit(".", 1)[-1].lower() if "." in text else ""
+        if suffix not in PLOT_FORMATS:
+            raise argparse.ArgumentTypeError(f"{name} must end in .{', .'.join(PLOT_FORMATS)}, "
+                                             f"got {text!r}")
+        return text
+    return conv
+
+
+def safe_name(text: str, default: str = "scenario") -> str:
+    """A name from a file made safe as one path component: letters, digits, '.', '_',
+    '-' (others become '_'), no leading dot, at most 64 characters."""
+    s = re.sub(r"[^A-Za-z0-9._-]", "_", str(text)).lstrip(".")[:64]
+    return s or default
+
+
 def _add_design_args(p):
-    p.add_argument("--num", required=True, help='plant numerator c(s), e.g. "1"')
-    p.add_argument("--den", required=True, help='plant denominator a(s), e.g. "4.2359 0 0"')
-    p.add_argument("--rho", required=True, type=_positive("--rho"), help="output weight rho > 0 (3.44)")
-    p.add_argument("--sigma", required=True, type=_positive("--sigma"),
-                   help="observer weight sigma > 0 (3.51)")
+    p.add_argument("--num", required=True, help='plant numerator c(s), highest power first, '
+                                                'e.g. "1"')
+    p.add_argument("--den", required=True, help='plant denominator a(s), e.g. "4.2359 0 0" '
+                                                'for 4.2359 s^2')
+    p.add_argument("--rho", required=True, type=_positive("--rho", hi=1e15),
+                   help="output-error weight: larger is a faster closed loop (3.44)")
+    p.add_argument("--sigma", required=True, type=_positive("--sigma", hi=1e15),
+                   help="observer weight: sets the loop shape and robustness (3.51)")
     p.add_argument("--reference", default="step", choices=["step", "ramp", "sine"],
-                   help="reference modes p_r: s, s^2, s^2 + w0^2 (default step)")
-    p.add_argument("--w0", type=_positive("--w0"), help="sine reference frequency, rad/s")
+                   help="references tracked with zero error (modes s, s^2, s^2 + w0^2)")
+    p.add_argument("--w0", type=_positive("--w0", hi=1e6, unit=" rad/s"),
+                   help="sine reference frequency, rad/s")
     p.add_argument("--poles", default="extended", choices=["extended", "separate"],
-                   help="closed-loop poles from (3.55) or (3.56) (default extended)")
-    p.add_argument("--delta-r", help='delta_r(s) for --poles separate, e.g. "1 10"')
+                   help="closed-loop poles from the extended factorization (3.55) or as the LQR "
+                        "poles times delta_r (3.56)")
+    p.add_argument("--delta-r", help='delta_r(s) for --poles separate, e.g. "1 10" for s + 10')
     p.add_argument("--a-bar", default="product", choices=["product", "lcm"],
-                   help="a_bar = a p_r (default) or lcm(a, p_r) (3.53)")
-    p.add_argument("--observer-roots", help='n-1 observer roots instead of sigma\'s, e.g. "-20"')
+                   help="a_bar = a p_r, or the least common multiple of a and p_r (3.53)")
+    p.add_argument("--observer-roots", help='the n-1 observer roots instead of sigma\'s, '
+                                            'e.g. "-20"')
 
 
 def _design_from_args(args):
@@ -103,7 +162,8 @@ def _design_from_args(args):
                 try:
                     obs.append(complex(t.replace("i", "j")))
                 except ValueError:
-                    raise CLIError(f"--observer-roots: cannot parse {t!r} as a number") from None
+                    raise CLIError(f"--observer-roots: cannot parse {t[:20]!r} as a number") \
+                        from None
         if not obs:
             raise CLIError("--observer-roots: no roots given")
     return lqr_2dof(num, den, args.rho, args.sigma, reference=args.reference, w0=args.w0,
@@ -111,6 +171,7 @@ def _design_from_args(args):
 
 
 def _complex_list(z):
+    import numpy as np
     return [[float(np.real(v)), float(np.imag(v))] for v in np.asarray(z)]
 
 
@@ -135,6 +196,7 @@ def design_summary(ctrl) -> dict:
 
 
 def _poly_text(p, var="s") -> str:
+    import numpy as np
     p = np.asarray(p, float)
     n = p.size - 1
     terms = []
@@ -149,6 +211,7 @@ def _poly_text(p, var="s") -> str:
 
 
 def _roots_text(z) -> str:
+    import numpy as np
     return ", ".join(f"{v.real:.6g}" if abs(v.imag) < 1e-12 else f"{v.real:.6g}{v.imag:+.6g}j"
                      for v in np.asarray(z))
 
@@ -175,14 +238,15 @@ def _print_design(ctrl, s):
 
 def cmd_design(args):
     ctrl = _design_from_args(args)
-    if args.save:
-        from .ctrlfile import save_controller
-        save_controller(ctrl, args.save)
     s = design_summary(ctrl)
     if args.json:
         print(json.dumps(s, indent=2))
     else:
         _print_design(ctrl, s)
+    if args.save:
+        from .ctrlfile import save_controller
+        path = save_controller(ctrl, args.save)
+        print(f"saved      {path}", file=sys.stderr if args.json else sys.stdout)
     return 0
 
 
@@ -225,22 +289,30 @@ def cmd_analyze(args):
     return 0
 
 
-class _Progress:
-    """A one-line progress bar on stderr for runs that take long enough to need one."""
+class Progress:
+    """Progress on stderr: a redrawn bar on a terminal, a few plain lines in a log."""
 
     def __init__(self, label: str, stream=None):
         self.label, self.stream = label, stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.t0 = time.monotonic()
         self.shown = False
+        self.last = -1.0
 
     def __call__(self, frac: float):
-        if time.monotonic() - self.t0 < 0.5 and not self.shown:
+        el = time.monotonic() - self.t0
+        if el < 0.5 and not self.shown and frac < 1:
             return
+        if self.tty:
+            filled = int(30 * frac)
+            self.stream.write(f"\r{self.label:<24} [{'#' * filled}{'.' * (30 - filled)}] "
+                              f"{100 * frac:5.1f}% {el:6.1f} s")
+            if frac >= 1:
+                self.stream.write("\n")
+        elif frac >= 1 or frac - self.last >= 0.25:
+            self.stream.write(f"{self.label}: {100 * frac:.0f}% ({el:.1f} s)\n")
+            self.last = frac
         self.shown = True
-        filled = int(30 * frac)
-        self.stream.write(f"\r{self.label:<24} [{'#' * filled}{'.' * (30 - filled)}] {100 * frac:5.1f}%")
-        if frac >= 1:
-            self.stream.write("\n")
         self.stream.flush()
 
 
@@ -254,39 +326,58 @@ def cmd_scenarios(args):
 
 
 def _metrics_table(results: dict) -> str:
-    lines = [f"{'controller':<10} {'joint':<7} {'max|e|':>10} {'ss end':>10} {'IAE':>10} "
+    lines = [f"{'controller':<12} {'joint':<7} {'max|e|':>10} {'ss end':>10} {'IAE':>10} "
              f"{'peak|u|':>9}  settling after each phase (s)"]
     for cname, res in results.items():
         for jn, m in zip(res.joint_names, res.metrics()):
             settle = ", ".join(f"{k} {v:.3g}" for k, v in m.settling.items())
-            lines.append(f"{cname:<10} {jn:<7} {m.max_abs_e:10.3e} {m.ss_end:10.3e} "
+            lines.append(f"{cname:<12} {jn:<7} {m.max_abs_e:10.3e} {m.ss_end:10.3e} "
                          f"{m.iae:10.3e} {m.peak_u:9.4g}  {settle}")
     return "\n".join(lines)
 
 
-def cmd_simulate(args):
+def results_dir(out, scn):
+    """out/<scenario file's stem>, claimed by this scenario: a folder another scenario's
+    results are in is refused, not overwritten."""
     from pathlib import Path
+    d = Path(out) / safe_name(scn.stem)
+    mark = d / ".twodof-scenario"
+    if mark.exists():
+        owner = mark.read_text(encoding="utf-8", errors="replace").strip()
+        if owner != scn.origin:
+            raise CLIError(f"{d} holds the results of {owner}, not {scn.origin}: give "
+                           "another --out")
+    else:
+        from ._io import atomic_write_text
+        atomic_write_text(mark, scn.origin + "\n")
+    return d
 
+
+def cmd_simulate(args):
     from . import plots
-    from .sim.scenario import CONTROLLERS, load_scenario, simulate
+    from .sim.scenario import load_scenario, simulate
     scn = load_scenario(args.scenario)
-    which = [c for c in CONTROLLERS if c in scn.controllers] if args.controller == "all" \
-        else [args.controller]
-    out = Path(args.out) / scn.name
+    which = list(scn.controllers) if args.controller == "all" else [args.controller]
+    for c in which:
+        if c not in scn.controllers:
+            raise CLIError(f"--controller: {scn.origin} has no controller {c!r} (it has "
+                           f"{', '.join(scn.controllers)}, or all)")
+    out = results_dir(args.out, scn)
     results = {}
     for c in which:
-        res = simulate(scn, c, progress=_Progress(f"{scn.name} {c}"), on_diverge="mark")
+        res = simulate(scn, c, progress=Progress(f"{scn.stem} {c}"), on_diverge="mark")
         if "diverged_at" in res.meta:
-            print(f"warning    {c}: the closed loop diverged at t = {res.meta['diverged_at'][0]:.4f}"
-                  " s; results stop there", file=sys.stderr)
+            print(f"twodof: warning: {c}: the closed loop diverged at t = "
+                  f"{res.meta['diverged_at'][0]:.4f} s; results stop there", file=sys.stderr)
         results[c] = res
-        res.save_csv(out / f"{c}.csv")
-        res.save_mat(out / f"{c}.mat")
-        res.save_metrics(out / f"{c}_metrics.json")
+        stem = safe_name(c, "controller")
+        res.save_csv(out / f"{stem}.csv")
+        res.save_mat(out / f"{stem}.mat")
+        res.save_metrics(out / f"{stem}_metrics.json")
     print(_metrics_table(results))
     if args.plot:
         fig = plots.time_response_figure(results, f"{scn.title} (figs. {scn.figures})")
-        path = plots.save(fig, out / f"{scn.name}.png")
+        path = plots.save(fig, out / f"{safe_name(scn.stem)}.png")
         print(f"figure     {path}")
     print(f"results    {out}/")
     return 0
@@ -296,10 +387,9 @@ def cmd_discretize(args):
     from pathlib import Path
 
     from .ctrlfile import ControllerFileError, load_controller, save_controller
-    from .design import PolynomialController
-    from .discrete import discretize
+    from .discrete import DigitalController, discretize
     ctrl = load_controller(args.file)
-    if not isinstance(ctrl, PolynomialController):
+    if isinstance(ctrl, DigitalController):
         raise ControllerFileError(f"{args.file}: already digital (domain z)")
     dc = discretize(ctrl, args.T, args.method, prewarp=args.prewarp)
     out = Path(args.out) if args.out else Path(args.file).with_name(
@@ -308,7 +398,7 @@ def cmd_discretize(args):
     print(f"h(z) = {_poly_text(dc.h, 'z')}")
     print(f"q(z) = {_poly_text(dc.q, 'z')}")
     print(f"k(z) = {_poly_text(dc.k, 'z')}")
-    print(f"T = {dc.T:g} s, method {dc.method}")
+    print(f"T = {dc.T:g} s, method {dc.method}, kind {dc.kind}")
     print(f"saved      {out}")
     return 0
 
@@ -323,17 +413,34 @@ def cmd_export(args):
     return 0
 
 
+def cmd_accept(args):
+    from .ctrlfile import accept_edit
+    path = accept_edit(args.file)
+    print(f"accepted   {path} (checked, and its [check] written anew)")
+    return 0
+
+
 def cmd_run(args):
     from pathlib import Path
 
     from .runtime.run import prepare_run
     from .sim.scenario import load_scenario
     scn = load_scenario(args.scenario)
-    log = args.log or str(Path("results") / f"{scn.name}-run")
+    if args.controller not in scn.controllers:
+        raise CLIError(f"--controller: {scn.origin} has no controller {args.controller!r} (it "
+                       f"has {', '.join(scn.controllers)})")
+    duration = args.duration or scn.duration
+    cycles = duration * args.rate
+    if cycles < 1:
+        raise CLIError(f"--duration {duration:g} s at --rate {args.rate:g} Hz is no cycle")
+    if cycles > 1e8:
+        raise CLIError(f"--duration x --rate = {cycles:.3g} cycles, more than the 1e8 a log "
+                       "holds")
+    log = args.log or str(Path("results") / safe_name(scn.stem) / f"run-{safe_name(args.controller)}")
     loop, scn = prepare_run(scn, rate=args.rate, controller=args.controller, log=log)
-    print(f"running    {scn.name}, {args.controller}, {args.rate:g} Hz, "
+    print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, "
           f"{'real time' if not args.no_realtime else 'back to back'}", file=sys.stderr)
-    rep = loop.run(args.duration or scn.duration, realtime=not args.no_realtime)
+    rep = loop.run(duration, realtime=not args.no_realtime)
     ct = rep.cycle_time
     print(f"cycles     {rep.cycles} at T = {rep.period * 1e3:g} ms")
     print(f"missed     {rep.missed} deadlines ({100 * rep.miss_fraction:.3f} %)")
@@ -344,114 +451,212 @@ def cmd_run(args):
         print(f"log        {f}")
     if rep.interrupted:
         print("twodof: interrupted (the log holds the cycles done)", file=sys.stderr)
-        return 130
+        return EXIT_INT
+    if not args.no_realtime and rep.miss_fraction > MISS_LIMIT:
+        print(f"twodof: error: {100 * rep.miss_fraction:.1f} % of the deadlines were missed "
+              f"(more than {100 * MISS_LIMIT:g} %): this machine cannot hold {args.rate:g} Hz",
+              file=sys.stderr)
+        return EXIT_USAGE
     return 0
+
+
+#: the fraction of missed deadlines above which `twodof run` fails
+MISS_LIMIT = 0.05
 
 
 def cmd_reproduce(args):
     from .report import build
-    path = build(args.out, progress=lambda msg: print(msg, file=sys.stderr))
+
+    def progress(i, n, title, elapsed):
+        print(f"[{i}/{n}] {title} ({elapsed:.1f} s)", file=sys.stderr, flush=True)
+    path = build(args.out, progress=progress)
     print(path)
     return 0
 
 
-def _floats(name, count):
-    def conv(text):
-        vals = parse_coefficients(text, name)
-        if len(vals) != count:
-            raise argparse.ArgumentTypeError(f"{name} needs {count} numbers, got {len(vals)}")
-        return vals
-    return conv
-
+# ------------------------------------------------------------------ parser
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="twodof", description="LQR-optimal 2DOF position control of robot manipulators")
+    from . import __version__
+    p = _Parser(prog="twodof", formatter_class=_Help,
+                description="LQR-optimal Two-Degree-of-Freedom position control of robot "
+                            "manipulators: design, analyze, simulate, digitize, run.",
+                epilog="Run `twodof COMMAND --help` for a command's options. Bad input is one "
+                       "line on stderr and exit status 2.")
     p.add_argument("--version", action="version", version=f"twodof {__version__}")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
 
-    d = sub.add_parser("design", help="design a robust LQR 2DOF controller (3.52)-(3.61)")
+    d = sub.add_parser("design", formatter_class=_Help,
+                       help="design a robust LQR 2DOF controller for a plant c(s)/a(s)")
     _add_design_args(d)
     d.add_argument("--json", action="store_true", help="print a JSON object")
     d.add_argument("--save", metavar="FILE.toml", help="write the controller file")
     d.set_defaults(func=cmd_design)
 
-    z = sub.add_parser("discretize", help="digital equivalent of a controller file (Table B.1)")
-    z.add_argument("file", help="analog controller file (twodof design --save)")
-    z.add_argument("--T", required=True, type=_positive("--T"), help="sampling period, s")
-    z.add_argument("--method", default="tustin",
-                   choices=["impulse", "zoh", "forward", "backward", "tustin", "matched"])
-    z.add_argument("--prewarp", type=_positive("--prewarp"), help="Tustin prewarping, rad/s")
-    z.add_argument("--out", help="digital controller file (default: FILE-digital.toml)")
-    z.set_defaults(func=cmd_discretize)
-
-    x = sub.add_parser("export", help="generate code of a digital controller file")
-    x.add_argument("file", help="digital controller file (twodof discretize)")
-    x.add_argument("--lang", default="c", choices=["c"])
-    x.add_argument("--out", required=True, help="output directory")
-    x.add_argument("--prefix", help="C identifier prefix (default twodof_<kind>)")
-    x.add_argument("--form", default="B.3", choices=["B.3", "direct"],
-                   help="2DOF difference equations: (B.3) or k u = q r - h y")
-    x.set_defaults(func=cmd_export)
-
-    rn = sub.add_parser("run", help="run a scenario's digital controllers in the real-time loop "
-                                    "against the simulated robot")
-    rn.add_argument("scenario", help="scenario name or .toml (rigid robots)")
-    rn.add_argument("--rate", type=_positive("--rate"), default=1000.0, help="Hz (default 1000)")
-    rn.add_argument("--duration", type=_positive("--duration"), help="s (default: the scenario's)")
-    rn.add_argument("--controller", default="2dof", choices=["pd", "pid", "2dof"])
-    rn.add_argument("--log", default=None, help="log path without suffix (writes .csv and .mat; "
-                                                "default results/<scenario>-run)")
-    rn.add_argument("--no-realtime", action="store_true",
-                    help="run the cycles back to back instead of on deadlines")
-    rn.set_defaults(func=cmd_run)
-
-    a = sub.add_parser("analyze", help="loop analysis of a design, with Bode plots")
+    a = sub.add_parser("analyze", formatter_class=_Help,
+                       help="loop analysis of a design (margins, ||S||inf, disturbance check)")
     _add_design_args(a)
-    a.add_argument("--disturbance", type=_positive("--disturbance"), default=1.0,
-                   help="step input disturbance amplitude for W_s (3.68) (default 1)")
+    a.add_argument("--disturbance", type=_positive("--disturbance", hi=1e12), default=1.0,
+                   help="step input disturbance amplitude of the weight W_s (3.68)")
     a.add_argument("--pd", type=_floats("--pd", 2), metavar='"KP KD"',
                    help="compare with a PD controller")
     a.add_argument("--pid", type=_floats("--pid", 3), metavar='"KP KI KD"',
                    help="compare with a PID controller")
-    a.add_argument("--plot", metavar="FILE.png", help="write |L|, |S|, |C|, |W_s| to a figure")
+    a.add_argument("--plot", type=_plot_path("--plot"), metavar="FILE.png",
+                   help=f"write |L|, |S|, |C|, |W_s| to a figure ({', '.join(PLOT_FORMATS)})")
     a.add_argument("--json", action="store_true", help="print a JSON object")
     a.set_defaults(func=cmd_analyze)
 
     sc = sub.add_parser("scenarios", help="list the shipped experiments")
     sc.set_defaults(func=cmd_scenarios)
 
-    sm = sub.add_parser("simulate", help="run an experiment (a shipped name or a .toml file)")
+    sm = sub.add_parser("simulate", formatter_class=_Help,
+                        help="run an experiment: a shipped name or a scenario .toml file")
     sm.add_argument("scenario", help="scenario name (see `twodof scenarios`) or path to a .toml")
-    sm.add_argument("--controller", default="all", choices=["pd", "pid", "2dof", "rigid-2dof", "all"],
-                    help="which controller to simulate (default all)")
-    sm.add_argument("--out", default="results", help="output directory (default ./results)")
+    sm.add_argument("--controller", default="all",
+                    help="a controller of the scenario (e.g. 2dof, pd, pid), or all")
+    sm.add_argument("--out", default="results",
+                    help="results go to OUT/<scenario file name>/")
     sm.add_argument("--plot", action="store_true", help="write the error/effort figure")
     sm.set_defaults(func=cmd_simulate)
 
-    r = sub.add_parser("reproduce", help="recompute the dissertation's tables and figures")
-    r.add_argument("--out", default="report", help="output directory (default ./report)")
+    z = sub.add_parser("discretize", formatter_class=_Help,
+                       help="digital equivalent of a controller file (Table B.1 methods)")
+    z.add_argument("file", help="analog controller file (from twodof design --save)")
+    z.add_argument("--T", required=True, type=_positive("--T", hi=1e6, unit=" s"),
+                   help="sampling period, s")
+    z.add_argument("--method", default="tustin", choices=METHODS,
+                   help="impulse or step (zoh) invariant, forward or backward difference, "
+                        "trapezoidal (tustin), pole-zero matching")
+    z.add_argument("--prewarp", type=_positive("--prewarp", unit=" rad/s"),
+                   help="Tustin prewarping frequency, rad/s, below pi/T")
+    z.add_argument("--out", help="digital controller file (default: FILE-digital.toml)")
+    z.set_defaults(func=cmd_discretize)
+
+    x = sub.add_parser("export", formatter_class=_Help,
+                       help="generate C code of a digital controller file")
+    x.add_argument("file", help="digital controller file (from twodof discretize)")
+    x.add_argument("--lang", default="c", choices=["c"], help="output language")
+    x.add_argument("--out", required=True, help="output directory")
+    x.add_argument("--prefix", help="C identifier prefix (default twodof_<kind>)")
+    x.add_argument("--form", default="B.3", choices=["B.3", "direct"],
+                   help="difference equations: two filters w = (q/k) r, x = (h/k) y (B.3), or "
+                        "the direct k u = q r - h y")
+    x.set_defaults(func=cmd_export)
+
+    ac = sub.add_parser("accept", formatter_class=_Help,
+                        help="check a hand-edited controller file and re-write its [check]")
+    ac.add_argument("file", help="controller file")
+    ac.set_defaults(func=cmd_accept)
+
+    rn = sub.add_parser("run", formatter_class=_Help,
+                        help="run a scenario's digital controllers in the real-time loop against "
+                             "the simulated robot")
+    rn.add_argument("scenario", help="scenario name or .toml")
+    rn.add_argument("--rate", type=_positive("--rate", hi=20000.0, unit=" Hz"), default=1000.0,
+                    help="loop rate, Hz")
+    rn.add_argument("--duration", type=_positive("--duration", hi=86400.0, unit=" s"),
+                    help="s (default: the scenario's)")
+    rn.add_argument("--controller", default="2dof", help="a controller of the scenario")
+    rn.add_argument("--log", default=None, help="log path without suffix (writes .csv and .mat; "
+                                                "default results/<scenario>/run-<controller>)")
+    rn.add_argument("--no-realtime", action="store_true",
+                    help="run the cycles back to back instead of on deadlines")
+    rn.set_defaults(func=cmd_run)
+
+    r = sub.add_parser("reproduce", formatter_class=_Help,
+                       help="recompute the dissertation's tables and figures into a report")
+    r.add_argument("--out", default="report", help="output directory")
     r.set_defaults(func=cmd_reproduce)
     return p
 
 
+# ------------------------------------------------------------------ the error contract
+
+def _input_errors():
+    """Exception types that mean bad input (or a request too large), not a bug."""
+    import numpy as np
+
+    from .errors import TwoDOFError
+    return (TwoDOFError, CLIError, OSError, MemoryError, RecursionError, ArithmeticError,
+            np.linalg.LinAlgError, ValueError)
+
+
+def _one_line(e) -> str:
+    msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+    if isinstance(e, MemoryError):
+        msg = "not enough memory for this request" + (f" ({msg})" if msg != "MemoryError" else "")
+    elif isinstance(e, RecursionError):
+        msg = "input nested too deeply"
+    elif isinstance(e, OSError) and getattr(e, "filename", None) and e.strerror:
+        msg = f"{e.filename}: {e.strerror}"
+    return msg
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
+    if threading_main():
+        signal.signal(signal.SIGTERM, _on_sigterm)
+    caught = []
     try:
-        args = parser.parse_args(argv)
-        return args.func(args)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if args.command is None:
+                parser.print_help()
+                return 0
+            code = args.func(args)
+        for w in _unique(caught):
+            print(f"twodof: warning: {_warning_text(w)}", file=sys.stderr)
+        return code
     except KeyboardInterrupt:
         print("twodof: interrupted", file=sys.stderr)
-        return 130
-    except (TwoDOFError, OSError) as e:
-        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
-        print(f"twodof: error: {msg}", file=sys.stderr)
-        return EXIT_USAGE
-    except Exception as e:  # a bug, not bad input: still one line unless asked
-        if os.environ.get("TWODOF_DEBUG"):
+        return EXIT_INT
+    except Terminated:
+        print("twodof: terminated", file=sys.stderr)
+        return EXIT_TERM
+    except Exception as e:   # noqa: BLE001 - every exception becomes one line
+        try:
+            bad_input = isinstance(e, _input_errors())
+        except Exception:    # noqa: BLE001 - numpy itself failed to import
+            bad_input = isinstance(e, (OSError, MemoryError, ValueError))
+        if not bad_input and os.environ.get("TWODOF_DEBUG"):
             raise
-        print(f"twodof: internal error: {type(e).__name__}: {e} (set TWODOF_DEBUG=1 for a "
+        msg = _one_line(e)
+        ws = _unique(caught)
+        if ws:
+            msg += f" (warning: {_warning_text(ws[0])})"
+        if bad_input:
+            print(f"twodof: error: {msg}", file=sys.stderr)
+            return EXIT_USAGE
+        print(f"twodof: internal error: {type(e).__name__}: {msg} (set TWODOF_DEBUG=1 for a "
               "traceback)", file=sys.stderr)
-        return 1
+        return EXIT_BUG
+
+
+def threading_main() -> bool:
+    """Signal handlers can be set only from the main thread (tests call main() too)."""
+    import threading
+    return threading.current_thread() is threading.main_thread()
+
+
+def _warning_text(w) -> str:
+    return str(w.message).strip().splitlines()[0] if str(w.message).strip() else \
+        w.category.__name__
+
+
+def _unique(ws):
+    seen, out = set(), []
+    for w in ws or ():
+        t = _warning_text(w)
+        if t not in seen:
+            seen.add(t)
+            out.append(w)
+    return out
 
 
 if __name__ == "__main__":  # pragma: no cover

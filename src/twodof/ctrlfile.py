@@ -1,18 +1,33 @@
 """Controller files: what the design step writes and the run-time loop reads.
 
-TOML, versioned (``format = "twodof-controller"``, ``version = 1``): the
-kind (2dof, pd, pid), the domain (s or z), the plant and weights it was
-designed for, the sampling period and method of a digital one, and every
-coefficient, written with Python's shortest round-trip repr so that loading
-gives the same floats bit for bit. Nothing is executed or unpickled on load:
-the file is parsed by tomllib and every field is checked; a ``[check]`` table
-holds a SHA-256 of the coefficients, so a hand-edited number is caught (edit
-the numbers and delete ``[check]`` to accept a change on purpose).
+TOML, versioned (``format = "twodof-controller"``, ``version = 2``): the
+kind (:mod:`twodof.control.kinds`), the domain (s or z), a name, the tables
+of the kind (plant and design of a 2DOF, gains of a PD/PID, the
+polynomials), and for a digital controller its period T, method, provenance
+and optional torque limit. Numbers are written with Python's shortest
+round-trip repr, so loading gives the same floats bit for bit.
+
+What a file guarantees (see SECURITY.md):
+
+- nothing is executed or unpickled on load: tomllib parses it, and every
+  table is checked against its schema (types, ranges, known keys; unknown
+  keys, missing keys and a wrong version are refused);
+- a ``[check]`` table holds a SHA-256 content hash of everything else (the
+  parsed data in canonical JSON: kind, name, domain, method, T, limits,
+  coefficients, design data, provenance). Any edit that changes a value is
+  refused; a deliberate edit is accepted with ``accept_edit=True`` (or
+  ``twodof accept FILE``), which re-hashes it after the checks. The hash is
+  not keyed: it catches edits and corruption, not a forger who recomputes it;
+  the schema checks still hold for any file that loads;
+- a digital controller's coefficients must have the layout its kind runs
+  ((B.4) for pd, (B.6) for pid), and a 2DOF design must satisfy its own
+  identities, so a file that loads is a controller that runs as saved.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import re
 import tomllib
@@ -20,21 +35,26 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import atomic_write_text
+from ._io import atomic_write_text, read_limited
 from ._tables import TableReader
-from .design import Controller2DOF, DesignData, PolynomialController
-from .discrete import DigitalController
+from .control import kinds
+from .discrete import DIGITAL_METHODS, DigitalController
 from .errors import TwoDOFError
-from .pid import PD, PID
 
 __all__ = ["ControllerFileError", "save_controller", "load_controller", "dumps", "loads",
-           "FORMAT", "VERSION"]
+           "accept_edit", "FORMAT", "VERSION", "NAME_PATTERN", "MAX_BYTES"]
 
-FORMAT, VERSION = "twodof-controller", 1
+FORMAT, VERSION = "twodof-controller", 2
+#: names written into files and generated code: letters, digits and a few separators
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9 _.+()-]{0,63}")
+#: the largest controller file read (a designed controller takes a few kB)
+MAX_BYTES = 1 << 20
+_SOURCE_NUMBERS = ("rho", "sigma", "w0", "prewarp")
+_SOURCE_ARRAYS = ("h", "q", "k", "plant_num", "plant_den")
 
 
 class ControllerFileError(TwoDOFError, ValueError):
-    """A controller file is malformed, of another version, or was tampered with."""
+    """A controller file is malformed, of another version, or was edited."""
 
 
 # ------------------------------------------------------------------ writing
@@ -48,87 +68,91 @@ def _num(v) -> str:
 
 def _val(v) -> str:
     if isinstance(v, str):
-        return '"' + v.replace("\\\\", "\\\\\\\\").replace('"', '\\\\"') + '"'
+        return json.dumps(v)                       # a TOML basic string, escapes and all
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (list, tuple, np.ndarray)):
         return "[" + ", ".join(_val(x) for x in np.asarray(v, dtype=object).tolist()) + "]"
-    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+    if isinstance(v, (int, np.integer)):
         return str(int(v))
     return _num(v)
 
 
 def _key(k: str) -> str:
-    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else _val(k)
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
 
 
-def _table(name, d) -> str:
+def _tables(name: str, d: dict) -> list[str]:
+    """TOML text of table `name` and its subtables (dict values)."""
     lines = [f"[{name}]"] if name else []
+    subs = []
     for k, v in d.items():
         if v is None:
             continue
-        lines.append(f"{_key(k)} = {_val(v)}")
-    return "\n".join(lines)
+        if isinstance(v, dict):
+            subs.append((f"{name}.{_key(k)}" if name else _key(k), v))
+        else:
+            lines.append(f"{_key(k)} = {_val(v)}")
+    out = ["\n".join(lines)] if lines else []
+    for sub, v in subs:
+        out += _tables(sub, v)
+    return out
 
 
-_ARRAYS = ("p_r", "p_r_bar", "a_bar", "delta_F_bar", "q_hat", "k_bar", "q_bar", "h_hat",
-           "delta", "delta_r")
+def _canonical(data: dict) -> str:
+    """The parsed content (without [check]) as canonical JSON: what the hash covers."""
+    return json.dumps({k: v for k, v in data.items() if k != "check"}, sort_keys=True,
+                      separators=(",", ":"), allow_nan=False)
 
 
-def _digest(polys: dict, T) -> str:
-    h = hashlib.sha256()
-    for key in sorted(polys):
-        h.update(key.encode())
-        h.update(np.asarray(polys[key], dtype="<f8").tobytes())
-    if T is not None:
-        h.update(np.asarray([T], dtype="<f8").tobytes())
-    return h.hexdigest()
+def _digest(data: dict) -> str:
+    return hashlib.sha256(_canonical(data).encode()).hexdigest()
+
+
+def _check_name(name, where="name"):
+    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
+        raise ControllerFileError(f"{where} must be 1-64 letters, digits, spaces or _.+()-, "
+                                  f"got {name!r}")
+    return name
+
+
+def _body(ctrl) -> dict:
+    """The file's data, as tables."""
+    kind = kinds.of(ctrl)
+    top = {"format": FORMAT, "version": VERSION, "kind": kind.name,
+           "domain": "z" if isinstance(ctrl, DigitalController) else "s",
+           "name": _check_name(ctrl.name)}
+    if isinstance(ctrl, DigitalController):
+        tables = {"polynomials": {"h": ctrl.h, "q": ctrl.q, "k": ctrl.k},
+                  "digital": {"T": ctrl.T, "method": ctrl.method}}
+        if ctrl.source:
+            tables["source"] = dict(ctrl.source)
+        if ctrl.umax is not None:
+            tables["limits"] = {"umax": ctrl.umax}
+    else:
+        tables = kind.file_tables(ctrl)
+    return top, tables
+
+
+def _text(ctrl) -> str:
+    """The file text without [check]."""
+    try:
+        top, tables = _body(ctrl)
+    except kinds.ControllerKindError as e:
+        raise ControllerFileError(f"cannot save a {type(ctrl).__name__}: {e}") from e
+    parts = _tables("", top)
+    for name, t in tables.items():
+        parts += _tables(name, t)
+    return "\n\n".join(p for p in parts if p) + "\n"
 
 
 def dumps(ctrl) -> str:
-    """The file text of a controller (Controller2DOF, PD, PID or DigitalController)."""
-    top = {"format": FORMAT, "version": VERSION}
-    parts = []
-    if isinstance(ctrl, DigitalController):
-        top.update(kind=ctrl.kind, domain="z", name=ctrl.name)
-        polys = {"h": ctrl.h, "q": ctrl.q, "k": ctrl.k}
-        parts.append(_table("polynomials", polys))
-        parts.append(_table("digital", {"T": ctrl.T, "method": ctrl.method}))
-        if ctrl.source:
-            parts.append(_table("source", {k: v for k, v in ctrl.source.items()
-                                           if v is not None}))
-        T = ctrl.T
-    elif isinstance(ctrl, (PD, PID)):
-        top.update(kind="pd" if isinstance(ctrl, PD) else "pid", domain="s", name=ctrl.name)
-        gains = {"Kp": ctrl.Kp, "Kd": ctrl.Kd} if isinstance(ctrl, PD) else \
-            {"Kp": ctrl.Kp, "Ki": ctrl.Ki, "Kd": ctrl.Kd, "N": ctrl.N}
-        parts.append(_table("gains", gains))
-        polys = {"h": ctrl.h, "q": ctrl.q, "k": ctrl.k}
-        parts.append(_table("polynomials", polys))
-        T = None
-    elif isinstance(ctrl, Controller2DOF):
-        top.update(kind="2dof", domain="s", name=ctrl.name)
-        parts.append(_table("plant", {"num": ctrl.num, "den": ctrl.den}))
-        d = ctrl.data
-        parts.append(_table("design", {
-            "method": d.method, "rho": d.rho, "sigma": d.sigma, "reference": d.reference,
-            "w0": d.w0, "poles": d.poles, "a_bar": d.a_bar_method, "h_hat": d.h_hat_choice}))
-        parts.append(_table("design.polynomials", {k: getattr(d, k) for k in _ARRAYS}))
-        parts.append(_table("design.residuals", d.residuals) if d.residuals else "")
-        polys = {"h": ctrl.h, "q": ctrl.q, "k": ctrl.k}
-        parts.append(_table("polynomials", polys))
-        T = None
-    elif isinstance(ctrl, PolynomialController):
-        top.update(kind="polynomial", domain="s", name=ctrl.name)
-        polys = {"h": ctrl.h, "q": ctrl.q, "k": ctrl.k}
-        parts.append(_table("polynomials", polys))
-        T = None
-    else:
-        raise ControllerFileError(f"cannot save a {type(ctrl).__name__}")
-    parts.append(_table("check", {"sha256": _digest(polys, T)}))
-    head = "# twodof controller file: edit the numbers and delete [check] to accept a change\n"
-    body = [_table("", top)] + [p for p in parts if p]
-    return head + "\n\n".join(body) + "\n"
+    """The file text of a controller (any registered kind, analog or digital)."""
+    body = _text(ctrl)
+    digest = _digest(tomllib.loads(body))
+    head = ("# twodof controller file. Edits are refused unless accepted: "
+            "twodof accept FILE\n")
+    return head + body + f"\n[check]\nsha256 = \"{digest}\"\n"
 
 
 def save_controller(ctrl, path) -> Path:
@@ -142,91 +166,136 @@ def _R(table, where, origin):
     return TableReader(table, where, origin, ControllerFileError)
 
 
-def loads(text: str, origin: str = "controller file"):
-    """Parse and check a controller file; returns the controller object."""
+def _source(data, origin):
+    """The provenance table of a digital file, checked key by key."""
+    src = data.get("source")
+    if src is None:
+        return None
+    s = _R(src, "[source]", origin)
+    out = {}
+    for key in list(src):
+        if key in _SOURCE_ARRAYS:
+            out[key] = s.numbers(key, scalar=False).tolist()
+        elif key in _SOURCE_NUMBERS:
+            out[key] = s.number(key, positive=True)
+        elif key == "reference":
+            out[key] = s.string(key, choices=("step", "ramp", "sine", "custom", "none"))
+        elif key == "analog_kind":
+            out[key] = s.string(key, choices=tuple(kinds.names()))
+    s.done()
+    return out
+
+
+def _parse(text: str, origin: str) -> dict:
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ControllerFileError(f"{origin}: not valid TOML: {e}") from e
+        raise ControllerFileError(f"{origin}: not valid TOML: {str(e).splitlines()[0]}") \
+            from None
+    except RecursionError:
+        raise ControllerFileError(f"{origin}: not valid TOML: nested too deeply") from None
+
+
+def loads(text: str, origin: str = "controller file", accept_edit: bool = False):
+    """Parse and check a controller file; returns the controller object."""
+    data = _parse(text, origin)
     top = _R(data, "the top level", origin)
     if top.string("format") != FORMAT:
         raise ControllerFileError(f"{origin}: format must be {FORMAT!r}")
     version = top.get("version", None)
-    if version != VERSION:
-        raise ControllerFileError(f"{origin}: version {version!r} is not supported (this twodof "
-                                  f"reads version {VERSION})")
-    kind = top.string("kind", choices=("2dof", "pd", "pid", "polynomial"))
+    if isinstance(version, bool) or version != VERSION:
+        hint = " (a version-1 file: its check covered only the coefficients; design it " \
+               "again)" if version == 1 and not isinstance(version, bool) else ""
+        raise ControllerFileError(f"{origin}: version {version!r} is not supported (this "
+                                  f"twodof reads version {VERSION}){hint}")
+    chk = _R(top.get("check", None) if "check" in data else {}, "[check]", origin)
+    stored = chk.string("sha256", None)
+    chk.done()
+    if not accept_edit:
+        if stored is None:
+            raise ControllerFileError(f"{origin}: no [check] table: the file was written by "
+                                      "hand or edited; accept it with `twodof accept FILE`")
+        if stored != _digest(data):
+            raise ControllerFileError(f"{origin}: [check] sha256 does not match the content "
+                                      "(the file was edited): restore it, or accept the edit "
+                                      "with `twodof accept FILE`")
+    try:
+        kind = kinds.get(top.string("kind", choices=tuple(kinds.names())))
+    except kinds.ControllerKindError as e:
+        raise ControllerFileError(f"{origin}: {e}") from None
     domain = top.string("domain", choices=("s", "z"))
-    name = top.string("name", None) or kind.upper()
-    pol = _R(top.get("polynomials"), "[polynomials]", origin)
-    polys = {k: pol.numbers(k, scalar=False) for k in ("h", "q", "k")}
-    T = None
-    if domain == "z":
-        dig = _R(top.get("digital"), "[digital]", origin)
-        T = dig.number("T", positive=True)
-        method = dig.string("method")
-    chk = data.get("check")
-    if chk is not None:
-        c = _R(chk, "[check]", origin)
-        if c.string("sha256") != _digest(polys, T):
-            raise ControllerFileError(f"{origin}: [check] sha256 does not match the coefficients "
-                                      "(the file was edited): restore them, or delete [check] "
-                                      "to accept the change")
+    name = top.string("name")
+    try:
+        _check_name(name)
+    except ControllerFileError as e:
+        raise ControllerFileError(f"{origin}: {e}") from None
+    read = lambda t, where: _R(t, where, origin)        # noqa: E731
+    tables = {k: v for k, v in data.items() if k not in ("format", "version", "kind", "domain",
+                                                          "name", "check")}
     try:
         if domain == "z":
-            if kind == "polynomial":
-                raise ControllerFileError(f"{origin}: kind must be 2dof, pd or pid for a digital "
-                                          "controller")
-            src = data.get("source")
-            if src is not None and not isinstance(src, dict):
-                raise ControllerFileError(f"{origin}: [source] must be a table")
-            return DigitalController(h=polys["h"], q=polys["q"], k=polys["k"], T=T, method=method,
-                                     name=name, kind=kind, source=src)
-        if kind in ("pd", "pid"):
-            g = _R(top.get("gains"), "[gains]", origin)
-            if kind == "pd":
-                c = PD(g.number("Kp"), g.number("Kd"), name=name)
-            else:
-                c = PID(g.number("Kp"), g.number("Ki"), g.number("Kd"), N=g.number("N", None),
-                        name=name)
-            for k in ("h", "q", "k"):
-                if not np.array_equal(getattr(c, k), polys[k]):
-                    raise ControllerFileError(f"{origin}: [polynomials] {k} does not follow from "
-                                              "the [gains]")
-            return c
-        if kind == "polynomial":
-            return PolynomialController(h=polys["h"], q=polys["q"], k=polys["k"], name=name)
-        plant = _R(top.get("plant"), "[plant]", origin)
-        des = _R(top.get("design"), "[design]", origin)
-        dp = _R(des.get("polynomials"), "[design.polynomials]", origin)
-        arrays = {k: dp.numbers(k, **({"default": None} if k == "delta_r" else {}), scalar=False)
-                  for k in _ARRAYS}
-        residuals = des.get("residuals", None) or {}
-        if not isinstance(residuals, dict):
-            raise ControllerFileError(f"{origin}: [design.residuals] must be a table")
-        data_ = DesignData(method=des.string("method"), rho=des.number("rho", None),
-                           sigma=des.number("sigma", None),
-                           reference=des.string("reference"), poles=des.string("poles"),
-                           a_bar_method=des.string("a_bar"), h_hat_choice=des.string("h_hat"),
-                           w0=des.number("w0", None), residuals=dict(residuals),
-                           **arrays)
-        from . import poly
-        return Controller2DOF(h=polys["h"], q=polys["q"], k=polys["k"], name=name,
-                              num=plant.numbers("num", scalar=False),
-                              den=plant.numbers("den", scalar=False),
-                              closed_loop_poles=poly.roots(arrays["delta_F_bar"]),
-                              observer_poles=poly.roots(arrays["q_hat"]), data=data_)
+            ctrl = _load_digital(kind, tables, name, origin, read)
+        else:
+            ctrl = kind.from_file(tables, name, read)
     except TwoDOFError as e:
         if isinstance(e, ControllerFileError):
             raise
-        raise ControllerFileError(f"{origin}: {e}") from e
+        raise ControllerFileError(f"{origin}: {str(e).splitlines()[0]}") from None
+    # what loaded must be what the file says, field for field: a key this twodof does not
+    # know, or a value that does not survive the checks as written, is refused
+    again = tomllib.loads(_text(ctrl))
+    diff = _first_difference({k: v for k, v in data.items() if k != "check"}, again)
+    if diff:
+        raise ControllerFileError(f"{origin}: {diff}: unknown key, or a value that does not "
+                                  "load as written")
+    return ctrl
 
 
-def load_controller(path):
-    """Read a controller file written by :func:`save_controller` (or by hand)."""
+def _load_digital(kind, tables, name, origin, read):
+    allowed = {"polynomials", "digital", "source", "limits"}
+    extra = sorted(set(tables) - allowed)
+    if extra:
+        raise ControllerFileError(f"{origin}: unknown table {extra[0]!r} in a digital "
+                                  "controller file")
+    pol = read(tables.get("polynomials"), "[polynomials]")
+    polys = {k: pol.numbers(k, scalar=False) for k in ("h", "q", "k")}
+    pol.done()
+    dig = read(tables.get("digital"), "[digital]")
+    T = dig.number("T", positive=True)
+    method = dig.string("method", choices=DIGITAL_METHODS)
+    dig.done()
+    umax = None
+    if "limits" in tables:
+        lim = read(tables["limits"], "[limits]")
+        umax = lim.number("umax", positive=True)
+        lim.done()
+    return DigitalController(h=polys["h"], q=polys["q"], k=polys["k"], T=T, method=method,
+                             name=name, kind=kind.name, source=_source(tables, origin),
+                             umax=umax)
+
+
+def _first_difference(a, b, path=""):
+    """The first key path where two parsed files differ (or None)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if k not in a or k not in b:
+                return f"{path}{k}"
+            d = _first_difference(a[k], b[k], f"{path}{k}.")
+            if d:
+                return d
+        return None
+    return None if json.dumps(a) == json.dumps(b) else path.rstrip(".")
+
+
+def load_controller(path, accept_edit: bool = False):
+    """Read a controller file written by :func:`save_controller`."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ControllerFileError(f"cannot read {path}: {e.strerror}") from e
-    return loads(text, str(path))
+    return loads(read_limited(path, MAX_BYTES, ControllerFileError), str(path),
+                 accept_edit=accept_edit)
+
+
+def accept_edit(path) -> Path:
+    """Check a hand-edited controller file like any other and write it back with a new
+    [check] (its values kept as edited)."""
+    ctrl = load_controller(path, accept_edit=True)
+    return save_controller(ctrl, path)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field, fields
+from typing import ClassVar
 
 import numpy as np
 
@@ -53,6 +54,9 @@ class PolynomialController:
     q: np.ndarray
     k: np.ndarray
     name: str = "2DOF"
+
+    #: the controller kind (:mod:`twodof.control.kinds`)
+    kind: ClassVar[str] = "polynomial"
 
     def __post_init__(self):
         for f in ("h", "q", "k"):
@@ -124,6 +128,8 @@ class Controller2DOF(PolynomialController):
     closed_loop_poles: np.ndarray = None
     observer_poles: np.ndarray = None
     data: DesignData = None
+
+    kind: ClassVar[str] = "2dof"
 
     def __post_init__(self):
         super().__post_init__()

@@ -28,12 +28,13 @@ import numpy as np
 from scipy import signal
 
 from . import poly
-from .design import PolynomialController, check_positive
+from .design import check_positive
 from .errors import DesignError
 from .tf import TransferFunction
 
-__all__ = ["METHODS", "c2d", "DiscreteTF", "DigitalController", "discretize", "digital_pd",
-           "digital_pid"]
+__all__ = ["METHODS", "DIGITAL_METHODS", "c2d", "DiscreteTF", "DigitalController",
+           "discretize", "digital_pd", "digital_pid", "polynomial_digital", "provenance",
+           "loop_is_stable"]
 
 METHODS = ("impulse", "zoh", "forward", "backward", "tustin", "matched")
 _ALIASES = {"step": "zoh", "step-invariant": "zoh", "impulse-invariant": "impulse",
@@ -50,8 +51,15 @@ def _method(method: str) -> str:
     return m
 
 
+#: the longest sampling period accepted, s
+T_MAX = 1e6
+
+
 def _check_T(T) -> float:
-    return check_positive(T, "sampling period T", DesignError, " (s)")
+    T = check_positive(T, "sampling period T", DesignError, " (s)")
+    if T > T_MAX:
+        raise DesignError(f"sampling period T = {T:g} s is longer than {T_MAX:g} s")
+    return T
 
 
 def _substitute(p, m, num_s, den_s):
@@ -72,7 +80,12 @@ def _substitution(method, T, prewarp):
         return np.array([1.0, -1.0]), np.array([T])
     if method == "backward":
         return np.array([1.0, -1.0]), np.array([T, 0.0])
-    c = 2.0 / T if prewarp is None else float(prewarp) / math.tan(float(prewarp) * T / 2)
+    if prewarp is not None:
+        prewarp = check_positive(prewarp, "prewarp frequency", DesignError, " (rad/s)")
+        if prewarp >= math.pi / T:
+            raise DesignError(f"prewarp frequency {prewarp:g} rad/s must be below the Nyquist "
+                              f"frequency pi/T = {math.pi / T:g} rad/s")
+    c = 2.0 / T if prewarp is None else prewarp / math.tan(prewarp * T / 2)
     # s = c (z - 1)/(z + 1) = 2 (z - 1) / ((2/c)(z + 1)); 2/c = T without prewarping
     return np.array([2.0, -2.0]), (2.0 / c) * np.array([1.0, 1.0])
 
@@ -145,11 +158,18 @@ class DiscreteTF:
         return bool(np.all(np.abs(self.poles()) < 1))
 
 
+#: methods a digital controller may name: Table B.1 and the PID form (B.6)
+DIGITAL_METHODS = METHODS + ("B.6",)
+
+
 @dataclass(frozen=True, eq=False)
 class DigitalController:
-    """A digital 2DOF controller (B.2)–(B.3): k(z) u = q(z) r − h(z) y, period T (s).
+    """A digital controller (B.2)–(B.3): k(z) u = q(z) r − h(z) y, period T (s).
 
-    PD (B.4) and PID (B.6) are the special case q = h. Arrays read-only.
+    `kind` names its controller kind (:mod:`twodof.control.kinds`), which checks
+    the coefficient layout its difference equation needs: any proper h, q, k
+    for "2dof" and "polynomial"; (B.4) for "pd" and (B.6) for "pid", whose
+    coefficients are stored normalized (k monic). Arrays read-only.
     """
 
     h: np.ndarray
@@ -158,61 +178,118 @@ class DigitalController:
     T: float
     method: str = ""
     name: str = "2DOF"
-    kind: str = "2dof"     #: "2dof", "pd" (B.4) or "pid" (B.6)
+    kind: str = "2dof"
     source: dict = None    #: provenance: the analog polynomials, plant and weights
+    umax: float | None = None   #: torque limit |u| <= umax (N m or N), None: none
 
     def __post_init__(self):
-        if self.kind not in ("2dof", "pd", "pid"):
-            raise DesignError(f"kind must be 2dof, pd or pid, got {self.kind!r}")
-        for f in ("h", "q", "k"):
-            a = np.array(poly.as_poly(getattr(self, f), f))
+        from .control import kinds
+        if self.umax is not None:
+            object.__setattr__(self, "umax", check_positive(self.umax, "umax", DesignError,
+                                                            " (N m)"))
+        kind = kinds.get(self.kind)
+        if not kind.per_joint:
+            raise DesignError(f"controller kind {self.kind!r} has no digital form")
+        if self.method not in DIGITAL_METHODS + ("",):
+            raise DesignError(f"unknown digital method {self.method!r}; expected one of "
+                              f"{', '.join(DIGITAL_METHODS)}")
+        polys = [np.array(poly.as_poly(getattr(self, f), f)) for f in ("h", "q", "k")]
+        object.__setattr__(self, "T", _check_T(self.T))
+        if max(polys[0].size, polys[1].size) > polys[2].size:
+            raise DesignError("improper digital controller: deg h, deg q must be <= deg k")
+        for f, a in zip(("h", "q", "k"), kind.check_digital(*polys)):
+            a = np.array(a, float)
             a.setflags(write=False)
             object.__setattr__(self, f, a)
-        object.__setattr__(self, "T", _check_T(self.T))
-        if max(self.h.size, self.q.size) > self.k.size:
-            raise DesignError("improper digital controller: deg h, deg q must be <= deg k")
+
+
+def _check_resolution(obj, T):
+    """Refuse a T so short against the controller's dynamics that the digital
+    coefficients keep fewer than ~8 significant digits of them: the z-domain roots
+    e^{sT} of every nonzero root s of h, q, k sit within |s| T of 1."""
+    rs = np.concatenate([poly.roots(p) for p in (obj.h, obj.q, obj.k) if p.size > 1] or
+                        [np.zeros(0)])
+    rs = np.abs(rs[np.abs(rs) > 0])
+    if rs.size and rs.min() * T < 1e-8:
+        raise DesignError(f"sampling period T = {T:g} s is too short for this controller: its "
+                          f"slowest mode ({rs.min():.3g} rad/s) moves only {rs.min() * T:.1e} "
+                          "in z, below the precision of its coefficients")
+
+
+def loop_is_stable(dc, num, den) -> bool:
+    """Is the sampled-data loop of digital controller `dc` and the plant num/den (under
+    zero-order hold at dc.T) stable? Roots of a(z) k(z) + c(z) h(z) inside |z| < 1."""
+    nz, dz = c2d(num, den, dc.T, "zoh")
+    char = poly.add(poly.mul(dz, dc.k), poly.mul(nz, dc.h))
+    return bool(np.all(np.abs(poly.roots(char)) < 1.0))
+
+
+def polynomial_digital(obj, T, method, prewarp=None):
+    """(h(z), q(z), k(z)) of a controller's polynomials by a method of Table B.1, one
+    common denominator k(z), in the unnormalized form of (B.2) for the substitution
+    methods."""
+    T = _check_T(T)
+    m_ = _method(method)
+    if prewarp is not None and m_ != "tustin":
+        raise DesignError("prewarp applies to the tustin method only")
+    _check_resolution(obj, T)
+    if m_ in ("forward", "backward", "tustin"):
+        m = max(obj.h.size, obj.q.size, obj.k.size) - 1
+        ns, ds = _substitution(m_, T, prewarp)
+        h, q, k = (_substitute(p, m, ns, ds) for p in (obj.h, obj.q, obj.k))
+    else:
+        hn, hd = c2d(obj.h, obj.k, T, m_, prewarp)
+        qn, qd = c2d(obj.q, obj.k, T, m_, prewarp)
+        k = poly.monic(hd)
+        if poly.relative_residual(poly.monic(qd), k, w0=1.0) > 1e-9:
+            raise DesignError("q/k and h/k did not map to one denominator")
+        h, q = hn / hd[0], qn / qd[0]
+    return poly.trim(h), poly.trim(q), poly.trim(k)
+
+
+def provenance(obj, prewarp=None) -> dict:
+    """Where a digital controller came from: the analog polynomials, and the plant and
+    weights of a design."""
+    source = {"analog_kind": getattr(obj, "kind", "polynomial"), "h": obj.h.tolist(),
+              "q": obj.q.tolist(), "k": obj.k.tolist()}
+    if getattr(obj, "num", None) is not None:
+        source.update(plant_num=obj.num.tolist(), plant_den=obj.den.tolist())
+    data = getattr(obj, "data", None)
+    if data is not None:
+        source.update(rho=data.rho, sigma=data.sigma, reference=data.reference)
+        if data.w0 is not None:
+            source["w0"] = data.w0
+    if prewarp is not None:
+        source["prewarp"] = float(prewarp)
+    return {k: v for k, v in source.items() if v is not None}
 
 
 def discretize(obj, T, method: str = "tustin", prewarp: float | None = None):
     """Digital equivalent of a controller or transfer function (Table B.1).
 
-    A 2DOF/PD/PID controller gives a :class:`DigitalController` with h(z),
-    q(z), k(z) of (B.2) (one common denominator); a TransferFunction or a
-    (num, den) pair gives a :class:`DiscreteTF`.
+    A controller (2DOF, PD, PID, polynomial) gives the :class:`DigitalController` its
+    kind defines (:mod:`twodof.control.kinds`): h(z), q(z), k(z) of (B.2) with one
+    common denominator. A PD by backward differences is (B.4), kind "pd"; by any
+    other method its digital form is not (B.4) and it is kind "polynomial" (run by
+    the general difference equation), as is a PID by any method of Table B.1 (its
+    (B.6) form is method "B.6"). A TransferFunction or a (num, den) pair gives a
+    :class:`DiscreteTF`.
     """
-    T = _check_T(T)
-    m_ = _method(method)
-    if isinstance(obj, PolynomialController):
-        if m_ in ("forward", "backward", "tustin"):
-            m = max(obj.h.size, obj.q.size, obj.k.size) - 1
-            ns, ds = _substitution(m_, T, prewarp)
-            if prewarp is not None and m_ != "tustin":
-                raise DesignError("prewarp applies to the tustin method only")
-            h, q, k = (_substitute(p, m, ns, ds) for p in (obj.h, obj.q, obj.k))
-        else:
-            hn, hd = c2d(obj.h, obj.k, T, m_, prewarp)
-            qn, qd = c2d(obj.q, obj.k, T, m_, prewarp)
-            k = poly.monic(hd)
-            if poly.relative_residual(poly.monic(qd), k, w0=1.0) > 1e-9:
-                raise DesignError("q/k and h/k did not map to one denominator")
-            h, q = hn / hd[0], qn / qd[0]
-        from .pid import PD, PID
-        kind = "pd" if isinstance(obj, PD) else "pid" if isinstance(obj, PID) else "2dof"
-        source = {"h": obj.h.tolist(), "q": obj.q.tolist(), "k": obj.k.tolist()}
-        if getattr(obj, "num", None) is not None:
-            source.update(plant_num=obj.num.tolist(), plant_den=obj.den.tolist())
-        data = getattr(obj, "data", None)
-        if data is not None:
-            source.update(rho=data.rho, sigma=data.sigma, reference=data.reference)
-        if prewarp is not None:
-            source["prewarp"] = float(prewarp)
-        return DigitalController(h=poly.trim(h), q=poly.trim(q), k=poly.trim(k), T=T, method=m_,
-                                 name=obj.name, kind=kind, source=source)
+    if obj is None:
+        raise DesignError("discretize needs a controller or a transfer function, got None")
+    if hasattr(obj, "h") and hasattr(obj, "k"):
+        from .control import kinds
+        return kinds.of(obj).discretize(obj, T, method, prewarp)
     if isinstance(obj, TransferFunction):
         num, den = obj.num, obj.den
     else:
-        num, den = obj
-    nz, dz = c2d(num, den, T, m_, prewarp)
+        try:
+            num, den = obj
+        except (TypeError, ValueError):
+            raise DesignError(f"discretize needs a controller, a TransferFunction or a "
+                              f"(num, den) pair, got {type(obj).__name__}") from None
+    T = _check_T(T)
+    nz, dz = c2d(num, den, T, _method(method), prewarp)
     return DiscreteTF(num=nz, den=dz, T=T)
 
 

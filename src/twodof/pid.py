@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -36,6 +37,8 @@ class PD(PolynomialController):
     Kp: float = 0.0
     Kd: float = 0.0
 
+    kind: ClassVar[str] = "pd"
+
     def __init__(self, Kp: float, Kd: float, name: str = "PD"):
         Kp, Kd = _gain(Kp, "Kp", False), _gain(Kd, "Kd")
         object.__setattr__(self, "Kp", Kp)
@@ -55,6 +58,8 @@ class PID(PolynomialController):
     Ki: float = 0.0
     Kd: float = 0.0
     N: float | None = None
+
+    kind: ClassVar[str] = "pid"
 
     def __init__(self, Kp: float, Ki: float, Kd: float, N: float | None = None, name: str = "PID"):
         Kp, Ki, Kd = _gain(Kp, "Kp", False), _gain(Ki, "Ki"), _gain(Kd, "Kd")

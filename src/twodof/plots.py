@@ -121,8 +121,15 @@ def save(fig: Figure, path) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format=path.suffix[1:] or "png"))
 
 
-_CTRL_COLORS = {"pd": "C3", "pid": "C2", "2dof": "C0", "rigid-2dof": "C1"}
-_CTRL_LABEL = {"pd": "PD", "pid": "PID", "2dof": "2DOF", "rigid-2dof": "rigid-robot 2DOF"}
+def _label_color(name, res, i):
+    """A result's label and colour: its controller kind's (or its entry's label)."""
+    from .control import kinds
+    label = res.meta.get("label") or name
+    try:
+        color = kinds.get(res.meta.get("kind", name)).color
+    except kinds.ControllerKindError:
+        color = f"C{i}"
+    return label, color
 
 
 def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
@@ -130,8 +137,7 @@ def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
     controller, y axes shared per row — the layout of figs. 3.10–3.12, 4.4–4.6,
     4.8, 4.9, 4.11–4.14, 5.4, 5.5 side by side. Events are dashed lines. A run
     that diverged keeps its own y axis and says when it diverged."""
-    order = ("pd", "pid", "2dof", "rigid-2dof")
-    names = [c for c in order if c in results] + [c for c in results if c not in order]
+    names = list(results)
     first = results[names[0]]
     joints = list(range(first.n) if joints is None else joints)
     rows = 2 * len(joints)
@@ -141,8 +147,13 @@ def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
     for row in range(rows):
         for c in healthy[1:]:
             axes[row, c].sharey(axes[row, healthy[0]])
+    used = set()
     for c, name in enumerate(names):
         res = results[name]
+        head, color = _label_color(name, res, c)
+        if color in used:                       # two entries of one kind: tell them apart
+            color = f"C{(c + 5) % 10}"
+        used.add(color)
         e, u = (res.e, res.u) if not res.batch else (res.e[0], res.u[0])
         for k, j in enumerate(joints):
             jn = res.joint_names[j]
@@ -150,14 +161,13 @@ def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
             for ax, data, ylabel in ((axes[2 * k, c], e[:, j], f"e {jn} ({unit})"),
                                      (axes[2 * k + 1, c], u[:, j],
                                       f"u {jn} ({'N' if unit == 'm' else 'N m'})")):
-                ax.plot(res.t, data, color=_CTRL_COLORS.get(name, "C0"), lw=1.1)
+                ax.plot(res.t, data, color=color, lw=1.1)
                 for label, t0 in res.phases.items():
                     if label != "move":
                         ax.axvline(t0, color="0.6", ls="--", lw=0.8)
                 ax.grid(True, alpha=0.3)
                 if c == 0:
                     ax.set_ylabel(ylabel)
-        head = _CTRL_LABEL.get(name, name)
         if "diverged_at" in res.meta:
             td = res.meta["diverged_at"][0]
             head += f" — diverged at {td:.2f} s"

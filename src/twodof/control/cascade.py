@@ -48,6 +48,7 @@ class CascadeController:
     rotor: tuple
     model: FlexibleRobot
     name: str = "cascade"
+    kind: str = "cascade-2dof"     #: the controller kind (:mod:`twodof.control.kinds`)
 
     def __post_init__(self):
         n = self.model.n
@@ -126,4 +127,5 @@ def cascade_pd(model: FlexibleRobot, w_link=20.0, w_rotor=40.0) -> CascadeContro
     """PD in both stages: Kp = w², Kd = 2w, w = 20 (link) and 40 (rotor) rad/s (sec. 5.3.3)."""
     n = model.n
     return CascadeController(link=(pd_from_bandwidth(w_link),) * n,
-                             rotor=(pd_from_bandwidth(w_rotor),) * n, model=model, name="pd")
+                             rotor=(pd_from_bandwidth(w_rotor),) * n, model=model, name="pd",
+                             kind="cascade-pd")

@@ -316,14 +316,11 @@ class RampFilter:
         return self.value
 
 
-def from_digital(dc: DigitalController, umax: float = math.inf, form: str = "B.3"):
-    """The running controller for a designed digital controller: Digital2DOF, or
-    DigitalPD / DigitalPID for the (B.4) / (B.6) kinds (gains read back from the
-    coefficients)."""
-    T = dc.T
-    if dc.kind == "pd":
-        h0, h1 = dc.h
-        return DigitalPD(h0 + h1, -h1 * T, T, umax=umax, name=dc.name)
-    if dc.kind == "pid":
-        return DigitalPID.from_coefficients(Coefficients.of(dc.h, dc.q, dc.k, T), umax, dc.name)
-    return Digital2DOF(Coefficients.of(dc.h, dc.q, dc.k, T), umax=umax, name=dc.name, form=form)
+def from_digital(dc: DigitalController, umax: float | None = None, form: str = "B.3"):
+    """The running controller for a digital controller, as its kind defines it:
+    Digital2DOF for 2dof and polynomial (form (B.3) or "direct"), DigitalPD (B.4),
+    DigitalPID (B.6). `umax` (N m) defaults to the controller's own limit, if any."""
+    from .kinds import get
+    if umax is None:
+        umax = math.inf if dc.umax is None else dc.umax
+    return get(dc.kind).runner(dc, umax, form)

@@ -1,19 +1,29 @@
 """``twodof reproduce``: the dissertation's tables and figures recomputed,
 each printed value beside ours, written as ``index.html`` plus PNG figures.
 
-To add a section, write a function ``(Context) -> Section`` in
-:mod:`twodof.report.sections` and append it to ``SECTIONS``.
+To add a section, write a function ``(Context) -> Section`` (in
+:mod:`twodof.report.sections` for designs and tables,
+:mod:`twodof.report.experiments` for simulations) and put it in
+:data:`SECTIONS`, the one list that orders the report.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 from .._io import atomic_write_text
+from . import experiments as X
+from . import sections as S
 from .html import page
-from .sections import SECTIONS, Context
+from .sections import Context
 
-__all__ = ["build", "render"]
+__all__ = ["build", "render", "SECTIONS"]
+
+#: the report, in the dissertation's order
+SECTIONS = [S.linear_models, S.table_3_1, S.table_4_3, S.table_4_6, S.table_4_7,
+            X.ch3_example, X.planar_rigid, X.scara_regulation, X.scara_sine, X.scara_bench,
+            S.chapter_5_design, X.planar_flexible]
 
 _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's data "
           "(C. J. V. Bisso, <i>Controle de posição de robôs manipuladores rígidos e com "
@@ -24,7 +34,8 @@ _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's
 
 
 def build(out="report", progress=None, sections=None) -> Path:
-    """Compute every section and write ``out/index.html``; returns its path."""
+    """Compute every section and write ``out/index.html``; returns its path.
+    `progress(i, n, title, elapsed_s)` is called before each section."""
     return render(out, progress, sections)[0]
 
 
@@ -34,9 +45,12 @@ def render(out="report", progress=None, sections=None):
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(out=out)
     done = []
-    for fn in sections or SECTIONS:
+    todo = sections or SECTIONS
+    t0 = time.monotonic()
+    for i, fn in enumerate(todo, 1):
         if progress:
-            progress(f"reproduce: {fn.__doc__.splitlines()[0] if fn.__doc__ else fn.__name__}")
+            title = fn.__doc__.splitlines()[0] if fn.__doc__ else fn.__name__
+            progress(i, len(todo), title, time.monotonic() - t0)
         done.append(fn(ctx))
     path = out / "index.html"
     atomic_write_text(path, page("twodof — reproduction of the dissertation", _INTRO, done))

@@ -14,7 +14,7 @@ import numpy as np
 from .. import analysis as A
 from .. import plots
 from ..design import lqr_2dof
-from ..sim.scenario import _design_plants, load_scenario, simulate
+from ..sim.scenario import DesignContext, load_scenario, simulate, with_controller, with_design
 from .html import Section, esc, table
 
 TOL = 1e-4   #: "zero" steady-state error, rad or m
@@ -100,9 +100,7 @@ def planar_rigid(ctx) -> Section:
                 f"PID |e| {mp.ss_end:.1e} at 60 s, settling {mp.settling[ev]:.3g} s vs 2DOF "
                 f"{m2.settling[ev]:.3g} s")
     # the designs printed in Table 4.3 (nominal model with the load)
-    from dataclasses import replace
-    d = dict(scn.design, load=(0.6, 3.0))
-    loaded = simulate(replace(scn, design=d), "2dof")
+    loaded = simulate(with_design(scn, load=(0.6, 3.0)), "2dof")
     worst = max(max(dict(m.ss_before, end=m.ss_end).values()) for m in loaded.metrics())
     s.p("With the Table 4.3 designs (nominal model with the load) instead of the unloaded ones, "
         f"the largest steady-state |e| is {worst:.1e}: both designs give zero error.")
@@ -142,12 +140,12 @@ def scara_sine(ctx) -> Section:
     """Sec. 4.4.3, figs. 4.10, 4.11: sinusoidal tracking."""
     s = Section("scara-sine", "Sec. 4.4.3, figs. 4.10, 4.11 — SCARA sinusoidal tracking")
     scn, res = _run(ctx, s, "scara-sine", "fig4_11_sine.png")
-    plants = _design_plants(scn)
-    c = scn.controllers["2dof"]
+    plants = DesignContext(scn).plants()
+    c = scn.controllers["2dof"].spec
     r2 = res["2dof"]
     for j in (0, 1):
         w0 = float(scn.reference.omega[j])
-        ctrl = lqr_2dof(*plants[j], c["rho"][j], c["sigma"][j], reference="sine", w0=w0)
+        ctrl = lqr_2dof(*plants[j], c.rho[j], c.sigma[j], reference="sine", w0=w0)
         lp = A.loop(ctrl)
         s.add(f"<p>Joint {j + 1} model (2.12): {esc(' '.join(f'{v:.6g}' for v in plants[j][1]))}"
               f" (s², s, 1); ‖S‖∞ = {lp.S_inf:.4f}.</p>")
@@ -195,13 +193,8 @@ def scara_bench(ctx) -> Section:
     return s
 
 
-SECTIONS = [ch3_example, planar_rigid, scara_regulation, scara_sine, scara_bench]
-
-
 def planar_flexible(ctx) -> Section:
     """Sec. 5.3.4, figs. 5.4, 5.5: cascade control of the flexible-joint planar robot."""
-    from dataclasses import replace
-
     from .. import robots
     from ..pid import PD
     from ..sim.engine import simulate_system
@@ -236,9 +229,7 @@ def planar_flexible(ctx) -> Section:
         fails.append(bool(r.status[0]) or float(np.nanmax(np.abs(r.e))) > 1.0)
     s.claim("PD on link position and speed fails whatever the gains (sec. 5.2): every pair "
             "tried, Kp from 50 to 20000, diverges or lets the arm fall", all(fails))
-    ext = replace(scn, controllers=dict(scn.controllers, **{
-        "2dof": dict(scn.controllers["2dof"], poles="extended")}))
-    e = simulate(ext, "2dof", on_diverge="mark")
+    e = simulate(with_controller(scn, "2dof", poles="extended"), "2dof", on_diverge="mark")
     s.p("The pole variant decides: with the (3.55) factorization in both stages (rotor poles at "
         "~68 rad/s, no faster than the link loop) the cascade "
         + (f"diverges at t = {e.meta['diverged_at'][0]:.2f} s." if "diverged_at" in e.meta
@@ -248,5 +239,3 @@ def planar_flexible(ctx) -> Section:
             "diverged_at" in e.meta and "diverged_at" not in res["2dof"].meta)
     return s
 
-
-SECTIONS = [*SECTIONS, planar_flexible]

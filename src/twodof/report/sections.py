@@ -1,7 +1,8 @@
 """The sections of ``twodof reproduce``: one function per table or figure
-group of the dissertation. Each takes a :class:`Context` and returns a
-:class:`~twodof.report.html.Section`; add a section by writing one more
-function and listing it in :data:`SECTIONS`.
+group of the dissertation (the simulated experiments are in
+:mod:`twodof.report.experiments`). Each takes a :class:`Context` and returns
+a :class:`~twodof.report.html.Section`; the order of the report is the one
+list :data:`twodof.report.SECTIONS`.
 
 Design inputs (plants, weights) are the dissertation's, cited beside each
 call; plants of the robots come from :func:`twodof.joint_models` on the
@@ -23,7 +24,8 @@ from ..pid import PD, PID, pd_from_bandwidth
 from .compare import compare, load_printed
 from .html import Section, esc, fmt, table
 
-__all__ = ["Context", "SECTIONS"]
+__all__ = ["Context", "linear_models", "table_3_1", "table_4_3", "table_4_6", "table_4_7",
+           "chapter_5_design"]
 
 RHO, SIGMA = 1e11, 1e4  # Tables 4.2, 4.5 (rho of SCARA joint 3 is 1e13)
 
@@ -368,8 +370,3 @@ def table_4_7(ctx: Context) -> Section:
     return s
 
 
-from .experiments import SECTIONS as _EXPERIMENTS  # noqa: E402
-
-_CH5 = _EXPERIMENTS[-1]
-SECTIONS = [linear_models, table_3_1, table_4_3, table_4_6, table_4_7, *_EXPERIMENTS[:-1],
-            chapter_5_design, _CH5]

@@ -31,10 +31,16 @@ import scipy.io
 from .._io import atomic_write
 from ..errors import TwoDOFError
 
-__all__ = ["ControlLoop", "LoopReport", "LoopError", "CONTROLLER_CODES"]
+__all__ = ["ControlLoop", "LoopReport", "LoopError", "controller_codes"]
 
-#: codes of the active controller in the log
-CONTROLLER_CODES = {"none": 0, "pd": 1, "pid": 2, "2dof": 3}
+def controller_codes() -> dict:
+    """Codes of the active controller in the log: 0 none, then each kind's own."""
+    from ..control import kinds
+    return {"none": 0, **{k: kinds.get(k).code for k in kinds.names()}}
+
+
+def _code(c) -> int:
+    return 0 if c is None else controller_codes().get(getattr(c, "kind", "none"), 0)
 
 
 class LoopError(TwoDOFError, ValueError):
@@ -152,8 +158,7 @@ class ControlLoop:
         applied = 0
         done = 0
         interrupted = False
-        codes = [CONTROLLER_CODES.get(getattr(c, "kind", "none"), 0) if c else 0
-                 for c in self.controllers]
+        codes = [_code(c) for c in self.controllers]
         spin = 3e-4
         gc_was = gc.isenabled()
         gc.disable()      # no collector pauses inside the loop
@@ -187,8 +192,7 @@ class ControlLoop:
                         if obj is not None and bumpless:
                             obj.reset(float(q[j]), float(r[j]), float(u[j]))
                         ctrls[j] = obj
-                        codes[j] = CONTROLLER_CODES.get(getattr(obj, "kind", "none"), 0) \
-                            if obj else 0
+                        codes[j] = _code(obj)
                     else:
                         ctrls[j].set_coefficients(obj)
                     applied += 1
@@ -227,7 +231,7 @@ class ControlLoop:
 
         atomic_write(mat, lambda tmp: scipy.io.savemat(
             tmp, {**data, "joint_names": np.array(names, dtype=object), "T": self.T,
-                  "controller_codes": np.array(list(CONTROLLER_CODES), dtype=object)},
+                  "controller_codes": np.array(list(controller_codes()), dtype=object)},
             do_compression=True, appendmat=False))
 
         def write_csv(tmp):

@@ -4,8 +4,9 @@ experiment of sec. 4.4.4 without the bench)."""
 
 from __future__ import annotations
 
+from ..control import kinds
 from ..control.digital import from_digital
-from ..sim.scenario import ScenarioError, build_controllers, build_plant, load_scenario
+from ..sim.scenario import ScenarioError, build_controllers, build_plant, entry_of, load_scenario
 from .hardware import SimulatedRobot
 from .loop import ControlLoop
 
@@ -15,14 +16,15 @@ __all__ = ["prepare_run", "run_scenario"]
 def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=None, umax=None):
     """The loop for one controller of a (rigid-robot) scenario, checked and ready.
 
-    Controllers are discretized at T = 1/rate (Tustin for 2DOF, (B.4) for PD,
-    (B.6) for PID); the plant advances by T per cycle in RK4 steps no longer than
-    the scenario's dt. Returns (ControlLoop, Scenario).
+    Controllers are made digital at T = 1/rate the way their kind runs in a
+    scenario (the scenario's method for 2DOF, (B.4) for PD, (B.6) for PID); the
+    plant advances by T per cycle in RK4 steps no longer than the scenario's dt.
+    Returns (ControlLoop, Scenario).
     """
     scn = load_scenario(scenario)
-    if scn.flexible:
-        raise ScenarioError(f"{scn.origin}: `twodof run` drives rigid robots; the flexible "
-                            "cascade is simulated with `twodof simulate`")
+    if not kinds.get(entry_of(scn, controller).kind).per_joint:
+        raise ScenarioError(f"{scn.origin}: [controllers.{controller}] is a cascade: it runs "
+                            "analog in `twodof simulate`, not in the digital loop")
     if not rate > 0:
         raise ScenarioError(f"rate must be > 0 (Hz), got {rate!r}")
     T = 1.0 / rate

@@ -1,37 +1,48 @@
-"""Experiments as data: scenario files (TOML), validated, turned into a plant,
-controllers and a simulation.
+"""Experiments as data: scenario files (TOML), validated table by table into
+typed specs, then turned into a plant, controllers and a simulation.
 
-A scenario names the simulated robot and its parameter set, the design model
-(parameter set, joint-model mode, or an explicit plant), the reference, the
-events and the controllers (2dof, pd, pid) with their weights or gains. The
-shipped ones reproduce the dissertation's experiments; a copied and edited
-file runs by path. Joints in files are numbered from 1, as in the text.
+A scenario names the simulated robot and its parameter set (``[robot]``), the
+design model (``[design]``: parameter set, joint-model mode, or an explicit
+plant), the integration (``[simulation]``), the reference, the events and
+the controllers: ``[controllers.<entry>]`` tables, each of a registered
+controller kind (``kind = "..."``, by default the entry's name) whose own
+module parses the rest of the table (:mod:`twodof.control.kinds`). The
+shipped scenarios reproduce the dissertation's experiments; a copied and
+edited file runs by path. Joints in files are numbered from 1, as in the
+text.
 """
 
 from __future__ import annotations
 
+import collections
+import functools
+import os
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from .. import robots
-from ..control.cascade import cascade_2dof, cascade_pd
-from ..design import lqr_2dof
-from ..discrete import digital_pd, digital_pid, discretize
+from .._io import read_limited
 from .._tables import TableReader
+from ..control import kinds
 from ..errors import TwoDOFError
 from ..linearize import joint_models
-from ..pid import PD, PID
-from .engine import Event, simulate_system
+from .engine import RunPlan, run
+from .events import Event, EventError
 from .references import LSPB, Hold, Poly9, Sine, Step, TrajectoryError
 
-__all__ = ["ScenarioError", "Scenario", "available", "load_scenario", "build_plant",
-           "build_controllers", "simulate", "CONTROLLERS"]
+__all__ = ["ScenarioError", "Scenario", "RobotSpec", "DesignSpec", "SimulationSpec",
+           "ControllerEntry", "DesignContext", "available", "load_scenario", "build_plant",
+           "build_controllers", "simulate", "MAX_STEPS"]
 
-CONTROLLERS = ("pd", "pid", "2dof", "rigid-2dof")
+#: the most integration steps (duration / dt) a scenario may ask for: 10^8 steps of a
+#: 4-joint robot are minutes of compute and ~10 GB of trajectories
+MAX_STEPS = 10**8
+#: the largest scenario file read
+MAX_BYTES = 1 << 20
 
 
 class ScenarioError(TwoDOFError, ValueError):
@@ -46,12 +57,56 @@ def _pkg_dir():
     return resources.files("twodof").joinpath("scenarios")
 
 
+@functools.cache
 def available() -> list[str]:
     """Names of the shipped scenarios."""
     return sorted(p.name[:-5] for p in _pkg_dir().iterdir() if p.name.endswith(".toml"))
 
 
-# ------------------------------------------------------------------ the scenario
+# ------------------------------------------------------------------ the specs
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """[robot]: the simulated plant."""
+
+    model: str
+    params: object = "real"          #: "real", "nominal" or a dict of overrides
+    locked: tuple = ()               #: 0-based joints held fixed
+    torque_limit: np.ndarray | None = None   #: per joint, N m or N
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """[design]: the model the controllers are designed on."""
+
+    params: str = "nominal"
+    mode: tuple = ()                 #: per joint: "regulation" (2.8) or "sinusoid" (2.12)
+    load: tuple | None = None        #: (mL, JL) on the design model
+    num: np.ndarray | None = None    #: an explicit plant c(s)/a(s) for every joint
+    den: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """[simulation]: the integration and sampling."""
+
+    duration: float
+    dt: float
+    sample_time: float = 0.0         #: s; 0 for analog controllers
+    discretization: str = "tustin"
+    initial_q: np.ndarray | None = None
+    record_every: int = 1
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """One [controllers.<name>] table: its kind and the kind's typed spec."""
+
+    name: str
+    kind: str
+    spec: object
+    label: str
+
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
@@ -61,191 +116,137 @@ class Scenario:
     title: str
     figures: str
     origin: str
-    model: str
-    params: object                 #: "real", "nominal" or a dict of overrides
-    locked: tuple                  #: 0-based joint indices held fixed
-    torque_limit: object
-    design: dict
-    duration: float
-    dt: float
-    sample_time: float             #: 0 for analog controllers
-    discretization: str
-    q0: np.ndarray | None
+    stem: str                        #: results go under this directory name
+    robot: RobotSpec
+    design: DesignSpec
+    simulation: SimulationSpec
     reference: object
     events: tuple
-    controllers: dict = field(default_factory=dict)
+    controllers: dict = field(default_factory=dict)   #: entry name -> ControllerEntry
     n: int = 0
-    record_every: int = 1
     flexible: bool = False
+
+    # the fields every run needs, by their short names
+    duration = property(lambda self: self.simulation.duration)
+    dt = property(lambda self: self.simulation.dt)
+    sample_time = property(lambda self: self.simulation.sample_time)
+    q0 = property(lambda self: self.simulation.initial_q)
+    locked = property(lambda self: self.robot.locked)
+    torque_limit = property(lambda self: self.robot.torque_limit)
 
     @property
     def digital(self) -> bool:
         return self.sample_time > 0
 
 
+# ------------------------------------------------------------------ reading
+
 def load_scenario(spec) -> Scenario:
     """A shipped scenario by name, or a scenario file by path."""
     if isinstance(spec, Scenario):
         return spec
+    if not isinstance(spec, (str, os.PathLike)):
+        raise ScenarioError(f"a scenario is a name or a path, got {type(spec).__name__}")
     spec = str(spec)
-    path = Path(spec)
     if spec in available():
-        text = _pkg_dir().joinpath(f"{spec}.toml").read_text()
-        origin = f"scenario {spec!r}"
-    elif path.suffix == ".toml" or path.exists():
+        return _shipped(spec)
+    path = Path(spec)
+    if path.suffix == ".toml" or path.exists():
         try:
-            text = path.read_text()
+            st = path.stat()
         except OSError as e:
-            raise ScenarioError(f"cannot read scenario file {spec}: {e.strerror}") from e
-        origin = str(path)
-    else:
-        raise ScenarioError(f"unknown scenario {spec!r}; available: {', '.join(available())}")
+            raise ScenarioError(f"cannot read scenario file {spec}: {e.strerror}") from None
+        return _from_file(str(path.resolve()), st.st_mtime_ns, st.st_size)
+    raise ScenarioError(f"unknown scenario {spec!r}; available: {', '.join(available())}")
+
+
+@functools.cache
+def _shipped(name: str) -> Scenario:
+    text = _pkg_dir().joinpath(f"{name}.toml").read_text()
+    return _parse(_toml(text, f"scenario {name!r}"), f"scenario {name!r}", name)
+
+
+@functools.lru_cache(maxsize=64)
+def _from_file(path: str, mtime_ns: int, size: int) -> Scenario:
+    """A scenario file, parsed once per version of it (path, mtime, size)."""
+    text = read_limited(path, MAX_BYTES, ScenarioError)
+    return _parse(_toml(text, path), path, Path(path).stem)
+
+
+def _toml(text, origin):
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ScenarioError(f"{origin}: not valid TOML: {e}") from e
-    return _parse(data, origin)
+        raise ScenarioError(f"{origin}: not valid TOML: {str(e).splitlines()[0]}") from None
+    except RecursionError:
+        raise ScenarioError(f"{origin}: not valid TOML: nested too deeply") from None
 
 
-def _parse(data: dict, origin: str) -> Scenario:
-    top = _reader(data, "the top level", origin)
-    name = top.string("name")
-    title = top.string("title", "")
-    figures = top.string("figures", "")
-    rob = _reader(top.get("robot"), "[robot]", origin)
-    model = rob.string("model", choices=robots.available())
-    params = rob.get("params", "real")
+def _robot(r: TableReader):
+    model = r.string("model", choices=tuple(robots.available()))
+    params = r.get("params", "real")
     if not (params in ("real", "nominal") or isinstance(params, dict)):
-        raise ScenarioError(f"{origin}: [robot] params must be 'real', 'nominal' or a table")
+        raise ScenarioError(f"{r.origin}: [robot] params must be 'real', 'nominal' or a table")
+    if isinstance(params, dict):
+        pr = _reader(params, "[robot] params", r.origin)
+        params = {k: pr.number(k) if not isinstance(params[k], list) else
+                  pr.numbers(k, scalar=False).tolist() for k in list(params)}
+        pr.done()
     try:
         plant = robots.load(model, params)
     except robots.RobotError as e:
-        raise ScenarioError(f"{origin}: [robot] {e}") from e
+        raise ScenarioError(f"{r.origin}: [robot] {e}") from None
     n = plant.n
     locked = ()
-    if rob.has("locked") and rob.t["locked"] != []:
-        nums = rob.numbers("locked")
+    if r.has("locked") and r.t["locked"] != []:
+        nums = r.numbers("locked")
         if any(j != int(j) or not 1 <= j <= n for j in nums):
-            raise ScenarioError(f"{origin}: [robot] locked: joint numbers must be 1..{n}")
-        locked = tuple(int(j) - 1 for j in nums)
-    rob.used.add("locked")
-    torque_limit = rob.get("torque_limit", None)
-    if torque_limit is not None:
-        torque_limit = rob.numbers("torque_limit", n)
-        if np.any(torque_limit <= 0):
-            raise ScenarioError(f"{origin}: [robot] torque_limit must be > 0")
-    rob.done()
+            raise ScenarioError(f"{r.origin}: [robot] locked: joint numbers must be 1..{n}")
+        locked = tuple(sorted({int(j) - 1 for j in nums}))
+    r.used.add("locked")
+    limit = r.numbers("torque_limit", n, default=None, positive=True)
+    r.done()
+    return RobotSpec(model=model, params=params, locked=locked, torque_limit=limit), plant
 
-    des = _reader(top.get("design"), "[design]", origin)
-    design = {}
-    if des.has("num") or des.has("den"):
-        design["num"] = des.numbers("num")
-        design["den"] = des.numbers("den")
+
+def _design(r: TableReader, n: int) -> DesignSpec:
+    if r.has("num") or r.has("den"):
+        spec = DesignSpec(num=r.numbers("num", scalar=False), den=r.numbers("den", scalar=False))
     else:
-        design["params"] = des.string("params", "nominal", choices=("real", "nominal"))
-        design["mode"] = des.strings("mode", n, "regulation", choices=("regulation", "sinusoid"))
-        if isinstance(design["mode"], str):
-            design["mode"] = [design["mode"]] * n
-        load = des.numbers("load", 2, default=None, nonneg=True)
-        design["load"] = None if load is None else (float(load[0]), float(load[1]))
-    des.done()
+        load = r.numbers("load", 2, default=None, nonneg=True)
+        spec = DesignSpec(params=r.string("params", "nominal", choices=("real", "nominal")),
+                          mode=tuple(r.strings("mode", n, "regulation",
+                                               choices=("regulation", "sinusoid"))),
+                          load=None if load is None else (float(load[0]), float(load[1])))
+    r.done()
+    return spec
 
-    sim = _reader(top.get("simulation"), "[simulation]", origin)
-    duration = sim.number("duration", positive=True)
-    dt = sim.number("dt", positive=True)
-    sample_time = sim.number("sample_time", 0.0, nonneg=True)
-    discretization = sim.string("discretization", "tustin")
-    q0 = sim.numbers("initial_q", n, default=None)
-    record_every = sim.number("record_every", 1.0, positive=True)
-    if record_every != int(record_every):
-        raise ScenarioError(f"{origin}: [simulation] record_every must be an integer")
-    sim.done()
-    flexible = isinstance(plant, robots.FlexibleRobot)
-    if flexible and sample_time:
-        raise ScenarioError(f"{origin}: [simulation] sample_time: the flexible-joint cascade "
-                            "runs analog controllers")
-    if abs(round(duration / dt) * dt - duration) > 1e-9 * duration:
-        raise ScenarioError(f"{origin}: [simulation] duration must be a multiple of dt")
+
+def _simulation(r: TableReader, n: int) -> SimulationSpec:
+    duration = r.number("duration", positive=True)
+    dt = r.number("dt", positive=True)
+    sample_time = r.number("sample_time", 0.0, nonneg=True)
+    every = r.number("record_every", 1.0, positive=True)
+    spec = SimulationSpec(duration=duration, dt=dt, sample_time=sample_time,
+                          discretization=r.string("discretization", "tustin",
+                                                  choices=("impulse", "zoh", "forward",
+                                                           "backward", "tustin", "matched")),
+                          initial_q=r.numbers("initial_q", n, default=None),
+                          record_every=int(every) if every == int(every) and every < 2**31
+                          else -1)
+    r.done()
+    where = f"{r.origin}: [simulation]"
+    if spec.record_every < 1:
+        raise ScenarioError(f"{where} record_every must be an integer >= 1")
+    steps = duration / dt
+    if not steps <= MAX_STEPS:
+        raise ScenarioError(f"{where} duration/dt = {steps:.3g} steps, more than the "
+                            f"{MAX_STEPS:.0e} a run may take")
+    if abs(round(steps) * dt - duration) > 1e-9 * duration:
+        raise ScenarioError(f"{where} duration must be a multiple of dt")
     if sample_time and abs(round(sample_time / dt) * dt - sample_time) > 1e-9 * sample_time:
-        raise ScenarioError(f"{origin}: [simulation] sample_time must be a multiple of dt")
-
-    reference = _reference(_reader(top.get("reference"), "[reference]", origin), n)
-
-    events = []
-    ev_list = top.get("events", [])
-    if not isinstance(ev_list, list):
-        raise ScenarioError(f"{origin}: events must be an array of tables [[events]]")
-    for i, ev in enumerate(ev_list):
-        r = _reader(ev, f"[[events]] #{i + 1}", origin)
-        t = r.number("t", nonneg=True)
-        if t > duration:
-            raise ScenarioError(f"{origin}: [[events]] #{i + 1} t = {t} is after the end "
-                                f"({duration} s)")
-        kind = r.string("kind", choices=("load", "disturbance", "params"))
-        if kind == "load":
-            values = {"mL": r.number("mL", nonneg=True), "JL": r.number("JL", nonneg=True)}
-        elif kind == "disturbance":
-            values = {"torque": r.numbers("torque", n)}
-        else:
-            values = r.get("values")
-            if not isinstance(values, dict):
-                raise ScenarioError(f"{origin}: [[events]] #{i + 1} values must be a table")
-        r.done()
-        events.append(Event(t=t, kind=kind, values=values))
-
-    ctrl_tab = _reader(top.get("controllers"), "[controllers]", origin)
-    controllers = {}
-    for cname in CONTROLLERS:
-        if not ctrl_tab.has(cname):
-            continue
-        r = _reader(ctrl_tab.get(cname), f"[controllers.{cname}]", origin)
-        if flexible and cname in ("2dof", "pd", "pid"):
-            if cname == "pid":
-                raise ScenarioError(f"{origin}: [controllers.pid] is not defined for a flexible "
-                                    "robot (use 2dof or pd cascades, or rigid-2dof)")
-            if cname == "2dof":
-                c = {"rigid_rho": r.number("rigid_rho", positive=True),
-                     "rigid_sigma": r.number("rigid_sigma", positive=True),
-                     "rotor_rho": r.number("rotor_rho", positive=True),
-                     "rotor_sigma": r.number("rotor_sigma", positive=True),
-                     "poles": r.string("poles", "separate", choices=("extended", "separate")),
-                     "delta_r": r.numbers("delta_r", 2, default=np.array([1.0, 10.0]))}
-            else:
-                c = {"rigid_w": r.number("rigid_w", positive=True),
-                     "rotor_w": r.number("rotor_w", positive=True)}
-            r.done()
-            controllers[cname] = c
-            continue
-        if cname in ("2dof", "rigid-2dof"):
-            c = {"rho": r.numbers("rho", n), "sigma": r.numbers("sigma", n),
-                 "reference": r.strings("reference", n, "step", choices=("step", "ramp", "sine")),
-                 "poles": r.string("poles", "extended", choices=("extended", "separate")),
-                 "delta_r": r.numbers("delta_r", default=None),
-                 "a_bar": r.string("a_bar", "product", choices=("product", "lcm"))}
-            if isinstance(c["reference"], str):
-                c["reference"] = [c["reference"]] * n
-            free = [j for j in range(n) if j not in locked]
-            for key in ("rho", "sigma"):
-                if np.any(c[key][free] <= 0):
-                    raise ScenarioError(f"{origin}: [controllers.2dof] {key} must be > 0")
-        elif cname == "pd":
-            c = {"Kp": r.numbers("Kp", n, nonneg=True), "Kd": r.numbers("Kd", n, nonneg=True)}
-        else:
-            c = {"Kp": r.numbers("Kp", n, nonneg=True), "Ki": r.numbers("Ki", n, nonneg=True),
-                 "Kd": r.numbers("Kd", n, nonneg=True),
-                 "N": r.number("N", None, positive=True)}
-        r.done()
-        controllers[cname] = c
-    ctrl_tab.done()
-    if not controllers:
-        raise ScenarioError(f"{origin}: [controllers] defines none of {', '.join(CONTROLLERS)}")
-    top.done()
-    return Scenario(name=name, title=title, figures=figures, origin=origin, model=model,
-                    params=params, locked=locked, torque_limit=torque_limit, design=design,
-                    duration=duration, dt=dt, sample_time=sample_time,
-                    discretization=discretization, q0=q0, reference=reference,
-                    events=tuple(events), controllers=controllers, n=n,
-                    record_every=int(record_every), flexible=flexible)
+        raise ScenarioError(f"{where} sample_time must be a multiple of dt")
+    return spec
 
 
 def _reference(r: TableReader, n: int):
@@ -260,114 +261,261 @@ def _reference(r: TableReader, n: int):
             ref = Step(start=r.numbers("start", n), goal=r.numbers("goal", n),
                        t0=r.number("t0", 0.0, nonneg=True))
         elif kind == "sine":
-            ref = Sine(amplitude=r.numbers("amplitude", n), omega=r.numbers("omega", n, nonneg=True),
+            ref = Sine(amplitude=r.numbers("amplitude", n),
+                       omega=r.numbers("omega", n, nonneg=True),
                        phase=r.numbers("phase", n, default=np.zeros(n)),
                        offset=r.numbers("offset", n, default=np.zeros(n)))
         else:
             ref = Hold(value=r.numbers("value", n))
     except TrajectoryError as e:
-        raise ScenarioError(f"{r.origin}: [reference] {e}") from e
+        raise ScenarioError(f"{r.origin}: [reference] {e}") from None
     r.done()
     return ref
+
+
+def _events(top: TableReader, n: int, duration: float, origin: str) -> tuple:
+    ev_list = top.get("events", [])
+    if not isinstance(ev_list, list):
+        raise ScenarioError(f"{origin}: events must be an array of tables [[events]]")
+    events = []
+    for i, ev in enumerate(ev_list):
+        r = _reader(ev, f"[[events]] #{i + 1}", origin)
+        t = r.number("t", nonneg=True)
+        if t > duration:
+            raise ScenarioError(f"{origin}: [[events]] #{i + 1} t = {t} is after the end "
+                                f"({duration} s)")
+        kind = r.string("kind", choices=("load", "disturbance", "params"))
+        if kind == "load":
+            values = {"mL": r.number("mL", nonneg=True), "JL": r.number("JL", nonneg=True)}
+        elif kind == "disturbance":
+            values = {"torque": r.numbers("torque", n)}
+        else:
+            vr = _reader(r.get("values"), f"[[events]] #{i + 1} values", origin)
+            values = {k: vr.number(k) for k in list(vr.t)}
+            vr.done()
+        r.done()
+        try:
+            events.append(Event(t=t, kind=kind, values=values))
+        except EventError as e:
+            raise ScenarioError(f"{origin}: [[events]] #{i + 1}: {e}") from None
+    return tuple(events)
+
+
+def _controllers(r: TableReader, n: int, flexible: bool) -> dict:
+    out = {}
+    for entry in list(r.t):
+        table = r.t[entry]
+        if not isinstance(table, dict):
+            raise ScenarioError(f"{r.origin}: [controllers.{entry}] must be a table")
+        tr = _reader(table, f"[controllers.{entry}]", r.origin)
+        try:
+            kind = kinds.get(tr.string("kind", entry))
+        except kinds.ControllerKindError as e:
+            raise ScenarioError(f"{r.origin}: [controllers.{entry}] {e}") from None
+        if kind.robots != "any" and kind.robots != ("flexible" if flexible else "rigid"):
+            raise ScenarioError(f"{r.origin}: [controllers.{entry}] kind {kind.name!r} controls "
+                                f"{kind.robots} robots; this one is "
+                                f"{'flexible' if flexible else 'rigid'}")
+        label = tr.string("label", kind.label)
+        try:
+            spec = kind.parse(tr, n)
+        except kinds.ControllerKindError as e:
+            raise ScenarioError(f"{r.origin}: [controllers.{entry}] {e}") from None
+        out[entry] = ControllerEntry(name=entry, kind=kind.name, spec=spec, label=label)
+        r.used.add(entry)
+    if not out:
+        raise ScenarioError(f"{r.origin}: [controllers] defines no controller")
+    return out
+
+
+def _parse(data: dict, origin: str, stem: str) -> Scenario:
+    top = _reader(data, "the top level", origin)
+    name = top.string("name")
+    title = top.string("title", "")
+    figures = top.string("figures", "")
+    robot, plant = _robot(_reader(top.get("robot"), "[robot]", origin))
+    n = plant.n
+    flexible = bool(plant.FLEXIBLE)
+    design = _design(_reader(top.get("design"), "[design]", origin), n)
+    sim = _simulation(_reader(top.get("simulation"), "[simulation]", origin), n)
+    if flexible and sim.sample_time:
+        raise ScenarioError(f"{origin}: [simulation] sample_time: the flexible-joint cascade "
+                            "runs analog controllers")
+    reference = _reference(_reader(top.get("reference"), "[reference]", origin), n)
+    events = _events(top, n, sim.duration, origin)
+    controllers = _controllers(_reader(top.get("controllers"), "[controllers]", origin), n,
+                               flexible)
+    top.done()
+    return Scenario(name=name, title=title, figures=figures, origin=origin, stem=stem,
+                    robot=robot, design=design, simulation=sim, reference=reference,
+                    events=events, controllers=controllers, n=n, flexible=flexible)
 
 
 # ------------------------------------------------------------------ building blocks
 
 def build_plant(scn: Scenario):
     """The simulated robot."""
-    return robots.load(scn.model, scn.params)
+    return robots.load(scn.robot.model, scn.robot.params)
 
 
-def _design_robot(scn: Scenario):
-    """The design model (nominal parameters, optional load)."""
-    rob = robots.load(scn.model, scn.design["params"])
-    return rob.with_load(*scn.design["load"]) if scn.design.get("load") else rob
+def _freeze(x):
+    """A hashable stand-in of a design input (arrays, dicts, robots) for the design cache."""
+    if isinstance(x, np.ndarray):
+        return ("array", x.shape, tuple(x.ravel().tolist()))
+    if isinstance(x, dict) or hasattr(x, "items"):
+        return tuple(sorted((k, _freeze(v)) for k, v in x.items()))
+    if isinstance(x, (list, tuple)):
+        return tuple(_freeze(v) for v in x)
+    if hasattr(x, "params") and hasattr(x, "n"):             # a robot
+        extra = tuple(_freeze(getattr(x, f)) for f in ("K", "J") if hasattr(x, f))
+        rigid = getattr(x, "rigid", x)
+        return (type(x).__name__, rigid.name, _freeze(dict(rigid.params)), extra)
+    return x
 
 
-def _design_plants(scn: Scenario):
-    d = scn.design
-    if "num" in d:
-        return [(d["num"], d["den"])] * scn.n
-    rob = _design_robot(scn)
-    if scn.flexible:
-        rob = rob.rigid              # a rigid-robot design for the rigid-2dof case
-    modes = d["mode"]
-    out = [None] * scn.n
-    if "regulation" in modes:
-        reg = joint_models(rob)
-        for j, m in enumerate(modes):
-            if m == "regulation":
-                out[j] = tuple(reg[j])
-    if "sinusoid" in modes:
-        ref = scn.reference
-        if not isinstance(ref, Sine):
-            raise ScenarioError(f"{scn.origin}: [design] mode 'sinusoid' needs a sine reference")
-        sin = joint_models(rob, "sinusoid", amplitudes=ref.amplitude, frequencies=ref.omega)
-        for j, m in enumerate(modes):
-            if m == "sinusoid":
-                out[j] = tuple(sin[j])
+_DESIGNS: collections.OrderedDict = collections.OrderedDict()
+_DESIGNS_MAX = 512
+
+
+def cached_design(fn, *args, **kwargs):
+    """fn(*args, **kwargs) computed once per distinct input: designs and joint models are
+    pure functions of their inputs, and a scenario run should not redo them."""
+    key = (fn, _freeze(args), _freeze(kwargs))
+    hit = _DESIGNS.get(key)
+    if hit is not None:
+        _DESIGNS.move_to_end(key)
+        return hit
+    out = fn(*args, **kwargs)
+    _DESIGNS[key] = out
+    if len(_DESIGNS) > _DESIGNS_MAX:
+        _DESIGNS.popitem(last=False)
     return out
 
 
-def build_controllers(scn: Scenario, which: str = "2dof", sample_time: float | None = None) -> list:
-    """One controller per joint (None for locked joints), analog or digital as the
-    scenario says, or digital at `sample_time` (s) when given. A digital PID without
-    N in the file takes N = 3, appendix C's value."""
+class DesignContext:
+    """What a controller kind needs to build a scenario's controllers: the joints, the
+    design model and its joint models (computed once), the reference."""
+
+    def __init__(self, scn: Scenario):
+        self.scn = scn
+        self.n = scn.n
+        self.free = frozenset(j for j in range(scn.n) if j not in scn.locked)
+        self.origin = scn.origin
+
+    def design(self, fn, *args, **kwargs):
+        return cached_design(fn, *args, **kwargs)
+
+    def design_robot(self):
+        """The design model (nominal parameters, optional load)."""
+        d = self.scn.design
+        rob = robots.load(self.scn.robot.model, d.params)
+        return rob.with_load(*d.load) if d.load else rob
+
+    def reference_frequency(self, j: int) -> float:
+        ref = self.scn.reference
+        if not isinstance(ref, Sine):
+            raise ScenarioError(f"{self.origin}: a sine-reference design needs a sine "
+                                "[reference]")
+        return float(ref.omega[j])
+
+    def plants(self) -> list:
+        """(num, den) of each joint's design model."""
+        d = self.scn.design
+        if d.num is not None:
+            return [(d.num, d.den)] * self.n
+        rob = self.design_robot()
+        rob = getattr(rob, "rigid", rob)          # a rigid design for a flexible robot
+        out = [None] * self.n
+        if "regulation" in d.mode:
+            reg = self.design(joint_models, rob)
+            for j, m in enumerate(d.mode):
+                if m == "regulation":
+                    out[j] = tuple(reg[j])
+        if "sinusoid" in d.mode:
+            ref = self.scn.reference
+            if not isinstance(ref, Sine):
+                raise ScenarioError(f"{self.origin}: [design] mode 'sinusoid' needs a sine "
+                                    "reference")
+            sin = self.design(joint_models, rob, "sinusoid", amplitudes=ref.amplitude,
+                              frequencies=ref.omega)
+            for j, m in enumerate(d.mode):
+                if m == "sinusoid":
+                    out[j] = tuple(sin[j])
+        return out
+
+
+def entry_of(scn: Scenario, which: str) -> ControllerEntry:
     if which not in scn.controllers:
         raise ScenarioError(f"{scn.origin}: no [controllers.{which}] (has: "
                             f"{', '.join(scn.controllers)})")
-    c = scn.controllers[which]
+    return scn.controllers[which]
+
+
+def build_controllers(scn: Scenario, which: str = "2dof", sample_time: float | None = None):
+    """The controllers of entry `which`: one per joint (None for locked joints), analog
+    or digital as the scenario says, or digital at `sample_time` (s) when given; or one
+    controller for the whole robot (a cascade)."""
+    entry = entry_of(scn, which)
+    kind = kinds.get(entry.kind)
+    ctx = DesignContext(scn)
+    try:
+        built = kind.build(entry.spec, ctx)
+    except TwoDOFError as e:
+        if isinstance(e, ScenarioError):
+            raise
+        raise ScenarioError(f"{scn.origin}: [controllers.{which}] {e}") from None
     T = scn.sample_time if sample_time is None else float(sample_time)
-    if scn.flexible and which in ("2dof", "pd"):
-        model = _design_robot(scn)
-        if which == "2dof":
-            return cascade_2dof(model, c["rigid_rho"], c["rigid_sigma"], c["rotor_rho"],
-                                c["rotor_sigma"], poles=c["poles"], delta_r=tuple(c["delta_r"]))
-        return cascade_pd(model, c["rigid_w"], c["rotor_w"])
-    out = []
-    plants = _design_plants(scn) if which in ("2dof", "rigid-2dof") else None
-    for j in range(scn.n):
-        if j in scn.locked:
-            out.append(None)
-            continue
-        if which in ("2dof", "rigid-2dof"):
-            ref = c["reference"][j]
-            w0 = float(scn.reference.omega[j]) if ref == "sine" else None
-            ctrl = lqr_2dof(*plants[j], c["rho"][j], c["sigma"][j], reference=ref, w0=w0,
-                            poles=c["poles"], delta_r=c["delta_r"], a_bar=c["a_bar"])
-            out.append(discretize(ctrl, T, scn.discretization) if T else ctrl)
-        elif which == "pd":
-            out.append(digital_pd(c["Kp"][j], c["Kd"][j], T) if T else PD(c["Kp"][j], c["Kd"][j]))
-        else:
-            if T:
-                out.append(digital_pid(c["Kp"][j], c["Ki"][j], c["Kd"][j], c["N"] or 3.0, T))
-            else:
-                out.append(PID(c["Kp"][j], c["Ki"][j], c["Kd"][j], N=c["N"]))
-    return out
+    if not T:
+        return built
+    if not kind.per_joint:
+        raise ScenarioError(f"{scn.origin}: [controllers.{which}] kind {kind.name!r} runs "
+                            "analog only")
+    try:
+        return [None if c is None else ctx.design(kind.sampled, c, T, scn.simulation.
+                                                  discretization) for c in built]
+    except TwoDOFError as e:
+        raise ScenarioError(f"{scn.origin}: [controllers.{which}] at T = {T:g} s: {e}") \
+            from None
 
 
-def simulate(scenario, controller: str = "2dof", *, progress=None, record_every: int | None = None,
+def simulate(scenario, controller: str = "2dof", *, progress=None, record_every=None,
              params: dict | None = None, on_diverge: str = "raise",
-             duration: float | None = None):
-    """Run a scenario (name, path or Scenario) with one controller ("pd", "pid",
-    "2dof") or all of them ("all", a dict of results). `params` overrides plant
-    parameters; arrays of shape (B,) simulate B variants in one call.
-    `duration` (s) overrides the scenario's, e.g. to watch a slow PID settle."""
+             duration: float | None = None, metrics_only: bool = False):
+    """Run a scenario (name, path or Scenario) with one controller entry ("2dof", "pd",
+    ...) or all of them ("all": a dict of results, in the file's order). `params`
+    overrides plant parameters; arrays of shape (B,) simulate B variants in one call.
+    `duration` (s) overrides the scenario's."""
     scn = load_scenario(scenario)
     if controller == "all":
         return {c: simulate(scn, c, progress=progress, record_every=record_every, params=params,
-                            on_diverge=on_diverge, duration=duration)
-                for c in CONTROLLERS if c in scn.controllers}
-    if controller not in CONTROLLERS:
-        raise ScenarioError(f"unknown controller {controller!r}; expected "
-                            f"{', '.join(CONTROLLERS)} or all")
+                            on_diverge=on_diverge, duration=duration, metrics_only=metrics_only)
+                for c in scn.controllers}
+    entry = entry_of(scn, controller)
     plant = build_plant(scn)
     if params:
-        plant = plant.with_params(**params)
+        try:
+            plant = plant.with_params(**params)
+        except TwoDOFError as e:
+            raise ScenarioError(f"params: {e}") from None
     ctrls = build_controllers(scn, controller)
-    return simulate_system(plant, ctrls, scn.reference, duration=duration or scn.duration,
-                           dt=scn.dt,
-                           events=scn.events, torque_limit=scn.torque_limit, q0=scn.q0,
-                           locked=scn.locked, record_every=record_every or scn.record_every,
-                           scenario=scn.name, controller_name=controller, progress=progress,
-                           on_diverge=on_diverge)
+    plan = RunPlan(plant, ctrls, scn.reference, duration=duration or scn.duration, dt=scn.dt,
+                   events=scn.events, torque_limit=scn.torque_limit, q0=scn.q0,
+                   locked=scn.locked, record_every=record_every or scn.simulation.record_every,
+                   metrics_only=metrics_only, on_diverge=on_diverge, scenario=scn.name,
+                   controller_name=controller, progress=progress)
+    res = run(plan)
+    res.meta.update(kind=entry.kind, label=entry.label)
+    return res
+
+
+def with_design(scn: Scenario, **changes) -> Scenario:
+    """A copy of the scenario with [design] fields replaced (e.g. load=(0.6, 3.0))."""
+    return replace(scn, design=replace(scn.design, **changes))
+
+
+def with_controller(scn: Scenario, entry: str, **changes) -> Scenario:
+    """A copy with fields of one controller entry's spec replaced."""
+    e = entry_of(scn, entry)
+    new = replace(e, spec=replace(e.spec, **changes))
+    return replace(scn, controllers={**scn.controllers, entry: new})
+
