@@ -1,12 +1,16 @@
 """Controller files (twodof.ctrlfile): bit-for-bit round trips, the CLI path from
-design to digital file, and one-line errors on malformed or tampered files."""
+design to digital file, a content hash over every field, and a schema that
+refuses anything a saved controller could not have been (issue 9)."""
+
+import re
 
 import numpy as np
 import pytest
 
 import twodof
 from twodof.cli import main
-from twodof.ctrlfile import ControllerFileError, dumps, load_controller, loads, save_controller
+from twodof.ctrlfile import (ControllerFileError, accept_edit, dumps, load_controller, loads,
+                             save_controller)
 from twodof.discrete import digital_pd, digital_pid, discretize
 
 
@@ -36,33 +40,30 @@ def test_analog_2dof_round_trip_is_bit_for_bit(tmp_path, ctrl):
     discretize(twodof.lqr_2dof([1], [4.2358756, 0, 0], 1e11, 1e4), 1e-3, "tustin"),
     discretize(twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3), 1e-2, "matched"),
     digital_pd(4000, 100, 1e-3), digital_pid(4000, 800, 60, 3, 1e-3),
-    twodof.PD(2000, 200), twodof.PID(2000, 1000, 200, N=5),
+    discretize(twodof.PID(400, 200, 40, N=20), 1e-3, "tustin"),
+    twodof.PD(2000, 200), twodof.PID(2000, 1000, 200, N=5), twodof.PID(1, 2, 3),
+    twodof.PolynomialController(h=[1.0, 2.0], q=[1.0, 1.5], k=[1.0, 3.0], name="mine"),
 ])
-def test_digital_and_pid_round_trips_are_bit_for_bit(tmp_path, ctrl):
+def test_digital_and_baseline_round_trips_are_bit_for_bit(tmp_path, ctrl):
     back = load_controller(save_controller(ctrl, tmp_path / "c.toml"))
     _same(ctrl, back, ("h", "q", "k"))
-    assert type(back) is type(ctrl)
+    assert type(back) is type(ctrl) and back.kind == ctrl.kind and back.name == ctrl.name
     if hasattr(ctrl, "T"):
-        assert back.T == ctrl.T and back.method == ctrl.method and back.kind == ctrl.kind
+        assert back.T == ctrl.T and back.method == ctrl.method
 
 
 def test_a_digital_file_records_where_it_came_from():
     c = twodof.lqr_2dof([1], [4.2358756, 0, 0], 1e11, 1e4)
     back = loads(dumps(discretize(c, 1e-3, "tustin")))
     assert back.source["rho"] == 1e11 and back.source["plant_den"] == [4.2358756, 0.0, 0.0]
-    assert back.source["h"] == c.h.tolist()
-
-
-def test_nothing_is_executed_on_load():
-    text = dumps(twodof.PD(1, 1)).replace('name = "PD"', 'name = "__import__(\'os\')"')
-    text = text.split("\n[check]")[0]
-    assert loads(text).name == "__import__('os')"       # a string, nothing more
+    assert back.source["h"] == c.h.tolist() and back.source["analog_kind"] == "2dof"
 
 
 def test_cli_design_save_discretize_export(tmp_path, capsys):
     f = tmp_path / "j1.toml"
     assert main(["design", "--num", "1", "--den", "4.2358756 0 0", "--rho", "1e11", "--sigma",
                  "1e4", "--save", str(f)]) == 0
+    assert f"saved      {f}" in capsys.readouterr().out
     assert main(["discretize", str(f), "--T", "0.001", "--method", "tustin"]) == 0
     out = capsys.readouterr().out
     assert "h(z) = 65720.11864 z^2" in out
@@ -73,34 +74,184 @@ def test_cli_design_save_discretize_export(tmp_path, capsys):
     assert (tmp_path / "c" / "joint1.h").exists() and (tmp_path / "c" / "joint1.c").exists()
 
 
-GOOD = dumps(discretize(twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4), 1e-3))
+# ------------------------------------------------------------------ integrity
+
+DIGITAL = dumps(discretize(twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4), 1e-3))
+ANALOG = dumps(twodof.lqr_2dof([1], [4.2358756, 0, 0], 1e11, 1e4))
+PID_FILE = dumps(digital_pid(4000, 800, 60, 3, 1e-3))
+
+
+def _value_edits(text):
+    """Every `key = value` line but the check, with its value changed: numbers nudged in
+    their last digit, strings and booleans replaced."""
+    lines = text.splitlines()
+    for i, line in enumerate(lines):
+        m = re.match(r'^(\S+) = (.*)$', line)
+        if not m or m.group(1) == "sha256":
+            continue
+        key, val = m.groups()
+        if val.startswith('"'):
+            new = '"x' + val[1:]
+        elif val.startswith("["):
+            new = re.sub(r"(-?\d+\.\d+(e[-+]?\d+)?)", lambda g: repr(float(g.group(1)) * 1.000001
+                                                                     + 1e-300), val, count=1)
+        elif val in ("true", "false"):
+            new = "false" if val == "true" else "true"
+        else:
+            new = repr(float(val) * 1.000001 + 1e-300) if "." in val or "e" in val else \
+                str(int(val) + 1)
+        yield key, "\n".join(lines[:i] + [f"{key} = {new}"] + lines[i + 1:]) + "\n"
+
+
+@pytest.mark.parametrize("text", [DIGITAL, ANALOG, PID_FILE], ids=["digital", "2dof", "pid"])
+def test_an_edit_of_any_field_is_refused(tmp_path, text):
+    """The tamper test: each field edited in turn, the file is refused naming itself."""
+    edits = list(_value_edits(text))
+    assert len(edits) >= 8
+    for key, edited in edits:
+        p = tmp_path / "edited.toml"
+        p.write_text(edited)
+        with pytest.raises(ControllerFileError, match=re.escape(str(p))) as info:
+            load_controller(p)
+        want = {"format": "format must be", "version": "is not supported"}.get(
+            key, "sha256 does not match")
+        assert want in str(info.value), key
+
+
+def test_a_file_without_its_check_is_refused():
+    with pytest.raises(ControllerFileError, match="no \\[check\\] table"):
+        loads(DIGITAL.split("\n[check]")[0])
+
+
+def test_a_whitespace_or_comment_edit_is_not_an_edit():
+    text = DIGITAL.replace("\n\n", "\n\n# a note\n\n", 1).replace(" = ", "   =   ", 3)
+    assert loads(text).kind == "2dof"
+
+
+def test_a_deliberate_edit_is_accepted_after_the_checks(tmp_path, capsys):
+    p = tmp_path / "pd.toml"
+    p.write_text(dumps(digital_pd(4000, 100, 1e-3)).replace("T = 0.001", "T = 0.002"))
+    with pytest.raises(ControllerFileError, match="does not match"):
+        load_controller(p)
+    assert main(["accept", str(p)]) == 0
+    assert "accepted" in capsys.readouterr().out
+    assert load_controller(p).T == 0.002
+    accept_edit(p)                                   # accepting twice changes nothing
+    assert load_controller(p).T == 0.002
+
+
+# ------------------------------------------------------------------ the schema
+# the quoted faults of issue 9, each checked as a deliberate edit (accept_edit=True): the
+# schema refuses them even when the hash is bypassed
+
+def _accepted(text):
+    return loads(text, "f.toml", accept_edit=True)
+
+
+def test_flipping_kind_2dof_to_pid_is_refused():
+    """The 2DOF coefficients run as a PID grew to 2.6e7 within four samples."""
+    with pytest.raises(ControllerFileError, match="acts on the error"):
+        _accepted(DIGITAL.replace('kind = "2dof"', 'kind = "pid"'))
+    with pytest.raises(ControllerFileError, match="does not match"):
+        loads(DIGITAL.replace('kind = "2dof"', 'kind = "pid"'))
+
+
+def test_a_method_string_cannot_inject_code():
+    bad = DIGITAL.replace('method = "tustin"', 'method = "tustin */ #error INJECTED\\n/*"')
+    with pytest.raises(ControllerFileError, match="method: must be one of"):
+        _accepted(bad)
+
+
+def test_a_name_cannot_inject_code():
+    bad = DIGITAL.replace('name = "2DOF"', 'name = "x */ #error INJECTED /*"')
+    with pytest.raises(ControllerFileError, match="name must be"):
+        _accepted(bad)
+
+
+def test_a_negative_rho_in_the_design_is_refused():
+    with pytest.raises(ControllerFileError, match="rho: must be > 0"):
+        _accepted(ANALOG.replace("rho = 100000000000.0", "rho = -1.0"))
+
+
+def test_an_edited_plant_breaks_the_design_identity():
+    with pytest.raises(ControllerFileError, match="design identity"):
+        _accepted(ANALOG.replace("den = [4.2358756, 0.0, 0.0]", "den = [4.3, 0.0, 0.0]"))
+
+
+def test_an_unknown_source_key_is_refused():
+    bad = DIGITAL.replace("[source]", "[source]\nsecret = 1")
+    with pytest.raises(ControllerFileError, match="unknown key 'secret' in \\[source\\]"):
+        _accepted(bad)
+
+
+def test_version_true_is_refused():
+    with pytest.raises(ControllerFileError, match="version True is not supported"):
+        _accepted(DIGITAL.replace("version = 2", "version = true"))
+
+
+@pytest.mark.parametrize("extra, words", [
+    ("flavour = 1", "flavour"), ("[limits]\numax = 5.0\ncolour = 3", "unknown key 'colour'"),
+    ("[extra]\na = 1", "unknown table 'extra'")])
+def test_unknown_keys_and_tables_are_refused(extra, words):
+    head, _, tail = DIGITAL.partition("\n\n")
+    text = (head + "\n" + extra + "\n\n" + tail) if not extra.startswith("[") else \
+        DIGITAL.split("\n[check]")[0] + "\n" + extra + "\n"
+    with pytest.raises(ControllerFileError, match=re.escape(words)):
+        _accepted(text)
+
+
+def test_an_unknown_analog_key_is_refused():
+    with pytest.raises(ControllerFileError, match="unknown key 'flavour' in \\[gains\\]"):
+        _accepted(dumps(twodof.PD(10, 1)).replace("[gains]", "[gains]\nflavour = 2"))
+
+
+def test_a_file_nested_50000_deep_is_one_error():
+    text = "a = " + "[" * 50000 + "]" * 50000 + "\n"
+    with pytest.raises(ControllerFileError, match="nested too deeply|not valid TOML"):
+        loads(text)
+
+
+def test_a_huge_coefficient_list_is_refused():
+    bad = DIGITAL.replace("h = [", "h = [" + "1.0, " * 200_000)
+    with pytest.raises(ControllerFileError, match="more than the 101 accepted"):
+        _accepted(bad)
 
 
 @pytest.mark.parametrize("edit, words", [
     (lambda t: t.replace('format = "twodof-controller"', 'format = "pickle"'), "format"),
-    (lambda t: t.replace("version = 1", "version = 7"), "version 7 is not supported"),
+    (lambda t: t.replace("version = 2", "version = 7"), "version 7 is not supported"),
+    (lambda t: t.replace("version = 2", "version = 1"), "version-1 file"),
     (lambda t: t.replace('kind = "2dof"', 'kind = "lqg"'), "kind: must be one of"),
     (lambda t: t.replace("T = 0.001", "T = -0.001"), "[digital] T: must be > 0"),
     (lambda t: t.replace("T = 0.001", 'T = "fast"'), "[digital] T: must be a finite number"),
-    (lambda t: t.replace("[digital]", "[digitally]"), "missing key 'digital'"),
+    (lambda t: t.replace("[digital]", "[digitally]"), "unknown table 'digitally'"),
     (lambda t: t.replace("h = [", "h = [true, "), "[polynomials] h: must be a list of numbers"),
-    (lambda t: t.replace("-8.0", "-8.000001"), "[check] sha256 does not match"),
     (lambda t: t.replace("[polynomials]", "[polynomials"), "not valid TOML"),
 ])
-def test_malformed_or_tampered_files_name_the_field(tmp_path, edit, words, capsys):
+def test_malformed_files_name_the_field(tmp_path, edit, words, capsys):
     p = tmp_path / "bad.toml"
-    p.write_text(edit(GOOD))
+    p.write_text(edit(DIGITAL))
     with pytest.raises(ControllerFileError) as info:
-        load_controller(p)
+        load_controller(p, accept_edit=True)
     assert words in str(info.value)
-    assert main(["export", str(p), "--out", str(tmp_path / "c")]) == 2
+    assert main(["accept", str(p)]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and words in err
 
 
-def test_an_edit_is_accepted_when_the_check_is_removed():
-    text = GOOD.replace("-8.0", "-8.000001").split("\n[check]")[0]
-    assert loads(text).k[1] == -8.000001
+def test_binary_junk_and_special_files_are_one_error(tmp_path):
+    p = tmp_path / "junk.toml"
+    p.write_bytes(b"\xff\xfe\x00junk")
+    with pytest.raises(ControllerFileError, match="not UTF-8"):
+        load_controller(p)
+    with pytest.raises(ControllerFileError, match="not a regular file"):
+        load_controller("/dev/zero")
+
+
+def test_nothing_is_executed_on_load():
+    """A name that looks like code is refused as a name; no string is ever evaluated."""
+    with pytest.raises(ControllerFileError, match="name must be"):
+        _accepted(dumps(twodof.PD(1, 1)).replace('name = "PD"', 'name = "__import__(\'os\')"'))
 
 
 def test_export_needs_a_digital_controller(tmp_path, capsys):

@@ -36,7 +36,8 @@ _LAZY = {
     "WeightError": "errors", "DesignError": "errors", "AccuracyWarning": "errors",
 }
 _SUBMODULES = ("robots", "sim", "analysis", "poly", "design", "discrete", "control", "plots",
-               "report", "runtime", "export", "ctrlfile", "linearize", "pid", "tf", "errors")
+               "report", "runtime", "export", "ctrlfile", "linearize", "pid", "tf", "errors",
+               "cli")
 
 __all__ = [*_LAZY, "robots", "sim", "__version__"]
 

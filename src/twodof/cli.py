@@ -1,5 +1,5 @@
 """Command line: ``twodof design | analyze | scenarios | simulate | discretize |
-export | accept | run | reproduce``.
+export | accept | run | log convert | reproduce``.
 
 Thin by design: parse, call the public API, print. The error contract, one
 for every command:
@@ -438,9 +438,18 @@ def cmd_run(args):
                        "holds")
     log = args.log or str(Path("results") / safe_name(scn.stem) / f"run-{safe_name(args.controller)}")
     loop, scn = prepare_run(scn, rate=args.rate, controller=args.controller, log=log)
-    print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, "
-          f"{'real time' if not args.no_realtime else 'back to back'}", file=sys.stderr)
-    rep = loop.run(duration, realtime=not args.no_realtime)
+    loop.keep = False                    # the streamed log is the record
+
+    def started():
+        print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, "
+              f"{'real time' if not args.no_realtime else 'back to back'}, log {log}.stream",
+              file=sys.stderr, flush=True)
+    rep = loop.run(duration, realtime=not args.no_realtime, on_start=started)
+    if rep.interrupted and threading_main():
+        # the user asked to stop and the log is complete: a further signal must not kill
+        # the process on its way out
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
     ct = rep.cycle_time
     print(f"cycles     {rep.cycles} at T = {rep.period * 1e3:g} ms")
     print(f"missed     {rep.missed} deadlines ({100 * rep.miss_fraction:.3f} %)")
@@ -450,13 +459,21 @@ def cmd_run(args):
     for f in rep.log_files:
         print(f"log        {f}")
     if rep.interrupted:
-        print("twodof: interrupted (the log holds the cycles done)", file=sys.stderr)
-        return EXIT_INT
+        print(f"twodof: stopped by {rep.stop_reason} after {rep.cycles} cycles (all of them in "
+              "the log)", file=sys.stderr)
+        return EXIT_TERM if rep.stop_reason == "SIGTERM" else EXIT_INT
     if not args.no_realtime and rep.miss_fraction > MISS_LIMIT:
         print(f"twodof: error: {100 * rep.miss_fraction:.1f} % of the deadlines were missed "
               f"(more than {100 * MISS_LIMIT:g} %): this machine cannot hold {args.rate:g} Hz",
               file=sys.stderr)
         return EXIT_USAGE
+    return 0
+
+
+def cmd_log(args):
+    from .runtime.log import convert
+    for p in convert(args.file):
+        print(f"written    {p}")
     return 0
 
 
@@ -563,6 +580,15 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--no-realtime", action="store_true",
                     help="run the cycles back to back instead of on deadlines")
     rn.set_defaults(func=cmd_run)
+
+    lg = sub.add_parser("log", formatter_class=_Help, help="run logs: make the .csv and .mat "
+                                                          "of a streamed log")
+    lg_sub = lg.add_subparsers(dest="log_command", parser_class=_Parser, metavar="ACTION",
+                               required=True)
+    cv = lg_sub.add_parser("convert", help="write <log>.csv and <log>.mat from <log>.stream "
+                                           "(e.g. of a killed run)")
+    cv.add_argument("file", help="the streamed log, <log>.stream")
+    cv.set_defaults(func=cmd_log)
 
     r = sub.add_parser("reproduce", formatter_class=_Help,
                        help="recompute the dissertation's tables and figures into a report")

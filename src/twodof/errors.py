@@ -28,3 +28,7 @@ class DesignError(TwoDOFError, ValueError):
 
 class AccuracyWarning(UserWarning):
     """A numerical result failed its residual check; accuracy is in doubt."""
+
+
+class OutputError(TwoDOFError, ValueError):
+    """An output path cannot be written as asked (it is not a regular file, say)."""

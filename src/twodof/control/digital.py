@@ -64,6 +64,39 @@ class Coefficients:
         return len(self.k) - 1
 
 
+def check_b4(c: Coefficients):
+    """(B.4): order 1, k = [1, 0], q = h."""
+    if c.order != 1 or c.k != (1.0, 0.0) or c.h != c.q:
+        raise DesignError("a (B.4) PD needs k = [1, 0] and h = q of two coefficients")
+
+
+def check_b6(c: Coefficients):
+    """(B.6): order 2, k = [1, −(1 + β), β] with 0 <= β < 1, q = h."""
+    if c.order != 2 or c.k[0] != 1.0 or c.h != c.q:
+        raise DesignError("a (B.6) PID needs k = [1, a4, a5] and h = q of three coefficients")
+    if not (0.0 <= c.k[2] < 1.0 and abs(c.k[1] + 1.0 + c.k[2]) <= 1e-12 * (2 + abs(c.k[1]))):
+        raise DesignError(f"(B.6) needs k = [1, -(1 + beta), beta] with 0 <= beta < 1, got "
+                          f"k = {list(c.k)}")
+
+
+def pid_gains(c: Coefficients) -> tuple:
+    """(Kp, Ki, Kd, N) from (B.6) coefficients a1..a5 (B.7)–(B.8): with β = a5,
+    a3 + β a2 = Kp (γ − β² − 2 β γ) and Kp = a1/(1 + γ) give γ = N β, then
+    Ki = (a2 + (1 + β) Kp + 2 Kp γ)/T and Td = β N T/(1 − β), Kd = Kp Td."""
+    a1, a2, a3 = c.h
+    beta, T = c.k[2], c.T
+    s = a3 + beta * a2
+    den = s - a1 + 2 * a1 * beta
+    gamma = -(a1 * beta * beta + s) / den if den != 0 else 0.0
+    Kp = a1 / (1 + gamma)
+    Ki = (a2 + (1 + beta) * Kp + 2 * Kp * gamma) / T
+    if beta == 0:
+        return Kp, Ki, 0.0, math.inf
+    N = gamma / beta
+    Td = beta * N * T / (1 - beta)
+    return Kp, Ki, Kp * Td, N
+
+
 class _Base:
     """Shared state handling: histories (newest first) and the coefficient reference."""
 
@@ -90,11 +123,22 @@ class _Base:
     def T(self) -> float:
         return self._c.T
 
-    def set_coefficients(self, coeffs: Coefficients):
-        """Replace the polynomials or gains (same order): one reference swap."""
+    def check_coefficients(self, coeffs):
+        """Raise unless `coeffs` can replace this controller's: Coefficients of the same
+        order and period (and the layout of its difference equation)."""
+        if not isinstance(coeffs, Coefficients):
+            raise DesignError(f"coefficients must be a Coefficients, got "
+                              f"{type(coeffs).__name__}")
         if coeffs.order != self._c.order:
             raise DesignError(f"new coefficients have order {coeffs.order}, the controller "
                               f"{self._c.order}: build a new controller instead")
+        if coeffs.T != self._c.T:
+            raise DesignError(f"new coefficients are for T = {coeffs.T} s, the controller runs "
+                              f"at T = {self._c.T} s")
+
+    def set_coefficients(self, coeffs: Coefficients):
+        """Replace the polynomials or gains (checked first): one reference swap."""
+        self.check_coefficients(coeffs)
         self._c = coeffs
 
     def _sat(self, u):
@@ -207,22 +251,37 @@ class DigitalPD(_Base):
             raise DesignError("bumpless_tau must be > 0 (s)")
         d = digital_pd(Kp, Kd, T)
         super().__init__(Coefficients.of(d.h, d.q, d.k, T), umax, name)
-        self.Kp, self.Kd, self.derivative = float(Kp), float(Kd), derivative
+        self.derivative = derivative
         self.bias = 0.0
         self._decay = math.exp(-T / bumpless_tau)
 
+    @property
+    def Kp(self) -> float:
+        """Kp of the current coefficients (B.4): h = [Kp + Kd/T, −Kd/T]."""
+        h = self._c.h
+        return h[0] + h[1]
+
+    @property
+    def Kd(self) -> float:
+        return -self._c.h[1] * self._c.T
+
+    def check_coefficients(self, coeffs):
+        """(B.4) coefficients (k = [1, 0], h = q) of this period; the gains follow them."""
+        super().check_coefficients(coeffs)
+        check_b4(coeffs)
+
     def set_gains(self, Kp, Kd):
         d = digital_pd(Kp, Kd, self.T)
-        self.Kp, self.Kd = float(Kp), float(Kd)
         self.set_coefficients(Coefficients.of(d.h, d.q, d.k, self.T))
 
     def step(self, r, y, r_dot=None, y_dot=None) -> float:
-        c = self._c
+        c = self._c                                     # one read: never a torn update
         e = r - y
         if self.derivative == "measured":
             if r_dot is None or y_dot is None:
                 raise DesignError("a PD with measured derivative needs r_dot and y_dot")
-            u = self.Kp * e + self.Kd * (r_dot - y_dot)
+            h0, h1 = c.h
+            u = (h0 + h1) * e - h1 * c.T * (r_dot - y_dot)
         else:
             # h = q = [Kp + Kd/T, -Kd/T], k = [1, 0]
             u = c.h[0] * e + c.h[1] * (self._r[0] - self._y[0])
@@ -252,25 +311,28 @@ class DigitalPID(_Base):
     def __init__(self, Kp, Ki, Kd, N, T, umax=math.inf, name="PID"):
         d = digital_pid(Kp, Ki, Kd, N, T)
         super().__init__(Coefficients.of(d.h, d.q, d.k, T), umax, name)
-        self.gains = (float(Kp), float(Ki), float(Kd), float(N))
 
     @classmethod
     def from_coefficients(cls, coeffs: Coefficients, umax=math.inf, name="PID") -> DigitalPID:
-        """A PID known only by its (B.6) coefficients (e.g. read from a file)."""
-        if coeffs.order != 2:
-            raise DesignError(f"a (B.6) PID has order 2, got {coeffs.order}")
+        """A PID known by its (B.6) coefficients (e.g. read from a file)."""
+        check_b6(coeffs)
         obj = cls.__new__(cls)
         _Base.__init__(obj, coeffs, umax, name)
-        obj.gains = None
         return obj
 
+    @property
+    def gains(self) -> tuple:
+        """(Kp, Ki, Kd, N) of the current coefficients, (B.6)–(B.8) solved for them."""
+        return pid_gains(self._c)
+
+    def check_coefficients(self, coeffs):
+        """(B.6) coefficients of this period; the gains follow them."""
+        super().check_coefficients(coeffs)
+        check_b6(coeffs)
+
     def set_gains(self, Kp, Ki, Kd, N=None):
-        if N is None:
-            if self.gains is None:
-                raise DesignError("this PID was built from coefficients: give N")
-            N = self.gains[3]
+        N = self.gains[3] if N is None else N
         d = digital_pid(Kp, Ki, Kd, N, self.T)
-        self.gains = (float(Kp), float(Ki), float(Kd), float(N))
         self.set_coefficients(Coefficients.of(d.h, d.q, d.k, self.T))
 
     def step(self, r, y, r_dot=None, y_dot=None) -> float:

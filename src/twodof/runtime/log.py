@@ -1,0 +1,189 @@
+"""The run-time loop's log, streamed to disk while the loop runs.
+
+Rows (t, set-point, position, speed, command, active controller per joint)
+are collected in blocks of a few hundred cycles; each full block is handed
+to a writer thread that appends it to ``<log>.stream`` — a one-line JSON
+header, then the rows as raw little-endian doubles, one ``write`` per block.
+Writing bytes holds the interpreter lock for microseconds, not the
+milliseconds that formatting text would take from the control loop, and a
+crash, a second signal or SIGKILL loses at most the block being filled: the
+file always holds whole blocks, contiguous from the first cycle.
+
+At the end the stream becomes ``<log>.csv`` and ``<log>.mat`` (for MATLAB, or
+NumPy through scipy.io), each written atomically; :func:`convert`
+(``twodof log convert``) does the same for any stream, e.g. one a killed run
+left behind. The stream file is created and its header written before the
+first cycle, so a path that cannot be written is an error before the run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import threading
+from pathlib import Path
+
+import numpy as np
+import scipy.io
+
+from .._io import atomic_write, target_mode
+from ..errors import TwoDOFError
+
+__all__ = ["StreamLog", "LogError", "convert", "read_stream", "FIELDS", "FORMAT"]
+
+#: per-joint columns of a log row, after t
+FIELDS = ("r", "q", "qd", "u", "controller")
+FORMAT = "twodof-run-log"
+
+
+class LogError(TwoDOFError, ValueError):
+    """A log cannot be written or read."""
+
+
+def _base(path) -> Path:
+    p = Path(path)
+    return p.with_suffix("") if p.suffix in (".csv", ".mat", ".stream") else p
+
+
+class StreamLog:
+    """The streamed log of one run.
+
+    Parameters
+    ----------
+    path : path
+        ``<path>.stream`` while running, ``<path>.csv`` and ``<path>.mat`` at the end
+        (a .csv, .mat or .stream suffix is dropped).
+    names : sequence of str
+        Joint names, for the column headers.
+    period : float
+        The loop period T (s), kept in the header.
+    block : int
+        Rows per block (what a crash may lose at most).
+    """
+
+    def __init__(self, path, names, period: float, block: int = 200):
+        self.base = _base(path)
+        self.stream = self.base.with_suffix(".stream")
+        self.csv, self.mat = self.base.with_suffix(".csv"), self.base.with_suffix(".mat")
+        self.names = list(names)
+        self.period = float(period)
+        self.block = int(block)
+        self.cols = 1 + len(FIELDS) * len(self.names)
+        self.rows = 0                     # rows handed to the writer
+        self._q: queue.Queue = queue.Queue()
+        self._fd = None
+        self._thread = None
+        self._error = None
+
+    def open(self):
+        """Create the stream and write its header now (errors here, before any cycle);
+        the .csv and .mat targets are checked too."""
+        try:
+            for p in (self.csv, self.mat):
+                target_mode(p)
+            self.stream.parent.mkdir(parents=True, exist_ok=True)
+            mode = target_mode(self.stream)
+            self._fd = os.open(self.stream, os.O_WRONLY | os.O_CREAT | os.O_TRUNC |
+                               os.O_NOFOLLOW, mode)
+            head = {"format": FORMAT, "version": 1, "T": self.period, "joints": self.names,
+                    "columns": ["t"] + [f"{a}_{nm}" for a in FIELDS for nm in self.names]}
+            os.write(self._fd, (json.dumps(head) + "\n").encode())
+        except OSError as e:
+            raise LogError(f"cannot write the log {self.stream}: {e.strerror or e}") from None
+        self._thread = threading.Thread(target=self._run, name="twodof-log", daemon=True)
+        self._thread.start()
+        return self
+
+    def _run(self):
+        while True:
+            data = self._q.get()
+            if data is None:
+                return
+            try:
+                view = memoryview(data)
+                while view:                              # one write for a regular file
+                    view = view[os.write(self._fd, view):]
+            except OSError as e:
+                self._error = LogError(f"writing the log {self.stream} failed: "
+                                       f"{e.strerror or e}")
+
+    def put(self, t, r, q, qd, u, codes):
+        """Hand a block of rows to the writer (packed now: the caller reuses its buffers)."""
+        m = len(t)
+        rows = np.empty((m, self.cols), "<f8")
+        n = len(self.names)
+        rows[:, 0] = t
+        for k, a in enumerate((r, q, qd, u, codes)):
+            rows[:, 1 + k * n:1 + (k + 1) * n] = a[:m]
+        self.rows += m
+        self._q.put(rows.tobytes())
+
+    def close(self):
+        """Write what is queued and close the stream; raises if a write failed."""
+        if self._thread is not None:
+            self._q.put(None)
+            self._thread.join()
+            self._thread = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+        if self._error is not None:
+            raise self._error
+
+    def finish(self, codes: dict) -> tuple:
+        """The .csv and .mat from the stream; the stream is removed once both exist."""
+        paths = convert(self.stream, codes=codes)
+        self.stream.unlink(missing_ok=True)
+        return paths
+
+
+def read_stream(path) -> dict:
+    """A streamed log as arrays: t (N,), r, q, qd, u (N, n), controller (N, n) int, with
+    its joint names and period T. A block cut short by a crash is dropped to whole rows."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            head = json.loads(f.readline().decode("utf-8"))
+            body = f.read()
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise LogError(f"cannot read the run log {path}: {e}") from None
+    if not isinstance(head, dict) or head.get("format") != FORMAT:
+        raise LogError(f"{path}: not a twodof run log")
+    names = head["joints"]
+    n, cols = len(names), len(head["columns"])
+    rows = len(body) // (8 * cols)
+    a = np.frombuffer(body[:rows * 8 * cols], "<f8").reshape(rows, cols)
+    out = {"t": a[:, 0].copy(), "joint_names": names, "T": float(head["T"])}
+    for k, fld in enumerate(FIELDS):
+        out[fld] = a[:, 1 + k * n:1 + (k + 1) * n].copy()
+    out["controller"] = out["controller"].astype(np.int8)
+    return out
+
+
+def _csv_text(d) -> str:
+    names = d["joint_names"]
+    head = ",".join(["t"] + [f"{a}_{nm}" for a in FIELDS for nm in names])
+    num = np.hstack([d["t"][:, None], d["r"], d["q"], d["qd"], d["u"]])
+    fmt = ",".join(["%.9g"] + ["%.17g"] * (num.shape[1] - 1))
+    lines = [fmt % tuple(row) + "," + ",".join(map(str, c.tolist()))
+             for row, c in zip(num, d["controller"])]
+    return head + "\n" + "\n".join(lines) + ("\n" if lines else "")
+
+
+def convert(stream_path, codes: dict | None = None) -> tuple:
+    """Write ``<log>.csv`` and ``<log>.mat`` from a ``<log>.stream``; returns their paths."""
+    d = read_stream(stream_path)
+    base = _base(stream_path)
+    csv, mat = base.with_suffix(".csv"), base.with_suffix(".mat")
+    if codes is None:
+        from .loop import controller_codes
+        codes = controller_codes()
+    text = _csv_text(d)
+    atomic_write(csv, lambda tmp: Path(tmp).write_text(text))
+    names = d.pop("joint_names")
+    atomic_write(mat, lambda tmp: scipy.io.savemat(
+        tmp, {**d, "joint_names": np.array(names, dtype=object),
+              "controller_codes": np.array(list(codes), dtype=object)},
+        do_compression=True, appendmat=False))
+    return csv, mat
