@@ -100,7 +100,10 @@ def _positive(name, lo=0.0, hi=math.inf, unit=""):
 
 def _floats(name, count):
     def conv(text):
-        vals = parse_coefficients(text, name)
+        try:
+            vals = parse_coefficients(text, name)
+        except CLIError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
         if len(vals) != count:
             raise argparse.ArgumentTypeError(f"{name} needs {count} numbers, got {len(vals)}")
         return vals
@@ -623,6 +626,26 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+def _import_heavy():
+    """Import numpy, scipy, numba and the engine with SIGINT and SIGTERM held: an import
+    cut by KeyboardInterrupt can leave an extension half-initialized (seen: a crash at
+    exit). Returns the signal that arrived meanwhile, if any."""
+    held = []
+    main_thread = threading_main()
+    if main_thread:
+        old = {s: signal.signal(s, lambda signum, frame: held.append(signum))
+               for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        import numpy  # noqa: F401
+        import scipy.linalg  # noqa: F401
+        from . import sim  # noqa: F401  (numba and the engine)
+    finally:
+        if main_thread:
+            for s, h in old.items():
+                signal.signal(s, h)
+    return held[0] if held else None
+
+
 def main(argv=None) -> int:
     if threading_main():
         signal.signal(signal.SIGTERM, _on_sigterm)
@@ -635,6 +658,11 @@ def main(argv=None) -> int:
             if args.command is None:
                 parser.print_help()
                 return 0
+            held = _import_heavy()
+            if held == signal.SIGINT:
+                raise KeyboardInterrupt
+            if held == signal.SIGTERM:
+                raise Terminated()
             code = args.func(args)
         for w in _unique(caught):
             print(f"twodof: warning: {_warning_text(w)}", file=sys.stderr)

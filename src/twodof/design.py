@@ -234,7 +234,12 @@ def _fmt_poly(p) -> str:
 
 
 def _check_roots(r, name: str, count: int | None = None) -> np.ndarray:
-    r = np.atleast_1d(np.asarray(r, dtype=complex))
+    try:
+        r = np.atleast_1d(np.asarray(r, dtype=complex))
+    except (TypeError, ValueError):
+        raise DesignError(f"{name}: roots must be numbers, got {r!r}") from None
+    if r.ndim != 1:
+        raise DesignError(f"{name}: roots must be a flat list of numbers")
     if not np.all(np.isfinite(r)):
         raise DesignError(f"{name}: roots must be finite")
     if count is not None and r.size != count:

@@ -72,8 +72,14 @@ class RigidRobot:
 
     def __post_init__(self):
         p = {}
+        if not isinstance(self.params, Mapping):
+            raise RobotError(f"{self.name}: params must be a mapping of names to numbers")
         for key, v in self.params.items():
-            arr = np.asarray(v, dtype=float)
+            try:
+                arr = np.asarray(v, dtype=float)
+            except (TypeError, ValueError):
+                raise RobotError(f"{self.name}: parameter {key} must be a number or an array of "
+                                 f"numbers, got {v!r}") from None
             if not np.all(np.isfinite(arr)):
                 raise RobotError(f"{self.name}: parameter {key} must be finite, got {v!r}")
             if key not in self.SIGNED and np.any(arr < 0):

@@ -498,9 +498,12 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every=
         except TwoDOFError as e:
             raise ScenarioError(f"params: {e}") from None
     ctrls = build_controllers(scn, controller)
-    plan = RunPlan(plant, ctrls, scn.reference, duration=duration or scn.duration, dt=scn.dt,
+    plan = RunPlan(plant, ctrls, scn.reference,
+                   duration=scn.duration if duration is None else duration, dt=scn.dt,
                    events=scn.events, torque_limit=scn.torque_limit, q0=scn.q0,
-                   locked=scn.locked, record_every=record_every or scn.simulation.record_every,
+                   locked=scn.locked,
+                   record_every=scn.simulation.record_every if record_every is None
+                   else record_every,
                    metrics_only=metrics_only, on_diverge=on_diverge, scenario=scn.name,
                    controller_name=controller, progress=progress)
     res = run(plan)

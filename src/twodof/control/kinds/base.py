@@ -25,7 +25,7 @@ from __future__ import annotations
 from ...errors import TwoDOFError
 
 __all__ = ["ControllerKind", "ControllerKindError", "register", "get", "names", "of",
-           "per_joint_names"]
+           "per_joint_names", "per_joint"]
 
 
 class ControllerKindError(TwoDOFError, ValueError):
@@ -106,6 +106,21 @@ class ControllerKind:
 
     def __repr__(self):
         return f"<controller kind {self.name!r}>"
+
+
+def per_joint(ctx, make) -> list:
+    """[make(j) for every free joint j, None for the locked ones]; an error names the
+    joint (numbered from 1, as in scenario files)."""
+    out = []
+    for j in range(ctx.n):
+        if j not in ctx.free:
+            out.append(None)
+            continue
+        try:
+            out.append(make(j))
+        except TwoDOFError as e:
+            raise type(e)(f"joint {j + 1}: {e}") from None
+    return out
 
 
 _KINDS: dict[str, ControllerKind] = {}

@@ -17,7 +17,7 @@ from ...discrete import DigitalController, digital_pd, polynomial_digital, prove
 from ...errors import DesignError
 from ...pid import PD
 from ..digital import DigitalPD
-from .base import ControllerKind, register
+from .base import ControllerKind, per_joint, register
 from .polynomial import _canonical
 
 __all__ = ["PDKind", "PDSpec"]
@@ -56,8 +56,7 @@ class PDKind(ControllerKind):
         return spec
 
     def build(self, spec, ctx):
-        return [PD(spec.Kp[j], spec.Kd[j], name=f"PD joint {j + 1}") if j in ctx.free else None
-                for j in range(ctx.n)]
+        return per_joint(ctx, lambda j: PD(spec.Kp[j], spec.Kd[j], name=f"PD joint {j + 1}"))
 
     def discretize(self, ctrl, T, method, prewarp=None):
         if _canonical(method) == "backward" and prewarp is None:

@@ -17,7 +17,7 @@ import numpy as np
 from ...discrete import DigitalController, digital_pid, polynomial_digital, provenance
 from ...pid import PID
 from ..digital import Coefficients, DigitalPID
-from .base import ControllerKind, register
+from .base import ControllerKind, per_joint, register
 from .pd import _normalized, _same_polynomials
 from .polynomial import _canonical
 
@@ -51,8 +51,8 @@ class PIDKind(ControllerKind):
         return spec
 
     def build(self, spec, ctx):
-        return [PID(spec.Kp[j], spec.Ki[j], spec.Kd[j], N=spec.N, name=f"PID joint {j + 1}")
-                if j in ctx.free else None for j in range(ctx.n)]
+        return per_joint(ctx, lambda j: PID(spec.Kp[j], spec.Ki[j], spec.Kd[j], N=spec.N,
+                                            name=f"PID joint {j + 1}"))
 
     def discretize(self, ctrl, T, method, prewarp=None):
         if method == "B.6" and prewarp is None:

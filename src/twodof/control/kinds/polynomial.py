@@ -14,7 +14,7 @@ import numpy as np
 from ...design import PolynomialController
 from ...discrete import DigitalController, polynomial_digital, provenance
 from ..digital import Coefficients, Digital2DOF
-from .base import ControllerKind, ControllerKindError, register
+from .base import ControllerKind, ControllerKindError, per_joint, register
 
 __all__ = ["PolynomialKind"]
 
@@ -45,9 +45,8 @@ class PolynomialKind(ControllerKind):
         return polys
 
     def build(self, spec, ctx):
-        return [PolynomialController(h=spec["h"][j], q=spec["q"][j], k=spec["k"][j],
-                                     name=f"{self.label} joint {j + 1}")
-                if j in ctx.free else None for j in range(ctx.n)]
+        return per_joint(ctx, lambda j: PolynomialController(
+            h=spec["h"][j], q=spec["q"][j], k=spec["k"][j], name=f"{self.label} joint {j + 1}"))
 
     # ---- digital
     def discretize(self, ctrl, T, method, prewarp=None):

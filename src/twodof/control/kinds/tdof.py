@@ -21,7 +21,7 @@ from ... import poly
 from ...design import Controller2DOF, DesignData, lqr_2dof
 from ...discrete import DigitalController, loop_is_stable, polynomial_digital, provenance
 from ...errors import DesignError
-from .base import register
+from .base import per_joint, register
 from .polynomial import PolynomialKind, _canonical
 
 __all__ = ["TwoDOFKind", "TwoDOFSpec"]
@@ -65,18 +65,15 @@ class TwoDOFKind(PolynomialKind):
 
     def build(self, spec, ctx):
         plants = ctx.plants()
-        out = []
-        for j in range(ctx.n):
-            if j not in ctx.free:
-                out.append(None)
-                continue
+
+        def make(j):
             ref = spec.reference[j]
             w0 = ctx.reference_frequency(j) if ref == "sine" else None
-            out.append(ctx.design(lqr_2dof, *plants[j], float(spec.rho[j]), float(spec.sigma[j]),
-                                  reference=ref, w0=w0, poles=spec.poles,
-                                  delta_r=None if spec.delta_r is None else
-                                  tuple(spec.delta_r.tolist()), a_bar=spec.a_bar))
-        return out
+            return ctx.design(lqr_2dof, *plants[j], float(spec.rho[j]), float(spec.sigma[j]),
+                              reference=ref, w0=w0, poles=spec.poles,
+                              delta_r=None if spec.delta_r is None else
+                              tuple(spec.delta_r.tolist()), a_bar=spec.a_bar)
+        return per_joint(ctx, make)
 
     def discretize(self, ctrl, T, method, prewarp=None):
         h, q, k = polynomial_digital(ctrl, T, method, prewarp)

@@ -1,0 +1,277 @@
+"""The error contract of the command line (issue 9): every fault the adversarial
+pass found, each as its own test named after it. Every one must end in exit
+status 2 (130 for Ctrl-C) with one line naming the field or argument, and no
+traceback; and the public API raises the library's exception types."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import twodof
+from twodof.cli import main
+from twodof.errors import TwoDOFError
+from twodof.sim.scenario import _pkg_dir
+
+PLANAR = (_pkg_dir() / "planar-rigid.toml").read_text()
+DESIGN = ["--num", "1", "--den", "1 0 0", "--rho", "1e11", "--sigma", "1e4"]
+
+
+def one_line(argv, capsys, words, code=2):
+    got = main(argv)
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert got == code, err
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert words in lines[0], lines[0]
+    return lines[0]
+
+
+def scenario(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return str(p)
+
+
+@pytest.fixture(autouse=True)
+def _in_tmp(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)          # default outputs (results/, report/) land here
+
+
+# ------------------------------------------------------------------ start-up and signals
+
+@pytest.mark.parametrize("delay", [0.05, 0.15, 0.3, 0.45, 0.8])
+def test_ctrl_c_during_start_up_is_one_line(delay):
+    """The imports used to run before main()'s handler: a 26-64 line traceback."""
+    p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "simulate", "planar-rigid",
+                          "--out", "/tmp/twodof-startup-test"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    assert "Traceback" not in err
+    if p.returncode != 0:                 # the run may have finished before the signal
+        assert p.returncode == 130 and err.strip().splitlines()[-1] == "twodof: interrupted"
+
+
+def test_twodof_alone_prints_the_help(capsys):
+    assert main([]) == 0
+    out = capsys.readouterr().out
+    for cmd in ("design", "simulate", "discretize", "export", "run", "reproduce"):
+        assert cmd in out
+
+
+def test_help_shows_choices_and_defaults(capsys):
+    with pytest.raises(SystemExit):
+        main(["discretize", "--help"])
+    out = capsys.readouterr().out
+    assert "{impulse,zoh,forward,backward,tustin,matched}" in out and "(default: tustin)" in out
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = capsys.readouterr().out
+    assert "(default: 1000.0)" in out and "(default: 2dof)" in out
+
+
+# ------------------------------------------------------------------ inputs that used to exit 1
+
+def test_binary_junk_in_a_scenario(tmp_path, capsys):
+    p = tmp_path / "junk.toml"
+    p.write_bytes(b"\xff\xfe\x00\x81binary")
+    one_line(["simulate", str(p)], capsys, "not UTF-8")
+
+
+def test_a_tiny_dt(tmp_path, capsys):
+    one_line(["simulate", scenario(tmp_path, PLANAR.replace("dt = 0.001", "dt = 5e-324"))],
+             capsys, "steps, more than")
+
+
+def test_a_huge_duration(tmp_path, capsys):
+    one_line(["simulate", scenario(tmp_path, PLANAR.replace("duration = 10.0",
+                                                            "duration = 1e308"))],
+             capsys, "steps, more than")
+
+
+def test_a_robot_parameter_that_is_not_a_number(tmp_path, capsys):
+    text = PLANAR.replace('params = "real"', 'params = {m1 = "x"}')
+    one_line(["simulate", scenario(tmp_path, text)], capsys, "[robot] params m1: must be a "
+                                                             "finite number")
+
+
+def test_a_sine_controller_with_an_lspb_reference(tmp_path, capsys):
+    text = PLANAR.replace("sigma = [1e4, 1e4]", 'sigma = [1e4, 1e4]\nreference = "sine"')
+    one_line(["simulate", scenario(tmp_path, text), "--controller", "2dof"], capsys,
+             "needs a sine [reference]")
+
+
+def test_a_controller_file_nested_50000_deep(tmp_path, capsys):
+    p = tmp_path / "deep.toml"
+    p.write_text("a = " + "[" * 50000 + "]" * 50000 + "\n")
+    one_line(["export", str(p), "--out", str(tmp_path)], capsys, "not valid TOML")
+
+
+def test_analyze_with_a_huge_pd(capsys):
+    one_line(["analyze", *DESIGN, "--pd", "1e308 1e308"], capsys, "outside 1e-150..1e150")
+
+
+def test_discretize_with_a_huge_T(tmp_path, capsys):
+    f = tmp_path / "c.toml"
+    assert main(["design", *DESIGN, "--save", str(f)]) == 0
+    capsys.readouterr()
+    one_line(["discretize", str(f), "--T", "1e308"], capsys, "--T must be finite and in")
+
+
+def test_a_plot_of_an_unknown_format(capsys):
+    one_line(["analyze", *DESIGN, "--plot", "x.xyz"], capsys, "--plot must end in .png")
+
+
+def test_a_run_at_1e9_hz(capsys):
+    """It tried to allocate 74.5 GiB."""
+    one_line(["run", "scara-bench", "--rate", "1e9"], capsys, "--rate must be finite and in")
+
+
+def test_locking_a_joint_names_the_joint_and_the_field(tmp_path, capsys):
+    """It used to say only "h: the zero polynomial is not allowed"."""
+    text = (_pkg_dir() / "scara-bench.toml").read_text().replace("locked = [3, 4]",
+                                                                   "locked = [3]")
+    one_line(["simulate", scenario(tmp_path, text), "--controller", "pd"], capsys,
+             "[controllers.pd] joint 4: Kp must be finite and > 0")
+
+
+def test_prewarp_at_or_above_nyquist_is_refused(tmp_path, capsys):
+    """--prewarp >= pi/T gave an unstable controller (pole modulus 7.6e9) and exit 0."""
+    f = tmp_path / "c.toml"
+    assert main(["design", *DESIGN, "--save", str(f)]) == 0
+    capsys.readouterr()
+    one_line(["discretize", str(f), "--T", "0.001", "--prewarp", "3142"], capsys,
+             "below the Nyquist frequency")
+
+
+def test_a_5000_coefficient_denominator(capsys):
+    one_line(["design", "--num", "1", "--den", " ".join(["1"] * 5000), "--rho", "1",
+              "--sigma", "1"], capsys, "more than the 21")
+
+
+def test_simulate_dev_zero(capsys):
+    one_line(["simulate", "/dev/zero"], capsys, "not a regular file")
+
+
+def test_a_run_that_misses_its_deadlines_fails(capsys, monkeypatch):
+    """`run --rate 1e6` missed every deadline and exited 0 without a word."""
+    import twodof.cli as cli
+    monkeypatch.setattr(cli, "MISS_LIMIT", -1.0)        # any miss at all is too many here
+    code = main(["run", "scara-bench", "--rate", "20000", "--duration", "0.05", "--log",
+                 "/tmp/twodof-miss-test"])
+    err = capsys.readouterr().err
+    assert code == 2 and "of the deadlines were missed" in err
+
+
+def test_a_run_of_no_cycle_is_refused(capsys):
+    one_line(["run", "scara-bench", "--rate", "10", "--duration", "0.01"], capsys, "is no cycle")
+
+
+def test_an_unknown_controller_entry_lists_the_known_ones(capsys):
+    one_line(["simulate", "planar-rigid", "--controller", "lqg"], capsys,
+             "it has 2dof, pd, pid")
+
+
+def test_results_of_another_scenario_are_not_overwritten(tmp_path, capsys):
+    """A copied scenario keeping name = "planar-rigid" used to overwrite the shipped
+    scenario's results folder."""
+    a = tmp_path / "a" / "planar-rigid.toml"
+    a.parent.mkdir()
+    a.write_text(PLANAR.replace("duration = 10.0", "duration = 0.5").replace(
+        "t = 4.0", "t = 0.2").replace("t = 6.0", "t = 0.3"))
+    out = tmp_path / "results"
+    assert main(["simulate", str(a), "--controller", "pd", "--out", str(out)]) == 0
+    capsys.readouterr()
+    b = tmp_path / "b" / "planar-rigid.toml"
+    b.parent.mkdir()
+    b.write_text(a.read_text())
+    one_line(["simulate", str(b), "--controller", "pd", "--out", str(out)], capsys,
+             "holds the results of")
+
+
+def test_results_go_under_the_scenario_files_own_name(tmp_path, capsys):
+    f = tmp_path / "my experiment.toml"
+    f.write_text(PLANAR.replace("duration = 10.0", "duration = 0.5").replace(
+        "t = 4.0", "t = 0.2").replace("t = 6.0", "t = 0.3"))
+    assert main(["simulate", str(f), "--controller", "pd", "--out", str(tmp_path / "r")]) == 0
+    assert (tmp_path / "r" / "my_experiment" / "pd.csv").exists()
+
+
+def test_a_scenario_name_cannot_write_outside_out(tmp_path, capsys):
+    f = tmp_path / "evil.toml"
+    f.write_text(PLANAR.replace('name = "planar-rigid"', 'name = "../../x"').replace(
+        "duration = 10.0", "duration = 0.5").replace("t = 4.0", "t = 0.2").replace(
+        "t = 6.0", "t = 0.3"))
+    assert main(["simulate", str(f), "--controller", "pd", "--out", str(tmp_path / "r")]) == 0
+    assert (tmp_path / "r" / "evil" / "pd.csv").exists() and not (tmp_path / "x").exists()
+
+
+def test_save_refuses_a_device_node(capsys):
+    """--save /dev/full as root turned the device node into a regular file."""
+    one_line(["design", *DESIGN, "--save", "/dev/full"], capsys, "a device; refusing")
+
+
+@pytest.mark.parametrize("kind", ["fifo", "symlink"])
+def test_save_refuses_a_fifo_or_a_symlink(tmp_path, capsys, kind):
+    import os
+    p = tmp_path / "target"
+    if kind == "fifo":
+        os.mkfifo(p)
+    else:
+        (tmp_path / "real").write_text("keep")
+        os.symlink(tmp_path / "real", p)
+    one_line(["design", *DESIGN, "--save", str(p)], capsys, "refusing to replace it")
+    if kind == "symlink":
+        assert (tmp_path / "real").read_text() == "keep"
+
+
+def test_written_files_follow_the_umask_and_keep_an_existing_mode(tmp_path, capsys):
+    import os
+    old = os.umask(0o022)
+    try:
+        f = tmp_path / "c.toml"
+        assert main(["design", *DESIGN, "--save", str(f)]) == 0
+        assert f.stat().st_mode & 0o777 == 0o644
+        os.chmod(f, 0o640)
+        assert main(["design", *DESIGN, "--save", str(f)]) == 0
+        assert f.stat().st_mode & 0o777 == 0o640
+    finally:
+        os.umask(old)
+
+
+# ------------------------------------------------------------------ the public API
+
+def test_simulate_with_zero_duration_is_refused():
+    with pytest.raises(TwoDOFError, match="duration must be a finite number > 0"):
+        twodof.simulate("planar-rigid", "pd", duration=0)
+
+
+def test_simulate_with_record_every_zero_is_refused():
+    with pytest.raises(TwoDOFError, match="record_every must be an integer >= 1"):
+        twodof.simulate("planar-rigid", "pd", record_every=0)
+
+
+def test_observer_roots_that_are_not_numbers():
+    with pytest.raises(twodof.DesignError, match="observer_roots: roots must be numbers"):
+        twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3, observer_roots="x")
+
+
+def test_discretize_none():
+    with pytest.raises(twodof.DesignError, match="got None"):
+        twodof.discretize(None, 1e-3)
+
+
+def test_a_robot_parameter_that_is_a_word():
+    with pytest.raises(twodof.robots.RobotError, match="parameter m2 must be a number"):
+        twodof.robots.load("planar2", {"m2": "heavy"})
+
+
+def test_library_errors_are_value_errors():
+    for exc in (twodof.DesignError, twodof.PlantError, twodof.robots.RobotError):
+        assert issubclass(exc, ValueError) and issubclass(exc, TwoDOFError)
+    assert np.isfinite(twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3).h).all()
