@@ -40,4 +40,4 @@ def test_the_generated_engine_names_its_kind_and_imports_its_functions():
 @pytest.mark.parametrize("flexible", [False, True])
 def test_the_template_has_the_lines_specialization_replaces(flexible):
     text = specialize._TEMPLATE.read_text()
-    assert text.count("# SPECIALIZE") == 3
+    assert text.count("# SPECIALIZE") == 4

@@ -90,14 +90,14 @@ class SimulatedRobot:
         self._events = sorted(events, key=lambda e: e.t)
         self._td = np.zeros((1, n))
         self._plant()
-        self._ctrl = open_loop(n, np.full(n, np.inf))
-        self._ref = np.zeros((4, 2 * substeps + 1, n))      # u_ff is the held command
+        self._ctrl = open_loop(n, np.full(1, np.inf))
+        self._ref = np.zeros((2 * substeps + 1, 4, n))      # u_ff is the held command
         self._state = layout.State(self._x, np.zeros((1, n)), np.zeros((1, 3), np.int64))
         self._rec = layout.Rec(0, *(np.zeros((1, 0, n)) for _ in range(5)))
         self._met = layout.Met(1.0, np.zeros((2, 0)), np.zeros((2, 0)), np.zeros((1, n, 6)),
                                np.zeros((1, n, 0)), np.zeros((1, n, 0), np.int64),
                                np.full(n, np.inf))
-        self._engine = engine_for(robot.kind, bool(robot.FLEXIBLE))
+        self._engine = engine_for(robot.kind, bool(robot.FLEXIBLE), n)
         # compile (or load) the core now, not in the first cycle of a real-time loop
         self._advance(self._x.copy(), 0.0)
 
@@ -132,7 +132,7 @@ class SimulatedRobot:
             changed = True
         if changed:
             self._plant()
-        self._ref[layout.UFF] = u
+        self._ref[:, layout.UFF] = u
         self._advance(self._x, self.t)
         self.t += self.period
         if self._state.status[0, 0] or not np.all(np.abs(self._x) < layout.QMAX):

@@ -1,11 +1,13 @@
-"""Controllers as the compiled core runs them: sparse linear banks.
+"""Controllers as the compiled core runs them: banks of per-joint systems in
+observable canonical form.
 
 Every linear controller of twodof — 2DOF, PD, PID, analog or digital, and
 both stages of the chapter-5 cascade — is a state-space system per joint
-(:mod:`twodof.control.linear`). For the core, the joints' systems are
-stacked into one bank with inputs w = (r_i, r'_i, y_i, y'_i) for every joint
-i and one output per joint, and only the nonzero entries of A, B, C, D are
-kept (packed as in :mod:`twodof.sim.layout`).
+(:mod:`twodof.control.linear`) with inputs w = (r, r', y, y') and output u.
+In observable canonical form a joint's m states cost m multiply-adds on x_0
+and the superdiagonal shift instead of a dense m x m product, so the core
+keeps only the first column of A, B and D (packed as in
+:mod:`twodof.sim.layout`).
 
 Controllers are recognized by what they offer, not by their class: a
 cascade has ``engine_form()``; a per-joint controller has polynomials
@@ -16,69 +18,71 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..control.linear import JointSS, as_joint_ss, bank
+from scipy import signal
+
+from ..control.linear import JointSS, as_joint_ss
 from ..errors import TwoDOFError
 from .layout import Control
 
-__all__ = ["dense_bank", "pack_banks", "open_loop", "control_for"]
+__all__ = ["canonical", "pack_banks", "open_loop", "control_for"]
 
 
-def dense_bank(joints):
-    """The per-joint systems `joints` (JointSS) as one system with inputs w = (r_i, r'_i,
-    y_i, y'_i) for every joint i: (A, B, C, D) of shapes (m, m), (m, 4n), (n, m), (n, 4n)."""
-    n = len(joints)
-    A, Bc, Cc, Dc, off, _ = bank(joints)
-    m = A.shape[0]
-    B, C, D = np.zeros((m, 4 * n)), np.zeros((n, m)), np.zeros((n, 4 * n))
-    for i in range(n):
-        s = slice(off[i], off[i + 1])
-        B[s, 4 * i:4 * i + 4] = Bc[s]
-        C[i, s] = Cc[s]
-        D[i, 4 * i:4 * i + 4] = Dc[i]
-    return A, B, C, D
-
-
-def _rows(M):
-    """Row pointers, column indices and values of the nonzeros of M, by rows."""
-    ptr = np.zeros(M.shape[0] + 1, np.int64)
-    cols, vals = [], []
-    for i, row in enumerate(M):
-        nz = np.flatnonzero(row)
-        cols.append(nz)
-        vals.append(row[nz])
-        ptr[i + 1] = ptr[i] + nz.size
-    return ptr, np.concatenate(cols or [np.zeros(0, np.int64)]), \
-        np.concatenate(vals or [np.zeros(0)])
+def canonical(js: JointSS) -> JointSS:
+    """The same controller in observable canonical form (A companion with first column
+    −k(s)'s coefficients, ones above the diagonal, C = e1): what :func:`joint_ss` builds
+    from polynomials. A JointSS given in another form is converted through its transfer
+    functions (scipy.signal.ss2tf per input)."""
+    m = js.order
+    A, B, C = np.asarray(js.A, float), np.asarray(js.B, float), np.asarray(js.C, float)
+    if m == 0 or (np.array_equal(A[:-1, 1:], np.eye(m - 1)) and not np.any(A[-1, 1:])
+                  and np.array_equal(C[0], np.eye(m)[0])):
+        return js
+    nums = []
+    for c in range(4):
+        num, den = signal.ss2tf(A, B[:, c:c + 1], C, np.zeros((1, 1)))
+        nums.append(num[0][-m:] if num.size else np.zeros(m))
+    Ac = np.zeros((m, m))
+    Ac[:, 0] = -den[1:]
+    Ac[:-1, 1:] = np.eye(m - 1)
+    return JointSS(A=Ac, B=np.stack(nums, axis=1), C=np.eye(m)[:1], D=np.asarray(js.D, float),
+                   T=js.T, name=js.name)
 
 
 def pack_banks(*banks):
-    """Up to two dense banks (A, B, C, D) as the core's packed (BI, BF, BN): [C D] and
-    [A B] by rows, nonzeros only (see :mod:`twodof.sim.layout`); a missing bank is empty."""
-    parts = []
-    for A, B, C, D in banks:
-        parts.append((_rows(np.hstack([C, D])), _rows(np.hstack([A, B])), A.shape[0]))
-    K = max([2] + [a.size for (o, x, _) in parts for a in (*o, *x)])
-    BI = np.zeros((2, 4, K), np.int64)
-    BF = np.zeros((2, 2, K))
-    BN = np.zeros(2, np.int64)
-    for b, ((optr, ocol, oval), (xptr, xcol, xval), m) in enumerate(parts):
-        for row, arr in ((0, optr), (1, ocol), (2, xptr), (3, xcol)):
-            BI[b, row, :arr.size] = arr
-        BF[b, 0, :oval.size] = oval
-        BF[b, 1, :xval.size] = xval
-        BN[b] = m
-    return BI, BF, BN
+    """Up to two banks (each a list of one JointSS per joint) as the core's (BO, BF, BD)
+    of :mod:`twodof.sim.layout`; a missing bank is empty."""
+    n = len(banks[0])
+    joints = [[canonical(j) for j in bk] for bk in banks]
+    M = max([1] + [sum(j.order for j in bk) for bk in joints])
+    BO = np.zeros((2, n + 1), np.int64)
+    BF = np.zeros((2, M, 5))
+    BD = np.zeros((2, n, 4))
+    for b, bk in enumerate(joints):
+        if len(bk) != n:
+            raise ValueError("the banks of a controller need one system per joint each")
+        k = 0
+        for i, j in enumerate(bk):
+            BO[b, i] = k
+            m = j.order
+            if m:
+                BF[b, k:k + m, 0] = j.A[:, 0]
+                BF[b, k:k + m, 1:] = j.B
+            BD[b, i] = j.D[0]
+            k += m
+        BO[b, n] = k
+    return BO, BF, BD
 
 
 def _no_bank(n):
     """A bank with no states and zero output."""
-    return np.zeros((0, 0)), np.zeros((0, 4 * n)), np.zeros((n, 0)), np.zeros((n, 4 * n))
+    return [as_joint_ss(None)] * n
 
 
 def open_loop(n, umax, nparams=1):
-    """The Control of a run without controllers: u = u_ff, clipped to umax."""
-    BI, BF, BN = pack_banks(_no_bank(n), _no_bank(n))
-    return Control(0, 0, False, BI, BF, BN, umax, np.zeros(nparams), np.ones(n), np.ones(n))
+    """The Control of a run without controllers: u = u_ff, clipped to umax (a single inf:
+    no limit)."""
+    return Control(0, 0, False, *pack_banks(_no_bank(n), _no_bank(n)), umax, np.zeros(nparams),
+                   np.ones(n), np.ones(n))
 
 
 def _joints(controllers, free, error):
@@ -98,6 +102,8 @@ def control_for(robot, controllers, free, umax, dt, error):
     about it (meta). `error` is the exception class for a set-up that cannot run."""
     n = robot.n
     flexible = robot.FLEXIBLE
+    if not np.any(np.isfinite(umax)):
+        umax = np.full(1, np.inf)           # no limit: the core skips the clipping
     if controllers is None:
         return open_loop(n, umax), {"T": None, "mode": "open loop"}
     if hasattr(controllers, "engine_form"):
@@ -114,8 +120,7 @@ def control_for(robot, controllers, free, umax, dt, error):
         if nominal.batch_shape:
             raise error("the cascade's nominal model must be a single robot")
         Pn = np.ascontiguousarray(nominal.rigid.param_matrix(()), dtype=float)
-        BI, BF, BN = pack_banks(dense_bank(link), dense_bank(rotor))
-        ctrl = Control(2, 0, bool(need), BI, BF, BN, umax, Pn,
+        ctrl = Control(2, 0, bool(need), *pack_banks(link, rotor), umax, Pn,
                        np.ascontiguousarray(nominal.K, dtype=float),
                        np.ascontiguousarray(nominal.J, dtype=float))
         return ctrl, {"T": None, "mode": "cascade", "zd_dot_needed": bool(need)}
@@ -132,6 +137,6 @@ def control_for(robot, controllers, free, umax, dt, error):
         ns = int(round(T / dt))
         if ns < 1 or abs(ns * dt - T) > 1e-9 * T:
             raise error(f"the sample period T = {T} s must be a multiple of dt = {dt} s")
-    BI, BF, BN = pack_banks(dense_bank(joints), _no_bank(n))
-    ctrl = Control(1, ns, False, BI, BF, BN, umax, np.zeros(1), np.ones(n), np.ones(n))
+    ctrl = Control(1, ns, False, *pack_banks(joints, _no_bank(n)), umax, np.zeros(1), np.ones(n),
+                   np.ones(n))
     return ctrl, {"T": T, "mode": "rigid" if flexible else "per joint"}

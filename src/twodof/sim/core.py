@@ -44,10 +44,12 @@ from numba import njit, prange
 
 from twodof.robots.registry import template_dynamics as _dynamics  # SPECIALIZE
 from twodof.robots.registry import template_prepare as _prepare  # SPECIALIZE
-from twodof.sim.layout import (IAE, MAXE, OC, OP, OV, PEAKU, PREVE, PREVT, QMAX, R, RD,
-                               RDD, SAT, UFF, XC, XP, XV, Work)
+from twodof.sim.layout import (IAE, MAXE, PEAKU, PREVE, PREVT, QMAX, R, RD, RDD, SAT, UFF,
+                               Work)
 
 FLEXIBLE = False  # SPECIALIZE: True in the copy for Spong's flexible-joint model
+NJ = 0  # SPECIALIZE: the number of joints in the copy compiled for one (a constant, so that
+#         every loop over the joints is unrolled)
 
 __all__ = ["run_serial", "run_parallel", "eval_terms"]
 
@@ -55,16 +57,12 @@ __all__ = ["run_serial", "run_parallel", "eval_terms"]
 # ------------------------------------------------------------------ small pieces
 
 @njit(cache=True, inline="always")
-def _solve_free(H, rhs, free, out, M, idx):
-    """out = H⁻¹ rhs on the free joints (Gaussian elimination with partial pivoting,
-    closed form for one or two free joints); 0 on locked joints."""
-    n = rhs.size
-    f = 0
-    for i in range(n):
-        out[i] = 0.0
-        if free[i]:
-            idx[f] = i
-            f += 1
+def _solve_free(H, rhs, idx, f, out, M):
+    """out = H⁻¹ rhs on the f free joints idx[:f] (Gaussian elimination with partial
+    pivoting, closed form for one or two); 0 on locked joints."""
+    if f < NJ:
+        for i in range(NJ):
+            out[i] = 0.0
     if f == 1:
         out[idx[0]] = rhs[idx[0]] / H[idx[0], idx[0]]
         return
@@ -74,6 +72,8 @@ def _solve_free(H, rhs, free, out, M, idx):
         det = a * d - b * c
         out[i0] = (d * rhs[i0] - b * rhs[i1]) / det
         out[i1] = (a * rhs[i1] - c * rhs[i0]) / det
+        return
+    if NJ < 3:                    # pruned at compile time: one or two joints end above
         return
     for a in range(f):
         for c in range(f):
@@ -101,48 +101,51 @@ def _solve_free(H, rhs, free, out, M, idx):
 
 
 @njit(cache=True, inline="always")
-def _bank_in(BN, b, x, off, w, v):
-    """v = (x_c, w): bank b's states (from x[off]) and the inputs w."""
-    m = BN[b]
-    for i in range(m):
-        v[i] = x[off + i]
-    for i in range(w.size):
-        v[m + i] = w[i]
-
-
-@njit(cache=True, inline="always")
-def _bank_out(BI, BF, b, v, out):
-    """out = [C D] v for bank b."""
-    for i in range(out.size):
-        acc = 0.0
-        for k in range(BI[b, OP, i], BI[b, OP, i + 1]):
-            acc += BF[b, OV, k] * v[BI[b, OC, k]]
+def _bank_out(BO, BD, b, x, off, w, out):
+    """out_i = x_0 + D_i . w_i for every joint i of bank b (x_0: its first state, at
+    x[off + BO[b, i]]; none when it has no state)."""
+    for i in range(NJ):
+        acc = BD[b, i, 0] * w[i, 0] + BD[b, i, 1] * w[i, 1] + BD[b, i, 2] * w[i, 2] \
+            + BD[b, i, 3] * w[i, 3]
+        if BO[b, i + 1] > BO[b, i]:
+            acc += x[off + BO[b, i]]
         out[i] = acc
 
 
 @njit(cache=True, inline="always")
-def _bank_next(BI, BF, BN, b, v, dx, off):
-    """dx[off:] = [A B] v for bank b (the derivative, or the next sampled state)."""
-    for i in range(BN[b]):
-        acc = 0.0
-        for k in range(BI[b, XP, i], BI[b, XP, i + 1]):
-            acc += BF[b, XV, k] * v[BI[b, XC, k]]
-        dx[off + i] = acc
+def _bank_next(BO, BF, b, x, off, w, dx):
+    """dx[off + k] = a_k x_0 + x_{k+1} + B_k . w_i for every state k of bank b (the
+    derivative, or the next sampled state; observable canonical form)."""
+    for i in range(NJ):
+        s0, s1 = BO[b, i], BO[b, i + 1]
+        if s1 == s0:
+            continue
+        x0 = x[off + s0]
+        w0, w1, w2, w3 = w[i, 0], w[i, 1], w[i, 2], w[i, 3]
+        for k in range(s0, s1):
+            acc = BF[b, k, 0] * x0 + BF[b, k, 1] * w0 + BF[b, k, 2] * w1 + BF[b, k, 3] * w2 \
+                + BF[b, k, 4] * w3
+            if k + 1 < s1:
+                acc += x[off + k + 1]
+            dx[off + k] = acc
 
 
 @njit(cache=True, inline="always")
-def _inputs(w, REF, ri, x, n):
-    """w = (r_i, r'_i, q_i, q'_i) at half-step ri, q and q' read from the state x."""
+def _joint_inputs(w, REF, ri, x):
+    """w_i = (r_i, r'_i, q_i, q'_i) at half-step ri, q and q' read from the state x."""
+    n = NJ
     for i in range(n):
-        w[4 * i] = REF[R, ri, i]
-        w[4 * i + 1] = REF[RD, ri, i]
-        w[4 * i + 2] = x[i]
-        w[4 * i + 3] = x[n + i]
+        w[i, 0] = REF[ri, R, i]
+        w[i, 1] = REF[ri, RD, i]
+        w[i, 2] = x[i]
+        w[i, 3] = x[n + i]
 
 
 @njit(cache=True, inline="always")
 def _clip(u, umax):
-    for i in range(u.size):
+    if umax[0] == np.inf and umax.size == 1:
+        return
+    for i in range(NJ):
         if u[i] > umax[i]:
             u[i] = umax[i]
         elif u[i] < -umax[i]:
@@ -166,18 +169,17 @@ def _diverged(x, n, blocks):
 def _cascade(ctrl, dr, wk, xs, dx, t, ri):
     """u of the cascade (5.8)-(5.15) on the nominal model (Hn, bn, Kn, Jn) at stage (t, xs):
     the link bank's w gives z_d (5.10), the rotor bank's v gives u (5.13)."""
-    n = wk.u.size
+    n = NJ
     o1 = 4 * n
-    o2 = o1 + ctrl.BN[0]
-    BI, BF, BN, REF, Kn, vb = ctrl.BI, ctrl.BF, ctrl.BN, dr.REF, ctrl.Kn, wk.vb
+    o2 = o1 + ctrl.BO[0, n]
+    BO, BF, BD, REF, Kn = ctrl.BO, ctrl.BF, ctrl.BD, dr.REF, ctrl.Kn
     z, zdot, zd, zdd, qde, wv = wk.z, wk.zdot, wk.zd, wk.zdd, wk.qde, wk.wv
     for j in range(n):
         z[j] = xs[2 * n + j] - xs[j]
         zdot[j] = xs[3 * n + j] - xs[n + j]
-    _inputs(wk.w, REF, ri, xs, n)
-    _bank_in(BN, 0, xs, o1, wk.w, vb)
-    _bank_out(BI, BF, 0, vb, wv)
-    _bank_next(BI, BF, BN, 0, vb, dx, o1)
+    _joint_inputs(wk.w, REF, ri, xs)
+    _bank_out(BO, BD, 0, xs, o1, wk.w, wv)
+    _bank_next(BO, BF, 0, xs, o1, wk.w, dx)
     _dynamics(wk.cn, t, xs, wk.Hn, wk.bn)
     for j in range(n):
         acc = wk.bn[j]
@@ -185,7 +187,7 @@ def _cascade(ctrl, dr, wk, xs, dx, t, ri):
             acc += wk.Hn[j, l] * wv[l]
         zd[j] = acc / Kn[j]                                        # z_d (5.10)
         wk.rhs[j] = Kn[j] * z[j] - wk.bn[j]
-    _solve_free(wk.Hn, wk.rhs, wk.free, qde, wk.Mw, wk.idx)         # q̈ estimate (5.3)
+    _solve_free(wk.Hn, wk.rhs, wk.idx, wk.nf, qde, wk.Mw)          # q̈ estimate (5.3)
     for j in range(n):
         zdd[j] = 0.0
     if ctrl.need_dot:
@@ -193,12 +195,11 @@ def _cascade(ctrl, dr, wk, xs, dx, t, ri):
         # difference of the nominal model along (q', q̈_est)
         w2 = wk.w2
         for j in range(n):
-            w2[4 * j] = REF[RD, ri, j]
-            w2[4 * j + 1] = REF[RDD, ri, j]
-            w2[4 * j + 2] = xs[n + j]
-            w2[4 * j + 3] = qde[j]
-        _bank_in(BN, 0, dx, o1, w2, vb)
-        _bank_out(BI, BF, 0, vb, wk.wdot)
+            w2[j, 0] = REF[ri, RD, j]
+            w2[j, 1] = REF[ri, RDD, j]
+            w2[j, 2] = xs[n + j]
+            w2[j, 3] = qde[j]
+        _bank_out(BO, BD, 0, dx, o1, w2, wk.wdot)
         nrm = 1.0
         for j in range(n):
             nrm = max(nrm, abs(xs[n + j]), abs(qde[j]))
@@ -219,38 +220,36 @@ def _cascade(ctrl, dr, wk, xs, dx, t, ri):
             zdd[j] = acc / Kn[j]
     w2 = wk.w2
     for j in range(n):
-        w2[4 * j] = zd[j]
-        w2[4 * j + 1] = zdd[j]
-        w2[4 * j + 2] = z[j]
-        w2[4 * j + 3] = zdot[j]
-    _bank_in(BN, 1, xs, o2, w2, vb)
-    _bank_out(BI, BF, 1, vb, wk.v)
-    _bank_next(BI, BF, BN, 1, vb, dx, o2)
+        w2[j, 0] = zd[j]
+        w2[j, 1] = zdd[j]
+        w2[j, 2] = z[j]
+        w2[j, 3] = zdot[j]
+    _bank_out(BO, BD, 1, xs, o2, w2, wk.v)
+    _bank_next(BO, BF, 1, xs, o2, w2, dx)
     for j in range(n):
-        wk.u[j] = ctrl.Jn[j] * (wk.v[j] + qde[j]) + Kn[j] * z[j] + REF[UFF, ri, j]   # (5.13)
+        wk.u[j] = ctrl.Jn[j] * (wk.v[j] + qde[j]) + Kn[j] * z[j] + REF[ri, UFF, j]   # (5.13)
 
 
 @njit(cache=True, inline="always")
 def _controls(ctrl, dr, wk, xs, dx, t, ri, o1):
     """wk.u at stage (t, xs) and the derivatives of the controllers' states (from o1)."""
-    n = wk.u.size
+    n = NJ
     u = wk.u
-    for j in range(o1, xs.size):
-        dx[j] = 0.0
     if ctrl.mode == 1:
         if ctrl.ns != 0:
             for j in range(n):
                 u[j] = wk.uh[j]                  # held (u_ff and the limits already in it)
+            for j in range(o1, xs.size):
+                dx[j] = 0.0                      # sampled states move at samples only
             return
-        _inputs(wk.w, dr.REF, ri, xs, n)
-        _bank_in(ctrl.BN, 0, xs, o1, wk.w, wk.vb)
-        _bank_out(ctrl.BI, ctrl.BF, 0, wk.vb, u)
-        _bank_next(ctrl.BI, ctrl.BF, ctrl.BN, 0, wk.vb, dx, o1)
+        _joint_inputs(wk.w, dr.REF, ri, xs)
+        _bank_out(ctrl.BO, ctrl.BD, 0, xs, o1, wk.w, u)
+        _bank_next(ctrl.BO, ctrl.BF, 0, xs, o1, wk.w, dx)
         for j in range(n):
-            u[j] += dr.REF[UFF, ri, j]
+            u[j] += dr.REF[ri, UFF, j]
     elif ctrl.mode == 0:
         for j in range(n):
-            u[j] = dr.REF[UFF, ri, j]
+            u[j] = dr.REF[ri, UFF, j]
     elif FLEXIBLE:                               # mode 2 (the engine checks the robot)
         _cascade(ctrl, dr, wk, xs, dx, t, ri)
     _clip(u, ctrl.umax)
@@ -260,7 +259,7 @@ def _controls(ctrl, dr, wk, xs, dx, t, ri, o1):
 def _plant(wk, xs, dx, t):
     """The plant's state derivatives under wk.u, real parameters: (2.1) H q'' + C q' + G +
     Td = u, or Spong's (2.17)-(2.18) when FLEXIBLE."""
-    n = wk.u.size
+    n = NJ
     u, TD, fm, rhs = wk.u, wk.TD, wk.fm, wk.rhs
     _dynamics(wk.c, t, xs, wk.H, wk.bv)
     if FLEXIBLE:
@@ -270,7 +269,7 @@ def _plant(wk, xs, dx, t):
     else:
         for j in range(n):
             rhs[j] = u[j] - TD[j] - wk.bv[j]
-    _solve_free(wk.H, rhs, wk.free, wk.qdd, wk.Mw, wk.idx)
+    _solve_free(wk.H, rhs, wk.idx, wk.nf, wk.qdd, wk.Mw)
     for j in range(n):
         dx[j] = xs[n + j] * fm[j]
         dx[n + j] = wk.qdd[j]
@@ -283,78 +282,86 @@ def _plant(wk, xs, dx, t):
 @njit(cache=True, inline="always")
 def _sample_controllers(ctrl, dr, wk, x, uh, ri, o1):
     """A controller sample: the held torque u(k) and the states x_c(k+1) from w(k)."""
-    n = uh.size
-    _inputs(wk.w, dr.REF, ri, x, n)
-    _bank_in(ctrl.BN, 0, x, o1, wk.w, wk.vb)
-    _bank_out(ctrl.BI, ctrl.BF, 0, wk.vb, uh)
+    n = NJ
+    _joint_inputs(wk.w, dr.REF, ri, x)
+    _bank_out(ctrl.BO, ctrl.BD, 0, x, o1, wk.w, uh)
     for j in range(n):
-        uh[j] += dr.REF[UFF, ri, j]
+        uh[j] += dr.REF[ri, UFF, j]
     _clip(uh, ctrl.umax)
-    _bank_next(ctrl.BI, ctrl.BF, ctrl.BN, 0, wk.vb, x, o1)
+    _bank_next(ctrl.BO, ctrl.BF, 0, x, o1, wk.w, wk.xn)
+    for k in range(ctrl.BO[0, n]):
+        x[o1 + k] = wk.xn[o1 + k]
 
 
 # ------------------------------------------------------------------ samples
 
 @njit(cache=True, inline="always")
-def _record(rec, wk, bi, k, x):
-    """Keep sample k of member bi (state x, torque wk.us) when it is on the recording grid."""
-    if rec.every > 0 and k % rec.every == 0:
-        kk = k // rec.every
-        n = wk.us.size
+def _record(mr, wk, kk, x):
+    """Keep sample number kk of the recording grid (state x, torque wk.us) in the member's
+    rows mr = (q, q', u, qM, z_d) of the recorder."""
+    n = NJ
+    q, qd, u = mr[0], mr[1], mr[2]
+    for j in range(n):
+        q[kk, j] = x[j]
+        qd[kk, j] = x[n + j]
+        u[kk, j] = wk.us[j]
+    if FLEXIBLE:
+        qM, zd = mr[3], mr[4]
         for j in range(n):
-            rec.q[bi, kk, j] = x[j]
-            rec.qd[bi, kk, j] = x[n + j]
-            rec.u[bi, kk, j] = wk.us[j]
-        if FLEXIBLE:
-            for j in range(n):
-                rec.qM[bi, kk, j] = x[2 * n + j]
-                rec.zd[bi, kk, j] = wk.zd[j]
+            qM[kk, j] = x[2 * n + j]
+            zd[kk, j] = wk.zd[j]
 
 
 @njit(cache=True, inline="always")
-def _measure(met, wk, bi, k, t):
-    """Feed sample k (time t; |e| per joint in wk.ae, torque wk.us) to the metrics."""
-    ACC, ae, u = met.ACC, wk.ae, wk.us
-    for j in range(ae.size):
+def _measure(met, mm, wk, k, t):
+    """Feed sample k (time t; |e| per joint in wk.ae, torque wk.us) to the metrics: mm =
+    the member's rows (ACC, WIN, OVER) of met."""
+    ACC, WIN, OVER = mm
+    ae, u = wk.ae, wk.us
+    for j in range(NJ):
         a = ae[j]
-        if a > ACC[bi, j, MAXE]:
-            ACC[bi, j, MAXE] = a
+        if a > ACC[j, MAXE]:
+            ACC[j, MAXE] = a
         au = abs(u[j])
-        if au > ACC[bi, j, PEAKU]:
-            ACC[bi, j, PEAKU] = au
+        if au > ACC[j, PEAKU]:
+            ACC[j, PEAKU] = au
         if k > 0:
-            ACC[bi, j, IAE] += 0.5 * (a + ACC[bi, j, PREVE]) * (t - ACC[bi, j, PREVT])
-        ACC[bi, j, PREVE] = a
-        ACC[bi, j, PREVT] = t
+            ACC[j, IAE] += 0.5 * (a + ACC[j, PREVE]) * (t - ACC[j, PREVT])
+        ACC[j, PREVE] = a
+        ACC[j, PREVT] = t
         if au >= met.umax[j]:
-            ACC[bi, j, SAT] += 1.0
+            ACC[j, SAT] += 1.0
     for w in range(met.WB.shape[1]):
         if met.WB[0, w] <= k and k < met.WB[1, w]:
-            for j in range(ae.size):
-                if ae[j] > met.WIN[bi, j, w]:
-                    met.WIN[bi, j, w] = ae[j]
+            for j in range(NJ):
+                if ae[j] > WIN[j, w]:
+                    WIN[j, w] = ae[j]
     for p in range(met.PB.shape[1]):
         if met.PB[0, p] <= k and k < met.PB[1, p]:
-            for j in range(ae.size):
+            for j in range(NJ):
                 if not (ae[j] <= met.band):          # NaN counts as outside
-                    met.OVER[bi, j, p] = k
+                    OVER[j, p] = k
 
 
 # ------------------------------------------------------------------ one batch member
 
-@njit(cache=True, _nrt=False, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+@njit(cache=True, _nrt=False, error_model="numpy")
 def _integrate(ctrl, dr, st, rec, met, wk, bi):
     """Integrate member bi over the segment `dr` with the work arrays wk (no allocation,
     no reference counting: see the module docstring)."""
     x = st.x[bi]
     uh = st.uhold[bi]
-    n = uh.size
+    n = NJ
     nx = x.size
     blocks = 4 if FLEXIBLE else 2
     o1 = blocks * n                      # first controller state
     held = ctrl.ns != 0 and ctrl.mode == 1
-    kk, xs = wk.kk, wk.xs
+    acc, xs, dx = wk.kk[0], wk.xs, wk.kk[1]
     dt = dr.dt
+    every = rec.every
+    next_rec = -1 if every == 0 else -(-dr.step0 // every) * every
+    mr = (rec.q[bi], rec.qd[bi], rec.u[bi], rec.qM[bi], rec.zd[bi])
+    mm = (met.ACC[bi], met.WIN[bi], met.OVER[bi])
     for i in range(dr.nsteps + 1):
         last = i == dr.nsteps            # the end of the segment: a sample at most
         if last and not dr.final:
@@ -367,20 +374,19 @@ def _integrate(ctrl, dr, st, rec, met, wk, bi):
                 wk.us[j] = uh[j]         # the torque held over the step ending at t_g
             if not last and g % ctrl.ns == 0:
                 _sample_controllers(ctrl, dr, wk, x, uh, ri, o1)
+        for j in range(nx):
+            xs[j] = x[j]
         for s in range(4):
+            # stage s at (tt, xs); its derivative dx joins the RK4 sum with weight ws and
+            # gives the next stage's state x + h dx
             if s == 0:
-                tt, rr = t, ri
-                for j in range(nx):
-                    xs[j] = x[j]
+                tt, rr, ws, h = t, ri, 1.0, 0.5 * dt
+            elif s == 1:
+                tt, rr, ws, h = t + 0.5 * dt, ri + 1, 2.0, 0.5 * dt
+            elif s == 2:
+                tt, rr, ws, h = t + 0.5 * dt, ri + 1, 2.0, dt
             else:
-                h = 0.5 * dt
-                tt, rr = t + h, ri + 1
-                if s == 3:
-                    h = dt
-                    tt, rr = t + dt, ri + 2
-                for j in range(nx):
-                    xs[j] = x[j] + h * kk[s - 1, j]
-            dx = kk[s]
+                tt, rr, ws, h = t + dt, ri + 2, 1.0, 0.0
             _controls(ctrl, dr, wk, xs, dx, tt, rr, o1)
             if s == 0:
                 # the sample at t_g: the state before the step, with the torque at t_g
@@ -389,14 +395,24 @@ def _integrate(ctrl, dr, st, rec, met, wk, bi):
                     for j in range(n):
                         wk.us[j] = wk.u[j]
                 for j in range(n):
-                    wk.ae[j] = abs(dr.REF[R, ri, j] - x[j])
-                _record(rec, wk, bi, g, x)
-                _measure(met, wk, bi, g, g * dt)
+                    wk.ae[j] = abs(dr.REF[ri, R, j] - x[j])
+                if g == next_rec:            # on the recording grid (no division per step)
+                    _record(mr, wk, g // every, x)
+                    next_rec += every
+                _measure(met, mm, wk, g, g * dt)
                 if last:
                     return
             _plant(wk, xs, dx, tt)
+            if s == 0:
+                for j in range(nx):
+                    acc[j] = dx[j]
+                    xs[j] = x[j] + h * dx[j]
+            elif s < 3:
+                for j in range(nx):
+                    acc[j] += ws * dx[j]
+                    xs[j] = x[j] + h * dx[j]
         for j in range(nx):
-            x[j] += dt / 6.0 * (kk[0, j] + 2 * kk[1, j] + 2 * kk[2, j] + kk[3, j])
+            x[j] += dt / 6.0 * (acc[j] + dx[j])
         jbad = _diverged(x, n, blocks)
         if jbad >= 0:
             st.status[bi, 0] = 1
@@ -413,17 +429,21 @@ def _member(plant, ctrl, dr, st, rec, met, bi):
     n = plant.free.size
     nx = st.x.shape[1]
     fm = np.zeros(n)
+    idx = np.zeros(n, np.int64)
+    nf = 0
     for j in range(n):
         if plant.free[j]:
             fm[j] = 1.0
+            idx[nf] = j
+            nf += 1
     wk = Work(np.empty(plant.nconst), np.empty(plant.nconst), plant.TD[bi], plant.K[bi],
               plant.J[bi], fm, plant.free, np.zeros((n, n)), np.zeros((n, n)),
-              np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n + 1)), np.zeros(n, np.int64),
+              np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n + 1)), idx,
               np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
-              np.zeros(n), np.zeros(n), np.zeros(4 * n), np.zeros(4 * n), np.zeros(2 * n),
+              np.zeros(n), np.zeros(n), np.zeros((n, 4)), np.zeros((n, 4)), np.zeros(2 * n),
               np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
               np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((4, nx)), np.zeros(nx),
-              np.zeros(nx), st.uhold[bi], np.zeros(nx + 4 * n))
+              np.zeros(nx), st.uhold[bi], nf)
     _prepare(plant.P[bi], wk.c)
     if ctrl.mode == 2:
         _prepare(ctrl.Pn, wk.cn)

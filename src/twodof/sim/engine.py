@@ -214,15 +214,33 @@ def _phases(reference, events, duration):
 
 
 def _sample_range(t, lo, hi):
-    """[k_lo, k_hi): the samples t_k with lo <= t_k < hi (empty: (0, 0))."""
-    k = np.flatnonzero((t >= lo) & (t < hi))
-    return (int(k[0]), int(k[-1]) + 1) if k.size else (0, 0)
+    """[k_lo, k_hi): the samples t_k (sorted) with lo <= t_k < hi (empty: (0, 0))."""
+    a, b = int(np.searchsorted(t, lo, "left")), int(np.searchsorted(t, hi, "left"))
+    return (a, b) if b > a else (0, 0)
+
+
+_CACHE: dict = {}
+
+
+def _memo(kind, key, objs, make):
+    """make(), remembered per `kind` while the objects `objs` are the same ones (by
+    identity: references, controllers and robots are immutable): a run should not
+    re-sample a reference or rebuild a controller bank it was given before."""
+    slot = _CACHE.setdefault(kind, {})
+    hit = slot.get(key)
+    if hit is not None and len(hit[0]) == len(objs) and all(a is b for a, b in zip(hit[0], objs)):
+        return hit[1]
+    value = make()
+    if len(slot) >= 4:
+        slot.pop(next(iter(slot)))
+    slot[key] = (tuple(objs), value)
+    return value
 
 
 def _metric_arrays(nb, n, phases, plan, umax):
     """The core's metric accumulators, with the sample ranges of the windows (before each
     event, the final one) and of the phases (from each start to the next later one)."""
-    t = np.arange(plan.nsteps + 1) * plan.dt
+    t = _memo("grid", (plan.nsteps, plan.dt), (), lambda: np.arange(plan.nsteps + 1) * plan.dt)
     end, w = plan.duration, plan.window
     labels = [k for k in phases if k != "move"]
     windows = [(phases[k] - w, phases[k]) for k in labels] + [(end - w, math.inf)]
@@ -235,39 +253,54 @@ def _metric_arrays(nb, n, phases, plan, umax):
                       np.full((nb, n, PB.shape[1]), -1, np.int64), umax), labels
 
 
+def _sampled_reference(plan, n, N, dt):
+    """r, r', r'' and u_ff on the half-step grid the RK4 stages need, rows by half-step
+    (so a segment's rows are contiguous)."""
+    tt = 0.5 * dt * np.arange(2 * N + 1)
+    REF = np.zeros((tt.size, 4, n))
+    r, rd, rdd = plan.reference.evaluate(tt)
+    REF[:, layout.R], REF[:, layout.RD], REF[:, layout.RDD] = r, rd, rdd
+    if plan.feedforward is not None:
+        try:
+            REF[:, layout.UFF] = np.broadcast_to(plan.feedforward(tt), (tt.size, n))
+        except ValueError:
+            raise SimulationError(f"feedforward(t) must return an array ({tt.size}, {n})") \
+                from None
+        if not np.all(np.isfinite(REF[:, layout.UFF])):
+            raise SimulationError("feedforward torques must be finite")
+    REF.setflags(write=False)
+    return REF
+
+
 def run(plan: RunPlan) -> SimResult:
     """Execute a :class:`RunPlan`; returns its :class:`SimResult`."""
     robot, n, dt, N = plan.robot, plan.n, plan.dt, plan.nsteps
     shape = robot.batch_shape
     nb = int(np.prod(shape, dtype=int)) if shape else 1
     flexible = bool(robot.FLEXIBLE)
-    engine = engine_for(robot.kind, flexible)
+    engine = engine_for(robot.kind, flexible, n)
     umax = _limits(plan.torque_limit, n)
     free = np.ones(n, dtype=np.bool_)
     for j in plan.locked:
         if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < n:
             raise SimulationError(f"locked joint {j!r} out of range 0..{n - 1}")
         free[j] = False
-    ctrl, meta = control_for(robot, plan.controllers, free, umax, dt, SimulationError)
+    ctrls = plan.controllers
+    parts = tuple(ctrls) if isinstance(ctrls, (list, tuple)) else (ctrls,)
+    ctrl, meta = _memo("control", (tuple(map(id, parts)), robot.kind.key, flexible, n,
+                                   tuple(free), umax.tobytes(), dt), parts,
+                       lambda: control_for(robot, ctrls, free, umax, dt, SimulationError))
+    meta = dict(meta)
     events = sorted(plan.events, key=lambda e: e.t)
     bounds = [0] + [int(round(ev.t / dt)) for ev in events] + [N]
     # the reference on the half-step grid the RK4 stages need, once for the whole run
-    tt = 0.5 * dt * np.arange(2 * N + 1)
-    REF = np.zeros((4, tt.size, n))
-    REF[layout.R], REF[layout.RD], REF[layout.RDD] = plan.reference.evaluate(tt)
-    if plan.feedforward is not None:
-        try:
-            REF[layout.UFF] = np.broadcast_to(plan.feedforward(tt), (tt.size, n))
-        except ValueError:
-            raise SimulationError(f"feedforward(t) must return an array ({tt.size}, {n})") \
-                from None
-        if not np.all(np.isfinite(REF[layout.UFF])):
-            raise SimulationError("feedforward torques must be finite")
-    R = REF[layout.R]
+    REF = _memo("reference", (id(plan.reference), id(plan.feedforward), N, dt),
+                (plan.reference, plan.feedforward), lambda: _sampled_reference(plan, n, N, dt))
+    R = REF[:, layout.R]
     x0 = _initial_state(plan, nb, R[0], flexible)
     if np.any(x0[:, n:2 * n][:, ~free] != 0):
         raise SimulationError("locked joints must start at rest")
-    x = np.ascontiguousarray(np.concatenate([x0, np.zeros((nb, int(ctrl.BN.sum())))],
+    x = np.ascontiguousarray(np.concatenate([x0, np.zeros((nb, int(ctrl.BO[:, -1].sum())))],
                                             axis=1))
     st = layout.State(x, np.zeros((nb, n)), np.zeros((nb, 3), dtype=np.int64))
     every = 0 if plan.metrics_only else int(plan.record_every)
@@ -293,7 +326,7 @@ def run(plan: RunPlan) -> SimResult:
             last = seg == len(bounds) - 2 and c0 + m == b
             if m == 0 and not last:
                 continue
-            dr = layout.Drive(c0, c0 * dt, dt, m, REF[:, 2 * c0:2 * (c0 + m) + 1], last)
+            dr = layout.Drive(c0, c0 * dt, dt, m, REF[2 * c0:2 * (c0 + m) + 1], last)
             runner(plant, ctrl, dr, st, rec, met)
             done += m
             if plan.progress is not None:
@@ -320,7 +353,7 @@ def run(plan: RunPlan) -> SimResult:
         meta["diverged_at"] = (status[:, 1] * dt).tolist()
     metrics = finish_metrics(met, status, phases, event_labels, dt)
     squeeze = (lambda a: a[0]) if not shape else (lambda a: a.reshape(shape + a.shape[1:]))
-    r_rec = R[::2 * every] if every else np.zeros((0, n))
+    r_rec = R[::2 * every].copy() if every else np.zeros((0, n))
     return SimResult(t=t, r=r_rec, q=squeeze(out["q"]), qd=squeeze(out["qd"]),
                      u=squeeze(out["u"]), joint_names=tuple(plan.robot.joint_names),
                      phases=phases, scenario=plan.scenario, controller=plan.controller_name,

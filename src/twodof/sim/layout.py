@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections import namedtuple
 
 __all__ = ["QMAX", "Plant", "Control", "Drive", "State", "Rec", "Met", "Work", "R", "RD", "RDD", "UFF",
-           "OP", "OC", "XP", "XC", "OV", "XV", "MAXE", "IAE", "PEAKU", "PREVE", "PREVT", "SAT"]
+            "MAXE", "IAE", "PEAKU", "PREVE", "PREVT", "SAT"]
 
 #: per member: P (nb, p) parameter rows, K, J (nb, n) joint stiffness and rotor inertia
 #: (flexible robots; (nb, 0) otherwise), TD (nb, n) input disturbance; free (n,) the joints
@@ -20,15 +20,18 @@ Plant = namedtuple("Plant", ["P", "K", "J", "TD", "free", "nconst"])
 
 #: mode: 0 open loop (u = u_ff), 1 one controller per joint, 2 the cascade of chapter 5;
 #: ns: integration steps per controller sample (0: analog); need_dot: the cascade needs
-#: z_d'; BI (2, 4, K) int, BF (2, 2, K) float, BN (2,) int: banks 0 (per joint, or link
-#: stage) and 1 (rotor stage) in compressed rows, packed as below; umax (n,); Pn (p,),
-#: Kn, Jn (n,): the cascade's nominal model
-Control = namedtuple("Control", ["mode", "ns", "need_dot", "BI", "BF", "BN", "umax", "Pn",
+#: z_d'; banks 0 (per joint, or the link stage) and 1 (the rotor stage), every joint's
+#: controller in observable canonical form: BO (2, n + 1) int, joint i's states are
+#: BO[b, i]:BO[b, i + 1]; BF (2, M, 5): per state k, (a_k, B_k0..B_k3) with
+#: x_k' = a_k x_0 + x_{k+1} + B_k . w_i (x_{k+1} = 0 for the last); BD (2, n, 4): u_i =
+#: x_0 + D_i . w_i, w_i = (r_i, r'_i, y_i, y'_i); umax (n,), or one inf for no limit;
+#: Pn (p,), Kn, Jn (n,): the cascade's nominal model
+Control = namedtuple("Control", ["mode", "ns", "need_dot", "BO", "BF", "BD", "umax", "Pn",
                                  "Kn", "Jn"])
 
 #: the segment: first global step, its time t0 (s), dt (s), number of steps, REF
-#: (4, 2 nsteps + 1, n): r, r', r'' and u_ff on the half-step grid; final: take the sample
-#: at the end (the run ends with this segment)
+#: (2 nsteps + 1, 4, n): r, r', r'' and u_ff on the half-step grid; final: take the
+#: sample at the end (the run ends with this segment)
 Drive = namedtuple("Drive", ["step0", "t0", "dt", "nsteps", "REF", "final"])
 
 #: x (nb, nx) flat states, uhold (nb, n) torques held by sampled controllers, status
@@ -50,20 +53,13 @@ QMAX = 1e4  #: |q| beyond this (rad or m), or |q'| beyond 1e4 QMAX, is divergenc
 #: per-member work arrays of the core: the member's plant rows (c: the kind's constants, cn:
 #: the cascade's nominal ones, TD, Kr, Jr, fm: 1 on free joints, free), scratch space, and
 #: uh: the member's row of State.uhold (the torque sampled controllers hold); vb: a bank's
-#: input vector v = (x_c, w)
+#: inputs w (n, 4), w2 the rotor stage's; idx[:nf]: the free joints
 Work = namedtuple("Work", ["c", "cn", "TD", "Kr", "Jr", "fm", "free", "H", "Hn", "Hp", "Hm",
                            "Mw", "idx", "bv", "bn", "bp", "bm", "rhs", "qdd", "u", "us", "w",
                            "w2", "xe", "z", "zdot", "wv", "wdot", "zd", "zdd", "v", "qde", "ae",
-                           "kk", "xs", "xn", "uh", "vb"])
+                           "kk", "xs", "xn", "uh", "nf"])
 
 # rows of Drive.REF
 R, RD, RDD, UFF = 0, 1, 2, 3
-# A bank maps v = (x_c, w) — its m states, then the inputs w (4 per joint: r, r', y, y') —
-# to the outputs u = [C D] v and the next states (or derivatives) [A B] v. Both matrices
-# are stored by rows, nonzeros only: rows of Control.BI: OP (n + 1 row pointers), OC
-# (columns into v) of [C D]; XP (m + 1), XC of [A B]; rows of Control.BF: their values.
-# Control.BN[b] is the bank's number of states m.
-OP, OC, XP, XC = 0, 1, 2, 3
-OV, XV = 0, 1
 # columns of Met.ACC
 MAXE, IAE, PEAKU, PREVE, PREVT, SAT = 0, 1, 2, 3, 4, 5

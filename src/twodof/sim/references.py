@@ -34,6 +34,12 @@ def _endpoints(ref):
         raise TrajectoryError("start and goal need the same number of joints")
 
 
+def _flat(r):
+    """(r, r', r'') of a piecewise-constant reference: zero derivatives."""
+    z = np.zeros_like(r)
+    return r, z, z.copy()
+
+
 def _vec(x, name):
     a = np.atleast_1d(np.asarray(x, dtype=float))
     if a.ndim != 1 or not np.all(np.isfinite(a)):
@@ -69,18 +75,15 @@ class Hold(Reference):
 
     def evaluate(self, t):
         t = np.atleast_1d(np.asarray(t, float))
-        r = np.broadcast_to(self.value, (t.size, self.n)).copy()
-        z = np.zeros_like(r)
-        return r, z, z.copy()
+        return _flat(np.broadcast_to(self.value, (t.size, self.n)).copy())
 
 
 @dataclass(frozen=True)
-class Step(Reference):
-    """Step from `start` to `goal` at t0 (derivatives are zero except at t0)."""
+class _FromTo(Reference):
+    """A reference from `start` to `goal` (one value per joint)."""
 
     start: np.ndarray
     goal: np.ndarray
-    t0: float = 0.0
 
     def __post_init__(self):
         _endpoints(self)
@@ -88,32 +91,31 @@ class Step(Reference):
     @property
     def n(self):
         return self.start.size
+
+
+@dataclass(frozen=True)
+class Step(_FromTo):
+    """Step from `start` to `goal` at t0 (derivatives are zero except at t0)."""
+
+    t0: float = 0.0
 
     def end_time(self):
         return self.t0
 
     def evaluate(self, t):
         t = np.atleast_1d(np.asarray(t, float))[:, None]
-        r = np.where(t >= self.t0, self.goal, self.start)
-        z = np.zeros_like(r)
-        return r, z, z.copy()
+        return _flat(np.where(t >= self.t0, self.goal, self.start))
 
 
 @dataclass(frozen=True)
-class _Move(Reference):
-    start: np.ndarray
-    goal: np.ndarray
+class _Move(_FromTo):
     t0: float
     tf: float
 
     def __post_init__(self):
-        _endpoints(self)
+        super().__post_init__()
         if not (math.isfinite(self.t0) and math.isfinite(self.tf)) or self.tf <= self.t0:
             raise TrajectoryError(f"a move needs t0 < tf, got t0 = {self.t0}, tf = {self.tf}")
-
-    @property
-    def n(self):
-        return self.start.size
 
     def end_time(self):
         return self.tf
