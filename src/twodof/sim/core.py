@@ -60,6 +60,12 @@ __all__ = ["run_serial", "run_parallel", "eval_terms"]
 def _solve_free(H, rhs, idx, f, out, M):
     """out = H⁻¹ rhs on the f free joints idx[:f] (Gaussian elimination with partial
     pivoting, closed form for one or two); 0 on locked joints."""
+    if NJ == 2 and f == 2:        # every joint free: constant indices (NJ is compiled in)
+        a, b, c, d = H[0, 0], H[0, 1], H[1, 0], H[1, 1]
+        det = a * d - b * c
+        out[0] = (d * rhs[0] - b * rhs[1]) / det
+        out[1] = (a * rhs[1] - c * rhs[0]) / det
+        return
     if f < NJ:
         for i in range(NJ):
             out[i] = 0.0
