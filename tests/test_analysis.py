@@ -19,12 +19,35 @@ def table_3_1_loop():
     return A.loop(twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4))
 
 
-def test_S_plus_C_is_one_and_E_is_one_minus_T(table_3_1_loop):
+def test_loop_functions_match_python_controls_block_interconnection(table_3_1_loop):
+    """S, T, C, U, E of (3.7)-(3.11) against the loop python-control builds from the
+    blocks of fig. 3.2 (plant G = c/a, u = (q/k) r - (h/k) y) with its own polynomial
+    algebra and feedback(): a wrong numerator or δ in twodof.analysis fails here, where
+    S + C = 1 (true for any δ defined as a k + c h) could not."""
     lp = table_3_1_loop
+    G = control.tf(lp.c.tolist(), lp.a.tolist())
+    H = control.tf(lp.h.tolist(), lp.k.tolist())
+    Q = control.tf(lp.q.tolist(), lp.k.tolist())
+    ref = {"S": control.feedback(1, G * H), "C": control.feedback(G * H, 1),
+           "T": control.feedback(G, H) * Q, "U": control.feedback(1, G * H) * Q}
+    ref["E"] = 1 - ref["T"]
     w = np.logspace(-3, 5, 400)
-    np.testing.assert_allclose(lp.S.freqresp(w) + lp.C.freqresp(w), 1, atol=1e-12)
-    np.testing.assert_allclose(lp.E.freqresp(w) + lp.T.freqresp(w), 1, atol=1e-12)
-    np.testing.assert_allclose(lp.S.freqresp(w), 1 / (1 + lp.L.freqresp(w)), rtol=1e-10)
+    for name, sys_ in ref.items():
+        want = np.asarray(sys_(1j * w)).ravel()
+        np.testing.assert_allclose(getattr(lp, name).freqresp(w), want, rtol=1e-8,
+                                   atol=1e-12, err_msg=name)
+    np.testing.assert_allclose(lp.L.freqresp(w), np.asarray((G * H)(1j * w)).ravel(),
+                               rtol=1e-9)
+
+
+def test_the_closed_loop_polynomial_is_the_designed_one(table_3_1_loop):
+    """δ = a k + c h of the loop equals δ̄F q̂, with δ̄F the design's spectral factor
+    (3.5), (3.55) (tests/test_design.py checks δ̄F against its mirror and scipy's
+    Riccati solver)."""
+    lp = table_3_1_loop
+    d = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4).data
+    np.testing.assert_allclose(lp.delta / lp.delta[0],
+                               poly.mul(d.delta_F_bar, d.q_hat) / d.delta_F_bar[0], rtol=1e-10)
 
 
 def test_S_inf_of_table_3_1_to_four_digits_beside_the_printed_value(table_3_1_loop):

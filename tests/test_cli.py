@@ -7,7 +7,10 @@ import sys
 import numpy as np
 import pytest
 
+from twodof import lqr_2dof
+from twodof.analysis import loop
 from twodof.cli import main
+from twodof.report.compare import compare, load_printed
 
 TABLE_4_6 = ["--num", "1", "--den", "4.2358756 0 0", "--rho", "1e11", "--sigma", "1e4"]
 
@@ -24,17 +27,25 @@ def test_design_json_has_the_documented_keys(capsys):
     d = json.loads(out)
     for key in ("h", "q", "k", "closed_loop_poles", "observer_poles", "S_inf"):
         assert key in d
-    np.testing.assert_allclose(d["h"], [16245.8416997824, 367832.6886913846, 1086459.1543571986],
-                               rtol=1e-12)
+    # the printed digits of Table 4.6 (h1, SCARA joint 1) ...
+    printed = load_printed()["table_4_6"]
+    for name in "hqk":
+        assert all(compare(v, p).agrees for v, p in zip(d[name], printed[f"{name}1"]))
+    # ... and the library's design and loop to the last bit: the CLI prints what it computes
+    ctrl = lqr_2dof([1.0], [4.2358756, 0.0, 0.0], 1e11, 1e4)
+    for name in "hqk":
+        assert d[name] == getattr(ctrl, name).tolist()
+    assert d["S_inf"] == loop(ctrl).S_inf
     assert len(d["closed_loop_poles"]) == 3 and len(d["observer_poles"]) == 1
     assert all(len(p) == 2 for p in d["closed_loop_poles"])        # [re, im]
-    assert 1.72 < d["S_inf"] < 1.74
 
 
 def test_design_text_output(capsys):
     code, out, _ = run(["design", "--num", "1", "--den", "1 0 0", "--rho", "1e11",
                         "--sigma", "1e4"], capsys)
     assert code == 0
+    # Table 3.1's h2 = 0.01024667E6 (truncated), and the supremum 1.7404 of
+    # tests/test_analysis.py (checked against python-control there)
     assert "h(s) = 10246.67015" in out and "||S||inf = 1.740391" in out
 
 

@@ -61,9 +61,40 @@ def test_table_4_3_follows_from_the_loaded_nominal_models_except_a_k1_typo():
         for name in "hqk":
             for i, (v, p) in enumerate(zip(getattr(ctrl, name), t[f"{name}{j}"])):
                 if (name, j, i) == ("k", 1, 1):
-                    assert abs(v - 52.9500) < 1e-4 and not compare(v, p).agrees
+                    assert np.isclose(v, _k1_by_riccati(m), rtol=1e-9)
+                    assert not compare(v, p).agrees
                 else:
                     assert compare(v, p).truncated, (name, j, i, v, p)
+
+
+def _care_poles(c, a, rho):
+    """Closed-loop LQR poles of c/a from scipy's Riccati solver on a controllable canonical
+    realization, state weight rho C^T C (output weight rho), input weight 1 (3.50)."""
+    c, a = np.asarray(c, float), np.asarray(a, float)
+    n = a.size - 1
+    an = a / a[0]
+    A = np.zeros((n, n))
+    A[:-1, 1:] = np.eye(n - 1)
+    A[-1, :] = -an[1:][::-1]
+    B = np.zeros((n, 1))
+    B[-1, 0] = 1.0
+    C = np.zeros((1, n))
+    C[0, :c.size] = (c / a[0])[::-1]
+    P = linalg.solve_continuous_are(A, B, rho * C.T @ C, np.eye(1))
+    return np.linalg.eigvals(A - B @ B.T @ P)
+
+
+def _k1_by_riccati(m, rho=1e11, sigma=1e4):
+    """The s coefficient κ of k = s² + κ s for the plant 1/(H s² + G), derived: δ = a k + c h
+    = H s⁴ + H κ s³ + ... (c h has degree 2), and δ = H δ̄F q̂ (3.5), so κ is minus the sum
+    of the roots of δ̄F (the LQR poles of the extended plant ā = a s, (3.55), here from
+    scipy's Riccati solver) and of q̂ (the real part of the observer pair: the stable roots
+    of a(s) a(−s) + σ c(s) c(−s), from numpy)."""
+    a = np.array([m.H_bar, 0.0, m.G_bar])
+    lqr = _care_poles([1.0], np.append(a, 0.0), rho)
+    obs = np.roots(np.polyadd(np.polymul(a, a * [1, -1, 1]), [sigma]))
+    obs = obs[obs.real < 0]
+    return float(-(lqr.sum().real + obs.real.mean()))
 
 
 def test_chapter_5_poles_come_from_the_separate_variant():
@@ -132,31 +163,20 @@ def test_robust_design_identities_for_sine_references(w0_plant, rho, sigma):
                                       ([2.0, 1.0], [1.0, 3.0, -2.0, 5.0]),
                                       ([1.0, -1.0, 4.0], [0.5, 1.0, 2.0, 3.0, 1.0])])
 def test_lqr_poles_agree_with_scipy_riccati(num, den, rho):
-    """(3.50) against solve_continuous_are on a controllable canonical realization,
-    state weight rho C^T C (output weight rho), input weight 1."""
-    c, a = np.asarray(num, float), np.asarray(den, float)
-    n = a.size - 1
-    an = a / a[0]
-    A = np.zeros((n, n))
-    A[:-1, 1:] = np.eye(n - 1)
-    A[-1, :] = -an[1:][::-1]
-    B = np.zeros((n, 1))
-    B[-1, 0] = 1.0
-    C = np.zeros((1, n))
-    C[0, :c.size] = (c / a[0])[::-1]
-    P = linalg.solve_continuous_are(A, B, rho * C.T @ C, np.eye(1))
-    K = B.T @ P
-    care = np.sort_complex(np.linalg.eigvals(A - B @ K))
-    ours = np.sort_complex(twodof.lqr_poles(c, a, rho))
+    """(3.50) against solve_continuous_are (see _care_poles)."""
+    care = np.sort_complex(_care_poles(num, den, rho))
+    ours = np.sort_complex(twodof.lqr_poles(np.asarray(num, float), np.asarray(den, float), rho))
     np.testing.assert_allclose(ours, care, rtol=1e-8)
 
 
 def test_observer_poles_and_their_reduced_order_selection():
+    """On 1/s² with σ = 10⁴: a(s) a(−s) + σ c(s) c(−s) = s⁴ + 10⁴, whose stable roots are
+    10 e^{±3jπ/4} = 5√2 (−1 ± j); the reduced observer keeps the real part, −5√2."""
     full = twodof.observer_poles([1], [1, 0, 0], 1e4)
-    np.testing.assert_allclose(np.sort_complex(full), [-7.0710678118654755 - 7.0710678118654755j,
-                                                       -7.0710678118654755 + 7.0710678118654755j])
-    np.testing.assert_allclose(twodof.observer_poles([1], [1, 0, 0], 1e4, reduced=True),
-                               [-7.0710678118654755])
+    r = 5 * np.sqrt(2)
+    np.testing.assert_allclose(np.sort_complex(full), [-r - r * 1j, -r + r * 1j], rtol=1e-14)
+    np.testing.assert_allclose(twodof.observer_poles([1], [1, 0, 0], 1e4, reduced=True), [-r],
+                               rtol=1e-14)
 
 
 def test_lcm_variant_removes_common_modes():

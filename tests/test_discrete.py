@@ -1,6 +1,7 @@
 """Discretization, Table B.1 (twodof.discrete): Table 4.7, scipy, python-control."""
 
 import control
+import mpmath
 import numpy as np
 import pytest
 from hypothesis import given
@@ -139,18 +140,85 @@ def test_digital_pid_is_b5_discretized_as_b6_to_b8():
         assert np.isclose(np.polyval(d.h, z) / np.polyval(d.k, z), want, rtol=1e-12)
 
 
-@pytest.mark.parametrize("method", METHODS)
-def test_every_method_keeps_one_denominator_for_a_2dof_controller(method):
+_MAPS = {   # the exact s <- z maps of Table B.1, evaluated in mpmath
+    "forward": lambda z, T: (z - 1) / T,
+    "backward": lambda z, T: (z - 1) / (T * z),
+    "tustin": lambda z, T: 2 * (z - 1) / (T * (z + 1)),
+}
+_Z = [mpmath.mpc(0.3, 0.4), mpmath.mpc(-0.7, 0.2), mpmath.mpc(1.3, -0.5),
+      mpmath.expj(mpmath.mpf("0.7e-2")), mpmath.expj(mpmath.mpf(2))]
+
+
+def _mp_polyval(p, x):
+    acc = mpmath.mpf(0)
+    for c in p:                                   # Horner, highest power first
+        acc = acc * x + mpmath.mpf(float(c))
+    return acc
+
+
+def _mp_roots(p):
+    """Roots in mpmath from the companion matrix's eigenvalues (no coefficient-order
+    convention to get wrong across mpmath versions)."""
+    p = [mpmath.mpf(float(c)) for c in poly.trim(p)]
+    n = len(p) - 1
+    if n == 0:
+        return []
+    M = mpmath.zeros(n, n)
+    for j in range(n):
+        M[0, j] = -p[j + 1] / p[0]
+    for i in range(1, n):
+        M[i, i - 1] = 1
+    return list(mpmath.eig(M, left=False, right=False))
+
+
+@pytest.mark.parametrize("method", ["forward", "backward", "tustin"])
+def test_a_2dof_controller_by_substitution_is_its_exact_s_to_z_map(method):
+    """q(z)/k(z) and h(z)/k(z) equal q(s)/k(s), h(s)/k(s) at s = the method's map of z,
+    evaluated in 40-digit arithmetic: an independent reference for the polynomial
+    substitution (a wrong power of T, a swapped map or a lost factor fails here)."""
+    mpmath.mp.dps = 40
+    T = 1e-2
     c = twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3)
-    d = discretize(c, 1e-2, method)
-    assert d.h.size <= d.k.size and d.q.size <= d.k.size
-    # q/k and h/k are each the method's map of q(s)/k(s), h(s)/k(s)
+    d = discretize(c, T, method)
+    for z in _Z:
+        s_ = _MAPS[method](z, mpmath.mpf(T))
+        for p, pz in ((c.q, d.q), (c.h, d.h)):
+            want = _mp_polyval(p, s_) / _mp_polyval(c.k, s_)
+            got = _mp_polyval(pz, z) / _mp_polyval(d.k, z)
+            assert abs(got - want) <= 1e-11 * abs(want), (method, z)
+
+
+@pytest.mark.parametrize("method", ["zoh", "impulse"])
+def test_a_2dof_controller_by_zoh_or_impulse_matches_scipy_block_by_block(method):
+    """Each block q/k, h/k discretized on its own by scipy.signal.cont2discrete (state
+    space, matrix exponential) has the frequency response of twodof's common-denominator
+    form; impulse invariance scaled by T, as (B.1) and scipy define it."""
+    T = 1e-2
+    c = twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3)
+    d = discretize(c, T, method)
+    zz = np.exp(1j * np.array([0.05, 0.7, 3.0, 40.0]) * T)
     for p, pz in ((c.q, d.q), (c.h, d.h)):
-        nz, dz = c2d(p, c.k, 1e-2, method)
-        w = np.array([0.7, 3.0])
-        zz = np.exp(1j * w * 1e-2)
-        np.testing.assert_allclose(np.polyval(pz, zz) / np.polyval(d.k, zz),
-                                   np.polyval(nz, zz) / np.polyval(dz, zz), rtol=1e-8)
+        D = p[0] / c.k[0] if p.size == c.k.size else 0.0
+        sp = poly.sub(p, D * c.k) if method == "impulse" else p
+        sn, sd, _ = signal.cont2discrete((sp, c.k), T, method=method)
+        want = np.polyval(sn[0], zz) / np.polyval(sd, zz) + (D if method == "impulse" else 0)
+        got = np.polyval(pz, zz) / np.polyval(d.k, zz)
+        np.testing.assert_allclose(got, want, rtol=1e-8)
+
+
+def test_a_2dof_controller_by_matched_maps_poles_and_zeros_to_exp_sT():
+    """Roots of k(z), q(z), h(z) are e^{sT} of the roots of k(s), q(s), h(s), computed in
+    mpmath; zeros at infinity go to z = −1."""
+    mpmath.mp.dps = 40
+    T = 1e-2
+    c = twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3)
+    d = discretize(c, T, "matched")
+    for p, pz in ((c.k, d.k), (c.q, d.q), (c.h, d.h)):
+        roots = _mp_roots(p)
+        want = sorted([complex(mpmath.exp(r * T)) for r in roots] + [-1.0] * (
+            d.k.size - 1 - len(roots)), key=lambda x: (x.real, x.imag))
+        got = sorted(np.roots(pz), key=lambda x: (x.real, x.imag))
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("bad, msg", [(dict(T=0.0), "T must be"), (dict(method="euler2"), "unknown"),

@@ -67,13 +67,23 @@ def test_pid_reaches_zero_error_but_settles_slower_than_2dof_after_the_disturban
             f"fig. {fig}: PID settles in {mp.settling[ev]:.3g} s, 2DOF in {m2.settling[ev]:.3g} s"
 
 
+def _late_max(res, t0, t1):
+    m = (res.t >= t0) & (res.t <= t1)
+    return float(np.abs(res.e[m]).max())
+
+
 def test_pid_on_the_time_varying_plant_is_slow_and_not_zero_error(runs):
     """Fig. 3.11: the plant varies too fast for the PID to null the error despite the IMP,
-    and it rejects the disturbance more slowly than the 2DOF (fig. 3.12)."""
-    pid = runs["ch3-example"]["pid"].metrics()[0]
-    tdof = runs["ch3-example"]["2dof"].metrics()[0]
-    assert pid.ss_end > ZERO
-    assert pid.settling["disturbance@5s"] > tdof.settling["disturbance@5s"]
+    and it rejects the disturbance more slowly than the 2DOF (fig. 3.12). The error is
+    the largest |e| over 6..10 s, after the disturbance transient: 5.7e-4, 5.7 times the
+    band (the 0.1 s window at the end alone gives 1.5e-4, too close to call); over
+    50..60 s of a 60 s run it is still 4.1e-4, so it is no slow transient."""
+    pid, tdof = runs["ch3-example"]["pid"], runs["ch3-example"]["2dof"]
+    assert _late_max(pid, 6.0, 10.0) > 4 * ZERO
+    assert _late_max(simulate("ch3-example", "pid", duration=60.0), 50.0, 60.0) > 3 * ZERO
+    assert _late_max(tdof, 6.0, 10.0) < ZERO
+    ev = "disturbance@5s"
+    assert pid.metrics()[0].settling[ev] > tdof.metrics()[0].settling[ev]
 
 
 def test_control_effort_of_the_chapter_3_example_meets_the_criterion(runs):

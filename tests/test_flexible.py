@@ -140,7 +140,11 @@ def test_pd_cascade_does_not_reach_zero_error(flexible_runs):
 
 
 def test_2dof_cascade_uses_less_torque_than_pd_during_the_move(flexible_runs):
-    """Sec. 5.3.4: on the polynomial trajectory |u| of the 2DOF cascade is below the PD's."""
+    """Sec. 5.3.4: on the polynomial trajectory |u| of the 2DOF cascade is below the PD's.
+    Only just: 52.99 vs 53.12 N m (q1), 27.30 vs 27.53 N m (q2), a 0.2 % and 0.8 % margin.
+    The margin is not numerical noise: halving dt moves the 2DOF peak by 2e-4 N m, 600
+    times less than the 0.12 N m difference. Over the whole run the 2DOF's peak is higher
+    (111 and 234 N m at t = 0, from its controllers' zero initial state; see the report)."""
     t = flexible_runs["2dof"].t
     mv = (t >= 1.0) & (t <= 3.0)
     for j in range(2):

@@ -27,10 +27,27 @@ def test_unrounded_scara_inertias_are_those_of_table_a2():
     assert np.isclose(m[1].H_bar, 0.841142, rtol=1e-12)
 
 
-def test_loaded_planar_models_explain_table_4_3():
-    m = joint_models(robots.load("planar2", "nominal").with_load(0.6, 3.0))
-    np.testing.assert_allclose([m[0].H_bar, m[0].G_bar, m[1].H_bar, m[1].G_bar],
-                               [18.42119, 32.7026, 9.23723, 10.829], rtol=1e-9)
+def test_loaded_planar_models_by_hand_from_table_4_1():
+    """(4.1)-(4.3) with a load mL at the end of link 2 (inertia JL): H11 = c1 + 2 α cos q2
+    is largest at q2 = 0, H22 = m2 lc2² + mL l2² + J2 + JL is constant, and gravity
+    G1 = g (m1 lc1 + (m2 + mL) l1) cos q1 + g (m2 lc2 + mL l2) cos(q1 + q2),
+    G2 = g (m2 lc2 + mL l2) cos(q1 + q2) are largest at q1 = q2 = 0. With Table 4.1's
+    nominal set and mL = 0.6 kg, JL = 3 kg m² this gives H̄11 = 18.42119, Ḡ1 = 32.7026,
+    H̄22 = 9.23723, Ḡ2 = 10.829, the models Table 4.3 was designed on."""
+    rob = robots.load("planar2", "nominal").with_load(0.6, 3.0)
+    p = rob.params
+    m1, m2, l1, l2, lc1, lc2, J1, J2, mL, JL, g = (p[k] for k in (
+        "m1", "m2", "l1", "l2", "lc1", "lc2", "J1", "J2", "mL", "JL", "g"))
+    assert (mL, JL) == (0.6, 3.0)
+    alpha = m2 * l1 * lc2 + mL * l1 * l2
+    c1 = m1 * lc1 ** 2 + m2 * (l1 ** 2 + lc2 ** 2) + mL * (l1 ** 2 + l2 ** 2) + J1 + J2 + JL
+    k2 = g * (m2 * lc2 + mL * l2)
+    want = [c1 + 2 * alpha, g * (m1 * lc1 + (m2 + mL) * l1) + k2,
+            m2 * lc2 ** 2 + mL * l2 ** 2 + J2 + JL, k2]
+    m = joint_models(rob)
+    np.testing.assert_allclose([m[0].H_bar, m[0].G_bar, m[1].H_bar, m[1].G_bar], want,
+                               rtol=1e-9)
+    np.testing.assert_allclose(want, [18.42119, 32.7026, 9.23723, 10.829], rtol=1e-12)
 
 
 def test_sinusoid_models_of_the_planar_robot_by_hand():

@@ -1,8 +1,26 @@
-"""``twodof reproduce``: every section builds and every claim it checks holds."""
+"""``twodof reproduce``: every section builds, every claim carries its evidence class, the
+headline counts per class, and the claims that do not hold are exactly the known ones."""
+
+import re
 
 import pytest
 
 from twodof.report import render
+from twodof.report.html import CLASSES, Claim, Section, headline
+
+#: claims of the text the simulations do not confirm, each with why (the report says so in
+#: its row); a change that makes one hold, or another fail, must update this list
+DOES_NOT_HOLD = {
+    # planar robot, sec. 4.3.3: "the PID nulls the error but settles slowly" -- by the end
+    # of the text's 10 s its error is still 5e-4 > the 1e-4 band; it holds at 60 s
+    "PID nulls the error on q1 within the text's 10 s",
+    "PID nulls the error on q2 within the text's 10 s",
+    # SCARA regulation: the same with the PID gains the report assumes (none are printed)
+    *(f"PID (assumed gains) nulls the error on {j} within the text's 10 s"
+      for j in ("theta1", "theta2", "d3", "theta4")),
+    # bench, fig. 4.13: by the same band, the PID settles joint 2 sooner (0.146 vs 0.168 s)
+    "2DOF settles faster than PID on theta2 after move",
+}
 
 
 @pytest.fixture(scope="module")
@@ -13,19 +31,95 @@ def report(tmp_path_factory):
     return out, path, sections
 
 
-def test_every_claim_of_the_report_holds(report):
+def _claims(secs):
+    return [c for s in secs for c in s.claims]
+
+
+def test_the_claims_that_do_not_hold_are_exactly_the_known_ones(report):
     _, _, secs = report
-    failed = [(s.title, c.text, c.detail) for s in secs for c in s.claims if not c.holds]
-    assert not failed
-    assert sum(len(s.claims) for s in secs) >= 60
+    failing = {c.text for c in _claims(secs) if c.cls != "not reproduced" and not c.holds}
+    assert failing == DOES_NOT_HOLD
+    assert len(_claims(secs)) >= 60
 
 
-def test_report_writes_index_and_figures(report):
+def test_a_not_reproduced_claim_is_one_that_does_not_hold(report):
+    _, _, secs = report
+    nr = [c for c in _claims(secs) if c.cls == "not reproduced"]
+    assert len(nr) >= 6
+    assert not [c.text for c in nr if c.holds]
+
+
+def test_every_claim_has_a_class_and_a_claim_without_one_is_refused(report):
+    _, _, secs = report
+    assert all(c.cls in CLASSES for c in _claims(secs))
+    s = Section("x", "x")
+    with pytest.raises(TypeError):
+        s.claim("no class given", True)                     # the class is not optional
+    with pytest.raises(ValueError, match="class must be one of"):
+        Claim("a made-up class", True, "evidence")
+
+
+def test_the_headline_counts_per_class_and_never_all_claims_at_once(report):
+    _, path, secs = report
+    html = path.read_text()
+    head = html[html.index("Evidence, by class"):html.index("<nav>")]
+    for cls in CLASSES:
+        n = sum(c.cls == cls for c in _claims(secs))
+        assert re.search(rf"<td>{re.escape(cls)}</td><td>{n}</td>", head), cls
+    total = len(_claims(secs))
+    assert f"of {total}" not in html                        # no "66 of 66 hold"
+    # sanity checks are shown but not counted as evidence
+    assert "(not evidence)" in headline(secs)
+
+
+def test_sanity_and_negative_results_are_never_reproductions(report):
+    _, _, secs = report
+    for c in _claims(secs):
+        if c.cls == "reproduced":
+            assert "digit" in c.text or "printed" in c.text, c.text
+
+
+def _cells(html):
+    return re.findall(r"<td[^>]*>(.*?)</td>", html)
+
+
+@pytest.mark.parametrize("printed", ["1.7382", "1.7104", "1.7204", "1.723", "-125.74",
+                                     "125.74", "-10"])
+def test_every_printed_robustness_number_sits_in_a_table_row_beside_ours(report, printed):
+    """Table 3.1's and 4.3's S̄, chapter 5's poles and S̄: printed value, computed value and
+    the digit comparison in one row."""
+    _, path, _ = report
+    html = path.read_text()
+    rows = [r for r in re.findall(r"<tr>(.*?)</tr>", html) if printed in _cells(r)]
+    assert rows, printed
+    assert any(re.search(r"\d\.\d\de[-+]\d\d", r) and ("digits" in r or "differs" in r)
+               for r in rows), rows
+
+
+def test_the_loop_conditions_name_their_frequency_range(report):
+    _, path, secs = report
+    html = path.read_text()
+    assert "1e-05..100000 rad/s, 4001 log-spaced points" in html
+    cond = [c for c in _claims(secs) if "(3.28)" in c.text or "(3.30)" in c.text]
+    assert len(cond) >= 10
+    assert all("rad/s" in c.text + c.detail for c in cond)
+    assert "cannot be checked" in html                       # no W_c, W_eta in the text
+
+
+def test_a_claim_on_a_reshaped_run_says_so(report):
+    _, _, secs = report
+    reshaped = [c for c in _claims(secs) if c.reshaped]
+    assert reshaped and all("60 s" in c.reshaped for c in reshaped)
+    assert all("eventually" in c.text or "persists" in c.text for c in reshaped)
+
+
+def test_report_writes_index_and_figures_with_a_stamp(report):
     out, path, _ = report
     html = path.read_text()
     assert path.name == "index.html"
     for title in ("Table 3.1", "Table 4.3", "Table 4.6", "figs. 4.4–4.6", "figs. 5.4, 5.5"):
         assert title in html
+    assert re.search(r'class="stamp">twodof \d+\.\d+\.\d+.*numpy .*scipy .*numba ', html)
     figures = sorted(p.name for p in out.glob("*.png"))
     assert len(figures) >= 12
     for png in figures:

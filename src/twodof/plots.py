@@ -139,7 +139,12 @@ def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
     that diverged keeps its own y axis and says when it diverged."""
     names = list(results)
     first = results[names[0]]
-    joints = list(range(first.n) if joints is None else joints)
+    if joints is None:      # a joint held at zero error and zero effort in every run says nothing
+        joints = [j for j in range(first.n) if any(
+            np.any(np.nan_to_num(np.asarray(r.e if not r.batch else r.e[0])[:, j]) != 0) or
+            np.any(np.nan_to_num(np.asarray(r.u if not r.batch else r.u[0])[:, j]) != 0)
+            for r in results.values())] or [0]
+    joints = list(joints)
     rows = 2 * len(joints)
     fig = Figure(figsize=(3.6 * len(names) + 1.2, 1.9 * rows + 0.8), layout="constrained")
     axes = fig.subplots(rows, len(names), sharex=True, squeeze=False)
@@ -165,6 +170,11 @@ def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
                 for label, t0 in res.phases.items():
                     if label != "move":
                         ax.axvline(t0, color="0.6", ls="--", lw=0.8)
+                        if ax is axes[0, c]:
+                            ax.annotate(label.split("@")[0], (t0, 1.0), xycoords=("data",
+                                        "axes fraction"), xytext=(2, -2),
+                                        textcoords="offset points", va="top", fontsize=7,
+                                        color="0.35")
                 ax.grid(True, alpha=0.3)
                 if c == 0:
                     ax.set_ylabel(ylabel)

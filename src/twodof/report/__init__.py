@@ -9,6 +9,9 @@ To add a section, write a function ``(Context) -> Section`` (in
 
 from __future__ import annotations
 
+import datetime
+import platform
+import subprocess
 import time
 from pathlib import Path
 
@@ -33,6 +36,29 @@ _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's
           "printed number.</p>")
 
 
+def stamp() -> str:
+    """What made this report: twodof's version (and git commit when run from a checkout),
+    the date, Python and the numeric libraries' versions."""
+    import numba
+    import numpy
+    import scipy
+
+    from .. import __version__
+    where = Path(__file__).resolve().parents[3]
+    commit = ""
+    if (where / ".git").exists():
+        try:
+            r = subprocess.run(["git", "-C", str(where), "describe", "--always", "--dirty"],
+                               capture_output=True, text=True, timeout=10)
+            commit = r.stdout.strip() if r.returncode == 0 else ""
+        except (OSError, subprocess.SubprocessError):
+            commit = ""
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return (f"twodof {__version__}{f' (commit {commit})' if commit else ''}, {now}; "
+            f"Python {platform.python_version()}, numpy {numpy.__version__}, "
+            f"scipy {scipy.__version__}, numba {numba.__version__}")
+
+
 def build(out="report", progress=None, sections=None) -> Path:
     """Compute every section and write ``out/index.html``; returns its path.
     `progress(i, n, title, elapsed_s)` is called before each section."""
@@ -53,5 +79,6 @@ def render(out="report", progress=None, sections=None):
             progress(i, len(todo), title, time.monotonic() - t0)
         done.append(fn(ctx))
     path = out / "index.html"
-    atomic_write_text(path, page("twodof — reproduction of the dissertation", _INTRO, done))
+    atomic_write_text(path, page("twodof — reproduction of the dissertation", _INTRO, done,
+                                      stamp()))
     return path, done

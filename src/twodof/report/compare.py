@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from decimal import ROUND_DOWN, ROUND_HALF_EVEN, Decimal
 from importlib import resources
 
-__all__ = ["Comparison", "compare", "load_printed"]
+__all__ = ["Comparison", "compare", "load_printed", "in_notation"]
 
 
 def load_printed() -> dict:
@@ -38,10 +38,26 @@ class Comparison:
         return self.truncated or self.rounded
 
 
+def _integer(text: str) -> bool:
+    """Printed with no decimal point and no exponent (1, 0, -8)."""
+    t = text.strip().upper()
+    return "." not in t and "E" not in t
+
+
 def compare(value: float, printed_text: str) -> Comparison:
-    """Does `value` give `printed_text` to every printed digit?"""
+    """Does `value` give `printed_text` to every printed digit?
+
+    A value printed as an integer (the monic 1 of k, the 0 of k(0), Tustin's −8) is
+    structurally exact, not rounded: it agrees only if it equals the integer to
+    rounding (1e-12 relative), so compare(1.9, "1") disagrees.
+    """
     p = Decimal(printed_text.strip().upper().replace("E+", "E"))
     v = Decimal(repr(float(value)))
+    if _integer(printed_text):
+        ok = abs(v - p) <= Decimal("1e-12") * max(Decimal(1), abs(p))
+        rel = float(abs(v - p) / abs(p)) if p != 0 else float(abs(v - p))
+        return Comparison(printed=printed_text, value=float(value), rel_diff=rel, truncated=ok,
+                          rounded=ok)
     unit = _unit(printed_text)
     trunc = (abs(v) / unit).quantize(Decimal(1), rounding=ROUND_DOWN) * unit
     rnd = (abs(v) / unit).quantize(Decimal(1), rounding=ROUND_HALF_EVEN) * unit
@@ -51,3 +67,17 @@ def compare(value: float, printed_text: str) -> Comparison:
                       truncated=sign_ok and trunc == abs(p), rounded=sign_ok and rnd == abs(p))
 
 
+def in_notation(value: float, printed_text: str, extra: int = 5) -> str:
+    """`value` written in the notation of `printed_text` (its exponent, its decimals and
+    `extra` more), so the digits can be read side by side: 10246.6701512 beside
+    "0.01024667E6" is "0.0102466701512E6"."""
+    t = printed_text.strip().upper()
+    mant, _, exp = t.partition("E")
+    decimals = len(mant.split(".")[1]) if "." in mant else 0
+    if _integer(printed_text):
+        return repr(float(value)).rstrip("0").rstrip(".") if float(value) != int(value) \
+            else str(int(value))
+    e = int(exp or 0)
+    m = Decimal(repr(float(value))).scaleb(-e)
+    body = f"{m:.{decimals + extra}f}"
+    return f"{body}E{e}" if exp else body

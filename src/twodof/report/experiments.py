@@ -1,8 +1,19 @@
-"""Report sections for the simulated experiments of chapters 3 and 4.
+"""Report sections for the simulated experiments of chapters 3, 4 and 5.
 
 Each section runs one scenario with every controller it defines, shows the
 figure in the dissertation's layout and the metrics table, and checks the
-conclusions the text draws from its figures.
+conclusions the text draws from its figures. The criteria are fixed here,
+before any result, and are the same for every controller:
+
+- "zero steady-state error": the largest |e| in the 0.1 s before each event and
+  at the end of the run is below TOL;
+- "keeps an error": that largest |e| is above TOL;
+- "settles faster / slower": the time from a phase's start (the end of the move,
+  an event) until |e| stays within TOL, over the dissertation's own duration
+  (the scenario's); a run that has not settled by the end has an infinite time.
+
+A claim that needs a longer run (the PIDs' slow integral action) says so in its
+row, and is checked beside the one over the text's duration.
 """
 
 from __future__ import annotations
@@ -15,21 +26,20 @@ from .. import analysis as A
 from .. import plots
 from ..design import lqr_2dof
 from ..sim.scenario import DesignContext, load_scenario, simulate, with_controller, with_design
-from .html import Section, esc, table
+from .html import Section, esc, fmt, table
 
-TOL = 1e-4   #: "zero" steady-state error, rad or m
+TOL = 1e-4   #: "zero" steady-state error, rad or m: the settling band of the metrics
 
 
 def _metrics_rows(results):
     rows = []
     for cname, res in results.items():
+        label = res.meta.get("label", cname)
         for jn, m in zip(res.joint_names, res.metrics()):
             ssb = "; ".join(f"{k}: {v:.2e}" for k, v in m.ss_before.items()) or "—"
-            st = "; ".join(f"{k}: {'∞' if not math.isfinite(v) else f'{v:.3g}'}"
-                           for k, v in m.settling.items()) or "—"
-            rows.append([esc(cname.upper() if cname != "2dof" else "2DOF"), esc(jn),
-                         f"{m.max_abs_e:.3e}", esc(ssb), f"{m.ss_end:.2e}", esc(st),
-                         f"{m.iae:.3e}", f"{m.peak_u:.4g}"])
+            st = "; ".join(f"{k}: {fmt(v, 3)}" for k, v in m.settling.items()) or "—"
+            rows.append([esc(label), esc(jn), f"{m.max_abs_e:.3e}", esc(ssb), f"{m.ss_end:.2e}",
+                         esc(st), f"{m.iae:.3e}", f"{m.peak_u:.4g}"])
     return table(["controller", "joint", "max |e|", "steady |e| before", "steady |e| end",
                   f"settling to {TOL:g} after (s)", "IAE", "peak |u|"], rows)
 
@@ -38,22 +48,50 @@ def _run(ctx, s: Section, name: str, fig_name: str):
     scn = load_scenario(name)
     results = simulate(scn, "all", on_diverge="mark")
     s.p(f"Scenario <code>{esc(name)}</code> (<code>twodof simulate {esc(name)} --plot</code>): "
-        f"{esc(scn.title)}. Steady-state values are the largest |e| over the "
-        f"{results['2dof'].window:g} s before each event and at the end; settling is the time "
-        f"after each phase start until |e| stays within {TOL:g}.")
+        f"{esc(scn.title)}, {scn.duration:g} s. Steady-state values are the largest |e| over "
+        f"the {results[next(iter(results))].window:g} s before each event and at the end; "
+        f"settling is the time after each phase start until |e| stays within {TOL:g}.")
+    events = " Dashed lines mark the events." if scn.events else ""
     s.figure(ctx.save(plots.time_response_figure(results, f"{scn.title} (figs. {scn.figures})"),
                       fig_name), f"Figs. {scn.figures}: error r − q and control effort u per "
-                                 "joint; dashed lines mark the events.")
+                                 f"joint (joints held or at zero throughout are left out)."
+                                 f"{events}")
     s.add(_metrics_rows(results))
     return scn, results
 
 
-def _zero_error_2dof(s, res, fig):
+def _max_abs_e(res, t0: float, t1: float) -> list:
+    """Per joint, the largest |r − q| over t0 <= t <= t1 (s)."""
+    m = (res.t >= t0) & (res.t <= t1)
+    return [float(v) for v in np.abs(np.asarray(res.e)[m]).reshape(int(m.sum()), -1).max(axis=0)]
+
+
+def _phase_at(res, t: float) -> str:
+    """What happens at time t (s): the start, an event or the move, within 50 ms."""
+    near = [k.split("@")[0] for k, t0 in res.phases.items() if 0 <= t - t0 < 0.05]
+    if near:
+        return f"the {near[0]}" + (" start" if near[0] == "move" else "")
+    return "the first instants of the run" if t < 0.05 else "no event"
+
+
+def _worst_steady(m) -> float:
+    return max(dict(m.ss_before, end=m.ss_end).values())
+
+
+def _zero_error_2dof(s, res, fig, cls="sanity", why="the internal-model principle: a stable "
+                                                     "loop with the step modes in k nulls it"):
     for jn, m in zip(res.joint_names, res.metrics()):
-        checks = dict(m.ss_before, end=m.ss_end)
-        worst = max(checks.values())
-        s.claim(f"2DOF steady-state |e| < {TOL:g} on {jn} before each event and at the end "
-                f"(fig. {fig})", worst < TOL, f"largest {worst:.1e}")
+        worst = _worst_steady(m)
+        s.claim(f"2DOF: zero steady-state error on {jn} before each event and at the end "
+                f"(fig. {fig})", worst < TOL, cls, f"largest {worst:.1e} (band {TOL:g}); {why}")
+
+
+def _settles(s, a, b, joint, phase, label_a, label_b, reshaped=""):
+    """Claim: controller a settles after `phase` faster than b, both by the same band."""
+    ta, tb = a.settling[phase], b.settling[phase]
+    s.claim(f"{label_a} settles faster than {label_b} on {joint} after {phase}", ta < tb,
+            "behaviour", f"time to the {TOL:g} band: {label_a} {fmt(ta, 3)} s, {label_b} "
+            f"{fmt(tb, 3)} s", reshaped)
 
 
 def ch3_example(ctx) -> Section:
@@ -65,20 +103,46 @@ def ch3_example(ctx) -> Section:
                       "fig3_9_poles.png"), "Figure 3.9: open-loop poles of (3.67) during the run.")
     pd, pid, tdof = (res[c].metrics()[0] for c in ("pd", "pid", "2dof"))
     ev = "disturbance@5s"
-    s.claim("peak |u| of PD, PID and 2DOF within the design limit 4 and similar (sec. 3.7.2)",
-            max(pd.peak_u, pid.peak_u, tdof.peak_u) <= 4.0 and
-            max(pd.peak_u, pid.peak_u, tdof.peak_u) / min(pd.peak_u, pid.peak_u, tdof.peak_u) < 1.25,
-            f"PD {pd.peak_u:.2f}, PID {pid.peak_u:.2f}, 2DOF {tdof.peak_u:.2f}")
-    s.claim("PD: nonzero error at the final position, growing after the disturbance (fig. 3.10)",
-            pd.ss_before[ev] > TOL and pd.ss_end > pd.ss_before[ev],
-            f"{pd.ss_before[ev]:.1e} before, {pd.ss_end:.1e} at the end")
-    s.claim("PID: slow to reject the disturbance, no zero error by the end despite the IMP "
-            "(fig. 3.11; the plant varies too fast)", pid.ss_end > TOL, f"{pid.ss_end:.1e}")
-    _zero_error_2dof(s, res["2dof"], "3.12")
-    s.claim("2DOF rejects the disturbance faster than PID (fig. 3.12 vs 3.11)",
-            tdof.settling[ev] < pid.settling[ev],
-            f"settling {tdof.settling[ev]:.3g} s vs {pid.settling[ev]:.3g} s")
+    peaks = (pd.peak_u, pid.peak_u, tdof.peak_u)
+    s.claim("peak |u| of PD, PID and 2DOF within the design limit 4 and alike (sec. 3.7.2)",
+            max(peaks) <= 4.0 and max(peaks) / min(peaks) < 1.25, "behaviour",
+            f"PD {pd.peak_u:.2f}, PID {pid.peak_u:.2f}, 2DOF {tdof.peak_u:.2f} N m; alike: the "
+            "largest within 25 % of the smallest")
+    s.claim("PD: an error at the final position, growing after the disturbance (fig. 3.10)",
+            pd.ss_before[ev] > TOL and pd.ss_end > pd.ss_before[ev], "sanity",
+            f"{pd.ss_before[ev]:.1e} before, {pd.ss_end:.1e} at the end: a PD holds a torque "
+            "only with an error")
+    # the PID's error keeps oscillating with the plant: measured as the largest |e| over
+    # the last 4 s (after the disturbance transient), and over 50..60 s of a longer run
+    late = _max_abs_e(res["pid"], 6.0, scn.duration)[0]
+    late2 = _max_abs_e(res["2dof"], 6.0, scn.duration)[0]
+    longer = _max_abs_e(simulate(scn, "pid", duration=60.0), 50.0, 60.0)[0]
+    s.claim("PID: no zero error in steady state despite its integral action, the plant "
+            "varying too fast (fig. 3.11)", late > TOL, "behaviour",
+            f"largest |e| over 6..{scn.duration:g} s {late:.1e} ({late / TOL:.1f}× the band "
+            f"{TOL:g}); 2DOF {late2:.1e}")
+    s.claim("the PID's error persists: it is not a slow transient", longer > TOL, "behaviour",
+            f"largest |e| over 50..60 s {longer:.1e}", reshaped="run extended from "
+            f"{scn.duration:g} s to 60 s")
+    _zero_error_2dof(s, res["2dof"], "3.12", "behaviour", "the plant is time-varying, so the "
+                     "internal-model principle does not guarantee it")
+    _settles(s, tdof, pid, "y", ev, "2DOF", "PID")
     return s
+
+
+def _pid_slower(s, scn, res, tdof, ev, note=""):
+    """The PID 'nulls the error but settles slower': over the text's duration, and with
+    the run extended to 60 s (reshaped, stated)."""
+    long = simulate(scn, "pid", duration=60.0)
+    for jn, mp, m2, ml in zip(res["pid"].joint_names, res["pid"].metrics(), tdof.metrics(),
+                              long.metrics()):
+        _settles(s, m2, mp, jn, ev, "2DOF", "PID" + note)
+        s.claim(f"PID{note} nulls the error on {jn} within the text's {scn.duration:g} s",
+                mp.ss_end < TOL, "behaviour", f"|e| {mp.ss_end:.1e} at {scn.duration:g} s "
+                f"(band {TOL:g})")
+        s.claim(f"PID{note} nulls the error on {jn} eventually", ml.ss_end < TOL, "behaviour",
+                f"|e| {ml.ss_end:.1e} at 60 s, settled {fmt(ml.settling[ev], 3)} s after "
+                f"{ev}", reshaped=f"run extended from {scn.duration:g} s to 60 s")
 
 
 def planar_rigid(ctx) -> Section:
@@ -87,24 +151,19 @@ def planar_rigid(ctx) -> Section:
     scn, res = _run(ctx, s, "planar-rigid", "fig4_4_6_planar.png")
     _zero_error_2dof(s, res["2dof"], "4.6")
     for jn, m in zip(res["pd"].joint_names, res["pd"].metrics()):
-        s.claim(f"PD keeps a steady-state error on {jn} under gravity, and it grows with the "
-                "load and the disturbance (fig. 4.5)",
-                m.ss_before["load@4s"] > TOL and m.ss_end > m.ss_before["load@4s"],
-                f"{m.ss_before['load@4s']:.1e} → {m.ss_end:.1e}")
-    long = simulate(scn, "pid", duration=60.0)
-    for jn, mp, m2 in zip(long.joint_names, long.metrics(), res["2dof"].metrics()):
-        ev = "disturbance@6s"
-        s.claim(f"PID nulls the error on {jn} but settles slower than 2DOF after the disturbance "
-                "(fig. 4.4, run extended to 60 s)",
-                mp.ss_end < TOL and mp.settling[ev] > m2.settling[ev],
-                f"PID |e| {mp.ss_end:.1e} at 60 s, settling {mp.settling[ev]:.3g} s vs 2DOF "
-                f"{m2.settling[ev]:.3g} s")
+        s.claim(f"PD keeps a steady-state error on {jn} under gravity, growing with the load and "
+                "the disturbance (fig. 4.5)",
+                m.ss_before["load@4s"] > TOL and m.ss_end > m.ss_before["load@4s"], "sanity",
+                f"{m.ss_before['load@4s']:.1e} → {m.ss_end:.1e}: a PD holds a torque only with "
+                "an error")
+    _pid_slower(s, scn, res, res["2dof"], "disturbance@6s")
     # the designs printed in Table 4.3 (nominal model with the load)
     loaded = simulate(with_design(scn, load=(0.6, 3.0)), "2dof")
-    worst = max(max(dict(m.ss_before, end=m.ss_end).values()) for m in loaded.metrics())
+    worst = max(_worst_steady(m) for m in loaded.metrics())
     s.p("With the Table 4.3 designs (nominal model with the load) instead of the unloaded ones, "
         f"the largest steady-state |e| is {worst:.1e}: both designs give zero error.")
-    s.claim("the Table 4.3 (loaded-model) designs give zero steady-state error too", worst < TOL)
+    s.claim("the Table 4.3 (loaded-model) designs give zero steady-state error too", worst < TOL,
+            "sanity", f"largest {worst:.1e}; the internal-model principle")
     return s
 
 
@@ -118,21 +177,16 @@ def scara_regulation(ctx) -> Section:
     peak = np.abs(r2.e[win]).max(axis=0)
     others = np.delete(peak, 2)
     s.claim("only joint 3 (d3, the one with gravity) is disturbed by the load (sec. 4.4.3)",
-            peak[2] > 100 * others.max(),
-            f"max |e| after the load: d3 {peak[2]:.1e}, others ≤ {others.max():.1e}")
+            peak[2] > 100 * others.max(), "behaviour",
+            f"max |e| between the load and the disturbance: d3 {peak[2]:.1e}, others ≤ "
+            f"{others.max():.1e} (criterion: 100 times larger)")
+    assumed = " (assumed gains)"
     pd = res["pd"].metrics()
-    s.claim("PD (assumed gains) keeps a steady-state error on d3 under gravity and load",
-            pd[2].ss_before["disturbance@6s"] > TOL, f"{pd[2].ss_before['disturbance@6s']:.1e}")
     for jn, m in zip(res["pd"].joint_names, pd):
-        s.claim(f"PD (assumed gains) leaves a steady-state error on {jn} after the disturbance",
-                m.ss_end > TOL, f"{m.ss_end:.1e}")
-    long = simulate(scn, "pid", duration=60.0)
-    for jn, mp, m2 in zip(long.joint_names, long.metrics(), r2.metrics()):
-        ev = "disturbance@6s"
-        s.claim(f"PID (assumed gains) nulls the error on {jn} but settles slower than 2DOF after "
-                "the disturbance (run extended to 60 s)",
-                mp.ss_end < TOL and mp.settling[ev] > m2.settling[ev],
-                f"settling {mp.settling[ev]:.3g} s vs {m2.settling[ev]:.3g} s")
+        s.claim(f"PD{assumed} leaves a steady-state error on {jn} after the disturbance",
+                m.ss_end > TOL, "sanity", f"{m.ss_end:.1e}: a PD holds a torque only with an "
+                "error; the dissertation gives no PD gains for this run")
+    _pid_slower(s, scn, res, r2, "disturbance@6s", assumed)
     return s
 
 
@@ -157,13 +211,14 @@ def scara_sine(ctx) -> Section:
                      "notch sits at ω0 = 0.5 rad/s.")
         e0 = abs(A.error_response(lp, [w0])[0])
         s.claim(f"the linear loop's error response is zero at ω0 = {w0} rad/s, joint {j + 1} "
-                "(fig. 4.10)", e0 < 1e-9, f"|e/r(jω0)| = {e0:.1e}")
+                "(fig. 4.10)", e0 < 1e-9, "sanity",
+                f"|e/r(jω0)| = {e0:.1e}: s² + ω0² divides k and h − q")
         A_j = float(scn.reference.amplitude[j])
         late = r2.t >= 20.0
         err = float(np.abs(r2.e[late, j]).max())
-        s.claim(f"nonlinear tracking error of joint {j + 1} below 1 % of the amplitude after the "
-                "transients (t ≥ 20 s, fig. 4.11)", err < 0.01 * A_j,
-                f"{err:.1e} vs {0.01 * A_j:.1e}")
+        s.claim(f"the nonlinear robot tracks within 1 % of the amplitude on joint {j + 1} after "
+                "the transients (t ≥ 20 s, fig. 4.11)", err < 0.01 * A_j, "behaviour",
+                f"max |e| {err:.1e} vs {0.01 * A_j:.1e}")
     return s
 
 
@@ -176,26 +231,28 @@ def scara_bench(ctx) -> Section:
     for j in (0, 1):
         jn = res["2dof"].joint_names[j]
         s.claim(f"2DOF (Tustin, Table 4.7) reaches zero error on {jn} (fig. 4.14)",
-                m2[j].ss_end < TOL, f"{m2[j].ss_end:.1e}")
-        s.claim(f"PID takes longer than 2DOF to null the error on {jn} (fig. 4.13): its "
-                "residual 4 s after the move is over 100 times the 2DOF's",
-                mp[j].ss_end > 100 * m2[j].ss_end,
-                f"{mp[j].ss_end:.1e} vs {m2[j].ss_end:.1e}; to the {TOL:g} band PID takes "
-                f"{mp[j].settling['move']:.3g} s, 2DOF {m2[j].settling['move']:.3g} s, then the "
-                "PID's integral mode (Kp/Ki = 5 s) creeps")
+                m2[j].ss_end < TOL, "sanity", f"{m2[j].ss_end:.1e}; the internal-model "
+                "principle on a frictionless joint")
+        _settles(s, m2[j], mp[j], jn, "move", "2DOF", "PID")
+        s.claim(f"the PID's residual error on {jn} 4 s after the move is larger than the 2DOF's "
+                "(fig. 4.13)", mp[j].ss_end > m2[j].ss_end, "behaviour",
+                f"PID {mp[j].ss_end:.1e}, 2DOF {m2[j].ss_end:.1e}; the PID's integral mode "
+                "(Kp/Ki = 5 s) creeps")
     s.p("On the real robot the PD kept a steady-state error (fig. 4.12), which the text "
         "attributes to friction and the harmonic drives. Neither is modelled here and joints 1, "
         f"2 feel no gravity, so the simulated PD reaches zero error (|e| at the end "
-        f"{mpd[0].ss_end:.1e}, {mpd[1].ss_end:.1e}): the simulation supports that explanation "
-        "rather than reproducing the bench error.")
-    s.claim("without friction or flexibility the simulated PD has no bench error (explains fig. "
-            "4.12 as the text does)", max(mpd[0].ss_end, mpd[1].ss_end) < TOL)
+        f"{mpd[0].ss_end:.1e}, {mpd[1].ss_end:.1e}).")
+    s.claim("the PD keeps a steady-state error on the bench (fig. 4.12)",
+            max(mpd[0].ss_end, mpd[1].ss_end) > TOL, "not reproduced",
+            f"|e| at the end {mpd[0].ss_end:.1e}, {mpd[1].ss_end:.1e}: the frictionless "
+            "simulation has none, which is consistent with the text's explanation")
     return s
 
 
 def planar_flexible(ctx) -> Section:
     """Sec. 5.3.4, figs. 5.4, 5.5: cascade control of the flexible-joint planar robot."""
     from .. import robots
+    from ..linearize import joint_models as A_joint_models
     from ..pid import PD
     from ..sim.engine import simulate_system
     from ..sim.references import Hold
@@ -205,30 +262,61 @@ def planar_flexible(ctx) -> Section:
     s.p("2DOF and PD are the cascade (5.8)–(5.15) with 2DOF or PD controllers in both stages, "
         "the linearizing maps computed with the nominal K, J and link parameters; "
         "rigid-robot 2DOF is the planar-rigid design (4.5), (4.6) applied to the links directly.")
+    u0 = res["2dof"].u[0]
+    s.p("At t = 0, with zero link error, the 2DOF cascade's torques start at "
+        f"{u0[0]:.0f} and {u0[1]:.0f} N m and decay within a few milliseconds: its controllers "
+        "start from zero internal state while the arm already holds itself against gravity. "
+        "The dissertation does not say how its controllers were initialized; this spike, not "
+        "the load, is the 2DOF cascade's peak torque over the run.")
     mpd = res["pd"].metrics()
     _zero_error_2dof(s, res["2dof"], "5.5")
     for jn, m in zip(res["pd"].joint_names, mpd):
-        worst = max(dict(m.ss_before, end=m.ss_end).values())
         s.claim(f"the PD cascade does not reach zero error on {jn}: it grows with the load and "
-                "the disturbance (fig. 5.4)", worst > TOL and m.ss_end > m.ss_before["load@4s"],
+                "the disturbance (fig. 5.4)", _worst_steady(m) > TOL and
+                m.ss_end > m.ss_before["load@4s"], "sanity",
                 f"{m.ss_before['load@4s']:.1e} before the load, {m.ss_end:.1e} at the end")
-    mv = (res["2dof"].t >= scn.reference.t0) & (res["2dof"].t <= scn.reference.tf)
-    for j, jn in enumerate(res["2dof"].joint_names):
-        a, b = (float(np.nanmax(np.abs(res[c].u[mv, j]))) for c in ("2dof", "pd"))
+    r2, rp = res["2dof"], res["pd"]
+    mv = (r2.t >= scn.reference.t0) & (r2.t <= scn.reference.tf)
+    for j, jn in enumerate(r2.joint_names):
+        a, b = (float(np.nanmax(np.abs(r.u[mv, j]))) for r in (r2, rp))
+        ta, tb = (float(np.nanmax(np.abs(r.u[:, j]))) for r in (r2, rp))
+        at = float(r2.t[int(np.nanargmax(np.abs(r2.u[:, j])))])
+        where = _phase_at(r2, at)
         s.claim(f"during the polynomial move the 2DOF cascade's peak |u| on {jn} is below the "
-                "PD's (sec. 5.3.4)", a < b, f"{a:.2f} vs {b:.2f} N m")
+                "PD's (sec. 5.3.4)", a < b, "behaviour",
+                f"{a:.2f} vs {b:.2f} N m during the move ({100 * (b - a) / b:.1f} % lower); over "
+                f"the whole run the 2DOF's peak is higher, {ta:.1f} vs {tb:.1f} N m, at "
+                f"t = {at:.3f} s ({where})")
     rig = res["rigid-2dof"]
+    # the divergence checked against linear theory: the rigid design on each joint's
+    # linearized flexible model (2.17)-(2.19) about the rest pose, q/u =
+    # K / ((H s² + G + K)(J s² + K) − K²), must have closed-loop poles in the right half plane
+    from .. import poly
+    from ..sim.scenario import build_controllers
+    rigid = build_controllers(scn, "rigid-2dof")
+    flex = robots.load("planar2-flexible", "real")
+    growth = []
+    for j, (c, m) in enumerate(zip(rigid, A_joint_models(flex.rigid))):
+        K, J = float(flex.K[j]), float(flex.J[j])
+        a = poly.sub(poly.mul([m.H_bar, 0.0, m.G_bar + K], [J, 0.0, K]), [K * K])
+        lp = A.loop(c, plant=([K], a))
+        growth.append(float(np.max(lp.poles.real)))
     s.claim("a rigid-robot 2DOF design applied directly to the flexible robot loses stability: "
-            "the cascade is needed", "diverged_at" in rig.meta,
-            f"diverged at t = {rig.meta.get('diverged_at', [float('nan')])[0]:.2f} s")
+            "the cascade is needed (sec. 5.2)", "diverged_at" in rig.meta and
+            min(growth) > 0, "behaviour",
+            f"the simulation diverged at t = {rig.meta.get('diverged_at', [float('nan')])[0]:.2f}"
+            " s; the linearized loops (rigid design on q/u = K/((H̄s² + Ḡ + K)(Js² + K) − K²)) "
+            "have right-half-plane poles, largest real parts "
+            + ", ".join(f"{g:.3g}" for g in growth) + " 1/s")
     real = robots.load("planar2-flexible", "real")
     fails = []
     for kp, kd in ((50, 5), (200, 20), (2000, 200), (20000, 2000)):
         r = simulate_system(real, [PD(kp, kd)] * 2, Hold([0.0, 0.0]), duration=10.0,
                             dt=1e-4, record_every=100, on_diverge="mark")
         fails.append(bool(r.status[0]) or float(np.nanmax(np.abs(r.e))) > 1.0)
-    s.claim("PD on link position and speed fails whatever the gains (sec. 5.2): every pair "
-            "tried, Kp from 50 to 20000, diverges or lets the arm fall", all(fails))
+    s.claim("PD on link position and speed fails whatever the gains (sec. 5.2)", all(fails),
+            "behaviour", "every pair tried, Kp from 50 to 20000 (Kd = Kp/10), diverges or lets "
+            "the arm fall by more than 1 rad in 10 s")
     e = simulate(with_controller(scn, "2dof", poles="extended"), "2dof", on_diverge="mark")
     s.p("The pole variant decides: with the (3.55) factorization in both stages (rotor poles at "
         "~68 rad/s, no faster than the link loop) the cascade "
@@ -236,6 +324,7 @@ def planar_flexible(ctx) -> Section:
            else "stays stable.")
         + " With (3.56) and δ_r = s + 10 (rotor poles at ~560 rad/s) it meets every claim above.")
     s.claim("with (3.55) in both stages the cascade loses stability, with (3.56) it does not",
-            "diverged_at" in e.meta and "diverged_at" not in res["2dof"].meta)
+            "diverged_at" in e.meta and "diverged_at" not in res["2dof"].meta, "behaviour",
+            f"(3.55): diverged at {e.meta.get('diverged_at', [math.nan])[0]:.2f} s; (3.56): "
+            "stable over 10 s")
     return s
-

@@ -21,7 +21,7 @@ from .. import plots, robots
 from ..design import lqr_2dof
 from ..linearize import joint_models
 from ..pid import PD, PID, pd_from_bandwidth
-from .compare import compare, load_printed
+from .compare import compare, in_notation, load_printed
 from .html import Section, esc, fmt, table
 
 __all__ = ["Context", "linear_models", "table_3_1", "table_4_3", "table_4_6", "table_4_7",
@@ -61,19 +61,41 @@ def _compare_rows(label, ours, printed_list):
         comps.append(c)
         power = n - 1 - i
         mono = "1" if power == 0 else ("s" if power == 1 else f"s<sup>{power}</sup>")
-        rows.append([f"{esc(label)} [{mono}]", esc(p), fmt(float(v), 12),
+        rows.append([f"{esc(label)} [{mono}]", esc(p), esc(in_notation(float(v), p)),
                      f"{c.rel_diff:.2e}", _status(c)])
     return rows, comps
 
 
-_CMP_HEAD = ["coefficient", "printed", "twodof", "rel. diff.", "digits"]
+_CMP_HEAD = ["coefficient", "printed", "twodof (in the printed notation)", "rel. diff.", "digits"]
+
+
+def _value_row(label, value, printed) -> tuple:
+    """A table row and the Comparison of one printed number."""
+    c = compare(value, printed)
+    return [esc(label), esc(printed), esc(in_notation(value, printed)), f"{c.rel_diff:.2e}",
+            _status(c)], c
+
+
+def _poly_html(p, var="s") -> str:
+    """A polynomial as text, highest power first (its coefficients kept apart)."""
+    p = np.asarray(p, float)
+    n = p.size - 1
+    terms = []
+    for i, c in enumerate(p):
+        d = n - i
+        if c == 0:
+            continue
+        mono = "" if d == 0 else var if d == 1 else f"{var}<sup>{d}</sup>"
+        coef = "" if (c == 1 and mono) else f"{c:.8g}"
+        terms.append(f"{coef} {mono}".strip() if coef and mono else coef or mono)
+    return " + ".join(terms).replace("+ -", "− ") or "0"
 
 
 def _margins_table(loops: dict) -> str:
     rows = []
     for label, lp in loops.items():
         m = A.margins(lp)
-        gm = "∞" if not np.isfinite(m.gm) else f"{m.gm:.4g}"
+        gm = fmt(float(m.gm), 4)
         rows.append([esc(label), f"{m.S_inf:.6f}", f"{m.w_S:.4g}", gm, f"{m.gm_bound:.4g}",
                      f"{m.gm_lower:.4g}", f"{m.gm_lower_bound:.4g}", f"{m.pm:.2f}",
                      f"{m.pm_bound:.2f}"])
@@ -81,21 +103,58 @@ def _margins_table(loops: dict) -> str:
                   "bound ≤ S̄/(S̄+1)", "PM (deg)", "PM bound ≥ 2 asin(1/2S̄)"], rows)
 
 
-def _disturbance_checks(s: Section, loops: dict, W_s, where: str):
-    """Check (3.30) on 1e-5–1e5 rad/s for every loop: it must hold with integral
-    action (2DOF, PID) and fail at low frequency without it (PD)."""
-    omega = np.logspace(-5, 5, 4001)
+OMEGA_CHECK = (1e-5, 1e5, 4001)   #: rad/s: the grid of the loop conditions, log-spaced
+PLOTTED = 1e-2                    #: rad/s: the low end of the loop-gain figures
+
+_NO_WEIGHTS = ("The text gives no W<sub>c</sub> or W<sub>η</sub> for its examples (\"we assume "
+               "the gains at high frequency are adequate\", sec. 3.7.1), so (3.23)–(3.25) and "
+               "(3.31)–(3.33) cannot be checked; only the disturbance conditions are.")
+
+
+def _disturbance_checks(s: Section, loops: dict, W_s, where: str, text_says_pd=False):
+    """(3.30) |L| > |W_s| where the weight constrains the loop (|W_s| >= 1) and the exact
+    (3.28) |S W_s| < 1 at every frequency of OMEGA_CHECK. With integral action (2DOF, PID)
+    both can hold everywhere; a PD's |L|/|W_s| -> 0 as ω -> 0, so any PD fails at low
+    enough frequency. `text_says_pd`: the text claims (3.30) for the PD too (sec. 3.7.1),
+    a claim that depends on the range, and the row says which."""
+    omega = np.logspace(np.log10(OMEGA_CHECK[0]), np.log10(OMEGA_CHECK[1]), OMEGA_CHECK[2])
+    band = omega[W_s.mag(omega) >= 1.0]
+    top = float(band.max()) if band.size else float("nan")
+    grid = f"{OMEGA_CHECK[0]:g}..{OMEGA_CHECK[1]:g} rad/s, {OMEGA_CHECK[2]} log-spaced points"
+    rows = []
     for label, lp in loops.items():
-        c = A.check_disturbance(lp, W_s, omega)
-        if label == "PD":
-            edge = c.failing[-1][1] if c.failing else float("nan")
-            s.claim(f"PD: |L| > |W_s| (3.30) {where} fails at low frequency", not c.holds,
-                    f"below {edge:.3g} rad/s: without integral action |L|/|W_s| → 0 as ω → 0, "
-                    "a step disturbance leaves a steady-state error (the dissertation's plot "
-                    "range starts above this)")
+        approx = A.check_disturbance(lp, W_s, omega)
+        exact = A.check_disturbance(lp, W_s, omega, exact=True)
+        rows.append([esc(label), "holds" if approx.holds else esc(f"fails on {_spans(approx)}"),
+                     "holds" if exact.holds else esc(f"fails on {_spans(exact)}"),
+                     f"{exact.worst:.3g} at {exact.w_worst:.3g}"])
+        if label.startswith("PD"):
+            below = exact.failing[0][1] if exact.failing else float("nan")
+            s.claim(f"PD {where}: |S W_s| < 1 (3.28) fails at low frequency", not exact.holds,
+                    "sanity", f"fails below {below:.3g} rad/s, as for any PD: no integral "
+                    "action")
+            if text_says_pd:
+                lo30 = approx.failing[0][1] if approx.failing else OMEGA_CHECK[0]
+                on_plot = lo30 <= PLOTTED
+                s.claim(f"PD {where} meets (3.30) |L| > |W_s| at low frequency, as the text "
+                        f"says of all three controllers (range: {PLOTTED:g}..{top:.3g} rad/s, "
+                        "the plotted part of the band |W_s| ≥ 1)", on_plot, "behaviour",
+                        f"holds on {lo30:.3g}..{top:.3g} rad/s; fails below {lo30:.3g} rad/s, "
+                        "so over the whole band the text's claim does not hold for the PD")
         else:
-            s.claim(f"{label}: |L| > |W_s| (3.30) {where} at every frequency", c.holds,
-                    "checked on 1e-5–1e5 rad/s" if c.holds else f"fails on {c.failing}")
+            s.claim(f"{label} {where} rejects the step disturbance: |S W_s| < 1 (3.28) at every "
+                    "frequency", exact.holds, "behaviour",
+                    f"checked on {grid}; smallest margin 1/|S W_s| {exact.worst:.3g} at "
+                    f"{exact.w_worst:.3g} rad/s; the low-frequency form |L| > |W_s| (3.30) "
+                    f"{'holds' if approx.holds else 'fails'} on the whole band |W_s| ≥ 1 "
+                    f"({OMEGA_CHECK[0]:g}..{top:.3g} rad/s)")
+    s.add(table(["loop", f"|L| > |W_s| (3.30) where |W_s| ≥ 1: {OMEGA_CHECK[0]:g}..{top:.3g} "
+                 "rad/s", f"|S W_s| < 1 (3.28), {esc(grid)}", "smallest 1/|S W_s| (at rad/s)"],
+                rows))
+
+
+def _spans(c) -> str:
+    return "; ".join(f"{a:.3g}..{b:.3g} rad/s" for a, b in c.failing)
 
 
 def _bounds_hold(lp) -> bool:
@@ -128,7 +187,8 @@ def linear_models(ctx: Context) -> Section:
     s.p("Not printed, but needed for Table 4.3: the nominal planar models with the load "
         "mL = 0.6 kg, JL = 3 kg m² — " + "; ".join(
             f"joint {m.joint + 1}: {m.H_bar:.6g} s² + {m.G_bar:.6g}" for m in loaded) + ".")
-    s.claim("(4.5), (4.6) and Table 4.4 come out of joint_models to every printed digit", ok)
+    s.claim("(4.5), (4.6) and Table 4.4 come out of joint_models to every printed digit", ok,
+            "reproduced", "each coefficient rounded to the 4 printed decimals")
     return s
 
 
@@ -148,13 +208,14 @@ def table_3_1(ctx: Context) -> Section:
     lp = A.loop(ctrl, name="2DOF")
     pd = A.loop(pd_from_bandwidth(30.0), plant=ctrl.plant, name="PD")        # Kp = 30², Kd = 60
     pid = A.loop(PID(900.0, 900.0, 60.0), plant=ctrl.plant, name="PID")      # Kp = Ki = 30², Kd = 60
-    S_cmp = compare(lp.S_inf, pr["S_inf"])
-    below = 100 * (lp.S_inf - float(pr["S_inf"])) / lp.S_inf
-    s.p(f"‖S‖∞: printed S̄ = {pr['S_inf']}, twodof <b>{lp.S_inf:.4f}</b> "
-        f"({lp.S_inf:.10f} at ω = {lp.S_peak.omega:.4f} rad/s), relative difference "
-        f"{S_cmp.rel_diff:.2e}. The printed value is {below:.2f} % below the supremum: a "
-        "maximum over a coarse frequency grid (any grid gives a value ≤ the supremum); twodof "
-        "finds the critical points of |S(jω)|² and refines them.")
+    S_row, S_cmp = _value_row("‖S‖∞ (S̄)", lp.S_inf, pr["S_inf"])
+    grid10 = float(lp.S.mag(np.arange(10.0, 1000.0, 10.0)).max())
+    s.add(table(_CMP_HEAD[:1] + ["printed", "twodof", "rel. diff.", "digits"], [S_row]))
+    s.p(f"‖S‖∞: twodof finds the supremum {lp.S_inf:.10f} at ω = {lp.S_peak.omega:.4f} rad/s "
+        "(critical points of |S(jω)|², refined, checked against 40-digit arithmetic in the "
+        f"tests). The printed 1.7382 is {100 * (lp.S_inf - 1.7382) / lp.S_inf:.2f} % below it, "
+        "as a maximum over a frequency grid is (any grid gives a value at most the supremum: "
+        f"a 10 rad/s grid gives {grid10:.4f}).")
     s.add(_margins_table({"2DOF": lp, "PD (30², 60)": pd, "PID (30², 30², 60)": pid}))
     W_s = A.disturbance_weight([1.0], [1.0, 0.0, 0.0], 2.0)                  # (3.69): 2/s³
     omega = np.logspace(-2, 4, 1200)
@@ -164,16 +225,30 @@ def table_3_1(ctx: Context) -> Section:
              "Figure 3.8: |L(jω)| of 2DOF, PD and PID on the nominal double integrator and "
              "the disturbance weight |W_s| = |2/s³| (3.69).")
     w_low = 1.0
-    s.claim("Table 3.1 comes out of lqr_2dof to every printed digit", all(c.agrees for c in comps))
+    s.claim("Table 3.1 comes out of lqr_2dof to every printed digit", all(c.agrees for c in comps),
+            "reproduced", f"9 coefficients, largest relative difference "
+            f"{max(c.rel_diff for c in comps):.1e}")
     s.claim("the printed digits are truncated, not rounded", all(c.truncated for c in comps),
-            "2.2360679775E6 prints as 2.23606797E6")
-    s.claim(f"‖S‖∞ = {lp.S_inf:.4f} (printed 1.7382) ≤ 2, (3.19)", lp.S_inf <= 2)
-    s.claim("GM, PM satisfy the bounds (3.18) from S̄", _bounds_hold(lp))
-    _disturbance_checks(s, {"2DOF": lp, "PD": pd, "PID": pid}, W_s, "on 1/s²")
+            "quantitative", "every coefficient truncated to its printed digits equals the "
+            "printed one; 2.2360679775E6 prints as 2.23606797E6")
+    s.claim("the printed S̄ = 1.7382 is the supremum of |S(jω)|", S_cmp.agrees, "not reproduced"
+            if not S_cmp.agrees else "reproduced",
+            f"twodof {lp.S_inf:.4f}: the printed value is a grid maximum, "
+            f"{100 * (lp.S_inf - 1.7382) / lp.S_inf:.2f} % below the supremum")
+    s.claim("‖S‖∞ ≤ 2 (3.19), the robustness requirement of the design", lp.S_inf <= 2,
+            "quantitative", f"‖S‖∞ = {lp.S_inf:.4f}")
+    s.claim("GM, PM satisfy the bounds (3.18) from S̄", _bounds_hold(lp), "sanity",
+            "a theorem for every stable loop")
+    _disturbance_checks(s, {"2DOF": lp, "PD": pd, "PID": pid}, W_s, "on 1/s²",
+                        text_says_pd=True)
+    s.p(_NO_WEIGHTS)
+    low, high = omega[omega <= w_low], 1e4
+    ratio_low = float(np.min(lp.L.mag(low) / pd.L.mag(low)))
     s.claim(f"2DOF |L| exceeds PD's at low frequency (ω ≤ {w_low} rad/s) and is below it at "
-            "high frequency, as fig. 3.8 shows",
-            bool(np.all(lp.L.mag(omega[omega <= w_low]) > pd.L.mag(omega[omega <= w_low]))
-                 and lp.L.mag(1e4) < pd.L.mag(1e4)))
+            f"{high:g} rad/s, as fig. 3.8 shows", bool(ratio_low > 1 and lp.L.mag(high) <
+                                                      pd.L.mag(high)), "behaviour",
+            f"smallest |L_2DOF|/|L_PD| below {w_low} rad/s {ratio_low:.3g}; at {high:g} rad/s "
+            f"{float(lp.L.mag(high)):.3g} vs {float(pd.L.mag(high)):.3g}")
     return s
 
 
@@ -218,12 +293,18 @@ def table_4_3(ctx: Context) -> Section:
         on_unloaded = A.loop(cl, plant=tuple(unloaded[j]))
         loops[f"joint {j + 1}"] = on_loaded
         p = pr[f"S_inf{j + 1}"]
+        cS = compare(on_loaded.S_inf, p)
         S_rows.append([f"joint {j + 1}", p, f"{on_loaded.S_inf:.5f}",
-                       f"{compare(on_loaded.S_inf, p).rel_diff:.2e}", f"{on_unloaded.S_inf:.5f}"])
-    s.add(table(["", "printed S̄", "loaded design, loaded model", "rel. diff.",
+                       f"{cS.rel_diff:.2e}", _status(cS), f"{on_unloaded.S_inf:.5f}"])
+        s.claim(f"the printed S̄ = {p} of joint {j + 1} is the supremum of |S(jω)|", cS.agrees,
+                "reproduced" if cS.agrees else "not reproduced",
+                f"twodof {on_loaded.S_inf:.4f} (loaded design, loaded model), "
+                f"{100 * (on_loaded.S_inf - float(p)) / on_loaded.S_inf:.2f} % above the "
+                "printed value: a grid maximum")
+    s.add(table(["", "printed S̄", "loaded design, loaded model", "rel. diff.", "digits",
                  "loaded design on (4.5)/(4.6)"], S_rows))
-    s.p("The printed S̄ match the loaded designs on the loaded models, again slightly below the "
-        "supremum (grid values).")
+    s.p("The printed S̄ are near the loaded designs' suprema on the loaded models, below them "
+        "as grid maxima are.")
     # fig. 4.3: joint 1 on (4.5) with the design the text describes, PD 2000 + 200 s
     c1 = lqr_2dof(unloaded[0].num, unloaded[0].den, RHO, SIGMA)
     lp = A.loop(c1, name="2DOF")
@@ -239,10 +320,17 @@ def table_4_3(ctx: Context) -> Section:
     s.add(_margins_table({"2DOF joint 1 on (4.5)": lp, "PD on (4.5)": pd, "PID on (4.5)": pid}))
     only_k1 = [(k, i) for k, i, _ in bad] == [("k1", 1)]
     s.claim("Table 4.3 follows from the loaded nominal models to every printed digit except k₁",
-            only_k1, "k₁ = s² + 52.9500 s by the method, printed 52.9512")
-    s.claim("Table 4.3 does not follow from the unloaded models (4.5), (4.6)",
-            not all(c.agrees for c in comps_unloaded))
+            only_k1, "reproduced", f"{len(comps_loaded) - len(bad)} of {len(comps_loaded)} "
+            "coefficients to every printed digit")
+    s.claim("the printed k₁ = s² + 52.9512 s", not only_k1, "not reproduced",
+            f"the method gives {bad[0][2].value:.7g} (relative difference "
+            f"{bad[0][2].rel_diff:.1e}): a typo for 52.9500" if bad else "")
+    s.claim("Table 4.3 follows from the unloaded models (4.5), (4.6), as the text says",
+            all(c.agrees for c in comps_unloaded), "not reproduced",
+            f"{sum(not c.agrees for c in comps_unloaded)} of {len(comps_unloaded)} coefficients "
+            "differ; the loaded models give the table")
     _disturbance_checks(s, {"2DOF": lp, "PD": pd, "PID": pid}, W_s1, "on (4.5), W_s1 of (4.7)")
+    s.p(_NO_WEIGHTS)
     return s
 
 
@@ -262,26 +350,25 @@ def table_4_6(ctx: Context) -> Section:
             rows += r
             comps += c
     s.add(table(_CMP_HEAD, rows))
-    # with the rounded models of Table 4.4
-    rnd_rows, worst = [], [0.0, 0.0]
+    # with the rounded models of Table 4.4: which printed digits they miss
+    rnd_rows, missed = [], []
     for j, a2 in enumerate((4.2359, 0.8411)):
         c = lqr_2dof([1.0], [a2, 0.0, 0.0], RHO, SIGMA)
-        for name in ("h", "q", "k"):
-            for i, ptxt in enumerate(pr[f"{name}{j + 1}"]):
-                cc = compare(getattr(c, name)[i], ptxt)
-                worst[j] = max(worst[j], cc.rel_diff)
-        rnd_rows.append([f"joint {j + 1}, a = {a2} s²", f"{worst[j]:.2e}"])
-    s.add(table(["design on the rounded Table 4.4 model", "largest rel. diff. to Table 4.6"],
-                rnd_rows))
-    s.p("The rounding of the printed models (4 decimals) explains the whole difference: with "
-        "the unrounded inertias every printed digit agrees.")
+        cs = [compare(getattr(c, name)[i], ptxt) for name in ("h", "q", "k")
+              for i, ptxt in enumerate(pr[f"{name}{j + 1}"])]
+        missed.append(sum(not x.agrees for x in cs))
+        rnd_rows.append([f"joint {j + 1}, a = {a2} s² (unrounded {models[j].den[0]:.7f})",
+                         f"{missed[-1]} of {len(cs)}", f"{max(x.rel_diff for x in cs):.2e}"])
+    s.add(table(["design on the rounded Table 4.4 model", "coefficients missing a printed digit",
+                 "largest rel. diff. to Table 4.6"], rnd_rows))
+    s.p("With the unrounded inertias every printed digit agrees; with the 4-decimal models of "
+        "Table 4.4 some do not, so the table was computed from the unrounded ones.")
     other = []
     for j in (2, 3):
         c = ctrls[j]
-        other.append([f"joint {j + 1}", f"ρ = {rho[j]:g}", esc(" ".join(f"{v:.8g}" for v in c.h)),
-                      esc(" ".join(f"{v:.8g}" for v in c.q)), esc(" ".join(f"{v:.8g}" for v in c.k)),
-                      f"{A.loop(c).S_inf:.4f}"])
-    s.add(table(["joints 3, 4 (not printed)", "weight", "h", "q", "k", "‖S‖∞"], other))
+        other.append([f"joint {j + 1}", f"ρ = {rho[j]:g}", _poly_html(c.h), _poly_html(c.q),
+                      _poly_html(c.k), f"{A.loop(c).S_inf:.4f}"])
+    s.add(table(["joints 3, 4 (not printed)", "weight", "h(s)", "q(s)", "k(s)", "‖S‖∞"], other))
     loops = {f"joint {j + 1}": A.loop(c) for j, c in enumerate(ctrls)}
     s.add(_margins_table(loops))
     lp = A.loop(ctrls[0], name="2DOF")
@@ -292,12 +379,21 @@ def table_4_6(ctx: Context) -> Section:
              "Figure 4.7: |L| of SCARA joint 1 with its 2DOF controller and the disturbance "
              "weight for a 5 N m step.")
     s.claim("Table 4.6 comes out of lqr_2dof to every printed digit (unrounded models)",
-            all(c.agrees for c in comps))
-    s.claim("with the rounded 0.8411 the joint-2 design is within 2e-4 of Table 4.6", worst[1] < 2e-4,
-            f"{worst[1]:.1e}")
-    s.claim("all four SCARA loops have ‖S‖∞ < 2 (sec. 4.4.2)",
-            all(lp_.S_inf < 2 for lp_ in loops.values()))
-    _disturbance_checks(s, {"2DOF": lp}, W_s1, "for SCARA joint 1 (fig. 4.7)")
+            all(c.agrees for c in comps), "reproduced",
+            f"{len(comps)} coefficients, largest relative difference "
+            f"{max(c.rel_diff for c in comps):.1e}")
+    s.claim("Table 4.6 was computed from the unrounded models: the rounded ones of Table 4.4 "
+            "miss printed digits", all(m > 0 for m in missed), "quantitative",
+            ", ".join(f"joint {j + 1}: {m} coefficients differ" for j, m in enumerate(missed)))
+    S = [lp_.S_inf for lp_ in loops.values()]
+    s.claim("all four SCARA loops have ‖S‖∞ < 2 (sec. 4.4.2)", max(S) < 2, "quantitative",
+            ", ".join(f"{v:.4f}" for v in S))
+    s.p("Disturbance rejection for a 5 N m (N for joint 3) step on each joint, W_s = "
+        "5/(H̄ s³ + Ḡ s): the text shows joint 1 (fig. 4.7) and says the others are similar.")
+    for j, c in enumerate(ctrls):
+        _disturbance_checks(s, {"2DOF": loops[f"joint {j + 1}"]},
+                            A.disturbance_weight(*models[j], 5.0), f"on SCARA joint {j + 1}")
+    s.p(_NO_WEIGHTS)
     return s
 
 
@@ -328,18 +424,35 @@ def chapter_5_design(ctx: Context) -> Section:
         "than the link loop and the cascade of chapter 5 loses stability (simulated in the "
         "next section).")
     sep = lqr_2dof(*plant, 1e9, SIGMA, poles="separate", delta_r=[1.0, 10.0])
-    target = np.array([complex(-125.74, 125.74), complex(-125.74, -125.74), -10.0])
-    got = np.sort_complex(sep.closed_loop_poles)
-    err = np.max(np.abs(np.sort_complex(target) - got) / np.abs(np.sort_complex(target)))
+    got = sorted(sep.closed_loop_poles, key=lambda z: (z.real, z.imag))
+    rows, comps = [], []
+    pp = pr["poles"]                                    # -125.74, 125.74 (+-j), -10
+    for label, value, printed in (("pole pair, real part", got[0].real, pp[0]),
+                                  ("pole pair, imaginary part", abs(got[0].imag), pp[1]),
+                                  ("real pole", got[2].real, pp[2])):
+        r, c = _value_row(label, value, printed)
+        rows.append(r)
+        comps.append(c)
+    S_rows, S_comps = [], []
+    for vname, lp in loops.items():
+        r, c = _value_row(f"S̄, {vname}", lp.S_inf, pr["S_inf"])
+        S_rows.append(r)
+        S_comps.append(c)
+    s.add(table(["rigid stage, (3.56) δ_r = s + 10", "printed", "twodof", "rel. diff.", "digits"],
+                rows + S_rows))
     s.figure(ctx.save(plots.sensitivity_figure(loops, np.logspace(-1, 4, 1500),
                                                "Fig. 5.3 — sensitivity of the ideal rigid stage"),
                       "fig5_3_sensitivity.png"),
              "Figure 5.3: |S(jω)| of the linearized rigid subsystem 1/s² with the ρ = 10⁹ 2DOF "
              "controller, both pole variants.")
     s.claim("the (3.56) variant with δ_r = s + 10 gives the printed poles [−125.74 ± 125.74j; −10]",
-            err < 5e-5, f"largest relative difference {err:.1e} (printed to 2 decimals)")
-    s.claim("no variant reproduces the printed S̄ = 1.723 (stated, not bent)",
-            all(abs(lp.S_inf - 1.723) > 0.02 for lp in loops.values()))
+            all(c.agrees for c in comps), "reproduced",
+            f"largest relative difference {max(c.rel_diff for c in comps):.1e} (printed to 2 "
+            "decimals)")
+    s.claim("the printed S̄ = 1.723 comes out of one of the variants", any(c.agrees for c in
+                                                                           S_comps),
+            "not reproduced", "; ".join(f"{v}: {lp.S_inf:.4f}" for v, lp in loops.items())
+            + ": no variant gives both printed numbers; the poles decide")
     return s
 
 
@@ -365,8 +478,9 @@ def table_4_7(ctx: Context) -> Section:
         s.add(table(_CMP_HEAD, [[c.replace("s<sup>", "z<sup>").replace("[s]", "[z]")
                                  for c in row] for row in rows]))
         s.claim(f"{label} comes out of discretize to every printed digit",
-                all(c.agrees for c in comps),
-                f"largest relative difference {max(c.rel_diff for c in comps):.1e}")
+                all(c.agrees for c in comps), "reproduced",
+                f"{len(comps)} coefficients, largest relative difference "
+                f"{max(c.rel_diff for c in comps):.1e}")
     return s
 
 

@@ -9,7 +9,6 @@ is not (B.4)/(B.6) is digitally of this kind.
 
 from __future__ import annotations
 
-import numpy as np
 
 from ...design import PolynomialController
 from ...discrete import DigitalController, polynomial_digital, provenance
