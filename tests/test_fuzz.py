@@ -15,7 +15,6 @@ import os
 import random
 import tomllib
 
-import pytest
 
 import twodof
 from twodof.cli import main

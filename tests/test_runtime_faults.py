@@ -8,7 +8,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +15,7 @@ import scipy.io
 
 import twodof
 from twodof import robots
-from twodof.control.digital import Coefficients, Digital2DOF, DigitalPD, DigitalPID, from_digital
+from twodof.control.digital import Coefficients, DigitalPD, DigitalPID, from_digital
 from twodof.control.kinds import get
 from twodof.discrete import digital_pd, digital_pid, discretize
 from twodof.errors import DesignError
