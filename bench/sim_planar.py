@@ -22,8 +22,8 @@ at 6 s, the 2DOF controllers of Table 4.2. Rows:
 - the machine's limit: the same loop hand-specialized for this robot and controller
   (bench/handwritten.py: constants hoisted, states in locals, no recording, metrics
   or checks), and a floor from an operation count: 16 trigonometric calls and ~250
-  other flops per RK4 step at this CPU's measured throughputs (a floor no code with
-  dependent stages reaches: it assumes every operation overlaps);
+  other flops per RK4 step at this CPU's measured rates, max of the two (the floor if
+  they overlapped completely; their sum, printed too, if they did not overlap at all);
 - before: the engine of commit d11baf3 (before issue 10), measured in this run from a
   git worktree of that commit, if git history is at hand.
 
@@ -276,11 +276,14 @@ def trig_and_flop_rates():
             s2 += a[i + 2] * b[i + 2]
             s3 += a[i + 3] * b[i + 3]
         return s0 + s1 + s2 + s3
-    x = np.random.default_rng(0).uniform(-3, 3, 10**6)
+    # arguments varying smoothly over -1..2 rad, as the joint angles of the run do: on
+    # random arguments libm's branches mispredict and cos costs twice as much
+    x = 0.5 + 1.5 * np.sin(np.arange(10**6) * 1e-4)
     trig(x[:10])
     flops(x[:16], x[:16])
     t_trig = timed(lambda: trig(x), 5)[0] / x.size
-    t_flop = timed(lambda: flops(x, x), 5)[0] / (2 * x.size)
+    y = x[:1024].copy()                  # in L1: the rate of the arithmetic, not of memory
+    t_flop = timed(lambda: [flops(y, y) for _ in range(1000)], 5)[0] / (2 * y.size * 1000)
     return t_trig, t_flop
 
 
@@ -427,9 +430,10 @@ def main():
     hmin, hmed, _ = handwritten_kernel()
     row("hand-specialized kernel (bench/handwritten.py)", hmin, hmed)
     t_trig, t_flop = trig_and_flop_rates()
-    floor = 16 * t_trig + 250 * t_flop
-    row("floor: 16 cos/sin + ~250 flops per step, at throughput", floor * N, floor * N,
-        note=f"{t_trig * 1e9:.1f} ns/trig, {t_flop * 1e9:.2f} ns/flop")
+    floor = max(16 * t_trig, 250 * t_flop)
+    row("floor: max(16 cos/sin, ~250 flops) per step", floor * N, floor * N,
+        note=f"{t_trig * 1e9:.1f} ns/trig, {t_flop * 1e9:.2f} ns/flop; no overlap: "
+             f"{(16 * t_trig + 250 * t_flop) * 1e9:.0f} ns")
 
     old = before_issue_10()
     if old:
@@ -457,6 +461,24 @@ def main():
           f"{ROWS[2][1] / 1000 * 1e3:.3f} vs {ROWS[3][1] / 4000 * 1e3:.3f} ms")
     fl = ROWS[4]
     print(f"flexible kernel (whole run incl. overhead): {fl[1] / fl[3] * 1e9:.0f} ns/step")
+    print(f"kernel / floor: {k_min / (floor * N):.2f}; hand-specialized / floor: "
+          f"{hmin / (floor * N):.2f}")
+    print()
+    flex_ns = fl[1] / fl[3] * 1e9
+    targets = [
+        ("rigid kernel <= 1.5x hand-specialized", k_min / hmin, 1.5),
+        ("rigid kernel <= 200 ns/step", k_min / N * 1e9, 200.0),
+        ("simulate <= 2x its kernel", res_min / k_min, 2.0),
+        ("simulate median <= 1.3x min", res_med / res_min, 1.3),
+        ("solve_ivp at equal accuracy >= 10x simulate", -emin / res_min, -10.0),
+        ("batch of 4000 >= 8 M robot-steps/s", -4000 * N / ROWS[3][1] / 1e6, -8.0),
+        ("flexible <= 1500 ns/step", flex_ns, 1500.0),
+    ]
+    if mj:
+        targets.insert(5, ("MuJoCo Python loop >= 5x simulate", -mj / res_min, -5.0))
+    print("targets of issue 10:")
+    for what, got, limit in targets:
+        print(f"  {what:46} {abs(got):9.2f}  {'met' if got <= limit else 'MISSED'}")
     return 0
 
 

@@ -1,7 +1,9 @@
 """Running digital controllers (twodof.control.digital): (B.3) against exact
 arithmetic and scipy.signal.dlsim, anti-windup, bumpless reset, atomic updates."""
 
+import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -167,27 +169,51 @@ def test_pd_with_measured_speed():
 
 def test_coefficient_change_from_another_thread_is_never_half_applied():
     """Version v has k = [c_v], h = q = [v c_v]: u = v (r - y) exactly when whole; a torn
-    update (h of one version, k of another) would give v c_v / c_w, not an integer."""
+    update (h of one version, k of another) would give v c_v / c_w, not an integer.
+
+    Deterministic by a handshake, not by luck of scheduling: the writer alternates the
+    versions of a pair (2i+1, 2i+2) as fast as it can until the stepper has made 20 more
+    steps, then moves to the next pair; the stepper runs until the writer is through, so
+    every pair is stepped with. A short switch interval makes the two threads trade the
+    GIL often, inside set_coefficients and step."""
     rng = np.random.default_rng(0)
     versions = [Coefficients.of([v * c], [v * c], [c], T)
-                for v, c in zip(range(1, 400), rng.uniform(0.5, 3.0, 399))]
+                for v, c in zip(range(1, 401), rng.uniform(0.5, 3.0, 400))]
     ctl = Digital2DOF(versions[0])
-    stop = threading.Event()
+    steps = [0]
+    done = threading.Event()
+    failed = []
 
     def writer():
-        i = 0
-        while not stop.is_set():
-            ctl.set_coefficients(versions[i % len(versions)])
-            i += 1
+        try:
+            for a, b in zip(versions[0::2], versions[1::2]):
+                mark = steps[0]
+                while steps[0] < mark + 20:
+                    ctl.set_coefficients(a)
+                    ctl.set_coefficients(b)
+        except BaseException as e:       # noqa: BLE001 - reported by the main thread
+            failed.append(e)
+        finally:
+            done.set()
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
     th = threading.Thread(target=writer)
     th.start()
+    outs = []
     try:
-        outs = np.array([ctl.step(1.0, 0.0) for _ in range(200_000)])
+        while not done.is_set():
+            outs.append(ctl.step(1.0, 0.0))
+            steps[0] += 1
+        outs += [ctl.step(1.0, 0.0) for _ in range(20)]
     finally:
-        stop.set()
+        done.set()
         th.join()
+        sys.setswitchinterval(old)
+    assert not failed
+    outs = np.array(outs)
     assert np.all(np.abs(outs - np.round(outs)) < 1e-9)
-    assert len(np.unique(np.round(outs))) > 10          # the writer really interleaved
+    seen = set(np.round(outs).astype(int))
+    assert all({2 * i + 1, 2 * i + 2} & seen for i in range(200))   # every pair ran
 
 
 def test_ramp_filter_limits_the_set_point_rate():

@@ -41,3 +41,38 @@ def test_the_generated_engine_names_its_kind_and_imports_its_functions():
 def test_the_template_has_the_lines_specialization_replaces(flexible):
     text = specialize._TEMPLATE.read_text()
     assert text.count("# SPECIALIZE") == 4
+
+
+def test_a_first_compile_is_announced_once_and_a_cached_engine_is_not(tmp_path, monkeypatch):
+    """The CLI prints the notice: the first run of a kind compiles for 10-30 s."""
+    monkeypatch.setenv("TWODOF_CACHE_DIR", str(tmp_path / "c"))
+    monkeypatch.setattr(specialize, "_LOADED", {})
+    said = []
+    monkeypatch.setattr(specialize, "on_compile", said.append)
+    kind = robots.load("ch3-plant").kind
+    specialize.engine_for(kind, flexible=False)          # eval_terms only: compiled lazily
+    assert len(said) == 1 and "ch3-plant" in said[0] and "first run only" in said[0]
+    mod = specialize.engine_for(kind, flexible=False, n=1)
+    assert len(said) == 2 and "1 rigid joint)" in said[1]
+    import twodof
+    twodof.simulate("ch3-example", "pd", duration=6.0)   # compiles and caches it
+    monkeypatch.setattr(specialize, "_LOADED", {})
+    specialize.engine_for(kind, flexible=False, n=1)
+    assert len(said) == 2, "a cached engine is announced again"
+    assert mod.__file__
+
+
+def test_engines_of_an_earlier_source_are_pruned_from_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("TWODOF_CACHE_DIR", str(tmp_path / "c"))
+    monkeypatch.setattr(specialize, "_LOADED", {})
+    d = specialize.cache_dir()
+    kind = robots.load("ch3-plant").kind
+    stale = d / "twodof_engine_ch3_plant_1rigid_0123456789abcdef.py"
+    other = d / "twodof_engine_ch3_plant_2rigid_0123456789abcdef.py"    # another joint count
+    (d / "__pycache__").mkdir(parents=True, exist_ok=True)
+    stale_nbi = d / "__pycache__" / (stale.stem + "._integrate-355.py311.nbi")
+    for f in (stale, other, stale_nbi):
+        f.write_text("# old")
+    mod = specialize.engine_for(kind, flexible=False, n=1)
+    assert not stale.exists() and not stale_nbi.exists()
+    assert other.exists() and os.path.exists(mod.__file__)

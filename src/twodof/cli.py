@@ -320,7 +320,13 @@ class Progress:
 
 
 def cmd_scenarios(args):
-    from .sim.scenario import available, load_scenario
+    from .sim.scenario import ScenarioError, available, load_scenario, shipped_text
+    if args.show:
+        if args.show not in available():
+            raise ScenarioError(f"no shipped scenario {args.show!r} (has: "
+                                f"{', '.join(available())})")
+        sys.stdout.write(shipped_text(args.show))
+        return 0
     for name in available():
         scn = load_scenario(name)
         ctrls = ", ".join(scn.controllers)
@@ -527,7 +533,11 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--json", action="store_true", help="print a JSON object")
     a.set_defaults(func=cmd_analyze)
 
-    sc = sub.add_parser("scenarios", help="list the shipped experiments")
+    sc = sub.add_parser("scenarios", formatter_class=_Help,
+                        help="list the shipped experiments, or print one to start your own")
+    sc.add_argument("--show", metavar="NAME", default=None,
+                    help="print the scenario file NAME (e.g. `twodof scenarios --show "
+                         "planar-rigid > mine.toml`, edit, `twodof simulate mine.toml`)")
     sc.set_defaults(func=cmd_scenarios)
 
     sm = sub.add_parser("simulate", formatter_class=_Help,
@@ -646,6 +656,18 @@ def _import_heavy():
     return held[0] if held else None
 
 
+def _notice_compiles():
+    """Say once, on stderr, when the first run of a robot kind compiles its engine."""
+    from .sim import specialize
+    said = []
+
+    def notice(text):
+        if not said:
+            said.append(text)
+            print(f"twodof: {text}", file=sys.stderr, flush=True)
+    specialize.on_compile = notice
+
+
 def main(argv=None) -> int:
     if threading_main():
         signal.signal(signal.SIGTERM, _on_sigterm)
@@ -659,6 +681,7 @@ def main(argv=None) -> int:
                 parser.print_help()
                 return 0
             held = _import_heavy()
+            _notice_compiles()
             if held == signal.SIGINT:
                 raise KeyboardInterrupt
             if held == signal.SIGTERM:

@@ -26,7 +26,7 @@ from .. import analysis as A
 from .. import plots
 from ..design import lqr_2dof
 from ..sim.scenario import DesignContext, load_scenario, simulate, with_controller, with_design
-from .html import Section, esc, fmt, table
+from .html import Section, esc, fmt, num, table
 
 TOL = 1e-4   #: "zero" steady-state error, rad or m: the settling band of the metrics
 
@@ -36,10 +36,10 @@ def _metrics_rows(results):
     for cname, res in results.items():
         label = res.meta.get("label", cname)
         for jn, m in zip(res.joint_names, res.metrics()):
-            ssb = "; ".join(f"{k}: {v:.2e}" for k, v in m.ss_before.items()) or "—"
-            st = "; ".join(f"{k}: {fmt(v, 3)}" for k, v in m.settling.items()) or "—"
-            rows.append([esc(label), esc(jn), f"{m.max_abs_e:.3e}", esc(ssb), f"{m.ss_end:.2e}",
-                         esc(st), f"{m.iae:.3e}", f"{m.peak_u:.4g}"])
+            ssb = "; ".join(f"{k}: {num(v, '.2e')}" for k, v in m.ss_before.items()) or "—"
+            st = "; ".join(f"{k}: {num(v, '.3g')}" for k, v in m.settling.items()) or "—"
+            rows.append([esc(label), esc(jn), num(m.max_abs_e, ".3e"), esc(ssb),
+                         num(m.ss_end, ".2e"), esc(st), num(m.iae, ".3e"), num(m.peak_u)])
     return table(["controller", "joint", "max |e|", "steady |e| before", "steady |e| end",
                   f"settling to {TOL:g} after (s)", "IAE", "peak |u|"], rows)
 
@@ -90,8 +90,9 @@ def _settles(s, a, b, joint, phase, label_a, label_b, reshaped=""):
     """Claim: controller a settles after `phase` faster than b, both by the same band."""
     ta, tb = a.settling[phase], b.settling[phase]
     s.claim(f"{label_a} settles faster than {label_b} on {joint} after {phase}", ta < tb,
-            "behaviour", f"time to the {TOL:g} band: {label_a} {fmt(ta, 3)} s, {label_b} "
-            f"{fmt(tb, 3)} s", reshaped)
+            "behaviour", f"time to the {TOL:g} band: {label_a} {num(ta, '.3g')} s, {label_b} "
+            f"{num(tb, '.3g')} s; largest |e| over the run {label_a} {num(a.max_abs_e, '.2e')}, "
+            f"{label_b} {num(b.max_abs_e, '.2e')}", reshaped)
 
 
 def ch3_example(ctx) -> Section:

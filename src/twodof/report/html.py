@@ -25,7 +25,7 @@ import html
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["Claim", "Section", "CLASSES", "table", "page", "esc", "fmt"]
+__all__ = ["Claim", "Section", "CLASSES", "table", "page", "esc", "fmt", "num"]
 
 CLASSES = {
     "reproduced": "printed digits of the dissertation agree",
@@ -53,6 +53,16 @@ def fmt(v, digits: int = 10) -> str:
             return "∞" if v > 0 else "−∞"
         return f"{v:.{digits}g}"
     return str(v)
+
+
+def num(v, spec: str = ".4g") -> str:
+    """A number in format `spec`, ∞ for infinities and — for NaN (a diverged run)."""
+    v = float(v)
+    if math.isnan(v):
+        return "—"
+    if math.isinf(v):
+        return "∞" if v > 0 else "−∞"
+    return format(v, spec)
 
 
 @dataclass

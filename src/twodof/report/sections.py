@@ -22,7 +22,7 @@ from ..design import lqr_2dof
 from ..linearize import joint_models
 from ..pid import PD, PID, pd_from_bandwidth
 from .compare import compare, in_notation, load_printed
-from .html import Section, esc, fmt, table
+from .html import Section, esc, fmt, num, table
 
 __all__ = ["Context", "linear_models", "table_3_1", "table_4_3", "table_4_6", "table_4_7",
            "chapter_5_design"]
@@ -96,9 +96,9 @@ def _margins_table(loops: dict) -> str:
     for label, lp in loops.items():
         m = A.margins(lp)
         gm = fmt(float(m.gm), 4)
-        rows.append([esc(label), f"{m.S_inf:.6f}", f"{m.w_S:.4g}", gm, f"{m.gm_bound:.4g}",
-                     f"{m.gm_lower:.4g}", f"{m.gm_lower_bound:.4g}", f"{m.pm:.2f}",
-                     f"{m.pm_bound:.2f}"])
+        rows.append([esc(label), num(m.S_inf, ".6f"), num(m.w_S), gm, num(m.gm_bound),
+                     num(m.gm_lower), num(m.gm_lower_bound), num(m.pm, ".2f"),
+                     num(m.pm_bound, ".2f")])
     return table(["loop", "‖S‖∞", "at ω (rad/s)", "GM", "GM bound ≥ S̄/(S̄−1)", "GM lower",
                   "bound ≤ S̄/(S̄+1)", "PM (deg)", "PM bound ≥ 2 asin(1/2S̄)"], rows)
 

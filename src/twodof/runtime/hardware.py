@@ -18,7 +18,6 @@ import numpy as np
 
 from ..errors import TwoDOFError
 from ..sim import layout
-from ..sim.bank import open_loop
 from ..sim.specialize import engine_for
 
 __all__ = ["JointState", "HardwareInterface", "SimulatedRobot", "HardwareError"]
@@ -73,7 +72,7 @@ class SimulatedRobot:
             raise HardwareError("a simulated robot is one robot, not a batch")
         if not period > 0 or not (isinstance(substeps, int) and substeps >= 1):
             raise HardwareError("period must be > 0 and substeps an integer >= 1")
-        n = robot.n
+        n = self._n = robot.n
         self.robot = robot
         self.joint_names = tuple(robot.joint_names)
         self.period, self.substeps = float(period), substeps
@@ -90,14 +89,10 @@ class SimulatedRobot:
         self._events = sorted(events, key=lambda e: e.t)
         self._td = np.zeros((1, n))
         self._plant()
-        self._ctrl = open_loop(n, np.full(1, np.inf))
-        self._ref = np.zeros((2 * substeps + 1, 4, n))      # u_ff is the held command
-        self._state = layout.State(self._x, np.zeros((1, n)), np.zeros((1, 3), np.int64))
-        self._rec = layout.Rec(0, *(np.zeros((1, 0, n)) for _ in range(5)))
-        self._met = layout.Met(1.0, np.zeros((2, 0)), np.zeros((2, 0)), np.zeros((1, n, 6)),
-                               np.zeros((1, n, 0)), np.zeros((1, n, 0), np.int64),
-                               np.full(n, np.inf))
+        self._uhold = np.zeros((1, n))
+        self._status = np.zeros((1, 3), np.int64)
         self._engine = engine_for(robot.kind, bool(robot.FLEXIBLE), n)
+        self._u0 = np.zeros(n)
         # compile (or load) the core now, not in the first cycle of a real-time loop
         self._advance(self._x.copy(), 0.0)
 
@@ -105,35 +100,36 @@ class SimulatedRobot:
         P, K, J = self.robot.engine_rows(1)
         self._p = layout.Plant(P, K, J, self._td, self.free, self.robot.nconst)
 
-    def _advance(self, x, t0):
-        st = layout.State(x, self._state.uhold, self._state.status)
-        dr = layout.Drive(0, t0, self.period / self.substeps, self.substeps, self._ref, False)
-        self._engine.run_serial(self._p, self._ctrl, dr, st, self._rec, self._met)
+    def _advance(self, x, t0, u=None):
+        p = self._p
+        return self._engine.hold_step(p.P, p.K, p.J, p.TD, p.free, p.nconst, x, self._uhold,
+                                      self._status, self._u0 if u is None else u, t0,
+                                      self.period / self.substeps, self.substeps)
 
     @property
     def q(self) -> np.ndarray:
-        return self._x[0, :self.robot.n]
+        return self._x[0, :self._n]
 
     @property
     def qd(self) -> np.ndarray:
-        n = self.robot.n
-        return self._x[0, n:2 * n]
+        return self._x[0, self._n:2 * self._n]
 
     def read_state(self) -> JointState:
-        return JointState(self.q.copy(), self.qd.copy())
+        x, n = self._x[0], self._n
+        return JointState(x[:n].copy(), x[n:2 * n].copy())
 
     def write_command(self, effort) -> None:
         u = np.ascontiguousarray(effort, dtype=float)
-        if u.shape != (self.robot.n,) or not np.all(np.isfinite(u)):
-            raise HardwareError(f"command must be {self.robot.n} finite torques, got {effort!r}")
+        if u.shape != (self._n,):
+            raise HardwareError(f"command must be {self._n} finite torques, got {effort!r}")
         changed = False
         while self._events and self._events[0].t <= self.t + 1e-12:
             self.robot, self._td = self._events.pop(0).apply(self.robot, self._td)
             changed = True
         if changed:
             self._plant()
-        self._ref[:, layout.UFF] = u
-        self._advance(self._x, self.t)
+        if not self._advance(self._x, self.t, u):
+            raise HardwareError(f"command must be {self._n} finite torques, got {effort!r}")
         self.t += self.period
-        if self._state.status[0, 0] or not np.all(np.abs(self._x) < layout.QMAX):
+        if self._status[0, 0]:          # the core's check: a bound left, or not finite
             raise HardwareError(f"the simulated robot diverged at t = {self.t:.4f} s")

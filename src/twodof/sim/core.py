@@ -45,13 +45,13 @@ from numba import njit, prange
 from twodof.robots.registry import template_dynamics as _dynamics  # SPECIALIZE
 from twodof.robots.registry import template_prepare as _prepare  # SPECIALIZE
 from twodof.sim.layout import (IAE, MAXE, PEAKU, PREVE, PREVT, QMAX, R, RD, RDD, SAT, UFF,
-                               Work)
+                               Control, Drive, Met, Plant, Rec, State, Work)
 
 FLEXIBLE = False  # SPECIALIZE: True in the copy for Spong's flexible-joint model
 NJ = 0  # SPECIALIZE: the number of joints in the copy compiled for one (a constant, so that
 #         every loop over the joints is unrolled)
 
-__all__ = ["run_serial", "run_parallel", "eval_terms"]
+__all__ = ["run_serial", "run_parallel", "eval_terms", "hold_step"]
 
 
 # ------------------------------------------------------------------ small pieces
@@ -468,6 +468,35 @@ def run_parallel(plant, ctrl, dr, st, rec, met):
     """As :func:`run_serial`, the batch members spread over numba's threads."""
     for bi in prange(st.x.shape[0]):
         _member(plant, ctrl, dr, st, rec, met, bi)
+
+
+@njit(cache=True)
+def hold_step(P, K, J, TD, free, nconst, x, uhold, status, u, t0, dt, nsteps):
+    """Advance one robot (row 0 of x) by nsteps RK4 steps of dt (s) from t0 under the
+    constant torque u: the simulated hardware's write_command (runtime/hardware.py). The
+    core's tuples are built here, inside compiled code, so that a call from Python types
+    a dozen arguments instead of the forty arrays of run_serial's tuples (~15 us a call).
+    Returns False, advancing nothing, when a torque is not finite."""
+    n = NJ
+    for j in range(n):
+        if not np.isfinite(u[j]):
+            return False
+    plant = Plant(P, K, J, TD, free, nconst)
+    ctrl = Control(0, 0, False, np.zeros((2, n + 1), np.int64), np.zeros((2, 1, 5)),
+                   np.zeros((2, n, 4)), np.full(1, np.inf), np.zeros(1), np.ones(n),
+                   np.ones(n))
+    REF = np.zeros((2 * nsteps + 1, 4, n))
+    for i in range(2 * nsteps + 1):
+        for j in range(n):
+            REF[i, UFF, j] = u[j]
+    dr = Drive(0, t0, dt, nsteps, REF, False)
+    st = State(x, uhold, status)
+    none = np.zeros((1, 0, n))
+    rec = Rec(0, none, none, none, none, none)
+    met = Met(1.0, np.zeros((2, 0), np.int64), np.zeros((2, 0), np.int64), np.zeros((1, n, 6)),
+              np.zeros((1, n, 0)), np.zeros((1, n, 0), np.int64), np.full(n, np.inf))
+    _member(plant, ctrl, dr, st, rec, met, 0)
+    return True
 
 
 @njit(cache=True, parallel=True)

@@ -36,7 +36,7 @@ from .references import LSPB, Hold, Poly9, Sine, Step, TrajectoryError
 
 __all__ = ["ScenarioError", "Scenario", "RobotSpec", "DesignSpec", "SimulationSpec",
            "ControllerEntry", "DesignContext", "available", "load_scenario", "build_plant",
-           "build_controllers", "simulate", "MAX_STEPS"]
+           "build_controllers", "simulate", "shipped_text", "MAX_STEPS"]
 
 #: the most integration steps (duration / dt) a scenario may ask for: 10^8 steps of a
 #: 4-joint robot are minutes of compute and ~10 GB of trajectories
@@ -55,6 +55,11 @@ def _reader(table, where, origin):
 
 def _pkg_dir():
     return resources.files("twodof").joinpath("scenarios")
+
+
+def shipped_text(name: str) -> str:
+    """The TOML text of a shipped scenario (a starting point for one's own)."""
+    return _pkg_dir().joinpath(f"{name}.toml").read_text()
 
 
 @functools.cache

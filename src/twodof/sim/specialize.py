@@ -38,7 +38,11 @@ import numba
 
 from ..robots.registry import RobotKind
 
-__all__ = ["engine_for", "cache_dir"]
+__all__ = ["engine_for", "cache_dir", "on_compile"]
+
+#: called with one line of text when an engine is about to be compiled (not found in the
+#: cache): the first run of a robot kind takes 10-30 s. The CLI prints it once.
+on_compile = None
 
 _TEMPLATE = Path(__file__).with_name("core.py")
 _LOADED: dict = {}
@@ -98,6 +102,18 @@ def _source(kind: RobotKind, flexible: bool, n: int) -> str:
     return head + "".join(out)
 
 
+def _prune(d: Path, name: str):
+    """Remove engines of the same kind, joint count and form from earlier sources (another
+    twodof version, an edited kind): each is a few MB of compiled code in the cache."""
+    stem = name.rsplit("_", 1)[0] + "_"
+    for old in list(d.glob(f"{stem}*.py")) + list((d / "__pycache__").glob(f"{stem}*")):
+        if not old.name.startswith(name) and old.name[len(stem):].split(".")[0].isalnum():
+            try:
+                old.unlink()
+            except OSError:
+                pass
+
+
 def engine_for(kind: RobotKind, flexible: bool = False, n: int = 0):
     """The compiled-engine module (run_serial, run_parallel, eval_terms) of a robot kind
     with n joints (0: for eval_terms only)."""
@@ -119,6 +135,14 @@ def engine_for(kind: RobotKind, flexible: bool = False, n: int = 0):
             with os.fdopen(fd, "w") as f:
                 f.write(src)
             os.replace(tmp, path)
+            _prune(path.parent, name)
+        entry = "_integrate" if n else "eval_terms"
+        if on_compile is not None and not any(
+                (path.parent / "__pycache__").glob(f"{name}.{entry}-*.nbi")):
+            form = "flexible" if flexible else "rigid"
+            joints = f"{n} {form} joint{'' if n == 1 else 's'}" if n else f"{form} joints"
+            on_compile(f"compiling the simulation engine for {kind.name} ({joints}): first "
+                       "run only, 10-30 s")
         spec = importlib.util.spec_from_file_location(name, path)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod

@@ -1,0 +1,75 @@
+"""Every example of README.md runs as written: each ```python block in a fresh
+interpreter and each ```sh block in bash, in an empty temporary directory, with this
+interpreter's `twodof` on PATH.
+
+A block preceded by ``<!-- readme-test: skip (why) -->`` is not run (the quick start,
+which installs the package: .ci/run runs its test line on a clean clone, and the test
+below checks they agree); ``<!-- readme-test: slow -->`` marks a block as slow.
+"""
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+
+_BLOCK = re.compile(r"(?:<!--\s*readme-test:\s*(?P<mark>\w+)[^>]*-->\s*\n)?```(?P<lang>python|sh)"
+                    r"\n(?P<code>.*?)```", re.S)
+
+
+def _blocks():
+    text = README.read_text()
+    out = []
+    for m in _BLOCK.finditer(text):
+        line = text.count("\n", 0, m.start("code"))
+        out.append((m.group("lang"), m.group("code"), m.group("mark"), line))
+    return out
+
+
+BLOCKS = _blocks()
+
+
+def _params():
+    for lang, code, mark, line in BLOCKS:
+        marks = [pytest.mark.skip(reason="install command, run by .ci/run")] if mark == "skip" \
+            else [pytest.mark.slow] if mark == "slow" else []
+        yield pytest.param(lang, code, id=f"{lang}-line{line}", marks=marks)
+
+
+def _env():
+    env = dict(os.environ)
+    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
+    env["MPLBACKEND"] = "Agg"
+    return env
+
+
+@pytest.mark.parametrize("lang, code", list(_params()))
+def test_readme_example_runs_as_written(lang, code, tmp_path):
+    if lang == "python":
+        cmd = [sys.executable, "-c", code]
+    else:
+        cmd = ["bash", "-euo", "pipefail", "-c", code]
+    r = subprocess.run(cmd, cwd=tmp_path, env=_env(), capture_output=True, text=True,
+                       timeout=900)
+    assert r.returncode == 0, f"exit {r.returncode}\n--- stdout\n{r.stdout}\n--- stderr\n" \
+                              f"{r.stderr}"
+    assert "Traceback" not in r.stderr
+
+
+def test_the_readme_has_python_and_sh_examples_and_only_the_install_is_skipped():
+    langs = {lang for lang, *_ in BLOCKS}
+    assert langs == {"python", "sh"}
+    skipped = [code for _, code, mark, _ in BLOCKS if mark == "skip"]
+    assert len(skipped) == 1 and "pip install" in skipped[0]
+
+
+def test_the_quick_start_test_command_is_what_ci_runs():
+    quick = next(code for _, code, mark, _ in BLOCKS if mark == "skip")
+    ci = (ROOT / ".ci" / "run").read_text()
+    test_line = next(ln for ln in quick.splitlines() if "pytest" in ln)
+    assert test_line.strip() in ci
