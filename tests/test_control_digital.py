@@ -3,7 +3,6 @@ arithmetic and scipy.signal.dlsim, anti-windup, bumpless reset, atomic updates."
 
 import sys
 import threading
-import time
 
 import numpy as np
 import pytest
