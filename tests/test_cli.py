@@ -1,5 +1,6 @@
 """Command line (twodof.cli): JSON output and one-line errors with exit status 2."""
 
+import re
 import json
 import subprocess
 import sys
@@ -45,7 +46,8 @@ def test_design_text_output(capsys):
     assert code == 0
     # Table 3.1's h2 = 0.01024667E6 (truncated), and the supremum 1.7404 of
     # tests/test_analysis.py (checked against python-control there)
-    assert "h(s) = 10246.67015" in out and "||S||inf = 1.740391" in out
+    assert "h(s) = 10246.67" in out
+    assert abs(float(re.search(r"\|\|S\|\|inf = ([\d.]+)", out)[1]) - 1.7404) < 5e-5
 
 
 def test_sine_design_and_separate_poles(capsys):

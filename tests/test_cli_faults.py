@@ -47,7 +47,7 @@ def _in_tmp(tmp_path, monkeypatch):
 def test_ctrl_c_during_start_up_is_one_line(delay):
     """The imports used to run before main()'s handler: a 26-64 line traceback."""
     p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "simulate", "planar-rigid",
-                          "--out", "/tmp/twodof-startup-test"], stdout=subprocess.PIPE,
+                          "--out", "startup-test"], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
@@ -158,12 +158,12 @@ def test_simulate_dev_zero(capsys):
     one_line(["simulate", "/dev/zero"], capsys, "not a regular file")
 
 
-def test_a_run_that_misses_its_deadlines_fails(capsys, monkeypatch):
+def test_a_run_that_misses_its_deadlines_fails(tmp_path, capsys, monkeypatch):
     """`run --rate 1e6` missed every deadline and exited 0 without a word."""
     import twodof.cli as cli
     monkeypatch.setattr(cli, "MISS_LIMIT", -1.0)        # any miss at all is too many here
     code = main(["run", "scara-bench", "--rate", "20000", "--duration", "0.05", "--log",
-                 "/tmp/twodof-miss-test"])
+                 str(tmp_path / "miss")])
     err = capsys.readouterr().err
     assert code == 2 and "of the deadlines were missed" in err
 
@@ -230,6 +230,114 @@ def test_save_refuses_a_fifo_or_a_symlink(tmp_path, capsys, kind):
         assert (tmp_path / "real").read_text() == "keep"
 
 
+@pytest.mark.parametrize("argv", [["simulate", "{f}"], ["discretize", "{f}", "--T", "1e-3"],
+                                  ["export", "{f}", "--out", "o.c"], ["log", "convert", "{f}"]])
+def test_reading_a_fifo_is_refused_not_a_hang(tmp_path, argv):
+    """A plain open() of a FIFO waits for a writer forever: `twodof simulate fifo` hung."""
+    import os
+    f = tmp_path / "pipe"
+    os.mkfifo(f)
+    cmd = [sys.executable, "-m", "twodof.cli", *(a.format(f=f) for a in argv)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    assert "not a regular file" in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("argv", [["design", *DESIGN, "--save", "{f}"],
+                                  ["analyze", *DESIGN, "--plot", "{f}"]])
+def test_a_users_own_file_is_not_overwritten(tmp_path, capsys, argv):
+    """--save or --plot over a file twodof did not write used to replace it silently."""
+    f = tmp_path / "notes.png"
+    f.write_text("my notes")
+    one_line([a.format(f=f) for a in argv], capsys, "twodof did not write it")
+    assert f.read_text() == "my notes"
+
+
+def test_twodof_replaces_its_own_outputs(tmp_path, capsys):
+    c, png = tmp_path / "c.toml", tmp_path / "loop.png"
+    for _ in range(2):
+        assert main(["design", *DESIGN, "--save", str(c)]) == 0
+        assert main(["analyze", *DESIGN, "--plot", str(png)]) == 0
+    assert b"twodof" in png.read_bytes()[:4096]
+
+
+def test_export_does_not_overwrite_a_users_c_file(tmp_path, capsys):
+    c = tmp_path / "c.toml"
+    assert main(["design", *DESIGN, "--save", str(c)]) == 0
+    assert main(["discretize", str(c), "--T", "1e-3"]) == 0
+    (tmp_path / "fw").mkdir()
+    (tmp_path / "fw" / "ctl.c").write_text("int main(void) { return 0; }\n")
+    one_line(["export", str(tmp_path / "c-digital.toml"), "--out", str(tmp_path / "fw"),
+              "--prefix", "ctl"], capsys, "twodof did not write it")
+    assert "return 0" in (tmp_path / "fw" / "ctl.c").read_text()
+    assert not (tmp_path / "fw" / "ctl.h").exists()
+
+
+def test_a_named_output_in_a_missing_directory_is_refused(tmp_path, capsys):
+    """--plot /nonexistent/x.png used to create /nonexistent."""
+    one_line(["analyze", *DESIGN, "--plot", str(tmp_path / "typo" / "x.png")], capsys,
+             "create it first")
+    assert not (tmp_path / "typo").exists()
+
+
+def test_a_run_never_overwrites_a_log(tmp_path, capsys):
+    log = tmp_path / "exp"
+    (tmp_path / "exp.csv").write_text("t\n0\n")
+    one_line(["run", "scara-bench", "--duration", "0.01", "--log", str(log)], capsys,
+             "a run never overwrites a log")
+    assert (tmp_path / "exp.csv").read_text() == "t\n0\n"
+
+
+def test_run_claims_its_default_results_folder(tmp_path, capsys):
+    """The default log folder results/<scenario>/ used to skip the ownership check."""
+    other = tmp_path / "results" / "scara-bench"
+    other.mkdir(parents=True)
+    (other / ".twodof-scenario").write_text("/somewhere/else/scara-bench.toml\n")
+    one_line(["run", "scara-bench", "--duration", "0.01"], capsys, "holds the results of")
+
+
+def test_a_closed_pipe_ends_quietly_with_141():
+    """`twodof ... | head` used to print 'error: [Errno 32] Broken pipe' and exit 2."""
+    import shlex
+    cmd = f"{sys.executable} -m twodof.cli analyze {shlex.join(DESIGN)} --json | true"
+    r = subprocess.run(["bash", "-c", cmd + "; echo ${PIPESTATUS[0]}"], capture_output=True,
+                       text=True, timeout=120)
+    assert r.stdout.strip() == "141" and r.stderr == "", r
+
+
+def test_delta_r_without_separate_poles_is_an_error(capsys):
+    """--delta-r used to be ignored without --poles separate."""
+    one_line(["design", *DESIGN, "--delta-r", "1 10"], capsys, "only with poles='separate'")
+
+
+def test_an_ill_scaled_coprime_plant_is_not_called_non_coprime(capsys):
+    """c = 1e100 put the poles at 1.5e35 rad/s and the error said 'a and b not coprime'."""
+    line = one_line(["design", "--num", "1e100", "--den", "1 0 0", "--rho", "1e11", "--sigma",
+                     "1e4"], capsys, "singular in double precision")
+    assert "coprime, so rescale" in line and "1.47e+35 rad/s" in line
+
+
+def test_an_unnamed_value_error_is_an_internal_error(capsys, monkeypatch):
+    """A bare ValueError is a missing check, not the user's fault: exit 1, not 2."""
+    import twodof.cli as cli
+
+    def boom(args):
+        raise ValueError("array must not contain infs or NaNs")
+    monkeypatch.setattr(cli, "cmd_design", boom)
+    parser = cli.build_parser
+    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), boom))
+    assert main(["design", *DESIGN]) == 1
+    assert "internal error: ValueError" in capsys.readouterr().err
+
+
+def _with_func(parser, fn):
+    for action in parser._subparsers._group_actions:
+        for sp in action.choices.values():
+            sp.set_defaults(func=fn)
+    return parser
+
+
 def test_written_files_follow_the_umask_and_keep_an_existing_mode(tmp_path, capsys):
     import os
     old = os.umask(0o022)
@@ -242,6 +350,41 @@ def test_written_files_follow_the_umask_and_keep_an_existing_mode(tmp_path, caps
         assert f.stat().st_mode & 0o777 == 0o640
     finally:
         os.umask(old)
+
+
+CH3 = (_pkg_dir() / "ch3-example.toml").read_text()
+# PD poles at -300 (double) with RK4 at dt = 0.01: lambda dt = -3 is outside RK4's
+# stability interval (-2.785), so the simulated loop diverges whatever the plant does
+FAST_PD = CH3.replace("Kp = [900.0]\nKd = [60.0]", "Kp = [90000.0]\nKd = [600.0]").replace(
+    "dt = 0.001", "dt = 0.01")
+
+
+def test_a_run_that_diverges_exits_2_and_keeps_its_results(tmp_path, capsys):
+    """Used to print a warning and exit 0, though the README promises exit 2."""
+    f = scenario(tmp_path, FAST_PD, "d.toml")
+    assert main(["simulate", f, "--controller", "pd", "--out", str(tmp_path / "o")]) == 2
+    out, err = capsys.readouterr()
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("twodof: error: pd: the closed loop diverged at t = ")
+    assert "Traceback" not in err
+    assert (tmp_path / "o" / "d" / "pd.csv").stat().st_size > 0
+
+
+def test_an_expected_divergence_exits_0_and_an_unexpected_stable_loop_exits_2(tmp_path,
+                                                                            capsys):
+    marked = FAST_PD.replace("Kd = [600.0]", "Kd = [600.0]\ndiverges = true")
+    f = scenario(tmp_path, marked, "e.toml")
+    assert main(["simulate", f, "--controller", "pd", "--out", str(tmp_path / "o")]) == 0
+    assert "as the scenario expects" in capsys.readouterr().out
+    stable = CH3.replace("Kd = [60.0]", "Kd = [60.0]\ndiverges = true", 1)
+    f = scenario(tmp_path, stable, "f.toml")
+    assert main(["simulate", f, "--controller", "pd", "--out", str(tmp_path / "o")]) == 2
+    assert "expects this loop to diverge" in capsys.readouterr().err
+
+
+def test_diverges_must_be_true_or_false(tmp_path, capsys):
+    f = scenario(tmp_path, CH3.replace("Kd = [60.0]", "Kd = [60.0]\ndiverges = 1", 1))
+    one_line(["simulate", f], capsys, "diverges: must be true or false")
 
 
 # ------------------------------------------------------------------ the public API

@@ -140,6 +140,57 @@ def test_a_deliberate_edit_is_accepted_after_the_checks(tmp_path, capsys):
     assert load_controller(p).T == 0.002
 
 
+def _design_file(tmp_path):
+    c = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    p = tmp_path / "c.toml"
+    p.write_text(dumps(c))
+    return c, p
+
+
+@pytest.mark.parametrize("edit", [("rho = 100000000000.0", "rho = 1e12"),
+                                  ("sigma = 10000.0", "sigma = 1e5")])
+def test_accept_refuses_design_data_that_no_longer_gives_the_coefficients(tmp_path, edit):
+    """`twodof accept` used to re-sign a [design] rho or sigma that the polynomials do not
+    come from: a file that lies about its own design."""
+    _, p = _design_file(tmp_path)
+    p.write_text(p.read_text().replace(*edit))
+    with pytest.raises(ControllerFileError, match="would make the file lie"):
+        accept_edit(p)
+
+
+def test_accept_keeps_an_edit_the_design_data_still_describes(tmp_path):
+    c, p = _design_file(tmp_path)
+    p.write_text(p.read_text().replace('name = "2DOF"', 'name = "joint1"'))
+    accept_edit(p)
+    assert load_controller(p).name == "joint1"
+    np.testing.assert_array_equal(load_controller(p).h, c.h)
+
+
+def test_given_observer_roots_record_no_sigma_and_accept_recomputes_from_them(tmp_path):
+    """sigma does not set the observer when its roots are given: the file used to keep the
+    unused sigma, which then described an observer the file does not have."""
+    c = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4, observer_roots=[-20.0])
+    assert c.data.sigma is None
+    p = tmp_path / "o.toml"
+    p.write_text(dumps(c).replace('name = "2DOF"', 'name = "j"'))
+    accept_edit(p)
+    p.write_text(p.read_text().replace("rho = 100000000000.0", "rho = 1e10"))
+    with pytest.raises(ControllerFileError, match="would make the file lie"):
+        accept_edit(p)
+
+
+def test_accept_refuses_a_digital_file_whose_source_and_method_disagree(tmp_path):
+    c, _ = _design_file(tmp_path)
+    p = tmp_path / "d.toml"
+    text = dumps(discretize(c, 1e-3, "tustin"))
+    p.write_text(text.replace('method = "tustin"', 'method = "zoh"'))
+    with pytest.raises(ControllerFileError, match="by zoh at T = 0.001 s is not"):
+        accept_edit(p)
+    p.write_text(text.replace("T = 0.001", "T = 0.002"))
+    with pytest.raises(ControllerFileError, match="remove \\[source\\]"):
+        accept_edit(p)
+
+
 # ------------------------------------------------------------------ the schema
 # the quoted faults of issue 9, each checked as a deliberate edit (accept_edit=True): the
 # schema refuses them even when the hash is bypassed

@@ -74,13 +74,15 @@ def _late_max(res, t0, t1):
 
 def test_pid_on_the_time_varying_plant_is_slow_and_not_zero_error(runs):
     """Fig. 3.11: the plant varies too fast for the PID to null the error despite the IMP,
-    and it rejects the disturbance more slowly than the 2DOF (fig. 3.12). The error is
-    the largest |e| over 6..10 s, after the disturbance transient: 5.7e-4, 5.7 times the
-    band (the 0.1 s window at the end alone gives 1.5e-4, too close to call); over
-    50..60 s of a 60 s run it is still 4.1e-4, so it is no slow transient."""
+    and it rejects the disturbance more slowly than the 2DOF (fig. 3.12). By the
+    criterion of every steady-state figure (max |e| in the final 0.1 s window) the PID's
+    error is 1.51e-4, 1.5 times the band: a narrow margin, so the largest |e| after the
+    disturbance transient (6..10 s, 5.7e-4) is checked too; the final window of a 60 s
+    run gives 2.3e-4 (no slow transient). The 2DOF's is 1.3e-5."""
     pid, tdof = runs["ch3-example"]["pid"], runs["ch3-example"]["2dof"]
+    assert 1.3 * ZERO < pid.metrics()[0].ss_end < 2 * ZERO
     assert _late_max(pid, 6.0, 10.0) > 4 * ZERO
-    assert _late_max(simulate("ch3-example", "pid", duration=60.0), 50.0, 60.0) > 3 * ZERO
+    assert simulate("ch3-example", "pid", duration=60.0).metrics()[0].ss_end > 2 * ZERO
     assert _late_max(tdof, 6.0, 10.0) < ZERO
     ev = "disturbance@5s"
     assert pid.metrics()[0].settling[ev] > tdof.metrics()[0].settling[ev]

@@ -159,7 +159,8 @@ def test_a_rigid_robot_controller_on_the_flexible_robot_diverges(flexible_runs):
 
 
 def test_extended_poles_in_both_stages_destabilize_the_cascade():
-    """With (3.55) the rotor loop (~68 rad/s) is too slow for the link loop (SPEC.md)."""
+    """With (3.55) the rotor loop (~68 rad/s) is too slow for the link loop: sec. 5.3.3
+    prints the (3.56) poles with delta_r = s + 10, and the cascade needs them."""
     nom = robots.load("planar2-flexible", "nominal")
     real = robots.load("planar2-flexible", "real")
     ref = Poly9([0.0, 0.0], [0.5, 1.0], 1.0, 3.0)

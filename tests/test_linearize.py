@@ -85,3 +85,27 @@ def test_bad_arguments_are_named():
         joint_models(r, "sinusoid")
     with pytest.raises(LinearizeError, match="shape"):
         joint_models(r, "sinusoid", [1, 2, 3], [1, 2, 3])
+
+
+def test_the_bounds_of_a_7_joint_arm_are_not_below_a_dense_search():
+    """Panda (7 joints, over its joint limits): H̄ii and Ḡi from the default search (4096
+    Sobol points, corners, pattern search) against the maximum over 2^16 further Sobol
+    points and their own pattern search. The bound may not be lower than what the denser
+    search finds (a bound below the true maximum would not be one); it is what the
+    denser search finds to 1e-6 or above it."""
+    pytest.importorskip("pinocchio")
+    from twodof.linearize import maximize
+    r = robots.load("panda")
+    models = joint_models(r)
+    fast = np.array([m.H_bar for m in models] + [m.G_bar for m in models])
+
+    def terms(Q):
+        H, b = r.terms(Q)
+        return np.concatenate([np.diagonal(H, axis1=-2, axis2=-1), b], axis=-1)
+    dense, _ = maximize(terms, r.joint_limits, n_random=2 ** 16, refine=8, seed=11)
+    assert np.all(fast >= dense * (1 - 1e-6)), (fast, dense)
+    # and each bound is attained: the configuration it reports gives the value
+    for i, m in enumerate(models):
+        H, b = r.terms(m.at["H"])
+        assert np.isclose(H[i, i], m.H_bar, rtol=1e-12)
+        assert np.isclose(abs(r.gravity(m.at["G"])[i]), m.G_bar, rtol=1e-12)

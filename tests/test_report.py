@@ -20,6 +20,10 @@ DOES_NOT_HOLD = {
       for j in ("theta1", "theta2", "d3", "theta4")),
     # bench, fig. 4.13: by the same band, the PID settles joint 2 sooner (0.146 vs 0.168 s)
     "2DOF settles faster than PID on theta2 after move",
+    # flexible joints, sec. 5.2: on a 12-pair gain grid the weakest PD (Kp 50, Kd 0.5) stays
+    # stable, largest |e| 0.74 rad: by the criterion (diverges or |e| > 1 rad) it
+    # does not fail; the 11 others diverge
+    "PD on link position and speed fails whatever the gains (sec. 5.2)",
 }
 
 
@@ -108,9 +112,29 @@ def test_the_loop_conditions_name_their_frequency_range(report):
 
 def test_a_claim_on_a_reshaped_run_says_so(report):
     _, _, secs = report
-    reshaped = [c for c in _claims(secs) if c.reshaped]
-    assert reshaped and all("60 s" in c.reshaped for c in reshaped)
-    assert all("eventually" in c.text or "persists" in c.text for c in reshaped)
+    claims = _claims(secs)
+    reshaped = [c for c in claims if c.reshaped]
+    assert reshaped and all(("60 s" in c.reshaped or "assumed" in c.reshaped or "grid" in
+                             c.reshaped) for c in reshaped)
+    for c in claims:
+        if "eventually" in c.text or "persists" in c.text:
+            assert "60 s" in c.reshaped, c.text
+        if "assumed gains" in c.text:
+            assert "gives none" in c.reshaped, c.text
+        if "whatever the gains" in c.text:
+            assert "grid of 12 gain pairs" in c.reshaped, c.text
+
+
+def test_no_table_cell_or_claim_prints_nan_or_inf(report):
+    """A diverged run or an unsettled phase is said in words (or as ∞ for a gain margin),
+    never as Python's 'nan' or 'inf'."""
+    _, path, secs = report
+    cells = re.findall(r"<td>(.*?)</td>", path.read_text(), flags=re.S)
+    assert len(cells) > 200
+    bad = [c for c in cells if re.search(r"\b(nan|inf)\b", c, flags=re.I)]
+    assert not bad, bad[:5]
+    words = [c.text + " " + c.detail for c in _claims(secs)]
+    assert not [w for w in words if re.search(r"\b(nan|inf)\b|∞ s", w, flags=re.I)]
 
 
 def test_report_writes_index_and_figures_with_a_stamp(report):

@@ -25,15 +25,26 @@ def _controllers(which):
             for d in build_controllers(BENCH, which, sample_time=T)]
 
 
-def _bench_loop(which):
-    hw = SimulatedRobot(build_plant(BENCH), T, q0=BENCH.q0, locked=BENCH.locked)
-    return ControlLoop(hw, _controllers(which), 1000.0, BENCH.reference)
+def _bench_loop(which, rest=True):
+    """The bench run in the loop; `rest`: the step objects reset() to hold the robot at
+    q0 (zero torque: joints 1, 2 feel no gravity), as the engine's start = "rest"."""
+    plant = build_plant(BENCH)
+    hw = SimulatedRobot(plant, T, q0=BENCH.q0, locked=BENCH.locked)
+    ctrls = _controllers(which)
+    if rest:
+        hold = plant.gravity(BENCH.q0)
+        for j, c in enumerate(ctrls):
+            if c is not None:
+                c.reset(float(BENCH.q0[j]), float(BENCH.q0[j]), float(hold[j]))
+    return ControlLoop(hw, ctrls, 1000.0, BENCH.reference)
 
 
 @pytest.mark.parametrize("which", ["pd", "pid", "2dof"])
 def test_loop_against_simulated_hardware_equals_the_engine(which):
     """The same bench run two ways: the (B.3)/(B.4)/(B.6) step objects in the loop, and
-    the engine's state-space controllers (fig. 4.12-4.14 layout)."""
+    the engine's state-space controllers (fig. 4.12-4.14 layout), both started at rest
+    (reset() of each step object; the engine's rest_states of its canonical banks: two
+    independent constructions of the same initial state)."""
     loop = _bench_loop(which)
     loop.run(3.0, realtime=False)
     eng = simulate(BENCH, which, duration=3.0)
@@ -119,9 +130,13 @@ def test_ctrl_c_keeps_the_log(tmp_path):
 
 
 def test_run_cli_prints_deadlines_and_writes_the_log(tmp_path, capsys):
-    assert main(["run", "scara-bench", "--rate", "1000", "--duration", "0.3", "--log",
-                 str(tmp_path / "r")]) == 0
-    out = capsys.readouterr().out
+    """Real time on a shared machine: more than 5 % of deadlines may be missed when other
+    work runs (exit 2 and its one-line reason); the statistics and the log are there
+    either way."""
+    code = main(["run", "scara-bench", "--rate", "1000", "--duration", "0.3", "--log",
+                 str(tmp_path / "r")])
+    out, err = capsys.readouterr()
+    assert code == 0 or (code == 2 and "of the deadlines were missed" in err), err
     assert "missed" in out and "cycle time p50" in out and (tmp_path / "r.mat").exists()
 
 

@@ -63,7 +63,8 @@ def _signal_case(tmp_path, i, rng):
     if how == "SIGKILL":
         assert p.returncode == -signal.SIGKILL
         d = read_stream(log.with_suffix(".stream"))
-        _contiguous(d["t"], rate)
+        if d["t"].size:  # killed before the first block was flushed: nothing to check
+            _contiguous(d["t"], rate)
         # the loop ran for about `elapsed` s (less its start-up, which the "running" line
         # precedes): every cycle but the unflushed block is on disk
         assert d["t"].size >= rate * (elapsed - 0.5) - BLOCK
@@ -118,6 +119,20 @@ def test_an_unwritable_log_path_is_refused_before_the_run(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "cannot write the log" in err and len(err.strip().splitlines()) == 1
     assert time.monotonic() - t0 < 4.0                 # refused before the 5 s of cycles
+
+
+def test_dotted_log_names_keep_their_own_files(tmp_path):
+    """--log exp.v1 and exp.v2 used to become exp.csv/exp.mat both (with_suffix), the
+    second run overwriting the first."""
+    plant = robots.load("ch3-plant", {"wr": 0.0})
+    dc = discretize(twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3), T)
+    for name, goal in (("exp.v1", 0.1), ("exp.v2", 0.2)):
+        hw = SimulatedRobot(plant, T, q0=[0.0])
+        ControlLoop(hw, [from_digital(dc)], 1000.0, Hold([goal]),
+                    log=tmp_path / name).run(0.05, realtime=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "exp.v1.csv", "exp.v1.mat", "exp.v2.csv", "exp.v2.mat"]
+    assert scipy.io.loadmat(tmp_path / "exp.v1.mat")["r"][-1, 0] == 0.1
 
 
 class Recording(SimulatedRobot):

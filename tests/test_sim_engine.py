@@ -86,7 +86,9 @@ def test_digital_loop_equals_the_exact_sampled_recurrence(double_integrator, tab
 
 def test_planar_rigid_agrees_with_a_tight_solve_ivp():
     """The closed loop of fig. 4.6 (2DOF, load at 4 s, 5 N m at 6 s), integrated
-    independently by scipy's DOP853 at rtol 1e-11."""
+    independently by scipy's DOP853 at rtol 1e-11, the controllers starting at rest: the
+    states of each joint's (A, B, C, D) with A x = 0 (w = 0: q0 = r0 = 0) and C x = G_j(0),
+    solved here from the joint's own state-space form."""
     r = robots.load("planar2", "real")
     ctrls = [twodof.lqr_2dof(*m, 1e11, 1e4) for m in joint_models(robots.load("planar2", "nominal"))]
     ref = LSPB([0, 0], [0.5, 1.0], 0, 2)
@@ -103,6 +105,10 @@ def test_planar_rigid_agrees_with_a_tight_solve_ivp():
                         for j in range(2)])
         return np.concatenate([qd, rob.forward_dynamics(qv, qd, u, td), dxc.ravel()])
     x = np.zeros(8)
+    G0 = r.gravity(np.zeros(2))
+    for j in range(2):
+        K = np.vstack([js[j].A, js[j].C])
+        x[4 + 2 * j:6 + 2 * j] = np.linalg.lstsq(K, np.r_[0.0, 0.0, G0[j]], rcond=None)[0]
     loaded = r.with_load(0.6, 3)
     for (a, b), rob, td in (((0, 2), r, [0, 0]), ((2, 4), r, [0, 0]), ((4, 6), loaded, [0, 0]),
                             ((6, 8), loaded, [5.0, 5.0])):
@@ -192,3 +198,108 @@ def test_results_save_csv_mat_and_metrics(tmp_path, double_integrator, table_3_1
                                      "settling", "at_limit"}
     assert "disturbance@2s" in m["joints"]["y"]["ss_before"]
     assert not list(tmp_path.glob(".*tmp"))          # atomic writes leave no temporaries
+
+
+def test_csv_written_in_chunks_is_the_same_file(tmp_path, double_integrator, table_3_1,
+                                                monkeypatch):
+    """save_csv formats a bounded number of rows at a time (a 10^8-sample run was killed
+    for memory while formatting all at once); the chunk edges must not show."""
+    from twodof.sim import results
+    res = simulate_system(double_integrator, [table_3_1], Poly9([0.0], [1.0], 0.5, 1.5),
+                          duration=1.0, dt=1e-3)
+    res.save_csv(tmp_path / "whole.csv")
+    monkeypatch.setattr(results, "CSV_CHUNK", 7)     # 1001 rows in 143 chunks
+    res.save_csv(tmp_path / "chunks.csv")
+    whole = (tmp_path / "whole.csv").read_text()
+    assert whole == (tmp_path / "chunks.csv").read_text()
+    assert whole.count("\n") == 1 + res.t.size
+
+
+# ------------------------------------------------------------------ starting at rest
+
+def _planar_2dof(T=None):
+    models = joint_models(robots.load("planar2", "nominal"))
+    ctrls = [twodof.lqr_2dof(*m, 1e11, 1e4) for m in models]
+    return ctrls if T is None else [discretize(c, T, "tustin") for c in ctrls]
+
+
+@pytest.mark.parametrize("T", [None, 1e-3])
+def test_controllers_start_holding_the_robot_where_it_is(T):
+    """start = "rest": held at q0 under gravity from t = 0 (the reference at q0), the
+    2DOF loop has nothing to correct: |e| stays at rounding level and u(0) is the real
+    robot's G(q0). With zero controller states the same run starts with a transient of
+    millimetres: the difference the option makes."""
+    real = robots.load("planar2", "real")
+    q0 = np.array([0.3, 0.5])
+    G = real.gravity(q0)
+    kw = dict(duration=2.0, dt=1e-3, q0=q0)
+    rest = simulate_system(real, _planar_2dof(T), Hold(q0), **kw)
+    zero = simulate_system(real, _planar_2dof(T), Hold(q0), start="zero", **kw)
+    assert np.abs(rest.e).max() < 1e-9
+    np.testing.assert_allclose(rest.u[0], G, rtol=1e-9)
+    assert np.abs(zero.e).max() > 1e-4
+
+
+def test_a_pid_starts_at_rest_too_and_each_variant_holds_its_own_weight():
+    """The PID's integrator holds G(q0) of each batch member (m2 varies)."""
+    base = robots.load("planar2", "real")
+    m2 = np.array([1.2, 1.5, 1.8])
+    real = base.with_params(m2=m2)
+    q0 = np.array([0.2, -0.4])
+    pid = [twodof.PID(2000.0, 1000.0, 200.0)] * 2
+    res = simulate_system(real, pid, Hold(q0), duration=1.0, dt=1e-3, q0=q0)
+    assert np.abs(res.e).max() < 1e-9
+    for v in range(3):
+        np.testing.assert_allclose(res.u[v, 0], base.with_params(m2=m2[v]).gravity(q0),
+                                   rtol=1e-9)
+
+
+def test_start_must_be_rest_or_zero(double_integrator, table_3_1):
+    with pytest.raises(SimulationError, match="start must be"):
+        simulate_system(double_integrator, [table_3_1], Hold([0.0]), duration=1.0,
+                        start="warm")
+
+
+def test_the_run_time_loop_starts_at_rest_as_the_simulation_does():
+    """`twodof run` resets its digital controllers to hold the robot at q0: the first
+    command is G(q0) of the real robot, and the error before the move stays at rounding
+    level (planar-rigid: gravity on both joints)."""
+    from dataclasses import replace
+
+    from twodof.runtime.run import run_scenario
+    from twodof.sim.references import Hold
+    from twodof.sim.scenario import build_plant, load_scenario
+    scn = load_scenario("planar-rigid")
+    q0 = np.array([0.3, 0.5])
+    scn = replace(scn, reference=Hold(q0), events=(),
+                  simulation=replace(scn.simulation, initial_q=q0, duration=1.0))
+    rep, loop = run_scenario(scn, controller="2dof", realtime=False)
+    log = loop.last_log
+    np.testing.assert_allclose(log["u"][0], build_plant(scn).gravity(q0), rtol=1e-9)
+    assert np.abs(log["r"] - log["q"]).max() < 1e-9
+
+
+def test_a_long_run_samples_its_reference_chunk_by_chunk_with_the_same_result(monkeypatch):
+    """Runs beyond REF_CHUNK steps never hold the whole half-step reference (1e8 steps of
+    it are 13 GB): with a chunk of 700 steps the result is the one of a single chunk."""
+    from twodof.sim import engine
+    r = robots.load("planar2", "real")
+    ref = LSPB([0, 0], [0.5, 1.0], 0, 2)
+    ev = [Event(1.5, "disturbance", {"torque": [5, 5]})]
+    kw = dict(duration=3.0, dt=1e-3, events=ev, record_every=10)
+    one = simulate_system(r, _planar_2dof(), ref, **kw)
+    monkeypatch.setattr(engine, "REF_CHUNK", 700)
+    many = simulate_system(r, _planar_2dof(), ref, **kw)
+    np.testing.assert_array_equal(many.q, one.q)
+    np.testing.assert_allclose(many.r, one.r, rtol=0, atol=1e-15)
+    assert many.metrics()[0] == one.metrics()[0]
+
+
+def test_a_recording_larger_than_half_the_memory_is_refused_before_it_starts(monkeypatch):
+    from twodof.sim import engine
+    monkeypatch.setattr(engine, "_memory_budget", lambda: 1e5)
+    with pytest.raises(SimulationError, match="record fewer samples"):
+        simulate_system(robots.load("planar2"), _planar_2dof(), Hold([0, 0]), duration=10.0)
+    res = simulate_system(robots.load("planar2"), _planar_2dof(), Hold([0, 0]), duration=10.0,
+                          metrics_only=True)
+    assert res.metrics()[0].max_abs_e < 1e-9

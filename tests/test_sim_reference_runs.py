@@ -11,6 +11,7 @@ constants, sparse controller banks), so agreement is at rounding level,
 rounding until it leaves the bound at the same step.
 """
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,12 +23,20 @@ from twodof.sim.scenario import available, load_scenario
 
 REF = np.load(Path(__file__).parent / "data" / "reference_runs.npz")
 EVERY = int(REF["_every"])
-CASES = [(s, c) for s in available() for c in load_scenario(s).controllers]
+CASES = [(s, c) for s in available() for c in load_scenario(s).controllers
+         if f"{s}/{c}/q" in REF.files]          # the scenarios the stored engine knew
+
+
+def _zero_start(name):
+    """The stored runs started their controllers from zero states (start = "zero"; the
+    default since is "rest", tested in tests/test_sim_engine.py)."""
+    scn = load_scenario(name)
+    return replace(scn, simulation=replace(scn.simulation, start="zero"))
 
 
 @pytest.mark.parametrize("scenario, controller", CASES)
 def test_trajectories_equal_the_stored_reference_run(scenario, controller):
-    res = twodof.simulate(scenario, controller, on_diverge="mark")
+    res = twodof.simulate(_zero_start(scenario), controller, on_diverge="mark")
     key = f"{scenario}/{controller}"
     assert res.status.tolist() == REF[key + "/status"].tolist()
     q, q_ref = res.q[::EVERY], REF[key + "/q"]
@@ -43,14 +52,15 @@ def test_trajectories_equal_the_stored_reference_run(scenario, controller):
 
 def test_a_batch_of_variants_equals_the_stored_reference_run():
     m2 = REF["batch/planar-rigid/2dof/m2"]
-    res = twodof.simulate("planar-rigid", "2dof", params={"m2": m2})
+    res = twodof.simulate(_zero_start("planar-rigid"), "2dof", params={"m2": m2})
     np.testing.assert_allclose(res.q[:, ::EVERY], REF["batch/planar-rigid/2dof/q"], rtol=0,
                                atol=1e-10)
 
 
 @pytest.mark.parametrize("controller", ["2dof", "pd", "pid"])
 def test_the_run_time_loop_equals_the_stored_reference_run(controller):
-    rep, loop = run_scenario("scara-bench", controller=controller, realtime=False)
+    rep, loop = run_scenario(_zero_start("scara-bench"), controller=controller,
+                             realtime=False)
     log = loop.last_log
     np.testing.assert_allclose(log["q"][::EVERY], REF[f"runloop/scara-bench/{controller}/q"],
                                rtol=0, atol=1e-10)

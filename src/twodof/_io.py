@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["atomic_write", "atomic_write_text", "read_limited", "target_mode"]
+__all__ = ["atomic_write", "atomic_write_text", "check_user_target", "open_regular", "read_limited", "target_mode"]
 
 
 _UMASK_LOCK = threading.Lock()
@@ -44,13 +44,50 @@ def target_mode(path: Path) -> int:
     return stat.S_IMODE(st.st_mode)
 
 
-def atomic_write(path, write) -> Path:
+#: every file twodof writes carries this in its first or last 64 KiB (a comment, a header
+#: field, PNG/PDF/SVG metadata): a file without it is the user's and is not replaced
+SIGNATURE = b"twodof"
+_EDGE = 65536
+
+
+def written_by_twodof(path) -> bool:
+    """Whether the regular file at `path` carries twodof's SIGNATURE (see above)."""
+    try:
+        with open_regular(path, OutputError) as f:
+            head = f.read(_EDGE)
+            f.seek(0, os.SEEK_END)
+            size = f.tell()
+            f.seek(max(size - _EDGE, 0))
+            tail = f.read(_EDGE)
+    except OSError:
+        return False
+    return SIGNATURE in head or SIGNATURE in tail
+
+
+def check_user_target(path: Path) -> None:
+    """A path the user named on the command line: its directory must exist (a typo is
+    not a tree of new directories), and a file already there is replaced only if twodof
+    wrote it."""
+    if not path.parent.is_dir():
+        raise OutputError(f"{path}: no directory {path.parent}; create it first")
+    if os.path.lexists(path):
+        target_mode(path)                            # refuses devices, FIFOs, symlinks
+        if not written_by_twodof(path):
+            raise OutputError(f"{path} exists and twodof did not write it; refusing to "
+                              "overwrite it (remove it or choose another name)")
+
+
+def atomic_write(path, write, *, user_path: bool = False) -> Path:
     """Call ``write(tmp_path)`` and rename the result to `path`: a temporary file in the
     target's directory, renamed over a regular file only (a device, FIFO, directory or
     symlink at `path` is refused), with the mode of the file it replaces or, for a new
-    file, the one the umask gives."""
+    file, the one the umask gives. With `user_path` (a file named by the user),
+    :func:`check_user_target` applies; else missing directories are created."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if user_path:
+        check_user_target(path)
+    else:
+        path.parent.mkdir(parents=True, exist_ok=True)
     mode = target_mode(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
@@ -65,8 +102,27 @@ def atomic_write(path, write) -> Path:
     return path
 
 
-def atomic_write_text(path, text: str) -> Path:
-    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+def atomic_write_text(path, text: str, *, user_path: bool = False) -> Path:
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"),
+                        user_path=user_path)
+
+
+def open_regular(path, error):
+    """`path` opened for binary reading if it is a regular file, else `error` naming it.
+
+    Opened with O_NONBLOCK first: a plain open() of a FIFO waits for a writer forever,
+    so the check has to come from fstat on a descriptor that did not block.
+    """
+    path = Path(path)
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise error(f"{path}: not a regular file")
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def read_limited(path, max_bytes: int, error) -> str:
@@ -75,10 +131,7 @@ def read_limited(path, max_bytes: int, error) -> str:
     are not UTF-8, or an OSError."""
     path = Path(path)
     try:
-        with open(path, "rb") as f:
-            st = os.fstat(f.fileno())
-            if not stat.S_ISREG(st.st_mode):
-                raise error(f"{path}: not a regular file")
+        with open_regular(path, error) as f:
             data = f.read(max_bytes + 1)
     except OSError as e:
         raise error(f"cannot read {path}: {e.strerror or e}") from None

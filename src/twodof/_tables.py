@@ -57,6 +57,14 @@ class TableReader:
             raise self._err(key, f"must be >= 0, got {v!r}")
         return float(v)
 
+    def boolean(self, key, default=...):
+        v = self.get(key, default)
+        if v is default and default is not ...:
+            return v
+        if not isinstance(v, bool):
+            raise self._err(key, f"must be true or false, got {_short(v)}")
+        return v
+
     def string(self, key, default=..., choices=None):
         v = self.get(key, default)
         if v is default and default is not ...:

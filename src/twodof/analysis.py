@@ -270,8 +270,12 @@ def margins(lp: Loop) -> Margins:
     powers = np.arange(deg, -1, -1)
     im_coef = np.where(powers % 2 == 1, P * np.where(((powers - 1) // 2) % 2 == 0, 1.0, -1.0), 0.0)
     w_pc = _positive_real_roots(im_coef)
-    Lval = lambda x: np.polyval(Ns, 1j * x) / np.polyval(Ds, 1j * x)  # noqa: E731
-    w_pc = np.array([x for x in w_pc if Lval(x).real < 0])
+    def Lval(x):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.polyval(Ns, 1j * x) / np.polyval(Ds, 1j * x)
+    # a root of Im[N D*] where D(jω) = 0 is an open-loop pole on the jω axis (an undamped
+    # plant mode, |L| = ∞ there), not a phase crossover
+    w_pc = np.array([x for x in w_pc if np.isfinite(Lval(x)) and Lval(x).real < 0])
     w_gc = np.sqrt(_positive_real_roots(poly.sub(_x_poly(Ns), _x_poly(Ds))))
     gms = np.array([1.0 / abs(Lval(x)) for x in w_pc])
     # phase margin at a crossover: the angle between L(jw) and -1, i.e. the phase change

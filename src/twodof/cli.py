@@ -29,7 +29,7 @@ import sys
 import time
 import warnings
 
-EXIT_USAGE, EXIT_BUG, EXIT_INT, EXIT_TERM = 2, 1, 130, 143
+EXIT_USAGE, EXIT_BUG, EXIT_INT, EXIT_TERM, EXIT_PIPE = 2, 1, 130, 143, 141
 PLOT_FORMATS = ("png", "pdf", "svg")
 METHODS = ("impulse", "zoh", "forward", "backward", "tustin", "matched")
 #: the longest polynomial accepted on the command line (degree 20)
@@ -223,7 +223,8 @@ def _print_design(ctrl, s):
     m = s["margins"]
     print(f"plant      c(s) = {_poly_text(ctrl.num)}")
     print(f"           a(s) = {_poly_text(ctrl.den)}")
-    print(f"design     rho = {s['rho']:g}, sigma = {s['sigma']:g}, reference {s['reference']} "
+    sigma = "(observer roots given)" if s["sigma"] is None else f"{s['sigma']:g}"
+    print(f"design     rho = {s['rho']:g}, sigma = {sigma}, reference {s['reference']} "
           f"(p_r = {_poly_text(s['p_r'])}), poles {s['poles_method']}")
     print(f"h(s) = {_poly_text(ctrl.h)}")
     print(f"q(s) = {_poly_text(ctrl.q)}")
@@ -248,7 +249,7 @@ def cmd_design(args):
         _print_design(ctrl, s)
     if args.save:
         from .ctrlfile import save_controller
-        path = save_controller(ctrl, args.save)
+        path = save_controller(ctrl, args.save, user_path=True)
         print(f"saved      {path}", file=sys.stderr if args.json else sys.stdout)
     return 0
 
@@ -275,7 +276,7 @@ def cmd_analyze(args):
     if args.plot:
         fig = plots.analysis_figure(lp, W_s, extra=extra,
                                     title=f"2DOF on {_poly_text(ctrl.num)} / ({_poly_text(ctrl.den)})")
-        plots.save(fig, args.plot)
+        plots.save(fig, args.plot, user_path=True)
     if args.json:
         print(json.dumps(s, indent=2))
     else:
@@ -290,6 +291,114 @@ def cmd_analyze(args):
         if args.plot:
             print(f"plot       {args.plot}")
     return 0
+
+
+def _robot_arg(text: str, lock):
+    """A shipped robot name or a URDF file."""
+    from . import robots
+    if text.endswith(".urdf") or "/" in text or os.sep in text:
+        return robots.from_urdf(text, lock=lock)
+    if lock:
+        raise CLIError("--lock applies to a URDF file; a shipped arm has its own")
+    if text not in robots.available():
+        raise CLIError(f"no robot {text!r}: a URDF file (.urdf) or one of "
+                       f"{', '.join(robots.available())}")
+    return robots.load(text, "nominal")
+
+
+def _per_joint_arg(text, name, n):
+    vals = parse_coefficients(text, name)
+    if len(vals) not in (1, n):
+        raise CLIError(f"{name}: one value or {n} (one per joint), got {len(vals)}")
+    if any(not (0 < v <= 1e15) for v in vals):
+        raise CLIError(f"{name}: values must be in (0, 1e15]")
+    return vals
+
+
+def design_dir(out, robot_name: str):
+    """The --out folder of design-robot, claimed by this robot: a folder holding anything
+    but an earlier design of the same robot is refused, not written into."""
+    from pathlib import Path
+    d = Path(out)
+    mark = d / ".twodof-design"
+    if d.exists() and not d.is_dir():
+        raise CLIError(f"--out {d}: not a directory")
+    if os.path.lexists(mark):
+        from ._io import read_limited
+        owner = read_limited(mark, 4096, CLIError).strip()
+        if owner != robot_name:
+            raise CLIError(f"{d} holds the design of {owner}, not {robot_name}: give another "
+                           "--out")
+    elif d.exists() and any(d.iterdir()):
+        raise CLIError(f"--out {d} is not empty and holds no twodof design: give a new or "
+                       "empty folder")
+    return d, mark
+
+
+def cmd_design_robot(args):
+    from ._io import atomic_write_text
+    from .robot_design import design_robot
+    lock = [t for t in re.split(r"[\s,]+", args.lock or "") if t]
+    robot = _robot_arg(args.robot, lock)
+    n = robot.n
+    rho = _per_joint_arg(args.rho, "--rho", n)
+    sigma = _per_joint_arg(args.sigma, "--sigma", n)
+    w0 = _per_joint_arg(args.w0, "--w0", n) if args.w0 else None
+    if args.reference == "sine" and w0 is None:
+        raise CLIError("--reference sine needs --w0 (rad/s), one or one per joint")
+    from .ctrlfile import dumps
+    design = design_robot(robot, rho, sigma, reference=args.reference, w0=w0)
+    d, mark = design_dir(args.out, robot.name)
+    # every file's text is made before the first is written
+    texts = {}
+    for j in design.joints:
+        stem = safe_name(j.name, f"joint{j.joint + 1}")
+        for suffix, ctrl in (("", j.ctrl), ("-pd", j.pd), ("-pid", j.pid)):
+            texts[d / f"{stem}{suffix}.toml"] = dumps(ctrl)
+    if len(texts) != 3 * len(design.joints):
+        raise CLIError("two joints' names give the same file name; rename one in the URDF")
+    summary = _finite(design.as_dict())
+    summary["files"] = [str(f) for f in texts]
+    summary_text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
+    d.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(mark, robot.name + "\n")
+    for path, text in texts.items():
+        atomic_write_text(path, text)
+    atomic_write_text(d / "summary.json", summary_text)
+    files = list(texts)
+    if args.json:
+        print(summary_text, end="")
+        return 0 if design.all_stable else EXIT_USAGE
+    print(f"robot      {robot.name}: {n} joints, {len(design.joints)} designed"
+          f"{' (' + str(len(design.locked)) + ' locked)' if design.locked else ''}")
+    print(f"{'joint':<22} {'H_bar':>9} {'G_bar':>9} {'w_c':>8} {'||S||inf':>9} {'GM':>7} "
+          f"{'PM':>6}  {'PD Kp, Kd':>17}  {'PID ||S||inf':>12}")
+    for j in design.joints:
+        t = j.loops["2dof"]
+        gm = "inf" if t["gm"] == float("inf") else f"{t['gm']:.3g}"
+        print(f"{j.name[:22]:<22} {j.model.H_bar:9.4g} {j.model.G_bar:9.4g} {j.omega_c:8.3g} "
+              f"{t['S_inf']:9.4f} {gm:>7} {t['pm']:6.1f}  {j.pd.Kp:8.4g} {j.pd.Kd:8.4g}  "
+              f"{j.loops['pid']['S_inf']:12.4f}")
+    print(f"files      {len(files)} controller files and summary.json in {d}")
+    if not design.all_stable:
+        bad = [f"{j.name} {c}" for j in design.joints for c in j.loops
+               if not j.loops[c]["stable"]]
+        raise CLIError(f"unstable nominal loops: {', '.join(bad)}")
+    return 0
+
+
+def _finite(o):
+    """JSON-ready: numpy scalars as Python numbers, infinities (an unlimited margin) as
+    null."""
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    if hasattr(o, "item") and not isinstance(o, (str, bytes)):
+        o = o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
 
 
 class Progress:
@@ -319,6 +428,22 @@ class Progress:
         self.stream.flush()
 
 
+def cmd_robots(args):
+    from . import robots
+    if args.path:
+        from .robots.urdf import shipped_path
+        print(shipped_path(args.path))
+        return 0
+    for name in robots.available():
+        if name in robots.ARMS:
+            print(f"{name:<18} arm from example-robot-data's URDF ({robots.ARMS[name][0]})")
+        else:
+            r = robots.load(name, "nominal")
+            print(f"{name:<18} {r.n} joints ({', '.join(r.joint_names)}), "
+                  f"{getattr(r, 'rigid', r).source or 'twodof'}")
+    return 0
+
+
 def cmd_scenarios(args):
     from .sim.scenario import ScenarioError, available, load_scenario, shipped_text
     if args.show:
@@ -328,9 +453,14 @@ def cmd_scenarios(args):
         sys.stdout.write(shipped_text(args.show))
         return 0
     for name in available():
-        scn = load_scenario(name)
+        try:
+            scn = load_scenario(name)
+        except ScenarioError as e:            # e.g. an arm without the urdf extra
+            print(f"{name:<18} (cannot load here: {e})")
+            continue
         ctrls = ", ".join(scn.controllers)
-        print(f"{name:<18} {scn.title} (figs. {scn.figures}) [{ctrls}]")
+        figs = f" (figs. {scn.figures})" if scn.figures else ""
+        print(f"{name:<18} {scn.title}{figs} [{ctrls}]")
     return 0
 
 
@@ -372,12 +502,20 @@ def cmd_simulate(args):
             raise CLIError(f"--controller: {scn.origin} has no controller {c!r} (it has "
                            f"{', '.join(scn.controllers)}, or all)")
     out = results_dir(args.out, scn)
-    results = {}
+    results, surprises = {}, []
     for c in which:
         res = simulate(scn, c, progress=Progress(f"{scn.stem} {c}"), on_diverge="mark")
+        expected = scn.controllers[c].diverges
         if "diverged_at" in res.meta:
-            print(f"twodof: warning: {c}: the closed loop diverged at t = "
-                  f"{res.meta['diverged_at'][0]:.4f} s; results stop there", file=sys.stderr)
+            at = f"the closed loop diverged at t = {res.meta['diverged_at'][0]:.4f} s"
+            if expected:
+                print(f"note: {c}: {at}, as the scenario expects (diverges = true); "
+                      "its results stop there")
+            else:
+                surprises.append(f"{c}: {at}; its results stop there")
+        elif expected:
+            surprises.append(f"{c}: the scenario expects this loop to diverge "
+                             "(diverges = true) and it stayed stable")
         results[c] = res
         stem = safe_name(c, "controller")
         res.save_csv(out / f"{stem}.csv")
@@ -385,10 +523,14 @@ def cmd_simulate(args):
         res.save_metrics(out / f"{stem}_metrics.json")
     print(_metrics_table(results))
     if args.plot:
-        fig = plots.time_response_figure(results, f"{scn.title} (figs. {scn.figures})")
+        fig = plots.time_response_figure(results, scn.title + (f" (figs. {scn.figures})"
+                                                               if scn.figures else ""))
         path = plots.save(fig, out / f"{safe_name(scn.stem)}.png")
         print(f"figure     {path}")
     print(f"results    {out}/")
+    if surprises:
+        print(f"twodof: error: {'; '.join(surprises)} (results in {out}/)", file=sys.stderr)
+        return 2
     return 0
 
 
@@ -403,7 +545,7 @@ def cmd_discretize(args):
     dc = discretize(ctrl, args.T, args.method, prewarp=args.prewarp)
     out = Path(args.out) if args.out else Path(args.file).with_name(
         Path(args.file).stem + "-digital.toml")
-    save_controller(dc, out)
+    save_controller(dc, out, user_path=True)
     print(f"h(z) = {_poly_text(dc.h, 'z')}")
     print(f"q(z) = {_poly_text(dc.q, 'z')}")
     print(f"k(z) = {_poly_text(dc.k, 'z')}")
@@ -430,7 +572,6 @@ def cmd_accept(args):
 
 
 def cmd_run(args):
-    from pathlib import Path
 
     from .runtime.run import prepare_run
     from .sim.scenario import load_scenario
@@ -445,7 +586,11 @@ def cmd_run(args):
     if cycles > 1e8:
         raise CLIError(f"--duration x --rate = {cycles:.3g} cycles, more than the 1e8 a log "
                        "holds")
-    log = args.log or str(Path("results") / safe_name(scn.stem) / f"run-{safe_name(args.controller)}")
+    if args.log:
+        log = args.log
+    else:                          # a new log per run: a run never overwrites an old one
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        log = str(results_dir("results", scn) / f"run-{safe_name(args.controller)}-{stamp}")
     loop, scn = prepare_run(scn, rate=args.rate, controller=args.controller, log=log)
     loop.keep = False                    # the streamed log is the record
 
@@ -533,6 +678,30 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--json", action="store_true", help="print a JSON object")
     a.set_defaults(func=cmd_analyze)
 
+    dr = sub.add_parser("design-robot", formatter_class=_Help,
+                        help="design every joint of an arm (a URDF or a shipped robot): "
+                             "2DOF, PD and PID controller files and a summary")
+    dr.add_argument("robot", help="a URDF file, or a shipped robot (planar2, scara4, ur5, "
+                                  "panda, ...)")
+    dr.add_argument("--rho", required=True, help='output-error weight, one or one per joint, '
+                                                 'e.g. "1e11" (3.44)')
+    dr.add_argument("--sigma", required=True, help="observer weight, one or one per joint "
+                                                   "(3.51)")
+    dr.add_argument("--reference", default="step", choices=["step", "ramp", "sine"],
+                    help="references tracked with zero error")
+    dr.add_argument("--w0", help="sine frequencies (rad/s), one or one per joint")
+    dr.add_argument("--lock", help='URDF joints held fixed, e.g. "finger_1 finger_2"')
+    dr.add_argument("--out", required=True, help="folder for the controller files (new, empty, "
+                                                 "or an earlier design of this robot)")
+    dr.add_argument("--json", action="store_true", help="print the summary as JSON")
+    dr.set_defaults(func=cmd_design_robot)
+
+    rb = sub.add_parser("robots", formatter_class=_Help,
+                        help="list the robots twodof ships, or print a shipped arm's URDF path")
+    rb.add_argument("--path", metavar="ARM", default=None,
+                    help="print the URDF file of a shipped arm (e.g. ur5), to copy and edit")
+    rb.set_defaults(func=cmd_robots)
+
     sc = sub.add_parser("scenarios", formatter_class=_Help,
                         help="list the shipped experiments, or print one to start your own")
     sc.add_argument("--show", metavar="NAME", default=None,
@@ -588,8 +757,10 @@ def build_parser() -> argparse.ArgumentParser:
     rn.add_argument("--duration", type=_positive("--duration", hi=86400.0, unit=" s"),
                     help="s (default: the scenario's)")
     rn.add_argument("--controller", default="2dof", help="a controller of the scenario")
-    rn.add_argument("--log", default=None, help="log path without suffix (writes .csv and .mat; "
-                                                "default results/<scenario>/run-<controller>)")
+    rn.add_argument("--log", default=None,
+                    help="log path without suffix (writes .csv and .mat; default "
+                         "results/<scenario>/run-<controller>-<date>-<time>); an existing "
+                         "log is never overwritten")
     rn.add_argument("--no-realtime", action="store_true",
                     help="run the cycles back to back instead of on deadlines")
     rn.set_defaults(func=cmd_run)
@@ -613,12 +784,14 @@ def build_parser() -> argparse.ArgumentParser:
 # ------------------------------------------------------------------ the error contract
 
 def _input_errors():
-    """Exception types that mean bad input (or a request too large), not a bug."""
-    import numpy as np
+    """Exception types that mean bad input (or a request too large), not a bug.
 
+    Plain ValueError and ArithmeticError are not among them: every check of the input
+    raises a TwoDOFError naming the field, so an unnamed one from numpy or scipy is a
+    check this code lacks, and is reported as an internal error (exit 1).
+    """
     from .errors import TwoDOFError
-    return (TwoDOFError, CLIError, OSError, MemoryError, RecursionError, ArithmeticError,
-            np.linalg.LinAlgError, ValueError)
+    return (TwoDOFError, CLIError, OSError, MemoryError, RecursionError)
 
 
 def _one_line(e) -> str:
@@ -657,8 +830,13 @@ def _import_heavy():
 
 
 def _notice_compiles():
-    """Say once, on stderr, when the first run of a robot kind compiles its engine."""
+    """Say once, on stderr, when the first run of a robot kind compiles its engine.
+
+    Only on a terminal: a script or CI reading stderr gets errors alone, one line each.
+    """
     from .sim import specialize
+    if not sys.stderr.isatty():
+        return
     said = []
 
     def notice(text):
@@ -696,11 +874,19 @@ def main(argv=None) -> int:
     except Terminated:
         print("twodof: terminated", file=sys.stderr)
         return EXIT_TERM
+    except BrokenPipeError:
+        # the reader went away (`twodof ... | head`): stop quietly, as a shell tool would;
+        # stdout goes to /dev/null so that Python's flush at exit cannot fail again
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return EXIT_PIPE
     except Exception as e:   # noqa: BLE001 - every exception becomes one line
         try:
             bad_input = isinstance(e, _input_errors())
         except Exception:    # noqa: BLE001 - numpy itself failed to import
-            bad_input = isinstance(e, (OSError, MemoryError, ValueError))
+            bad_input = isinstance(e, (OSError, MemoryError))
         if not bad_input and os.environ.get("TWODOF_DEBUG"):
             raise
         msg = _one_line(e)

@@ -155,9 +155,13 @@ def dumps(ctrl) -> str:
     return head + body + f"\n[check]\nsha256 = \"{digest}\"\n"
 
 
-def save_controller(ctrl, path) -> Path:
-    """Write a controller file (atomically: an interrupted save leaves the old file)."""
-    return atomic_write_text(path, dumps(ctrl))
+def save_controller(ctrl, path, *, user_path: bool = False) -> Path:
+    """Write a controller file (atomically: an interrupted save leaves the old file).
+
+    With `user_path` (a path the user named) the directory must exist and a file there
+    is replaced only if twodof wrote it (see :func:`twodof._io.check_user_target`).
+    """
+    return atomic_write_text(path, dumps(ctrl), user_path=user_path)
 
 
 # ------------------------------------------------------------------ reading
@@ -294,8 +298,73 @@ def load_controller(path, accept_edit: bool = False):
                  accept_edit=accept_edit)
 
 
+def _lqr_again(num, den, d):
+    """The LQR 2DOF design that [design] describes, computed again (observer roots from
+    q_hat when sigma is not recorded: they were given, not derived from sigma)."""
+    from . import poly
+    from .design import lqr_2dof
+    ref = d.p_r if d.reference == "custom" else d.reference
+    return lqr_2dof(num, den, d.rho, d.sigma if d.sigma is not None else 1.0, reference=ref,
+                    w0=d.w0, a_bar=d.a_bar_method, poles=d.poles, delta_r=d.delta_r,
+                    h_hat=d.h_hat_choice,
+                    observer_roots=None if d.sigma is not None else poly.roots(d.q_hat))
+
+
+def _differs(got, want, rtol=1e-9) -> bool:
+    got, want = np.atleast_1d(np.asarray(got, float)), np.atleast_1d(np.asarray(want, float))
+    return got.shape != want.shape or not np.allclose(got, want, rtol=rtol,
+                                                      atol=rtol * np.max(np.abs(want)))
+
+
+def _check_claims(ctrl, origin):
+    """What a file says it is must be what its numbers are: an accepted edit that leaves
+    [design] (or a digital file's [source] and method) describing other coefficients
+    would make the file lie, so the design is computed again and compared.
+
+    A digital file's [source] rho and sigma are not re-derived: the provenance does not
+    record the pole choice (3.55)/(3.56) they were used with; its analog polynomials
+    are, through the method and T.
+    """
+    from .design import Controller2DOF
+    from .discrete import METHODS, DigitalController, c2d
+    from .errors import TwoDOFError
+    where = None
+    try:
+        if isinstance(ctrl, Controller2DOF) and ctrl.data.method == "lqr":
+            again = _lqr_again(ctrl.num, ctrl.den, ctrl.data)
+            for name in ("h", "q", "k"):
+                if _differs(getattr(ctrl, name), getattr(again, name)):
+                    where = (f"[design] (rho = {ctrl.data.rho:g}, sigma = {ctrl.data.sigma}) "
+                             f"gives {name} = {np.round(getattr(again, name), 6).tolist()}, "
+                             f"not [polynomials] {name}")
+                    break
+        elif isinstance(ctrl, DigitalController) and ctrl.source:
+            src = ctrl.source
+            sh, sq, sk = (np.asarray(src[x], float) for x in ("h", "q", "k"))
+            if ctrl.method in METHODS:
+                # compare u = (q r - h y)/k as maps, whatever the layout (B.2)/(B.4)
+                pw = src.get("prewarp")
+                z = np.exp(1j * np.array([0.1, 0.5, 1.0, 2.0, 3.0]))
+                for name, num, dig in (("h", sh, ctrl.h), ("q", sq, ctrl.q)):
+                    nz, dz = c2d(num, sk, ctrl.T, ctrl.method, pw)
+                    want = np.polyval(nz, z) / np.polyval(dz, z)
+                    got = np.polyval(dig, z) / np.polyval(ctrl.k, z)
+                    if not np.allclose(got, want, rtol=1e-7, atol=1e-9 * np.max(np.abs(want))):
+                        where = (f"[source] {name}/k by {ctrl.method} at T = {ctrl.T:g} s is "
+                                 f"not the file's {name}(z)/k(z) (coefficients tuned by hand: "
+                                 "remove [source])")
+                        break
+    except TwoDOFError as e:
+        where = f"its design data cannot be computed again ({str(e).splitlines()[0]})"
+    if where:
+        raise ControllerFileError(f"{origin}: {where}; the edit would make the file lie: "
+                                  "correct it, or design the controller again")
+
+
 def accept_edit(path) -> Path:
     """Check a hand-edited controller file like any other and write it back with a new
-    [check] (its values kept as edited)."""
+    [check] (its values kept as edited). The design it claims is computed again and must
+    give its coefficients (:func:`_check_claims`)."""
     ctrl = load_controller(path, accept_edit=True)
-    return save_controller(ctrl, path)
+    _check_claims(ctrl, str(path))
+    return save_controller(ctrl, path, user_path=True)

@@ -22,7 +22,8 @@ from typing import ClassVar
 import numpy as np
 
 from . import poly
-from .errors import AccuracyWarning, DesignError, PlantError, PolynomialError, WeightError
+from .errors import (AccuracyWarning, DesignError, PlantError, PolynomialError,
+                     SingularEquationError, WeightError)
 
 __all__ = [
     "PolynomialController", "Controller2DOF", "DesignData",
@@ -446,6 +447,9 @@ def lqr_2dof(num, den, rho, sigma, reference="step", w0: float | None = None, *,
     n = poly.degree(a)
     p_r, label = reference_modes(reference, w0)
     ab, p_r_bar = _a_bar(a, c, p_r, a_bar)
+    if poles == "extended" and delta_r is not None:
+        raise DesignError("delta_r is used only with poles='separate' (3.56); the extended "
+                          "factorization (3.55) sets every pole")
     if poles == "extended":
         dFb = poly.spectral_factor(poly.add(poly.mul(ab, poly.mirror(ab)),
                                             rho * poly.mul(c, poly.mirror(c))))
@@ -467,10 +471,22 @@ def lqr_2dof(num, den, rho, sigma, reference="step", w0: float | None = None, *,
     else:
         obs = _check_roots(observer_roots, "observer_roots", n - 1)
     q_hat = poly.from_roots(obs)
-    return robust_2dof(c, a, p_r, dFb, q_hat, a_bar=a_bar, h_hat=h_hat,
-                       _meta=dict(method="lqr", rho=rho, sigma=sigma, reference=label,
-                                  poles=poles, delta_r=d_r,
-                                  w0=None if w0 is None else float(w0)))
+    try:
+        return robust_2dof(c, a, p_r, dFb, q_hat, a_bar=a_bar, h_hat=h_hat,
+                           _meta=dict(method="lqr", rho=rho,
+                                      sigma=sigma if observer_roots is None else None,
+                                      reference=label,
+                                      poles=poles, delta_r=d_r,
+                                      w0=None if w0 is None else float(w0)))
+    except SingularEquationError:
+        # c and a_bar were checked coprime above, so the equations have a unique exact
+        # solution: a singular matrix here is the scaling of the data, not the plant
+        wn = poly.natural_frequency(dFb)
+        raise DesignError(
+            f"the design equations (3.57)-(3.59) are singular in double precision: the "
+            f"closed-loop poles would be near {wn:.3g} rad/s (rho = {rho:g} times "
+            f"|c|^2 = {float(c[-1]) ** 2:.3g}); the plant is coprime, so rescale its gain "
+            "or rho") from None
 
 
 def place_2dof(num, den, poles, observer_roots, alpha: float | None = None, *,

@@ -26,6 +26,10 @@ class DesignError(TwoDOFError, ValueError):
     """The design equations have no (unique) solution for the given data."""
 
 
+class SingularEquationError(DesignError):
+    """A Diophantine equation's Sylvester matrix is singular to working precision."""
+
+
 class AccuracyWarning(UserWarning):
     """A numerical result failed its residual check; accuracy is in doubt."""
 

@@ -69,7 +69,7 @@ def _samples(lim, n_grid, n_random, seed):
     return Q
 
 
-def maximize(f, lim, n_grid: int = 9, n_random: int = 4096, refine: int = 3, seed: int = 0,
+def maximize(f, lim, n_grid: int = 9, n_random: int = 4096, refine: int = 16, seed: int = 0,
              rtol: float = 1e-10):
     """max over the box `lim` (n, 2) of |f_k(q)| for every column k of ``f(Q)``.
 
@@ -116,7 +116,7 @@ def maximize(f, lim, n_grid: int = 9, n_random: int = 4096, refine: int = 3, see
     return vmax, at
 
 
-def bound(f, robot, n_grid: int = 9, refine: int = 3) -> float:
+def bound(f, robot, n_grid: int = 9, refine: int = 16) -> float:
     """max over the joint ranges of |f(q)| (f vectorized over leading axes): the scalar
     case of :func:`maximize`."""
     best, _ = maximize(lambda Q: np.asarray(f(Q), float)[:, None], robot.joint_limits,

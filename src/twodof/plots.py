@@ -115,10 +115,21 @@ def error_response_figure(lp: Loop, w0: float, omega=None,
     return fig
 
 
-def save(fig: Figure, path) -> Path:
-    """Write a figure atomically (format from the suffix, PNG at 120 dpi)."""
+#: the metadata key each format keeps its producer in (twodof's signature, see _io)
+_PRODUCER = {"png": "Software", "pdf": "Creator", "svg": "Creator", "eps": "Creator",
+             "ps": "Creator"}
+
+
+def save(fig: Figure, path, *, user_path: bool = False) -> Path:
+    """Write a figure atomically (format from the suffix, PNG at 120 dpi), its metadata
+    naming twodof. With `user_path`, an existing file is replaced only if twodof wrote it
+    and the directory must exist."""
+    from . import __version__
     path = Path(path)
-    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format=path.suffix[1:] or "png"))
+    fmt = path.suffix[1:].lower() or "png"
+    meta = {_PRODUCER[fmt]: f"twodof {__version__}"} if fmt in _PRODUCER else None
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format=fmt,
+                                                       metadata=meta), user_path=user_path)
 
 
 def _label_color(name, res, i):

@@ -21,7 +21,7 @@ from __future__ import annotations
 import warnings
 import numpy as np
 
-from .errors import AccuracyWarning, DesignError, PolynomialError
+from .errors import AccuracyWarning, DesignError, PolynomialError, SingularEquationError
 
 __all__ = [
     "as_poly", "degree", "trim", "pad", "mirror", "scale", "add", "sub", "mul", "monic",
@@ -266,7 +266,7 @@ def diophantine(a, b, c, deg_x: int, deg_y: int, *, monic_x: bool = False,
     sv = np.linalg.svd(Mn, compute_uv=False)
     n_unk = Mn.shape[1]
     if n_unk > rows or sv[-1] <= 1e-12 * sv[0]:
-        raise DesignError(
+        raise SingularEquationError(
             "the Diophantine equation a x + b y = c has no unique solution for "
             f"deg x = {deg_x}, deg y = {deg_y} (a and b not coprime, or too many unknowns)"
         )

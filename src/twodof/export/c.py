@@ -16,7 +16,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from .._io import atomic_write_text
+from .._io import atomic_write_text, check_user_target
 from ..control import kinds
 from ..discrete import DIGITAL_METHODS, DigitalController
 from ..errors import TwoDOFError
@@ -128,6 +128,8 @@ double {P}_step({P}_state *s, double r, double y)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     hp, cp = out / f"{P}.h", out / f"{P}.c"
+    for p in (hp, cp):
+        check_user_target(p)          # a same-named file of the user's is not replaced
     atomic_write_text(hp, header)
     atomic_write_text(cp, source)
     return hp, cp

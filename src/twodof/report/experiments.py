@@ -89,9 +89,12 @@ def _zero_error_2dof(s, res, fig, cls="sanity", why="the internal-model principl
 def _settles(s, a, b, joint, phase, label_a, label_b, reshaped=""):
     """Claim: controller a settles after `phase` faster than b, both by the same band."""
     ta, tb = a.settling[phase], b.settling[phase]
+
+    def secs(t):
+        return "not settled within the run" if math.isinf(t) else f"{num(t, '.3g')} s"
     s.claim(f"{label_a} settles faster than {label_b} on {joint} after {phase}", ta < tb,
-            "behaviour", f"time to the {TOL:g} band: {label_a} {num(ta, '.3g')} s, {label_b} "
-            f"{num(tb, '.3g')} s; largest |e| over the run {label_a} {num(a.max_abs_e, '.2e')}, "
+            "behaviour", f"time to the {TOL:g} band: {label_a} {secs(ta)}, {label_b} "
+            f"{secs(tb)}; largest |e| over the run {label_a} {num(a.max_abs_e, '.2e')}, "
             f"{label_b} {num(b.max_abs_e, '.2e')}", reshaped)
 
 
@@ -113,37 +116,42 @@ def ch3_example(ctx) -> Section:
             pd.ss_before[ev] > TOL and pd.ss_end > pd.ss_before[ev], "sanity",
             f"{pd.ss_before[ev]:.1e} before, {pd.ss_end:.1e} at the end: a PD holds a torque "
             "only with an error")
-    # the PID's error keeps oscillating with the plant: measured as the largest |e| over
-    # the last 4 s (after the disturbance transient), and over 50..60 s of a longer run
+    # the criterion of every steady-state claim: max |e| in the final window, against TOL;
+    # the PID's error oscillates with the plant, so the margin is narrow and stated, with
+    # the largest |e| after the disturbance transient beside it
     late = _max_abs_e(res["pid"], 6.0, scn.duration)[0]
-    late2 = _max_abs_e(res["2dof"], 6.0, scn.duration)[0]
-    longer = _max_abs_e(simulate(scn, "pid", duration=60.0), 50.0, 60.0)[0]
+    long_pid = simulate(scn, "pid", duration=60.0).metrics()[0]
     s.claim("PID: no zero error in steady state despite its integral action, the plant "
-            "varying too fast (fig. 3.11)", late > TOL, "behaviour",
-            f"largest |e| over 6..{scn.duration:g} s {late:.1e} ({late / TOL:.1f}× the band "
-            f"{TOL:g}); 2DOF {late2:.1e}")
-    s.claim("the PID's error persists: it is not a slow transient", longer > TOL, "behaviour",
-            f"largest |e| over 50..60 s {longer:.1e}", reshaped="run extended from "
-            f"{scn.duration:g} s to 60 s")
+            "varying too fast (fig. 3.11)", pid.ss_end > TOL, "behaviour",
+            f"|e| in the final window {pid.ss_end:.2e}, {pid.ss_end / TOL:.2f}× the band "
+            f"{TOL:g}: a narrow margin (the largest |e| over 6..{scn.duration:g} s, after the "
+            f"disturbance transient, is {late:.1e}); 2DOF {tdof.ss_end:.1e}")
+    s.claim("the PID's error persists: it is not a slow transient", long_pid.ss_end > TOL,
+            "behaviour", f"|e| in the final window of a 60 s run {long_pid.ss_end:.2e} "
+            f"({long_pid.ss_end / TOL:.2f}× the band)",
+            reshaped=f"run extended from {scn.duration:g} s to 60 s")
     _zero_error_2dof(s, res["2dof"], "3.12", "behaviour", "the plant is time-varying, so the "
                      "internal-model principle does not guarantee it")
     _settles(s, tdof, pid, "y", ev, "2DOF", "PID")
     return s
 
 
-def _pid_slower(s, scn, res, tdof, ev, note=""):
+def _pid_slower(s, scn, res, tdof, ev, note="", assumed=""):
     """The PID 'nulls the error but settles slower': over the text's duration, and with
-    the run extended to 60 s (reshaped, stated)."""
+    the run extended to 60 s (reshaped, stated). `assumed`: why the PID's gains are the
+    report's, not the text's (a reshaping, stated in each row)."""
     long = simulate(scn, "pid", duration=60.0)
     for jn, mp, m2, ml in zip(res["pid"].joint_names, res["pid"].metrics(), tdof.metrics(),
                               long.metrics()):
-        _settles(s, m2, mp, jn, ev, "2DOF", "PID" + note)
+        _settles(s, m2, mp, jn, ev, "2DOF", "PID" + note, assumed)
         s.claim(f"PID{note} nulls the error on {jn} within the text's {scn.duration:g} s",
                 mp.ss_end < TOL, "behaviour", f"|e| {mp.ss_end:.1e} at {scn.duration:g} s "
-                f"(band {TOL:g})")
-        s.claim(f"PID{note} nulls the error on {jn} eventually", ml.ss_end < TOL, "behaviour",
+                f"(band {TOL:g})", assumed)
+        s.claim(f"PID{note} nulls the error on {jn} eventually", ml.ss_end < TOL, "sanity",
                 f"|e| {ml.ss_end:.1e} at 60 s, settled {fmt(ml.settling[ev], 3)} s after "
-                f"{ev}", reshaped=f"run extended from {scn.duration:g} s to 60 s")
+                f"{ev}: a stable loop with integral action nulls a constant disturbance",
+                "; ".join(x for x in (f"run extended from {scn.duration:g} s to 60 s",
+                                      assumed) if x))
 
 
 def planar_rigid(ctx) -> Section:
@@ -186,8 +194,9 @@ def scara_regulation(ctx) -> Section:
     for jn, m in zip(res["pd"].joint_names, pd):
         s.claim(f"PD{assumed} leaves a steady-state error on {jn} after the disturbance",
                 m.ss_end > TOL, "sanity", f"{m.ss_end:.1e}: a PD holds a torque only with an "
-                "error; the dissertation gives no PD gains for this run")
-    _pid_slower(s, scn, res, r2, "disturbance@6s", assumed)
+                "error", "PD gains assumed: the dissertation gives none for this run")
+    _pid_slower(s, scn, res, r2, "disturbance@6s", assumed,
+                "PID gains assumed: the dissertation gives none for this run")
     return s
 
 
@@ -310,14 +319,26 @@ def planar_flexible(ctx) -> Section:
             "have right-half-plane poles, largest real parts "
             + ", ".join(f"{g:.3g}" for g in growth) + " 1/s")
     real = robots.load("planar2-flexible", "real")
-    fails = []
-    for kp, kd in ((50, 5), (200, 20), (2000, 200), (20000, 2000)):
-        r = simulate_system(real, [PD(kp, kd)] * 2, Hold([0.0, 0.0]), duration=10.0,
-                            dt=1e-4, record_every=100, on_diverge="mark")
-        fails.append(bool(r.status[0]) or float(np.nanmax(np.abs(r.e))) > 1.0)
+    # "whatever the gains" cannot be simulated: a grid over three decades of Kp and two of
+    # the damping ratio Kd/Kp stands for it, and the claim says so
+    KP, KD_RATIO = (50.0, 500.0, 5000.0, 50000.0), (0.01, 0.1, 1.0)
+    fails, kept = [], []
+    for kp in KP:
+        for ratio in KD_RATIO:
+            r = simulate_system(real, [PD(kp, kp * ratio)] * 2, Hold([0.0, 0.0]), duration=10.0,
+                                dt=1e-4, record_every=100, on_diverge="mark")
+            worst = float(np.nanmax(np.abs(r.e)))
+            fell = bool(r.status[0]) or worst > 1.0
+            fails.append(fell)
+            if not fell:
+                kept.append(f"Kp {kp:g}, Kd {kp * ratio:g} stays stable, largest |e| "
+                            f"{worst:.2f} rad")
     s.claim("PD on link position and speed fails whatever the gains (sec. 5.2)", all(fails),
-            "behaviour", "every pair tried, Kp from 50 to 20000 (Kd = Kp/10), diverges or lets "
-            "the arm fall by more than 1 rad in 10 s")
+            "behaviour", f"{sum(fails)} of the {len(fails)} pairs of a grid (Kp "
+            f"{', '.join(f'{k:g}' for k in KP)}; Kd/Kp {', '.join(f'{k:g}' for k in KD_RATIO)})"
+            " diverge or let the arm fall by more than 1 rad in 10 s"
+            + (f"; held: {'; '.join(kept)}" if kept else ""),
+            reshaped="'whatever the gains' checked on a grid of 12 gain pairs")
     e = simulate(with_controller(scn, "2dof", poles="extended"), "2dof", on_diverge="mark")
     s.p("The pole variant decides: with the (3.55) factorization in both stages (rotor poles at "
         "~68 rad/s, no faster than the link loop) the cascade "

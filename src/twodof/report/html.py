@@ -155,7 +155,7 @@ def headline(sections) -> str:
     for cls, what in CLASSES.items():
         cs = [c for s in sections for c in s.claims if c.cls == cls]
         held = sum(c.holds for c in cs)
-        result = (f"{len(cs) - held} of {len(cs)} confirmed not to hold" if cls ==
+        result = (f"{len(cs) - held} of {len(cs)}: the method does not give them" if cls ==
                   "not reproduced" else
                   f"{held} of {len(cs)} hold" if cls != "sanity" else
                   f"{held} of {len(cs)} hold (not evidence)")

@@ -45,6 +45,8 @@ class Context:
 
 
 def _status(c) -> str:
+    if c.truncated and c.rounded:
+        return '<span class="ok">all digits</span>'
     if c.truncated:
         return '<span class="ok">all digits (truncated)</span>'
     if c.rounded:
@@ -135,12 +137,13 @@ def _disturbance_checks(s: Section, loops: dict, W_s, where: str, text_says_pd=F
                     "action")
             if text_says_pd:
                 lo30 = approx.failing[0][1] if approx.failing else OMEGA_CHECK[0]
-                on_plot = lo30 <= PLOTTED
-                s.claim(f"PD {where} meets (3.30) |L| > |W_s| at low frequency, as the text "
-                        f"says of all three controllers (range: {PLOTTED:g}..{top:.3g} rad/s, "
-                        "the plotted part of the band |W_s| ≥ 1)", on_plot, "behaviour",
-                        f"holds on {lo30:.3g}..{top:.3g} rad/s; fails below {lo30:.3g} rad/s, "
-                        "so over the whole band the text's claim does not hold for the PD")
+                s.claim(f"PD {where} meets (3.30) |L| > |W_s| over the band |W_s| ≥ 1, as the "
+                        "text says of all three controllers", approx.holds,
+                        "behaviour" if approx.holds else "not reproduced",
+                        f"fails below {lo30:.3g} rad/s, holds on {lo30:.3g}..{top:.3g} rad/s "
+                        f"(the plot starts at {PLOTTED:g} rad/s, where it holds"
+                        f"{'' if lo30 <= PLOTTED else ' only in part'}); no PD can meet it on "
+                        "the whole band: its |L|/|W_s| → 0 as ω → 0")
         else:
             s.claim(f"{label} {where} rejects the step disturbance: |S W_s| < 1 (3.28) at every "
                     "frequency", exact.holds, "behaviour",
@@ -228,13 +231,17 @@ def table_3_1(ctx: Context) -> Section:
     s.claim("Table 3.1 comes out of lqr_2dof to every printed digit", all(c.agrees for c in comps),
             "reproduced", f"9 coefficients, largest relative difference "
             f"{max(c.rel_diff for c in comps):.1e}")
+    telling = [c for c in comps if c.truncated != c.rounded]
     s.claim("the printed digits are truncated, not rounded", all(c.truncated for c in comps),
             "quantitative", "every coefficient truncated to its printed digits equals the "
-            "printed one; 2.2360679775E6 prints as 2.23606797E6")
+            f"printed one; but only {len(telling)} of the {len(comps)} tell truncation from "
+            "rounding (for the others both give the printed digits): "
+            + ", ".join(sorted({f"{c.value:.11g} prints as {c.printed}" for c in telling})))
     s.claim("the printed S̄ = 1.7382 is the supremum of |S(jω)|", S_cmp.agrees, "not reproduced"
             if not S_cmp.agrees else "reproduced",
-            f"twodof {lp.S_inf:.4f}: the printed value is a grid maximum, "
-            f"{100 * (lp.S_inf - 1.7382) / lp.S_inf:.2f} % below the supremum")
+            f"twodof {lp.S_inf:.4f}: the printed value is "
+            f"{100 * (lp.S_inf - 1.7382) / lp.S_inf:.2f} % below the supremum, consistent "
+            "with a maximum over a frequency grid (the text does not say how it was found)")
     s.claim("‖S‖∞ ≤ 2 (3.19), the robustness requirement of the design", lp.S_inf <= 2,
             "quantitative", f"‖S‖∞ = {lp.S_inf:.4f}")
     s.claim("GM, PM satisfy the bounds (3.18) from S̄", _bounds_hold(lp), "sanity",
@@ -244,10 +251,12 @@ def table_3_1(ctx: Context) -> Section:
     s.p(_NO_WEIGHTS)
     low, high = omega[omega <= w_low], 1e4
     ratio_low = float(np.min(lp.L.mag(low) / pd.L.mag(low)))
-    s.claim(f"2DOF |L| exceeds PD's at low frequency (ω ≤ {w_low} rad/s) and is below it at "
-            f"{high:g} rad/s, as fig. 3.8 shows", bool(ratio_low > 1 and lp.L.mag(high) <
-                                                      pd.L.mag(high)), "behaviour",
-            f"smallest |L_2DOF|/|L_PD| below {w_low} rad/s {ratio_low:.3g}; at {high:g} rad/s "
+    s.claim(f"2DOF |L| exceeds PD's at low frequency (ω ≤ {w_low} rad/s), as fig. 3.8 shows",
+            ratio_low > 1, "sanity", f"smallest |L_2DOF|/|L_PD| below {w_low} rad/s "
+            f"{ratio_low:.3g}: the 2DOF's integral action makes |L| grow one order faster as "
+            "ω → 0")
+    s.claim(f"2DOF |L| is below PD's at {high:g} rad/s, as fig. 3.8 shows",
+            bool(lp.L.mag(high) < pd.L.mag(high)), "behaviour",
             f"{float(lp.L.mag(high)):.3g} vs {float(pd.L.mag(high)):.3g}")
     return s
 
@@ -300,7 +309,7 @@ def table_4_3(ctx: Context) -> Section:
                 "reproduced" if cS.agrees else "not reproduced",
                 f"twodof {on_loaded.S_inf:.4f} (loaded design, loaded model), "
                 f"{100 * (on_loaded.S_inf - float(p)) / on_loaded.S_inf:.2f} % above the "
-                "printed value: a grid maximum")
+                "printed value, consistent with a maximum over a frequency grid")
     s.add(table(["", "printed S̄", "loaded design, loaded model", "rel. diff.", "digits",
                  "loaded design on (4.5)/(4.6)"], S_rows))
     s.p("The printed S̄ are near the loaded designs' suprema on the loaded models, below them "

@@ -17,13 +17,16 @@ from importlib import resources
 
 from . import registry
 from .base import RigidRobot, RobotError, read_parameter_file
+from .chain import ChainRobot
 from .flexible import FlexibleRobot
 from .planar2 import Planar2
 from .scara4 import Scara4
 from .tv2 import TimeVarying2
+from .urdf import SHIPPED as ARMS
+from .urdf import from_urdf
 
-__all__ = ["load", "available", "flexible", "RigidRobot", "FlexibleRobot", "RobotError",
-           "Planar2", "Scara4", "TimeVarying2", "registry"]
+__all__ = ["load", "available", "flexible", "from_urdf", "RigidRobot", "FlexibleRobot",
+           "ChainRobot", "RobotError", "Planar2", "Scara4", "TimeVarying2", "registry", "ARMS"]
 
 
 @functools.cache
@@ -37,8 +40,10 @@ def _flexible_sets() -> tuple:
 
 
 def available() -> list[str]:
-    """Names accepted by :func:`load`."""
-    return sorted([*registry.kinds(), *_flexible_sets()])
+    """Names accepted by :func:`load`: the registered kinds with a parameter set, the
+    flexible sets, and the arms of example-robot-data (:data:`ARMS`)."""
+    kinds = [k for k in registry.kinds() if registry.get(k).data is not None]
+    return sorted([*kinds, *_flexible_sets(), *ARMS])
 
 
 def _data(name: str) -> dict:
@@ -69,6 +74,8 @@ def load(name: str, params="real") -> RigidRobot:
     """
     if not isinstance(name, str):
         raise RobotError(f"robot name must be a string, got {name!r}")
+    if name in ARMS:
+        return _load_arm(name, params)
     if name not in registry.kinds():
         if name in _flexible_sets():
             return _load_flexible(name, params)
@@ -91,6 +98,25 @@ def load(name: str, params="real") -> RigidRobot:
         values.setdefault("g", data.get("g", 9.8))
     return cls(params=values, joint_types=data["joint_types"], joint_names=data["joint_names"],
                joint_limits=data["joint_limits"], name=name, source=data.get("source", ""))
+
+
+@functools.cache
+def _arm(name: str) -> ChainRobot:
+    from .urdf import shipped_path
+    return from_urdf(shipped_path(name), lock=ARMS[name][1], name=name)
+
+
+def _load_arm(name: str, params) -> ChainRobot:
+    """A shipped arm: its URDF for "real" and "nominal" alike (a scenario perturbs the real
+    plant with [robot] mass_scale); a dict replaces parameters."""
+    robot = _arm(name)
+    if isinstance(params, str):
+        if params not in ("real", "nominal"):
+            raise RobotError(f"params must be 'real', 'nominal' or a dict, got {params!r}")
+        return robot
+    if isinstance(params, Mapping):
+        return robot.with_params(**params)
+    raise RobotError(f"params must be 'real', 'nominal' or a dict, got {type(params).__name__}")
 
 
 def _load_flexible(name: str, params) -> FlexibleRobot:

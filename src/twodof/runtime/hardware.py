@@ -102,9 +102,10 @@ class SimulatedRobot:
 
     def _advance(self, x, t0, u=None):
         p = self._p
-        return self._engine.hold_step(p.P, p.K, p.J, p.TD, p.free, p.nconst, x, self._uhold,
-                                      self._status, self._u0 if u is None else u, t0,
-                                      self.period / self.substeps, self.substeps)
+        return self._engine.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+                                      (x, self._uhold, self._status),
+                                      self._u0 if u is None else u,
+                                      (t0, self.period / self.substeps, self.substeps))
 
     @property
     def q(self) -> np.ndarray:

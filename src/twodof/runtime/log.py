@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
-from .._io import atomic_write, target_mode
+from .._io import atomic_write, open_regular, target_mode
 from ..errors import TwoDOFError
 
 __all__ = ["StreamLog", "LogError", "convert", "read_stream", "FIELDS", "FORMAT"]
@@ -44,6 +44,12 @@ class LogError(TwoDOFError, ValueError):
 def _base(path) -> Path:
     p = Path(path)
     return p.with_suffix("") if p.suffix in (".csv", ".mat", ".stream") else p
+
+
+def _ext(base: Path, ext: str) -> Path:
+    """base + ext: appended, not with_suffix, so that 'exp.v1' gives 'exp.v1.csv' and two
+    logs 'exp.v1' and 'exp.v2' never share files."""
+    return base.with_name(base.name + ext)
 
 
 class StreamLog:
@@ -64,8 +70,8 @@ class StreamLog:
 
     def __init__(self, path, names, period: float, block: int = 200):
         self.base = _base(path)
-        self.stream = self.base.with_suffix(".stream")
-        self.csv, self.mat = self.base.with_suffix(".csv"), self.base.with_suffix(".mat")
+        self.stream = _ext(self.base, ".stream")
+        self.csv, self.mat = _ext(self.base, ".csv"), _ext(self.base, ".mat")
         self.names = list(names)
         self.period = float(period)
         self.block = int(block)
@@ -79,6 +85,10 @@ class StreamLog:
     def open(self):
         """Create the stream and write its header now (errors here, before any cycle);
         the .csv and .mat targets are checked too."""
+        for p in (self.csv, self.mat, self.stream):
+            if os.path.lexists(p):
+                raise LogError(f"{p} exists: a run never overwrites a log (choose another "
+                               "--log, or move the old one away)")
         try:
             for p in (self.csv, self.mat):
                 target_mode(p)
@@ -143,9 +153,11 @@ def read_stream(path) -> dict:
     its joint names and period T. A block cut short by a crash is dropped to whole rows."""
     path = Path(path)
     try:
-        with open(path, "rb") as f:
+        with open_regular(path, LogError) as f:
             head = json.loads(f.readline().decode("utf-8"))
             body = f.read()
+    except LogError:
+        raise
     except (OSError, UnicodeDecodeError, ValueError) as e:
         raise LogError(f"cannot read the run log {path}: {e}") from None
     if not isinstance(head, dict) or head.get("format") != FORMAT:
@@ -175,7 +187,10 @@ def convert(stream_path, codes: dict | None = None) -> tuple:
     """Write ``<log>.csv`` and ``<log>.mat`` from a ``<log>.stream``; returns their paths."""
     d = read_stream(stream_path)
     base = _base(stream_path)
-    csv, mat = base.with_suffix(".csv"), base.with_suffix(".mat")
+    csv, mat = _ext(base, ".csv"), _ext(base, ".mat")
+    for p in (csv, mat):
+        if os.path.lexists(p):
+            raise LogError(f"{p} exists; converting would overwrite it (move it away first)")
     if codes is None:
         from .loop import controller_codes
         codes = controller_codes()

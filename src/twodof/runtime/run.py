@@ -4,6 +4,8 @@ experiment of sec. 4.4.4 without the bench)."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..control import kinds
 from ..control.digital import from_digital
 from ..sim.scenario import ScenarioError, build_controllers, build_plant, entry_of, load_scenario
@@ -35,9 +37,15 @@ def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=No
              for j, d in enumerate(digital)]
     plant = build_plant(scn)
     r0 = scn.reference.evaluate([0.0])[0][0]
-    hw = SimulatedRobot(plant, T, substeps=max(1, int(round(T / scn.dt))),
-                        q0=r0 if scn.q0 is None else scn.q0, locked=scn.locked,
-                        events=scn.events)
+    q0 = np.asarray(r0 if scn.q0 is None else scn.q0, float)
+    hw = SimulatedRobot(plant, T, substeps=max(1, int(round(T / scn.dt))), q0=q0,
+                        locked=scn.locked, events=scn.events)
+    if scn.simulation.start == "rest":
+        # as `twodof simulate` starts: the controllers held the robot at q0 before t = 0
+        hold = plant.gravity(q0)
+        for j, c in enumerate(ctrls):
+            if c is not None:
+                c.reset(float(q0[j]), float(q0[j]), float(hold[j]))
     return ControlLoop(hw, ctrls, rate, setpoint=scn.reference, log=log), scn
 
 

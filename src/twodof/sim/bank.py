@@ -24,7 +24,7 @@ from ..control.linear import JointSS, as_joint_ss
 from ..errors import TwoDOFError
 from .layout import Control
 
-__all__ = ["canonical", "pack_banks", "open_loop", "control_for"]
+__all__ = ["canonical", "pack_banks", "open_loop", "control_for", "rest_states"]
 
 
 def canonical(js: JointSS) -> JointSS:
@@ -140,3 +140,45 @@ def control_for(robot, controllers, free, umax, dt, error):
     ctrl = Control(1, ns, False, *pack_banks(joints, _no_bank(n)), umax, np.zeros(1), np.ones(n),
                    np.ones(n))
     return ctrl, {"T": T, "mode": "rigid" if flexible else "per joint"}
+
+
+def rest_states(ctrl, q0, u_target):
+    """Controller states of bank 0 at rest: every joint held at q0 (its reference at q0 as
+    well, speeds zero) with output u_target (N m), as if the controllers had held the
+    robot there before t = 0. q0, u_target: (nb, n); returns (nb, number of states).
+
+    For each joint the fixed point of its canonical form, analog (0 = A x + B w) or
+    sampled (x = A x + B w), with u = x_0 + D w. With integral action (A, or I − A,
+    singular) the fixed points form a line and the one with u = u_target is taken;
+    without, the fixed point is unique and u is what it gives. Linear in (w, u_target):
+    solved once per joint for unit inputs, then applied to every batch member."""
+    BO, BF, BD = ctrl.BO, ctrl.BF, ctrl.BD
+    q0 = np.asarray(q0, float)
+    u_target = np.asarray(u_target, float)
+    nb, n = q0.shape
+    out = np.zeros((nb, int(BO[0, n])))
+    for i in range(n):
+        s0, s1 = int(BO[0, i]), int(BO[0, i + 1])
+        m = s1 - s0
+        if m == 0:
+            continue
+        A = np.zeros((m, m))
+        A[:, 0] = BF[0, s0:s1, 0]
+        A[:-1, 1:] += np.eye(m - 1)
+        B = BF[0, s0:s1, 1:5]                  # (m, 4) on w = (r, r', y, y')
+        D = BD[0, i]
+        M = A if ctrl.ns == 0 else np.eye(m) - A
+        sign = -1.0 if ctrl.ns == 0 else 1.0   # M x = sign B w
+        w_rest = np.array([1.0, 0.0, 1.0, 0.0])  # per unit q0: r = y = q0
+        Bw, Dw = B @ w_rest, float(D @ w_rest)
+        if np.linalg.matrix_rank(M, tol=1e-10 * max(1.0, np.abs(M).max())) == m:
+            xq = np.linalg.solve(M, sign * Bw)             # x per unit q0
+            xu = np.zeros(m)                               # u_target cannot be chosen
+        else:
+            C = np.zeros((1, m))
+            C[0, 0] = 1.0
+            K = np.vstack([M, C])
+            xq = np.linalg.lstsq(K, np.concatenate([sign * Bw, [-Dw]]), rcond=None)[0]
+            xu = np.linalg.lstsq(K, np.concatenate([np.zeros(m), [1.0]]), rcond=None)[0]
+        out[:, s0:s1] = q0[:, i:i + 1] * xq[None, :] + u_target[:, i:i + 1] * xu[None, :]
+    return out

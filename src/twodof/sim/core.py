@@ -471,12 +471,16 @@ def run_parallel(plant, ctrl, dr, st, rec, met):
 
 
 @njit(cache=True)
-def hold_step(P, K, J, TD, free, nconst, x, uhold, status, u, t0, dt, nsteps):
+def hold_step(rows, free, nconst, state, u, span):
     """Advance one robot (row 0 of x) by nsteps RK4 steps of dt (s) from t0 under the
     constant torque u: the simulated hardware's write_command (runtime/hardware.py). The
     core's tuples are built here, inside compiled code, so that a call from Python types
     a dozen arguments instead of the forty arrays of run_serial's tuples (~15 us a call).
-    Returns False, advancing nothing, when a torque is not finite."""
+    rows = (P, K, J, TD) of the plant, state = (x, uhold, status), span = (t0, dt,
+    nsteps). Returns False, advancing nothing, when a torque is not finite."""
+    P, K, J, TD = rows
+    x, uhold, status = state
+    t0, dt, nsteps = span
     n = NJ
     for j in range(n):
         if not np.isfinite(u[j]):

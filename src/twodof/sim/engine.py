@@ -18,6 +18,7 @@ controller classes.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -25,7 +26,7 @@ import numpy as np
 
 from ..errors import TwoDOFError
 from . import layout
-from .bank import control_for
+from .bank import rest_states, control_for
 from .events import Event
 from .references import Reference
 from .results import SimResult, finish_metrics
@@ -94,6 +95,11 @@ class RunPlan:
         Labels carried into the result.
     progress : callable, optional
         Called with the fraction done (the run is then cut in ~1 s chunks).
+    start : {"rest", "zero"}
+        "rest": per-joint controllers start in the state that holds the robot at q0 (as
+        if they had held it there before t = 0: reference at q0, output the torque the
+        real robot needs there); "zero": controller states at zero, so a robot under
+        gravity starts with a transient. A cascade always starts from zero states.
     """
 
     robot: object
@@ -117,6 +123,7 @@ class RunPlan:
     scenario: str = ""
     controller_name: str = ""
     progress: Callable[[float], None] | None = field(default=None, repr=False)
+    start: str = "rest"
 
     def __post_init__(self):
         duration = _positive_time("duration", self.duration)
@@ -126,6 +133,8 @@ class RunPlan:
         re = self.record_every
         if isinstance(re, bool) or not isinstance(re, (int, np.integer)) or re < 1:
             raise SimulationError(f"record_every must be an integer >= 1, got {re!r}")
+        if self.start not in ("rest", "zero"):
+            raise SimulationError(f"start must be 'rest' or 'zero', got {self.start!r}")
         if self.on_diverge not in ("raise", "mark"):
             raise SimulationError(f"on_diverge must be 'raise' or 'mark', got "
                                   f"{self.on_diverge!r}")
@@ -213,10 +222,34 @@ def _phases(reference, events, duration):
     return phases
 
 
-def _sample_range(t, lo, hi):
-    """[k_lo, k_hi): the samples t_k (sorted) with lo <= t_k < hi (empty: (0, 0))."""
-    a, b = int(np.searchsorted(t, lo, "left")), int(np.searchsorted(t, hi, "left"))
+def _first_sample(x, dt, N):
+    """The first k in 0..N+1 with k dt >= x (t_k = k dt as the core computes it)."""
+    if not math.isfinite(x):
+        return 0 if x < 0 else N + 1
+    k = min(max(int(math.ceil(x / dt)), 0), N + 1)
+    while k > 0 and (k - 1) * dt >= x:
+        k -= 1
+    while k <= N and k * dt < x:
+        k += 1
+    return k
+
+
+def _sample_range(N, dt, lo, hi):
+    """[k_lo, k_hi): the samples t_k = k dt, k = 0..N, with lo <= t_k < hi (empty: (0, 0))."""
+    a, b = _first_sample(lo, dt, N), _first_sample(hi, dt, N)
     return (a, b) if b > a else (0, 0)
+
+
+#: a run longer than this (steps) samples its reference chunk by chunk, not all at once
+REF_CHUNK = 1 << 18
+
+
+def _memory_budget() -> float:
+    """Bytes a run's recording may take: half the machine's memory."""
+    try:
+        return 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 8e9
 
 
 _CACHE: dict = {}
@@ -240,23 +273,25 @@ def _memo(kind, key, objs, make):
 def _metric_arrays(nb, n, phases, plan, umax):
     """The core's metric accumulators, with the sample ranges of the windows (before each
     event, the final one) and of the phases (from each start to the next later one)."""
-    t = _memo("grid", (plan.nsteps, plan.dt), (), lambda: np.arange(plan.nsteps + 1) * plan.dt)
+    N, dt = plan.nsteps, plan.dt
     end, w = plan.duration, plan.window
     labels = [k for k in phases if k != "move"]
     windows = [(phases[k] - w, phases[k]) for k in labels] + [(end - w, math.inf)]
     starts = list(phases.values())
     spans = [(t0, min([t1 for t1 in starts if t1 > t0], default=math.inf)) for t0 in starts]
-    WB = np.array([_sample_range(t, lo, hi) for lo, hi in windows], np.int64).T.reshape(2, -1)
-    PB = np.array([_sample_range(t, lo, hi) for lo, hi in spans], np.int64).T.reshape(2, -1)
+    WB = np.array([_sample_range(N, dt, lo, hi) for lo, hi in windows],
+                  np.int64).T.reshape(2, -1)
+    PB = np.array([_sample_range(N, dt, lo, hi) for lo, hi in spans],
+                  np.int64).T.reshape(2, -1)
     return layout.Met(float(plan.band), np.ascontiguousarray(WB), np.ascontiguousarray(PB),
                       np.zeros((nb, n, 6)), np.full((nb, n, WB.shape[1]), -np.inf),
                       np.full((nb, n, PB.shape[1]), -1, np.int64), umax), labels
 
 
-def _sampled_reference(plan, n, N, dt):
+def _sampled_reference(plan, n, N, dt, k0=0):
     """r, r', r'' and u_ff on the half-step grid the RK4 stages need, rows by half-step
-    (so a segment's rows are contiguous)."""
-    tt = 0.5 * dt * np.arange(2 * N + 1)
+    (so a segment's rows are contiguous): steps k0 .. k0 + N."""
+    tt = 0.5 * dt * (2 * k0 + np.arange(2 * N + 1))
     REF = np.zeros((tt.size, 4, n))
     r, rd, rdd = plan.reference.evaluate(tt)
     REF[:, layout.R], REF[:, layout.RD], REF[:, layout.RDD] = r, rd, rdd
@@ -293,19 +328,34 @@ def run(plan: RunPlan) -> SimResult:
     meta = dict(meta)
     events = sorted(plan.events, key=lambda e: e.t)
     bounds = [0] + [int(round(ev.t / dt)) for ev in events] + [N]
-    # the reference on the half-step grid the RK4 stages need, once for the whole run
+    # the reference on the half-step grid the RK4 stages need: once for the whole run, or
+    # chunk by chunk for a long one (its samples would not fit in memory)
+    whole = N <= REF_CHUNK
     REF = _memo("reference", (id(plan.reference), id(plan.feedforward), N, dt),
-                (plan.reference, plan.feedforward), lambda: _sampled_reference(plan, n, N, dt))
-    R = REF[:, layout.R]
-    x0 = _initial_state(plan, nb, R[0], flexible)
+                (plan.reference, plan.feedforward),
+                lambda: _sampled_reference(plan, n, N, dt)) if whole else \
+        _sampled_reference(plan, n, 0, dt)
+    x0 = _initial_state(plan, nb, REF[0, layout.R], flexible)
     if np.any(x0[:, n:2 * n][:, ~free] != 0):
         raise SimulationError("locked joints must start at rest")
-    x = np.ascontiguousarray(np.concatenate([x0, np.zeros((nb, int(ctrl.BO[:, -1].sum())))],
-                                            axis=1))
+    xc = np.zeros((nb, int(ctrl.BO[:, -1].sum())))
+    if plan.start == "rest" and ctrl.mode == 1 and xc.shape[1]:
+        # held at q0 before t = 0: the torque that holds the real robot there, less u_ff
+        q0 = x0[:, :n]
+        rigid = getattr(robot, "rigid", robot)     # a flexible robot: K (qM - q) = G(q)
+        u_hold = np.broadcast_to(rigid.terms(q0, np.zeros_like(q0))[1], (nb, n))
+        u_hold = u_hold - REF[0, layout.UFF][None, :]
+        xc[:, :int(ctrl.BO[0, n])] = rest_states(ctrl, q0, u_hold * free[None, :])
+    x = np.ascontiguousarray(np.concatenate([x0, xc], axis=1))
     st = layout.State(x, np.zeros((nb, n)), np.zeros((nb, 3), dtype=np.int64))
     every = 0 if plan.metrics_only else int(plan.record_every)
     nrec = N // every + 1 if every else 0
     rec_extra = flexible and every > 0
+    need = 8.0 * nb * nrec * n * (6 if rec_extra else 4)
+    if need > _memory_budget():
+        raise SimulationError(f"recording {nrec} samples of {nb} run(s) needs {need / 1e9:.1f} "
+                              f"GB, more than half this machine's memory: record fewer samples "
+                              f"(record_every) or metrics only")
     rec = layout.Rec(every, np.zeros((nb, nrec, n)), np.zeros((nb, nrec, n)),
                      np.zeros((nb, nrec, n)), np.zeros((nb, nrec if rec_extra else 0, n)),
                      np.zeros((nb, nrec if rec_extra else 0, n)))
@@ -314,6 +364,8 @@ def run(plan: RunPlan) -> SimResult:
     runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
     td = np.zeros((nb, n))
     chunk = max(1, int(round(1.0 / dt))) if plan.progress is not None else max(N, 1)
+    if not whole:
+        chunk = min(chunk, REF_CHUNK)
     done = 0
     for seg in range(len(bounds) - 1):
         if seg > 0:
@@ -326,7 +378,9 @@ def run(plan: RunPlan) -> SimResult:
             last = seg == len(bounds) - 2 and c0 + m == b
             if m == 0 and not last:
                 continue
-            dr = layout.Drive(c0, c0 * dt, dt, m, REF[2 * c0:2 * (c0 + m) + 1], last)
+            rows = REF[2 * c0:2 * (c0 + m) + 1] if whole else \
+                _sampled_reference(plan, n, m, dt, c0)
+            dr = layout.Drive(c0, c0 * dt, dt, m, rows, last)
             runner(plant, ctrl, dr, st, rec, met)
             done += m
             if plan.progress is not None:
@@ -353,7 +407,12 @@ def run(plan: RunPlan) -> SimResult:
         meta["diverged_at"] = (status[:, 1] * dt).tolist()
     metrics = finish_metrics(met, status, phases, event_labels, dt)
     squeeze = (lambda a: a[0]) if not shape else (lambda a: a.reshape(shape + a.shape[1:]))
-    r_rec = R[::2 * every].copy() if every else np.zeros((0, n))
+    if not every:
+        r_rec = np.zeros((0, n))
+    elif whole:
+        r_rec = REF[::2 * every, layout.R].copy()
+    else:
+        r_rec = np.asarray(plan.reference.evaluate(t)[0], float)
     return SimResult(t=t, r=r_rec, q=squeeze(out["q"]), qd=squeeze(out["qd"]),
                      u=squeeze(out["u"]), joint_names=tuple(plan.robot.joint_names),
                      phases=phases, scenario=plan.scenario, controller=plan.controller_name,

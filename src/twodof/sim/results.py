@@ -17,6 +17,10 @@ from . import layout
 __all__ = ["SimResult", "JointMetrics", "BatchMetrics", "finish_metrics"]
 
 
+#: rows formatted at a time by save_csv (bounds its memory whatever the run's length)
+CSV_CHUNK = 65536
+
+
 @dataclass(frozen=True)
 class JointMetrics:
     """Per-joint figures of merit (rad or m for errors, N m or N for torques, s for times)."""
@@ -175,11 +179,18 @@ class SimResult:
         path = Path(path)
         cols = self._columns(0 if (self.batch and variant is None) else variant)
 
+        data = list(cols.values())
+        fmt = ",".join(["%.12g"] * len(data))
+
         def write(tmp):
             with open(tmp, "w", newline="") as f:
-                w = csv.writer(f)
-                w.writerow(cols.keys())
-                w.writerows(zip(*(np.char.mod("%.12g", c) for c in cols.values())))
+                csv.writer(f).writerow(cols.keys())
+                # in chunks: formatting every row at once took ~200 bytes of strings per
+                # value, and a 10^8-sample run was killed for memory while saving
+                for lo in range(0, data[0].size, CSV_CHUNK):
+                    block = np.column_stack([c[lo:lo + CSV_CHUNK] for c in data])
+                    f.write("\n".join(fmt % tuple(row) for row in block.tolist()))
+                    f.write("\n")
         atomic_write(path, write)
         return path
 

@@ -72,12 +72,36 @@ def available() -> list[str]:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """[robot]: the simulated plant."""
+    """[robot]: the simulated plant: a robot by name (``model``) or a URDF file
+    (``urdf``, relative to the scenario file, with ``lock`` naming joints held fixed);
+    for an arm from a URDF, ``mass_scale`` (one factor per link) makes the real plant
+    differ from the description the design uses."""
 
-    model: str
+    model: str                       #: a robot name, or the URDF path
     params: object = "real"          #: "real", "nominal" or a dict of overrides
     locked: tuple = ()               #: 0-based joints held fixed
     torque_limit: np.ndarray | None = None   #: per joint, N m or N
+    urdf: str | None = None          #: absolute path of a URDF file
+    lock: tuple = ()                 #: URDF joints held fixed (names)
+    mass_scale: tuple | None = None  #: per link, real plant only
+
+    def load(self, params="real"):
+        """The robot with parameter set `params` ("real": the plant, with mass_scale)."""
+        if self.urdf is not None:
+            st = os.stat(self.urdf)
+            rob = _urdf_robot(self.urdf, st.st_mtime_ns, st.st_size, self.lock)
+            if isinstance(params, dict):
+                rob = rob.with_params(**params)
+        else:
+            rob = robots.load(self.model, params)
+        if self.mass_scale is not None and params == "real":
+            rob = rob.scaled(self.mass_scale)
+        return rob
+
+
+@functools.lru_cache(maxsize=16)
+def _urdf_robot(path, mtime_ns, size, lock):
+    return robots.from_urdf(path, lock=lock)
 
 
 @dataclass(frozen=True)
@@ -101,6 +125,7 @@ class SimulationSpec:
     discretization: str = "tustin"
     initial_q: np.ndarray | None = None
     record_every: int = 1
+    start: str = "rest"              #: controllers start holding the robot ("rest") or at zero
 
 
 @dataclass(frozen=True)
@@ -111,6 +136,7 @@ class ControllerEntry:
     kind: str
     spec: object
     label: str
+    diverges: bool = False   # expected to lose stability (a counter-example, sec. 5.2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,8 +213,27 @@ def _toml(text, origin):
         raise ScenarioError(f"{origin}: not valid TOML: nested too deeply") from None
 
 
-def _robot(r: TableReader):
-    model = r.string("model", choices=tuple(robots.available()))
+def _robot(r: TableReader, base: Path | None):
+    if r.has("urdf") == r.has("model"):
+        raise ScenarioError(f"{r.origin}: [robot] needs model (a robot name) or urdf (a file), "
+                            "one of them")
+    urdf, lock = None, ()
+    if r.has("urdf"):
+        text = r.string("urdf")
+        if base is None and not os.path.isabs(text):
+            raise ScenarioError(f"{r.origin}: [robot] urdf: a shipped scenario needs an "
+                                "absolute path")
+        urdf = str(((base or Path("/")) / text).resolve())
+        if not os.path.isfile(urdf):
+            raise ScenarioError(f"{r.origin}: [robot] urdf: no such file {urdf}")
+        model = urdf
+        v = r.get("lock", [])
+        v = [v] if isinstance(v, str) else v
+        if not (isinstance(v, list) and all(isinstance(x, str) for x in v)):
+            raise ScenarioError(f"{r.origin}: [robot] lock must be a list of joint names")
+        lock = tuple(v)
+    else:
+        model = r.string("model", choices=tuple(robots.available()))
     params = r.get("params", "real")
     if not (params in ("real", "nominal") or isinstance(params, dict)):
         raise ScenarioError(f"{r.origin}: [robot] params must be 'real', 'nominal' or a table")
@@ -198,10 +243,21 @@ def _robot(r: TableReader):
                   pr.numbers(k, scalar=False).tolist() for k in list(params)}
         pr.done()
     try:
-        plant = robots.load(model, params)
+        probe = RobotSpec(model=model, urdf=urdf, lock=lock).load("nominal")
     except robots.RobotError as e:
         raise ScenarioError(f"{r.origin}: [robot] {e}") from None
-    n = plant.n
+    n = probe.n
+    scale = None
+    if r.has("mass_scale"):
+        if not hasattr(probe, "scaled"):
+            raise ScenarioError(f"{r.origin}: [robot] mass_scale applies to an arm from a URDF; "
+                                f"{model} has its parameter sets (params)")
+        scale = tuple(float(v) for v in r.numbers("mass_scale", n, positive=True))
+    spec = RobotSpec(model=model, params=params, urdf=urdf, lock=lock, mass_scale=scale)
+    try:
+        plant = spec.load(params)
+    except robots.RobotError as e:
+        raise ScenarioError(f"{r.origin}: [robot] {e}") from None
     locked = ()
     if r.has("locked") and r.t["locked"] != []:
         nums = r.numbers("locked")
@@ -211,7 +267,7 @@ def _robot(r: TableReader):
     r.used.add("locked")
     limit = r.numbers("torque_limit", n, default=None, positive=True)
     r.done()
-    return RobotSpec(model=model, params=params, locked=locked, torque_limit=limit), plant
+    return replace(spec, locked=locked, torque_limit=limit), plant
 
 
 def _design(r: TableReader, n: int) -> DesignSpec:
@@ -237,6 +293,7 @@ def _simulation(r: TableReader, n: int) -> SimulationSpec:
                                                   choices=("impulse", "zoh", "forward",
                                                            "backward", "tustin", "matched")),
                           initial_q=r.numbers("initial_q", n, default=None),
+                          start=r.string("start", "rest", choices=("rest", "zero")),
                           record_every=int(every) if every == int(every) and every < 2**31
                           else -1)
     r.done()
@@ -322,11 +379,13 @@ def _controllers(r: TableReader, n: int, flexible: bool) -> dict:
                                 f"{kind.robots} robots; this one is "
                                 f"{'flexible' if flexible else 'rigid'}")
         label = tr.string("label", kind.label)
+        diverges = tr.boolean("diverges", False)
         try:
             spec = kind.parse(tr, n)
         except kinds.ControllerKindError as e:
             raise ScenarioError(f"{r.origin}: [controllers.{entry}] {e}") from None
-        out[entry] = ControllerEntry(name=entry, kind=kind.name, spec=spec, label=label)
+        out[entry] = ControllerEntry(name=entry, kind=kind.name, spec=spec, label=label,
+                                     diverges=diverges)
         r.used.add(entry)
     if not out:
         raise ScenarioError(f"{r.origin}: [controllers] defines no controller")
@@ -338,7 +397,8 @@ def _parse(data: dict, origin: str, stem: str) -> Scenario:
     name = top.string("name")
     title = top.string("title", "")
     figures = top.string("figures", "")
-    robot, plant = _robot(_reader(top.get("robot"), "[robot]", origin))
+    base = Path(origin).parent if os.path.isabs(origin) else None
+    robot, plant = _robot(_reader(top.get("robot"), "[robot]", origin), base)
     n = plant.n
     flexible = bool(plant.FLEXIBLE)
     design = _design(_reader(top.get("design"), "[design]", origin), n)
@@ -360,7 +420,7 @@ def _parse(data: dict, origin: str, stem: str) -> Scenario:
 
 def build_plant(scn: Scenario):
     """The simulated robot."""
-    return robots.load(scn.robot.model, scn.robot.params)
+    return scn.robot.load(scn.robot.params)
 
 
 def _freeze(x):
@@ -413,7 +473,7 @@ class DesignContext:
     def design_robot(self):
         """The design model (nominal parameters, optional load)."""
         d = self.scn.design
-        rob = robots.load(self.scn.robot.model, d.params)
+        rob = self.scn.robot.load(d.params)
         return rob.with_load(*d.load) if d.load else rob
 
     def reference_frequency(self, j: int) -> float:
@@ -510,6 +570,7 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every=
                    record_every=scn.simulation.record_every if record_every is None
                    else record_every,
                    metrics_only=metrics_only, on_diverge=on_diverge, scenario=scn.name,
+                   start=scn.simulation.start,
                    controller_name=controller, progress=progress)
     res = run(plan)
     res.meta.update(kind=entry.kind, label=entry.label)

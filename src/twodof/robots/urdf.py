@@ -1,0 +1,357 @@
+"""Robots from a URDF: a serial chain of revolute, continuous and prismatic joints
+as a :class:`~twodof.robots.chain.ChainRobot`, parsed with Pinocchio (PyPI ``pin``,
+the ``urdf`` extra), which also merges the links that fixed joints attach.
+
+The arms shipped by ``example-robot-data`` load by name (:data:`SHIPPED`): the
+package installs its URDFs as data files and no importable module, so they are
+found through the installed distribution's file list.
+
+The description is checked before Pinocchio sees it, so that a bad one is refused
+with one line naming the link or joint: malformed XML, an unsupported or mimic
+joint, a negative mass, an inertia that is not positive definite or not physical,
+a description with no inertial at all (meshes only), a moving link without mass,
+a tree that is not a chain (lock the joints of the other branches).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import xml.etree.ElementTree as ET
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from .base import RobotError
+from .chain import ChainRobot, chain_parameters
+
+__all__ = ["from_urdf", "SHIPPED", "shipped_path"]
+
+#: arms of example-robot-data loadable by name: (file, fixed joints held, at what)
+SHIPPED = {
+    "ur3": ("ur_description/urdf/ur3_robot.urdf", {}),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", {}),
+    "ur10": ("ur_description/urdf/ur10_robot.urdf", {}),
+    "panda": ("panda_description/urdf/panda.urdf",
+              {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}),
+}
+
+MAX_BYTES = 20_000_000   #: a URDF larger than this is refused (meshes are not read)
+
+_SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+def _need_pin():
+    try:
+        import pinocchio
+    except ImportError:
+        raise RobotError("robots from URDF need Pinocchio: pip install \"twodof[urdf]\" "
+                         "(PyPI package pin)") from None
+    return pinocchio
+
+
+@functools.cache
+def _erd_root() -> Path:
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        raise RobotError("the shipped arms need example-robot-data: pip install "
+                         "\"twodof[urdf]\"") from None
+    for f in dist.files or ():
+        s = str(f).replace(os.sep, "/")
+        if s.endswith("ur_description/urdf/ur5_robot.urdf"):
+            return Path(dist.locate_file(f)).parents[2]
+    raise RobotError("example-robot-data is installed but its robots/ directory was not found")
+
+
+def shipped_path(name: str) -> Path:
+    """The URDF file of a shipped arm."""
+    if name not in SHIPPED:
+        raise RobotError(f"no shipped arm {name!r}; shipped: {', '.join(SHIPPED)}")
+    p = _erd_root() / SHIPPED[name][0]
+    if not p.is_file():
+        raise RobotError(f"{name}: {p} is missing from example-robot-data")
+    return p
+
+
+def _read(source) -> tuple[str, str]:
+    """(text, where) of a URDF given as a path or as its text."""
+    if isinstance(source, Path) or (isinstance(source, str) and not source.lstrip().startswith("<")):
+        p = Path(source)
+        if not p.is_file():
+            raise RobotError(f"URDF {source}: no such file" if not p.exists() else
+                             f"URDF {source}: not a regular file")
+        if p.stat().st_size > MAX_BYTES:
+            raise RobotError(f"URDF {source}: larger than {MAX_BYTES} bytes")
+        try:
+            return p.read_text(encoding="utf-8"), str(p)
+        except (OSError, UnicodeDecodeError) as e:
+            raise RobotError(f"URDF {source}: cannot read it ({e})") from None
+    if not isinstance(source, str):
+        raise RobotError(f"from_urdf needs a path or the URDF text, got {type(source).__name__}")
+    if len(source) > MAX_BYTES:
+        raise RobotError(f"URDF text larger than {MAX_BYTES} bytes")
+    return source, "URDF"
+
+
+def _floats(text, n, where):
+    try:
+        v = [float(x) for x in (text or "").split()]
+    except ValueError:
+        raise RobotError(f"{where}: {text!r} is not {n} numbers") from None
+    if len(v) != n or not all(math.isfinite(x) for x in v):
+        raise RobotError(f"{where}: {text!r} is not {n} finite numbers")
+    return v
+
+
+def _check_xml(text: str, where: str, locked) -> ET.Element:
+    """The checks of the module docstring that the XML alone decides."""
+    if "<!ENTITY" in text or "<!DOCTYPE" in text:
+        raise RobotError(f"{where}: DOCTYPE and entity declarations are not accepted")
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as e:
+        raise RobotError(f"{where}: not well-formed XML ({e})") from None
+    if root.tag != "robot":
+        raise RobotError(f"{where}: the root element must be <robot>, got <{root.tag}>")
+    links = root.findall("link")
+    if not links:
+        raise RobotError(f"{where}: no <link> elements")
+    any_inertial = False
+    for link in links:
+        name = link.get("name", "?")
+        ine = link.find("inertial")
+        if ine is None:
+            continue
+        any_inertial = True
+        m_el, i_el = ine.find("mass"), ine.find("inertia")
+        if m_el is None or i_el is None:
+            raise RobotError(f"{where}: link {name}: <inertial> needs <mass> and <inertia>")
+        mass = _floats(m_el.get("value"), 1, f"{where}: link {name} mass")[0]
+        comps = [_floats(i_el.get(k, "0"), 1, f"{where}: link {name} inertia {k}")[0]
+                 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")]
+        if mass < 0:
+            raise RobotError(f"{where}: link {name}: mass must be >= 0, got {mass:g} kg")
+        I = np.array([[comps[0], comps[1], comps[2]], [comps[1], comps[3], comps[4]],
+                      [comps[2], comps[4], comps[5]]])
+        if mass == 0:
+            if np.any(I != 0):
+                raise RobotError(f"{where}: link {name}: zero mass with a nonzero inertia")
+            continue
+        ev = np.linalg.eigvalsh(I)
+        if not ev[0] > 0:
+            raise RobotError(f"{where}: link {name}: inertia is not positive definite "
+                             f"(eigenvalues {', '.join(f'{e:.3g}' for e in ev)} kg m^2)")
+        if ev[0] + ev[1] < ev[2] * (1 - 1e-9):
+            raise RobotError(f"{where}: link {name}: inertia violates the triangle inequality "
+                             f"(principal moments {', '.join(f'{e:.3g}' for e in ev)}): no "
+                             "rigid body has it")
+    if not any_inertial:
+        raise RobotError(f"{where}: no link has an <inertial>: twodof needs masses and "
+                         "inertias, not only geometry (a mesh-only description)")
+    for j in root.findall("joint"):
+        name, typ = j.get("name", "?"), j.get("type", "?")
+        if name in locked:
+            continue
+        if typ not in _SUPPORTED:
+            raise RobotError(f"{where}: joint {name}: type {typ!r} is not supported (a serial "
+                             "chain of revolute, continuous and prismatic joints; lock= it to "
+                             "hold it fixed)")
+        if j.find("mimic") is not None:
+            raise RobotError(f"{where}: joint {name}: mimic joints are not supported (lock= it)")
+        for tag in ("origin", "axis"):
+            el = j.find(tag)
+            if el is not None:
+                for k in ("xyz", "rpy"):
+                    if el.get(k) is not None:
+                        _floats(el.get(k), 3, f"{where}: joint {name} {tag} {k}")
+    return root
+
+
+def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
+              g: float = 9.81, name: str | None = None) -> ChainRobot:
+    """A rigid robot model from a URDF (a path or the text).
+
+    Parameters
+    ----------
+    source : str or Path
+        The URDF file, or its XML text.
+    lock : sequence of joint names, or dict name -> position (rad or m)
+        Joints held fixed (at 0, or at the given position), e.g. a gripper's fingers:
+        their links become part of the link they hang from. Any joint can be locked,
+        which turns a tree into a chain.
+    payload : (mass kg, inertia kg m²), optional
+        A load at the flange (an isotropic inertia about its centre).
+    joint_limits : dict name -> (lo, hi) or array (n, 2), optional
+        The ranges the joint models are bounded over (default: the URDF's; continuous
+        joints -pi..pi).
+    flange : str, optional
+        The frame the payload sits at (default: "flange", "tool0", a frame ending in
+        "tcp", "ee_link", else the deepest link fixed to the last joint).
+    g : float
+        Gravity (m/s²) along −z of the base.
+    """
+    pin = _need_pin()
+    text, where = _read(source)
+    locked = dict(lock) if isinstance(lock, dict) else {k: None for k in lock}
+    root = _check_xml(text, where, locked)
+    child_of = {j.get("name"): (j.find("child").get("link", "?") if j.find("child") is not None
+                                else "?") for j in root.findall("joint")}
+    try:
+        model = pin.buildModelFromXML(text)
+    except Exception as e:          # noqa: BLE001 - Pinocchio raises RuntimeError, ValueError
+        raise RobotError(f"{where}: Pinocchio cannot build it: "
+                         f"{str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__}"
+                         ) from None
+    unknown = [k for k in locked if k not in child_of]
+    if unknown:
+        raise RobotError(f"{where}: lock: no joint {unknown[0]!r}")
+    if locked:
+        q0 = pin.neutral(model)
+        ids = []
+        for nm, val in locked.items():
+            jid = model.getJointId(nm)
+            if jid >= model.njoints:            # a fixed joint: already merged
+                continue
+            jm = model.joints[jid]
+            if val is not None:
+                if jm.nq != 1:
+                    raise RobotError(f"{where}: lock: joint {nm} has {jm.nq} coordinates; it "
+                                     "can be held at its neutral position only")
+                q0[jm.idx_q] = float(val)
+            ids.append(jid)
+        model = pin.buildReducedModel(model, sorted(ids), q0)
+    n = model.njoints - 1
+    if n < 1:
+        raise RobotError(f"{where}: no moving joints left")
+    for i in range(1, model.njoints):
+        if model.parents[i] != i - 1:
+            raise RobotError(f"{where}: joint {model.names[i]} hangs from "
+                             f"{model.names[model.parents[i]]}, not from "
+                             f"{model.names[i - 1]}: the robot is a tree, not a chain; lock= "
+                             "the joints of the other branches")
+    params, types, names, lims, links, effort = {}, [], [], [], [], []
+    for i in range(1, n + 1):
+        jm = model.joints[i]
+        nm = model.names[i]
+        short = jm.shortname().replace("JointModel", "")
+        if short[:2] in ("RX", "RY", "RZ") or short[:3] == "RUB" and short[3:] in _AXES:
+            kind, axis = "R", _AXES[short[-1]]
+        elif short in ("RevoluteUnaligned", "RevoluteUnboundedUnaligned"):
+            kind, axis = "R", tuple(jm.extract().axis)
+        elif short in ("PX", "PY", "PZ"):
+            kind, axis = "P", _AXES[short[-1]]
+        elif short == "PrismaticUnaligned":
+            kind, axis = "P", tuple(jm.extract().axis)
+        else:
+            raise RobotError(f"{where}: joint {nm}: Pinocchio joint {short} is not a revolute "
+                             "or prismatic joint")
+        a = np.asarray(axis, float)
+        a = a / np.linalg.norm(a)
+        M = model.jointPlacements[i]
+        R, p = np.asarray(M.rotation), np.asarray(M.translation)
+        inert = model.inertias[i]
+        link = child_of.get(nm, nm)
+        if not inert.mass > 0:
+            raise RobotError(f"{where}: link {link} (moved by joint {nm}) has no mass: its "
+                             "<inertial> is missing or zero")
+        k = f"j{i}_"
+        params[k + "type"] = 0.0 if kind == "R" else 1.0
+        params[k + "ax"], params[k + "ay"], params[k + "az"] = a
+        for r in range(3):
+            for c in range(3):
+                params[f"{k}R{r + 1}{c + 1}"] = float(R[r, c])
+        params[k + "px"], params[k + "py"], params[k + "pz"] = (float(v) for v in p)
+        com, I = np.asarray(inert.lever), np.asarray(inert.inertia)
+        params[f"m{i}"] = float(inert.mass)
+        params[f"c{i}x"], params[f"c{i}y"], params[f"c{i}z"] = (float(v) for v in com)
+        for key, (r, c) in zip(("xx", "xy", "xz", "yy", "yz", "zz"),
+                               ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+            params[f"I{i}{key}"] = float(I[r, c])
+        lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+        if jm.nq == 2:                                  # continuous: cos, sin in Pinocchio
+            lo, hi = -math.pi, math.pi
+        types.append(kind)
+        names.append(nm)
+        lims.append((float(lo), float(hi)))
+        links.append(link)
+        effort.append(float(model.effortLimit[jm.idx_v]) if model.effortLimit.size else math.inf)
+    lims = _limits(lims, names, joint_limits, where)
+    fl_name, pL = _flange(model, n, flange, where)
+    mL, JL = (0.0, 0.0) if payload is None else _payload(payload, where)
+    params.update(mL=mL, JL=JL, pLx=float(pL[0]), pLy=float(pL[1]), pLz=float(pL[2]),
+                  g=float(g))
+    assert tuple(params) == chain_parameters(n)
+    robot_name = name or root.get("name") or "urdf-robot"
+    return ChainRobot(params=params, joint_types=tuple(types), joint_names=tuple(names),
+                      joint_limits=lims, name=robot_name, source=where, link_names=tuple(links),
+                      effort_limits=tuple(e if e > 0 else math.inf for e in effort),
+                      flange=fl_name)
+
+
+def _limits(urdf, names, given, where):
+    lims = np.array(urdf, float)
+    if given is not None:
+        if isinstance(given, dict):
+            for nm, lh in given.items():
+                if nm not in names:
+                    raise RobotError(f"{where}: joint_limits: no moving joint {nm!r}")
+                lims[names.index(nm)] = _pair(lh, f"{where}: joint_limits[{nm}]")
+        else:
+            arr = np.asarray(given, float)
+            if arr.shape != lims.shape:
+                raise RobotError(f"{where}: joint_limits must be ({len(names)}, 2), got "
+                                 f"{arr.shape}")
+            lims = np.array([_pair(r, f"{where}: joint_limits row {i + 1}")
+                             for i, r in enumerate(arr)])
+    for nm, (lo, hi) in zip(names, lims):
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise RobotError(f"{where}: joint {nm}: limits {lo:g}..{hi:g} are not a finite "
+                             "range; give joint_limits")
+    return lims
+
+
+def _pair(v, where):
+    try:
+        lo, hi = (float(x) for x in v)
+    except (TypeError, ValueError):
+        raise RobotError(f"{where}: must be (lo, hi)") from None
+    return lo, hi
+
+
+def _payload(payload, where):
+    try:
+        m, J = (float(x) for x in payload)
+    except (TypeError, ValueError):
+        raise RobotError(f"{where}: payload must be (mass kg, inertia kg m^2)") from None
+    if not (math.isfinite(m) and math.isfinite(J) and m >= 0 and J >= 0):
+        raise RobotError(f"{where}: payload mass and inertia must be finite and >= 0")
+    return m, J
+
+
+def _flange(model, n, flange, where):
+    """(name, position in the last joint's frame) of the payload's frame."""
+    frames = [f for f in model.frames if f.parentJoint == n]
+    if flange is not None:
+        hit = [f for f in frames if f.name == flange]
+        if not hit:
+            raise RobotError(f"{where}: flange {flange!r} is not a frame on the last joint "
+                             f"(frames there: {', '.join(f.name for f in frames)})")
+        f = hit[0]
+        return f.name, np.asarray(f.placement.translation)
+    for pick in (lambda s: s == "flange", lambda s: s == "tool0", lambda s: s.endswith("tcp"),
+                 lambda s: s == "ee_link"):
+        hit = [f for f in frames if pick(f.name)]
+        if hit:
+            return hit[-1].name, np.asarray(hit[-1].placement.translation)
+    bodies = [f for f in frames if f.type == pin_frame_type("BODY")]
+    if bodies:                       # frames are in depth-first order: the deepest is last
+        return bodies[-1].name, np.asarray(bodies[-1].placement.translation)
+    return model.names[n], np.zeros(3)
+
+
+def pin_frame_type(name):
+    return getattr(_need_pin().FrameType, name)
