@@ -1,5 +1,5 @@
-"""A seeded fuzzer over every file twodof reads (issue 9): each shipped scenario and
-controller files of every kind, mutated — keys deleted, types swapped, NaN, inf,
+"""A seeded fuzzer over every file twodof reads (issue 9): each shipped scenario, sweep
+file and controller files of every kind, mutated — keys deleted, types swapped, NaN, inf,
 huge and negative numbers, arrays of the wrong length, unknown keys, broken TOML,
 binary junk — and run through the command line. Every outcome must be exit 0 or
 one line with exit 2: no traceback, no internal error, no hang, no crash.
@@ -143,6 +143,36 @@ def _scenarios():
             for name in scenario_module.available()}
 
 
+#: a small sweep over planar-rigid (4 parameters, 2 samples + 16 corners), and the
+#: shipped ones: the fuzzer caps a mutant's variants (MAX_VARIANTS) to keep it seconds
+SWEEP = """scenario = "planar-rigid"
+controllers = ["2dof", "pd"]
+samples = 2
+sampling = "lhs"
+seed = 3
+chunk = 9
+[parameters.m1]
+uniform = [0.4, 0.5]
+[parameters.m2]
+relative = [-0.2, 0.2]
+[parameters."event1.mL"]
+values = [0.0, 0.6]
+[parameters."event2.torque"]
+normal = [5.0, 1.0]
+truncate = [0.0, 10.0]
+[requirements]
+ss_end = 1e-4
+max_abs_e = 0.1
+"""
+
+
+def _sweeps():
+    from importlib import resources
+    d = resources.files("twodof").joinpath("sweeps")
+    return {"small.toml": SWEEP, **{p.name: p.read_text() for p in d.iterdir()
+                                    if p.name.endswith(".toml")}}
+
+
 def _check(argv, capsys, label):
     code = main(argv)
     out, err = capsys.readouterr()
@@ -156,13 +186,21 @@ def _check(argv, capsys, label):
 
 
 def test_mutated_files_end_in_exit_0_or_one_line_exit_2(tmp_path, capsys, monkeypatch):
+    from twodof.sweep import spec as sweep_spec
     monkeypatch.setattr(scenario_module, "MAX_STEPS", 2 * 10**5)
+    monkeypatch.setattr(sweep_spec, "MAX_VARIANTS", 40)
     monkeypatch.chdir(tmp_path)
     rng = random.Random(int(os.environ.get("TWODOF_FUZZ_SEED", "1999")))
-    scenarios, ctrls = _scenarios(), _controller_files()
+    scenarios, ctrls, sweeps = _scenarios(), _controller_files(), _sweeps()
     outcomes = {0: 0, 2: 0}
     for i in range(N):
-        if i % 3 == 0:
+        if i % 6 == 3:
+            name, text = rng.choice(sorted(sweeps.items()))
+            p = tmp_path / f"m{i}-{name}"
+            p.write_text(mutate(text, rng), errors="surrogateescape")
+            code = _check(["sweep", str(p), "--out", str(tmp_path / f"w{i}")], capsys,
+                          f"#{i} {name} sweep")
+        elif i % 3 == 0:
             name, text = rng.choice(sorted(scenarios.items()))
             p = tmp_path / f"m{i}-{name}"
             p.write_text(mutate(text, rng), errors="surrogateescape")

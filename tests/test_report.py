@@ -24,6 +24,10 @@ DOES_NOT_HOLD = {
     # stable, largest |e| 0.74 rad: by the criterion (diverges or |e| > 1 rad) it
     # does not fail; the 11 others diverge
     "PD on link position and speed fails whatever the gains (sec. 5.2)",
+    # the robustness sweeps: as on the one real plant, the PID has not nulled the error
+    # by 10 s on any plant of either box (0 of 2048, 0 of 768)
+    "planar-rigid: PID nulls the error within the text's 10 s on every plant of the set",
+    "scara-regulation: PID nulls the error within the text's 10 s on every plant of the set",
 }
 
 
@@ -115,7 +119,7 @@ def test_a_claim_on_a_reshaped_run_says_so(report):
     claims = _claims(secs)
     reshaped = [c for c in claims if c.reshaped]
     assert reshaped and all(("60 s" in c.reshaped or "assumed" in c.reshaped or "grid" in
-                             c.reshaped) for c in reshaped)
+                             c.reshaped or "box of the sweep" in c.reshaped) for c in reshaped)
     for c in claims:
         if "eventually" in c.text or "persists" in c.text:
             assert "60 s" in c.reshaped, c.text

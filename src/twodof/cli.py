@@ -501,10 +501,16 @@ def cmd_simulate(args):
         if c not in scn.controllers:
             raise CLIError(f"--controller: {scn.origin} has no controller {c!r} (it has "
                            f"{', '.join(scn.controllers)}, or all)")
+    robot = None
+    if args.params:
+        scn, robot, tag = _variant(scn, args.params)
     out = results_dir(args.out, scn)
+    if args.params:
+        out = out / f"params-{tag}"
     results, surprises = {}, []
     for c in which:
-        res = simulate(scn, c, progress=Progress(f"{scn.stem} {c}"), on_diverge="mark")
+        res = simulate(scn, c, progress=Progress(f"{scn.stem} {c}"), on_diverge="mark",
+                       params=robot or None)
         expected = scn.controllers[c].diverges
         if "diverged_at" in res.meta:
             at = f"the closed loop diverged at t = {res.meta['diverged_at'][0]:.4f} s"
@@ -531,6 +537,53 @@ def cmd_simulate(args):
     if surprises:
         print(f"twodof: error: {'; '.join(surprises)} (results in {out}/)", file=sys.stderr)
         return 2
+    return 0
+
+
+def _variant(scn, text):
+    """(scenario, robot parameters, tag) of `--params NAME=VALUE,...`."""
+    import hashlib
+
+    from .sweep.spec import SweepError, _base_value, variant_scenario
+    values = {}
+    for item in text.split(","):
+        name, eq, v = item.partition("=")
+        name = name.strip()
+        try:
+            x = float(v)
+        except ValueError:
+            x = math.nan
+        if not eq or not name or not math.isfinite(x):
+            raise CLIError(f"--params: {item.strip()!r} is not NAME=NUMBER")
+        try:
+            _base_value(scn, name)
+        except SweepError as e:
+            raise CLIError(f"--params: {e}") from None
+        values[name] = x
+    scn, robot = variant_scenario(scn, values)
+    tag = hashlib.sha256(",".join(f"{k}={v!r}" for k, v in sorted(values.items())).encode()
+                         ).hexdigest()[:10]
+    return scn, robot, tag
+
+
+def cmd_sweep(args):
+    from pathlib import Path
+
+    from .sweep import load_sweep, run_sweep
+    from .sweep import summary as S
+    spec = load_sweep(args.file)
+    if args.workers < 1:
+        raise CLIError(f"--workers must be >= 1, got {args.workers}")
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise CLIError("twodof sweep needs pyarrow: pip install 'twodof[sweep]'") from None
+    out = Path(args.out)
+    store = run_sweep(spec, out, dask=args.dask, scheduler=args.scheduler, workers=args.workers)
+    summ = S.summarize(spec, store.tables())
+    print(S.text(summ))
+    print(f"page       {S.write_page(summ, out)}")
+    print(f"results    {out}/chunks/ ({spec.n_chunks} Parquet files), {out}/manifest.json")
     return 0
 
 
@@ -598,6 +651,16 @@ def cmd_run(args):
         print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, "
               f"{'real time' if not args.no_realtime else 'back to back'}, log {log}.stream",
               file=sys.stderr, flush=True)
+    from .runtime import loop as loop_mod
+
+    def after_stop(signum, frame):
+        # a signal between the loop's exit and the end of this command: part of the
+        # request that stopped the loop (a double Ctrl-C), or a new one
+        if loop_mod._Signals.stopped_by is None:
+            raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
+    if threading_main():
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, after_stop)
     rep = loop.run(duration, realtime=not args.no_realtime, on_start=started)
     if rep.interrupted and threading_main():
         # the user asked to stop and the log is complete: a further signal must not kill
@@ -717,7 +780,26 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--out", default="results",
                     help="results go to OUT/<scenario file name>/")
     sm.add_argument("--plot", action="store_true", help="write the error/effort figure")
+    sm.add_argument("--params", default=None, metavar="NAME=VALUE,...",
+                    help="plant parameters and event values of one variant, as a sweep names "
+                         "them (e.g. m1=0.45,event2.torque=7.5); results go to "
+                         "OUT/<scenario>/params-<hash>/")
     sm.set_defaults(func=cmd_simulate)
+
+    sw = sub.add_parser("sweep", formatter_class=_Help,
+                        help="a scenario over an uncertainty set: metrics of every variant, "
+                             "resumable, locally or on Dask")
+    sw.add_argument("file", help="sweep file (.toml): scenario, controllers, parameters, "
+                                 "sampling, requirements")
+    sw.add_argument("--out", required=True, help="directory for the Parquet results, the "
+                                                  "manifest and summary.html (a sweep killed "
+                                                  "before resumes from it)")
+    sw.add_argument("--dask", action="store_true",
+                    help="run the chunks as tasks on a dask.distributed LocalCluster")
+    sw.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                    help="run on an existing Dask cluster instead")
+    sw.add_argument("--workers", type=int, default=2, help="LocalCluster workers (--dask)")
+    sw.set_defaults(func=cmd_sweep)
 
     z = sub.add_parser("discretize", formatter_class=_Help,
                        help="digital equivalent of a controller file (Table B.1 methods)")
@@ -786,12 +868,16 @@ def build_parser() -> argparse.ArgumentParser:
 def _input_errors():
     """Exception types that mean bad input (or a request too large), not a bug.
 
-    Plain ValueError and ArithmeticError are not among them: every check of the input
-    raises a TwoDOFError naming the field, so an unnamed one from numpy or scipy is a
-    check this code lacks, and is reported as an internal error (exit 1).
+    The numeric errors of numpy and scipy (overflow, a singular matrix) come from the
+    input's numbers and count; a plain ValueError does not: every check of the input
+    raises a TwoDOFError naming the field, so an unnamed ValueError is a check this code
+    lacks (or a bug), reported as an internal error (exit 1).
     """
+    import numpy as np
+
     from .errors import TwoDOFError
-    return (TwoDOFError, CLIError, OSError, MemoryError, RecursionError)
+    return (TwoDOFError, CLIError, OSError, MemoryError, RecursionError, ArithmeticError,
+            np.linalg.LinAlgError)
 
 
 def _one_line(e) -> str:

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from .._io import atomic_write_text
 from . import experiments as X
+from . import robustness as R
 from . import sections as S
 from .html import page
 from .sections import Context
@@ -26,7 +27,7 @@ __all__ = ["build", "render", "SECTIONS"]
 #: the report, in the dissertation's order
 SECTIONS = [S.linear_models, S.table_3_1, S.table_4_3, S.table_4_6, S.table_4_7,
             X.ch3_example, X.planar_rigid, X.scara_regulation, X.scara_sine, X.scara_bench,
-            S.chapter_5_design, X.planar_flexible]
+            S.chapter_5_design, X.planar_flexible, R.robustness]
 
 _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's data "
           "(C. J. V. Bisso, <i>Controle de posição de robôs manipuladores rígidos e com "

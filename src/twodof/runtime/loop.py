@@ -82,6 +82,11 @@ class _Signals:
     """SIGINT and SIGTERM set a stop flag (main thread only); the previous handlers come
     back on exit."""
 
+    #: the signal that stopped the last loop of this process (None until one does): a
+    #: caller's handler, restored on exit, can tell a further signal is part of the same
+    #: request to stop (the `twodof run` command ignores it, its log being complete)
+    stopped_by = None
+
     def __init__(self):
         self.stop = None
         self.count = 0
@@ -91,8 +96,10 @@ class _Signals:
         self.count += 1
         if self.stop is None:
             self.stop = signal.Signals(signum).name
+            _Signals.stopped_by = self.stop
 
     def __enter__(self):
+        _Signals.stopped_by = None
         if threading.current_thread() is threading.main_thread():
             for s in (signal.SIGINT, signal.SIGTERM):
                 self._old[s] = signal.signal(s, self._handler)

@@ -1,0 +1,177 @@
+"""Running a sweep: chunks of variants on the compiled batch engine, locally or as Dask
+tasks, each finished chunk stored before the next is counted (see store.py).
+
+A chunk is one batch call of the engine per controller, metrics only: its memory is
+that of `chunk` variants' metrics, whatever the sweep's size. On Dask each chunk is one
+task returning its columns; the client writes them, so workers need no shared disk,
+and a task lost with its worker is run again by the scheduler.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from .spec import SweepError, SweepSpec, variant_scenario
+from .store import SweepStore
+
+__all__ = ["run_chunk", "run_sweep", "metric_columns"]
+
+
+def _batch(values: dict, n: int) -> dict:
+    return {k: np.ascontiguousarray(np.broadcast_to(np.asarray(v, float), (n,)))
+            for k, v in values.items()}
+
+
+def metric_columns(res, names) -> dict:
+    """Columns of a batch result's metrics: stable, diverged_at and, per joint,
+    max_abs_e, ss_end, peak_u, iae, at_limit, ss_before.<event>, settling.<phase>."""
+    m = res.metrics_data
+    cols = {"stable": ~np.asarray(m.diverged, bool),
+            "diverged_at": np.asarray(m.diverged_at, float)}
+    for j, jn in enumerate(names):
+        for key in ("max_abs_e", "ss_end", "peak_u", "iae"):
+            cols[f"{key}.{jn}"] = np.asarray(getattr(m, key))[:, j].astype(float)
+        cols[f"at_limit.{jn}"] = np.asarray(m.at_limit)[:, j].astype(np.int64)
+        for lab, a in m.ss_before.items():
+            cols[f"ss_before.{lab}.{jn}"] = np.asarray(a)[:, j].astype(float)
+        for lab, a in m.settling.items():
+            cols[f"settling.{lab}.{jn}"] = np.asarray(a)[:, j].astype(float)
+    return cols
+
+
+def run_chunk(spec: SweepSpec, k: int) -> dict:
+    """Columns (numpy arrays) of chunk k: variant, controller, the parameters, the
+    metrics, and `meets` (stable and within every requirement of the sweep)."""
+    from ..sim.scenario import load_scenario, simulate
+    lo = k * spec.chunk
+    hi = min(lo + spec.chunk, spec.n_variants)
+    n = hi - lo
+    values = _batch(spec.values(lo, hi), n)
+    scn, robot = variant_scenario(load_scenario(spec.scenario), values)
+    if not robot:                       # only event values vary: the plant is a batch too
+        from ..sim.scenario import build_plant
+        first = sorted(getattr(build_plant(scn), "rigid", build_plant(scn)).params)[0]
+        robot = {first: np.full(n, float(getattr(build_plant(scn), "rigid",
+                                                 build_plant(scn)).params[first]))}
+    out = []
+    for c in spec.controllers:
+        res = simulate(scn, c, params=robot, metrics_only=True, on_diverge="mark")
+        cols = {"variant": np.arange(lo, hi, dtype=np.int64),
+                "controller": np.array([c] * n, dtype=object)}
+        cols.update({f"p.{name}": values[name] for name in spec.names})
+        cols.update(metric_columns(res, res.joint_names))
+        cols["meets"] = meets(cols, res.joint_names, spec.requirements)
+        out.append(cols)
+    return {key: np.concatenate([o[key] for o in out]) for key in out[0]}
+
+
+def meets(cols, joints, requirements) -> np.ndarray:
+    ok = cols["stable"].copy()
+    for req, bound in requirements.items():
+        for jn in joints:
+            v = cols[f"{req}.{jn}"]
+            ok &= np.nan_to_num(v, nan=math.inf) <= bound
+    return ok
+
+
+def _table(cols):
+    import pyarrow as pa
+    return pa.table({k: pa.array(list(v) if v.dtype == object else v) for k, v in cols.items()})
+
+
+class _Progress:
+    """A tqdm bar (rate, ETA) on a terminal; a line every ~10 % otherwise."""
+
+    def __init__(self, total, done, label):
+        self.total, self.n, self.t0, self.n0 = total, done, time.monotonic(), done
+        self.bar = None
+        self.next_line = done + max(total // 10, 1)
+        try:
+            from tqdm import tqdm
+        except ImportError:              # the plain lines then
+            tqdm = None
+        if sys.stderr.isatty() and tqdm is not None:
+            self.bar = tqdm(total=total, initial=done, unit="variant", desc=label,
+                            file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+
+    def update(self, k):
+        self.n += k
+        if self.bar is not None:
+            self.bar.update(k)
+        elif self.n >= self.next_line or self.n == self.total:
+            el = time.monotonic() - self.t0
+            rate = (self.n - self.n0) / el if el > 0 else math.inf
+            eta = (self.total - self.n) / rate if rate > 0 else math.inf
+            print(f"sweep: {self.n}/{self.total} variants, {rate:.0f}/s, ETA {eta:.0f} s",
+                  file=sys.stderr, flush=True)
+            self.next_line = self.n + max(self.total // 10, 1)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _client(dask, scheduler, workers):
+    """A dask.distributed Client: on `scheduler`, or on a LocalCluster started here."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise SweepError("--dask needs dask.distributed: pip install 'twodof[sweep]'") \
+            from None
+    if scheduler:
+        try:
+            return Client(scheduler, timeout=10), None
+        except (OSError, TimeoutError) as e:
+            raise SweepError(f"cannot reach the Dask scheduler {scheduler}: {e}") from None
+    # one thread per worker and one numba thread each: the workers are the parallelism
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})
+    return Client(cluster), cluster
+
+
+def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None = None,
+              workers: int = 2, progress: bool = True, on_chunk=None) -> SweepStore:
+    """Run every chunk not yet in `out` (resuming a sweep killed before); returns the
+    store. `on_chunk(k)` is called after chunk k is stored (tests kill from there)."""
+    store = SweepStore(out, spec).open()
+    done = set(store.done())
+    todo = [k for k in range(spec.n_chunks) if k not in done]
+    bar = _Progress(spec.n_variants, sum(store.rows_expected(k) for k in done) //
+                    len(spec.controllers), spec.origin) if progress else None
+
+    def stored(k, cols):
+        store.write_chunk(k, _table(cols))
+        done.add(k)
+        store.write_manifest(done)
+        if bar is not None:
+            bar.update(store.rows_expected(k) // len(spec.controllers))
+        if on_chunk is not None:
+            on_chunk(k)
+    try:
+        if not (dask or scheduler):
+            for k in todo:
+                stored(k, run_chunk(spec, k))
+        else:
+            _run_dask(spec, todo, stored, scheduler, workers)
+    finally:
+        if bar is not None:
+            bar.close()
+    return store
+
+
+def _run_dask(spec, todo, stored, scheduler, workers):
+    from dask.distributed import as_completed
+    client, cluster = _client(True, scheduler, workers)
+    try:
+        # pure=False: a chunk is always computed by a task of its own, never deduplicated
+        futures = {client.submit(run_chunk, spec, k, pure=False, retries=3): k for k in todo}
+        for fut in as_completed(futures):
+            stored(futures[fut], fut.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

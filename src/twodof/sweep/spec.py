@@ -1,0 +1,350 @@
+"""Uncertainty sets: a sweep file (TOML), its parameter distributions and its samples.
+
+A sweep names a scenario, the controllers to compare, and the uncertain parameters of
+the simulated ("real") plant, each with a distribution::
+
+    scenario = "planar-rigid"          # a shipped name, or a path relative to this file
+    controllers = ["2dof", "pd", "pid"]
+    samples = 1024                     # plus the 2^d corners of the box
+    sampling = "sobol"                 # "sobol", "lhs", "random" or "grid"
+    seed = 2026
+    chunk = 256                        # variants per task (bounds the memory)
+
+    [parameters.m1]                    # a robot parameter of the plant
+    uniform = [0.4, 0.5]               # absolute range (kg)
+    [parameters.m2]
+    relative = [-0.2, 0.2]             # +-20 % of the scenario's value, uniform
+    [parameters.J1]
+    normal = [5.0, 0.3]                # mean, standard deviation ...
+    truncate = [4.0, 6.0]              # ... truncated (needed where a value must be >= 0)
+    [parameters."event1.mL"]           # a value of the scenario's first [[events]] table
+    values = [0.0, 0.6, 2.0]           # discrete, equally likely
+    [parameters."event2.torque"]       # a disturbance, the same on every joint (N m)
+    uniform = [0.0, 10.0]
+
+    [requirements]                     # what "within requirements" means in the summary
+    max_abs_e = 0.05                   # rad (or m), every joint, over the run
+    ss_end = 1e-4                      # rad, every joint, final window
+    peak_u = 200.0                     # N m, every joint
+
+The samples are unit-cube points of scipy.stats.qmc (Sobol or Latin hypercube, seeded;
+or a full grid of ``points`` per parameter) mapped through each distribution's quantile
+function, after the corners of the box (every combination of each parameter's smallest
+and largest value). The same file and seed give the same variants, in the same order.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+import warnings
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from .._io import read_limited
+from .._tables import TableReader
+from ..errors import TwoDOFError
+
+__all__ = ["SweepError", "Parameter", "SweepSpec", "load_sweep", "variant_scenario",
+           "REQUIREMENTS", "SAMPLINGS"]
+
+MAX_BYTES = 1_000_000
+SAMPLINGS = ("sobol", "lhs", "random", "grid")
+#: requirement -> (metric column prefix, what it bounds)
+REQUIREMENTS = {"max_abs_e": "largest |e| over the run", "ss_end": "|e| in the final window",
+                "peak_u": "peak |u|"}
+#: more variants than this in one sweep are refused (the manifest and summary are in memory)
+MAX_VARIANTS = 10_000_000
+
+
+class SweepError(TwoDOFError, ValueError):
+    """A sweep file is malformed or asks for something that cannot be run."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One uncertain parameter: its name (a robot parameter, or ``event<i>.<key>``) and
+    its distribution: "uniform" (lo, hi), "normal" (mean, std, truncated to lo..hi) or
+    "values" (a discrete set)."""
+
+    name: str
+    dist: str
+    lo: float
+    hi: float
+    mean: float = math.nan
+    std: float = math.nan
+    values: tuple = ()
+    points: int = 0             #: grid sampling: points on this axis
+
+    def quantile(self, u: np.ndarray) -> np.ndarray:
+        """The values at unit-interval points u (the distribution's quantile function)."""
+        if self.dist == "uniform":
+            return self.lo + u * (self.hi - self.lo)
+        if self.dist == "values":
+            v = np.asarray(self.values, float)
+            return v[np.minimum((u * v.size).astype(int), v.size - 1)]
+        from scipy.stats import truncnorm
+        a, b = (self.lo - self.mean) / self.std, (self.hi - self.mean) / self.std
+        return truncnorm.ppf(u, a, b, loc=self.mean, scale=self.std)
+
+    def grid(self) -> np.ndarray:
+        if self.dist == "values":
+            return np.asarray(self.values, float)
+        return self.quantile(np.linspace(0.0, 1.0, self.points))
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep file."""
+
+    origin: str
+    scenario: str                  #: a shipped name or an absolute path
+    controllers: tuple
+    parameters: tuple              #: Parameter, in file order
+    samples: int
+    sampling: str
+    seed: int
+    chunk: int
+    corners: bool
+    requirements: dict             #: name -> bound (rad, m, N m)
+    text: str                      #: the file as read (kept in the manifest)
+
+    @property
+    def names(self) -> tuple:
+        return tuple(p.name for p in self.parameters)
+
+    @property
+    def digest(self) -> str:
+        """What makes two sweeps the same: everything that decides the variants and runs
+        (not the chunk size's effect on scheduling, which is part of it anyway)."""
+        canon = json.dumps(tomllib.loads(self.text), sort_keys=True, default=str)
+        return hashlib.sha256(canon.encode()).hexdigest()
+
+    def unit_points(self) -> np.ndarray:
+        """(variants, d) points of the unit cube: corners first, then the samples."""
+        d = len(self.parameters)
+        if self.sampling == "grid":
+            axes = [np.linspace(0.0, 1.0, p.points) if p.dist != "values" else
+                    (np.arange(len(p.values)) + 0.5) / len(p.values) for p in self.parameters]
+            body = np.array(list(itertools.product(*axes)), float).reshape(-1, d)
+        else:
+            from scipy.stats import qmc
+            if self.sampling == "sobol":
+                eng = qmc.Sobol(d, scramble=True, seed=self.seed)
+                with warnings.catch_warnings():     # balance needs 2^m points; any n is kept
+                    warnings.simplefilter("ignore", UserWarning)
+                    body = eng.random(self.samples)
+            elif self.sampling == "lhs":
+                body = qmc.LatinHypercube(d, seed=self.seed).random(self.samples)
+            else:
+                body = np.random.default_rng(self.seed).random((self.samples, d))
+        if not self.corners:
+            return body
+        corners = np.array(list(itertools.product((0.0, 1.0), repeat=d)), float)
+        return np.vstack([corners, body])
+
+    @property
+    def n_variants(self) -> int:
+        d = len(self.parameters)
+        body = (math.prod(p.points if p.dist != "values" else len(p.values)
+                          for p in self.parameters) if self.sampling == "grid" else self.samples)
+        return body + (2 ** d if self.corners else 0)
+
+    def values(self, lo: int = 0, hi: int | None = None) -> dict:
+        """{parameter: values (hi - lo,)} of variants lo..hi-1."""
+        u = self.unit_points()[lo:hi]
+        return {p.name: p.quantile(u[:, i]) for i, p in enumerate(self.parameters)}
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.n_variants // self.chunk)
+
+
+def _parameter(name, table, origin, base) -> Parameter:
+    """One [parameters.<name>] table; `base` is the scenario's value (relative ranges)."""
+    r = TableReader(table, f"[parameters.{name}]", origin, SweepError)
+    given = [k for k in ("uniform", "relative", "normal", "values") if r.has(k)]
+    if len(given) != 1:
+        raise SweepError(f"{origin}: [parameters.{name}] needs exactly one of uniform, "
+                         f"relative, normal, values (got {', '.join(given) or 'none'})")
+    how = given[0]
+    points = int(r.number("points", 5, positive=True)) if r.has("points") else 5
+    if how in ("uniform", "relative"):
+        lo, hi = r.numbers(how, 2, scalar=False)
+        if how == "relative":
+            if base is None:
+                raise SweepError(f"{origin}: [parameters.{name}] relative needs a scalar "
+                                 "value in the scenario to be relative to")
+            lo, hi = base * (1 + lo), base * (1 + hi)
+            lo, hi = min(lo, hi), max(lo, hi)
+        if not lo < hi:
+            raise SweepError(f"{origin}: [parameters.{name}] {how}: an empty range "
+                             f"[{lo:g}, {hi:g}]")
+        p = Parameter(name, "uniform", float(lo), float(hi), points=points)
+    elif how == "normal":
+        mean, std = r.numbers("normal", 2, scalar=False)
+        if std <= 0:
+            raise SweepError(f"{origin}: [parameters.{name}] normal: the standard deviation "
+                             f"must be > 0, got {std:g}")
+        lo, hi = r.numbers("truncate", 2, scalar=False) if r.has("truncate") else \
+            (-math.inf, math.inf)
+        if not lo < hi:
+            raise SweepError(f"{origin}: [parameters.{name}] truncate: an empty range")
+        p = Parameter(name, "normal", float(lo), float(hi), float(mean), float(std),
+                      points=points)
+    else:
+        v = r.numbers("values", scalar=False)
+        if v.size < 1:
+            raise SweepError(f"{origin}: [parameters.{name}] values: none given")
+        p = Parameter(name, "values", float(v.min()), float(v.max()), values=tuple(v.tolist()))
+    r.done()
+    return p
+
+
+def _base_value(scn, name):
+    """The scenario's value of a parameter (robot parameter or event value), or a
+    SweepError naming what is unknown."""
+    if name.startswith("event"):
+        head, _, key = name.partition(".")
+        try:
+            i = int(head[5:]) - 1
+        except ValueError:
+            i = -1
+        if not 0 <= i < len(scn.events) or not key:
+            raise SweepError(f"unknown parameter {name!r}: event parameters are "
+                             f"event<i>.<key>, i = 1..{len(scn.events)} (the scenario's "
+                             "[[events]] in order)")
+        ev = scn.events[i]
+        if key not in ev.values:
+            raise SweepError(f"unknown parameter {name!r}: event {i + 1} ({ev.label}) has "
+                             f"{', '.join(ev.values) or 'no values'}")
+        v = np.asarray(ev.values[key], float)
+        return float(v.flat[0]) if v.size and np.all(v == v.flat[0]) else None
+    from ..sim.scenario import build_plant
+    plant = build_plant(scn)
+    params = getattr(plant, "rigid", plant).params
+    if name not in params:
+        raise SweepError(f"unknown parameter {name!r}; the plant {plant.name} has "
+                         f"{', '.join(sorted(params))}, and events event1..event"
+                         f"{len(scn.events)}")
+    v = params[name]
+    return float(v) if np.ndim(v) == 0 else None
+
+
+def variant_scenario(scn, values: dict):
+    """(scenario with its event values replaced, robot parameters) for one variant or a
+    batch: `values` maps parameter names to scalars or arrays (B,)."""
+    robot, events = {}, list(scn.events)
+    for name, v in values.items():
+        if name.startswith("event"):
+            head, _, key = name.partition(".")
+            i = int(head[5:]) - 1
+            ev = events[i]
+            v = np.asarray(v, float)
+            old = np.asarray(ev.values[key], float)
+            if old.ndim == 1 and v.ndim <= 1:          # one value for every joint
+                v = np.multiply.outer(v, np.ones(old.size)) if v.ndim else np.full(old.size, v)
+            events[i] = replace(ev, values={**ev.values, key: v})
+        else:
+            robot[name] = v
+    return replace(scn, events=tuple(events)), robot
+
+
+def _check_support(scn, params, origin):
+    """Every value a distribution can reach must be a valid plant (no negative mass)."""
+    from ..sim.scenario import build_plant
+    plant = build_plant(scn)
+    for p in params:
+        if p.name.startswith("event"):
+            continue
+        for end in (p.lo, p.hi):
+            if not math.isfinite(end) and p.name not in getattr(plant, "rigid",
+                                                                plant).SIGNED:
+                raise SweepError(f"{origin}: [parameters.{p.name}] the normal distribution "
+                                 "reaches negative values: give truncate = [low, high]")
+            if math.isfinite(end):
+                try:
+                    plant.with_params(**{p.name: end})
+                except TwoDOFError as e:
+                    raise SweepError(f"{origin}: [parameters.{p.name}] reaches {end:g}, "
+                                     f"which the plant refuses: {str(e).splitlines()[0]}") \
+                        from None
+
+
+def shipped() -> list:
+    """Names of the shipped sweep files (over the dissertation's scenarios)."""
+    from importlib import resources
+    d = resources.files("twodof").joinpath("sweeps")
+    return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml"))
+
+
+def load_sweep(path) -> SweepSpec:
+    """Read and check a sweep file (see the module docstring), or a shipped one by name."""
+    from ..sim.scenario import ScenarioError, load_scenario
+    if isinstance(path, str) and path in shipped() and not Path(path).exists():
+        from importlib import resources
+        text = resources.files("twodof").joinpath("sweeps", f"{path}.toml").read_text()
+        origin, path = f"sweep {path!r}", Path(".")
+    else:
+        path = Path(path)
+        text = read_limited(path, MAX_BYTES, SweepError)
+        origin = str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SweepError(f"{origin}: not valid TOML: {str(e).splitlines()[0]}") from None
+    r = TableReader(data, "the top level", origin, SweepError)
+    scen = r.string("scenario")
+    cand = (path.parent if path.suffix else path) / scen
+    scen_ref = str(cand.resolve()) if scen.endswith(".toml") else scen
+    try:
+        scn = load_scenario(scen_ref)
+    except ScenarioError as e:
+        raise SweepError(f"{origin}: scenario: {str(e).splitlines()[0]}") from None
+    ctrls = r.get("controllers", list(scn.controllers))
+    if not isinstance(ctrls, list) or not ctrls or not all(isinstance(c, str) for c in ctrls):
+        raise SweepError(f"{origin}: controllers must be a list of names")
+    for c in ctrls:
+        if c not in scn.controllers:
+            raise SweepError(f"{origin}: controllers: {scn.origin} has no controller {c!r} "
+                             f"(it has {', '.join(scn.controllers)})")
+    sampling = r.string("sampling", "sobol", choices=SAMPLINGS)
+    samples = r.number("samples", 0 if sampling == "grid" else ..., nonneg=True)
+    if samples != int(samples):
+        raise SweepError(f"{origin}: samples must be a whole number, got {samples!r}")
+    seed = r.number("seed", 0.0, nonneg=True)
+    chunk = r.number("chunk", 256.0, positive=True)
+    corners = r.get("corners", True)
+    if not isinstance(corners, bool):
+        raise SweepError(f"{origin}: corners must be true or false")
+    ptab = r.get("parameters")
+    if not isinstance(ptab, dict) or not ptab:
+        raise SweepError(f"{origin}: [parameters] names no uncertain parameter")
+    params = []
+    for name, table in ptab.items():
+        try:
+            base = _base_value(scn, name)
+        except SweepError as e:
+            raise SweepError(f"{origin}: [parameters.{name}] {e}") from None
+        params.append(_parameter(name, table, origin, base))
+    if len(params) > 20:
+        raise SweepError(f"{origin}: {len(params)} parameters; at most 20 (2^d corners)")
+    rq = TableReader(r.get("requirements", {}), "[requirements]", origin, SweepError)
+    req = {k: rq.number(k, positive=True) for k in REQUIREMENTS if rq.has(k)}
+    rq.done()
+    r.done()
+    spec = SweepSpec(origin=origin, scenario=scen_ref, controllers=tuple(ctrls),
+                     parameters=tuple(params), samples=int(samples), sampling=sampling,
+                     seed=int(seed), chunk=int(chunk), corners=corners, requirements=req,
+                     text=text)
+    if spec.n_variants < 1:
+        raise SweepError(f"{origin}: no variant to run (samples = 0 and no corners)")
+    if spec.n_variants > MAX_VARIANTS:
+        raise SweepError(f"{origin}: {spec.n_variants} variants, more than {MAX_VARIANTS}")
+    _check_support(scn, params, origin)
+    return spec

@@ -1,0 +1,229 @@
+"""The answer of a sweep: per controller, how many variants are stable and within the
+requirements, the worst variant of each metric (re-runnable with `twodof simulate
+--params`), and an HTML page with histograms and worst-case-vs-parameter plots.
+
+Read chunk by chunk: memory is that of one chunk plus fixed-size histograms and a
+bounded sample of points for the scatter plots, whatever the sweep's size.
+"""
+
+from __future__ import annotations
+
+import math
+import shlex
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .spec import SweepSpec
+
+__all__ = ["Summary", "summarize", "write_page", "rerun_command"]
+
+METRICS = ("max_abs_e", "ss_end", "peak_u", "iae")
+UNITS = {"max_abs_e": "rad", "ss_end": "rad", "peak_u": "N m", "iae": "rad s"}
+#: log10 bin edges of the histograms: 1e-14 .. 1e6 in 0.05-decade bins (fixed, so that
+#: chunks add up; the plots show the occupied part)
+EDGES = np.linspace(-14.0, 6.0, 401)
+SCATTER_MAX = 4000
+
+
+@dataclass
+class ControllerSummary:
+    name: str
+    variants: int = 0
+    stable: int = 0
+    meets: int = 0
+    per_requirement: dict = field(default_factory=dict)   #: requirement -> variants within
+    worst: dict = field(default_factory=dict)   #: metric -> (value, variant, params, joint)
+    hist: dict = field(default_factory=dict)    #: metric -> counts over EDGES (+ nonfinite)
+    scatter: dict = field(default_factory=dict)  #: column -> list of values (bounded)
+
+
+@dataclass
+class Summary:
+    spec: SweepSpec
+    joints: tuple
+    controllers: dict                            #: name -> ControllerSummary
+
+
+def _joints(columns):
+    return tuple(c.split(".", 1)[1] for c in columns if c.startswith("max_abs_e."))
+
+
+def summarize(spec: SweepSpec, chunks) -> Summary:
+    """Aggregate chunks ({column: array}, e.g. SweepStore.tables() or run_chunk's), one
+    at a time."""
+    out = {c: ControllerSummary(c) for c in spec.controllers}
+    joints = ()
+    for d in chunks:
+        joints = joints or _joints(list(d))
+        for c, cs in out.items():
+            sel = d["controller"] == c
+            if not sel.any():
+                continue
+            cs.variants += int(sel.sum())
+            cs.stable += int(d["stable"][sel].sum())
+            cs.meets += int(d["meets"][sel].sum())
+            for req, bound in spec.requirements.items():
+                w = np.max([np.nan_to_num(d[f"{req}.{j}"][sel], nan=math.inf) for j in joints],
+                           axis=0)
+                ok = d["stable"][sel] & (w <= bound)
+                cs.per_requirement[req] = cs.per_requirement.get(req, 0) + int(ok.sum())
+            for met in METRICS:
+                per_joint = np.array([np.nan_to_num(d[f"{met}.{j}"][sel], nan=math.inf)
+                                      for j in joints])
+                w = per_joint.max(axis=0)
+                i = int(np.argmax(w))
+                if met not in cs.worst or w[i] > cs.worst[met][0]:
+                    row = np.flatnonzero(sel)[i]
+                    cs.worst[met] = (float(w[i]), int(d["variant"][row]),
+                                     {n: float(d[f"p.{n}"][row]) for n in spec.names},
+                                     joints[int(np.argmax(per_joint[:, i]))])
+                fin = np.isfinite(w) & (w > 0)
+                h, _ = np.histogram(np.log10(w[fin]), EDGES)
+                h[0] += int(np.sum(np.isfinite(w) & (w <= 0)))     # exact zeros: first bin
+                old = cs.hist.get(met)
+                cs.hist[met] = (h if old is None else old[0] + h,
+                                (0 if old is None else old[1]) + int(np.sum(~np.isfinite(w))))
+            room = SCATTER_MAX - len(cs.scatter.get("max_abs_e", []))
+            if room > 0:
+                rows = np.flatnonzero(sel)[:room]
+                for n in spec.names:
+                    cs.scatter.setdefault(f"p.{n}", []).extend(d[f"p.{n}"][rows].tolist())
+                for met in ("max_abs_e", "ss_end"):
+                    w = np.max([d[f"{met}.{j}"][rows] for j in joints], axis=0)
+                    cs.scatter.setdefault(met, []).extend(w.tolist())
+                cs.scatter.setdefault("stable", []).extend(d["stable"][rows].tolist())
+    return Summary(spec, joints, out)
+
+
+def rerun_command(spec: SweepSpec, controller: str, params: dict) -> str:
+    """The `twodof simulate` command that runs one variant alone (exact floats)."""
+    p = ",".join(f"{k}={v!r}" for k, v in params.items())
+    return shlex.join(["twodof", "simulate", spec.scenario, "--controller", controller,
+                       "--params", p])
+
+
+def text(summary: Summary) -> str:
+    """The summary a terminal shows at the end of `twodof sweep`."""
+    s = summary.spec
+    lines = [f"{s.n_variants} variants of {s.scenario} ({', '.join(s.names)}; {s.sampling}, "
+             f"seed {s.seed}{', corners included' if s.corners else ''})"]
+    req = ", ".join(f"{k} <= {v:g}" for k, v in s.requirements.items()) or "none given"
+    lines.append(f"requirements: {req} (every joint)")
+    for c, cs in summary.controllers.items():
+        if not cs.variants:
+            continue
+        lines.append(f"{c:<10} stable {cs.stable}/{cs.variants} "
+                     f"({100 * cs.stable / cs.variants:.2f} %), within requirements "
+                     f"{cs.meets}/{cs.variants} ({100 * cs.meets / cs.variants:.2f} %)")
+        for met in ("max_abs_e", "ss_end", "peak_u"):
+            v, var, _, j = cs.worst[met]
+            lines.append(f"           worst {met} {_num(v)} {UNITS[met]} ({j}, variant {var})")
+    return "\n".join(lines)
+
+
+def _num(v, spec=".3g"):
+    return "not finite (diverged)" if not math.isfinite(v) else format(v, spec)
+
+
+def _figures(summary: Summary, out):
+    """PNG figures: histograms per metric, and worst |e| against each parameter."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from .. import plots
+    names = []
+    fig = Figure(figsize=(10, 6.5), layout="constrained")
+    axs = fig.subplots(2, 2)
+    centers = 0.5 * (EDGES[1:] + EDGES[:-1])
+    for ax, met in zip(axs.ravel(), METRICS):
+        used = []
+        for i, (c, cs) in enumerate(summary.controllers.items()):
+            if met in cs.hist:
+                h, bad = cs.hist[met]
+                ax.step(centers, h, where="mid", color=f"C{i}",
+                        label=f"{c}" + (f" ({bad} not finite)" if bad else ""))
+                used.extend(np.flatnonzero(h).tolist())
+        bound = summary.spec.requirements.get(met)
+        if bound:
+            ax.axvline(math.log10(bound), color="k", ls="--", lw=1, label="requirement")
+            used.extend(np.searchsorted(EDGES, [math.log10(bound)]).tolist())
+        if used:
+            ax.set_xlim(EDGES[max(min(used) - 10, 0)], EDGES[min(max(used) + 11, EDGES.size - 1)])
+        ax.set_xlabel(f"log10 worst-joint {met} ({UNITS[met]})")
+        ax.set_ylabel("variants")
+        ax.legend(fontsize=8)
+    plots.save(fig, out / "sweep_histograms.png")
+    names.append("sweep_histograms.png")
+    params = summary.spec.names
+    fig = Figure(figsize=(10, 2.6 * math.ceil(len(params) / 2)), layout="constrained")
+    axs = np.atleast_1d(fig.subplots(math.ceil(len(params) / 2), 2)).ravel()
+    for ax, n in zip(axs, params):
+        for i, (c, cs) in enumerate(summary.controllers.items()):
+            if cs.scatter:
+                y = np.asarray(cs.scatter["max_abs_e"], float)
+                ax.scatter(cs.scatter[f"p.{n}"], np.where(np.isfinite(y), y, np.nan), s=4,
+                           color=f"C{i}", label=c, alpha=0.6)
+        ax.set_yscale("log")
+        ax.set_xlabel(n)
+        ax.set_ylabel("worst-joint max |e| (rad)")
+        ax.legend(fontsize=8)
+    for ax in axs[len(params):]:
+        ax.set_visible(False)
+    plots.save(fig, out / "sweep_vs_parameters.png")
+    names.append("sweep_vs_parameters.png")
+    return names
+
+
+def page_sections(summary: Summary, out, Section, table, esc):
+    """The HTML body (one Section) of a sweep: the table per controller and figures;
+    shared by the sweep page and the reproduction report."""
+    s = summary.spec
+    sec = Section(f"sweep-{s.digest[:8]}", f"Robustness over {s.n_variants} variants of "
+                  f"{s.scenario}")
+    ranges = [[esc(p.name), esc(p.dist), f"{p.lo:.4g}", f"{p.hi:.4g}"] for p in s.parameters]
+    sec.add(table(["parameter", "distribution", "from", "to"], ranges))
+    rows = []
+    for c, cs in summary.controllers.items():
+        if not cs.variants:
+            continue
+        row = [esc(c), f"{cs.variants}", f"{100 * cs.stable / cs.variants:.2f} %",
+               f"{100 * cs.meets / cs.variants:.2f} %"]
+        for met in ("max_abs_e", "ss_end", "peak_u"):
+            v, var, _, j = cs.worst[met]
+            row.append(f"{esc(_num(v))} ({esc(j)}, #{var})")
+        rows.append(row)
+    req = ", ".join(f"{k} ≤ {v:g}" for k, v in s.requirements.items()) or "none"
+    sec.add(table(["controller", "variants", "stable", f"within requirements ({esc(req)})",
+                   "worst max |e| (rad)", "worst final |e| (rad)", "worst peak |u| (N m)"],
+                  rows))
+    cmds = []
+    for c, cs in summary.controllers.items():
+        if cs.variants:
+            v, var, params, _ = cs.worst["max_abs_e"]
+            cmds.append(f"<li>{esc(c)}, variant {var}: <code>"
+                        f"{esc(rerun_command(s, c, params))}</code></li>")
+    sec.p("The worst variant of each controller by max |e|, run alone:")
+    sec.add(f"<ul>{''.join(cmds)}</ul>")
+    for name in _figures(summary, out):
+        sec.figure(name, "Worst-joint metrics of every variant (histograms)" if "hist" in name
+                   else "Worst-joint max |e| against each parameter (up to "
+                        f"{SCATTER_MAX} variants per controller)")
+    return sec
+
+
+def write_page(summary: Summary, out) -> str:
+    """DIR/summary.html; returns its path."""
+    from .._io import atomic_write_text
+    from ..report import stamp
+    from ..report.html import Section, esc, table
+    sec = page_sections(summary, out, Section, table, esc)
+    from ..report.html import _CSS
+    html = (f"<!doctype html><html><head><meta charset='utf-8'><title>twodof sweep</title>"
+            f"<style>{_CSS}</style></head><body><h1>twodof sweep: {esc(summary.spec.origin)}"
+            f"</h1><p class='stamp'>{esc(stamp())}</p>"
+            f"<pre>{esc(text(summary))}</pre>" + "".join(sec.body) + "</body></html>")
+    path = out / "summary.html"
+    atomic_write_text(path, html)
+    return str(path)

@@ -1,0 +1,240 @@
+"""Robustness sweeps (issue 12): sampling, the metrics of a variant against a single run,
+kill-and-resume of the process and of a Dask worker, and bad input as one line."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from twodof.cli import main
+from twodof.sweep import SweepError, load_sweep, run_sweep
+from twodof.sweep.store import SweepStore
+
+SWEEP = """
+scenario = "planar-rigid"
+controllers = ["2dof", "pd"]
+samples = {samples}
+sampling = "{sampling}"
+seed = 7
+chunk = {chunk}
+[parameters.m1]
+uniform = [0.4, 0.5]
+[parameters.m2]
+relative = [-0.2, 0.2]
+[parameters."event1.mL"]
+values = [0.0, 0.6, 2.0]
+[parameters."event2.torque"]
+uniform = [0.0, 10.0]
+[requirements]
+ss_end = 1e-4
+"""
+
+
+def sweep_file(tmp_path, name="s.toml", samples=12, sampling="sobol", chunk=8, text=None):
+    p = tmp_path / name
+    p.write_text(text if text is not None else
+                 SWEEP.format(samples=samples, sampling=sampling, chunk=chunk))
+    return p
+
+
+def rows(out):
+    t = pa.concat_tables([pq.read_table(p) for p in sorted((out / "chunks").glob("*.parquet"))])
+    return t.to_pydict()
+
+
+# ------------------------------------------------------------------ sampling
+
+def test_the_same_file_and_seed_give_the_same_variants_corners_first(tmp_path):
+    spec = load_sweep(sweep_file(tmp_path))
+    a, b = spec.values(), load_sweep(sweep_file(tmp_path, "t.toml")).values()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+    assert spec.n_variants == 12 + 2 ** 4
+    corners = np.column_stack([a[k][:16] for k in spec.names])
+    lo = np.array([0.4, 1.5 * 0.8, 0.0, 0.0])      # m2 relative to the real plant's 1.5 kg
+    hi = np.array([0.5, 1.5 * 1.2, 2.0, 10.0])
+    assert {tuple(bool(x) for x in np.isclose(c, hi)) for c in corners} == \
+        {tuple(b == "1" for b in np.binary_repr(i, 4)) for i in range(16)}
+    assert np.all((corners == lo) | np.isclose(corners, hi))
+    body = np.column_stack([a[k][16:] for k in spec.names])
+    assert np.all((body >= lo) & (body <= hi)) and len({tuple(r) for r in body}) == 12
+
+
+def test_a_grid_is_the_full_product_and_the_seed_changes_a_sobol_sample(tmp_path):
+    text = SWEEP.format(samples=0, sampling="grid", chunk=50).replace(
+        "uniform = [0.4, 0.5]", "uniform = [0.4, 0.5]\npoints = 3").replace(
+        "relative = [-0.2, 0.2]", "relative = [-0.2, 0.2]\npoints = 2")
+    spec = load_sweep(sweep_file(tmp_path, text=text))
+    assert spec.n_variants == 16 + 3 * 2 * 3 * 5
+    v = spec.values()
+    assert sorted(set(np.round(v["m1"][16:], 12))) == [0.4, 0.45, 0.5]
+    other = load_sweep(sweep_file(tmp_path, "o.toml", text=SWEEP.format(
+        samples=12, sampling="sobol", chunk=8).replace("seed = 7", "seed = 8"))).values()
+    assert not np.array_equal(other["m1"][16:], load_sweep(sweep_file(tmp_path)).values()[
+        "m1"][16:])
+
+
+# ------------------------------------------------------------------ results
+
+def test_a_sampled_variants_metrics_equal_a_single_simulate_with_its_params(tmp_path, capsys):
+    """The worst PD variant of the sweep, re-run with the command the summary prints."""
+    f = sweep_file(tmp_path)
+    assert main(["sweep", str(f), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "within requirements" in out and (tmp_path / "out" / "summary.html").exists()
+    d = rows(tmp_path / "out")
+    spec = load_sweep(f)
+    pd_rows = [i for i, c in enumerate(d["controller"]) if c == "pd"]
+    i = max(pd_rows, key=lambda i: d["max_abs_e.q1"][i])
+    params = ",".join(f"{n}={d['p.' + n][i]!r}" for n in spec.names)
+    assert main(["simulate", "planar-rigid", "--controller", "pd", "--params", params,
+                 "--out", str(tmp_path / "single")]) == 0
+    capsys.readouterr()
+    single = json.loads(next((tmp_path / "single").glob("planar-rigid/params-*/pd_metrics.json"))
+                        .read_text())
+    for jn in ("q1", "q2"):
+        m = single["joints"][jn]
+        for key in ("max_abs_e", "ss_end", "peak_u", "iae"):
+            assert d[f"{key}.{jn}"][i] == m[key], (key, jn)
+        for ev, v in m["ss_before"].items():
+            assert d[f"ss_before.{ev}.{jn}"][i] == v
+
+
+def test_each_variant_is_stored_once_per_controller(tmp_path):
+    spec = load_sweep(sweep_file(tmp_path, samples=20, chunk=7))
+    run_sweep(spec, tmp_path / "out", progress=False)
+    d = rows(tmp_path / "out")
+    for c in spec.controllers:
+        got = sorted(v for v, cc in zip(d["variant"], d["controller"]) if cc == c)
+        assert got == list(range(spec.n_variants))
+    m = json.loads((tmp_path / "out" / "manifest.json").read_text())
+    assert m["chunks_done"] == list(range(spec.n_chunks)) and m["digest"] == spec.digest
+
+
+def _kill_after_chunks(cmd, out, chunks):
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120:
+        try:
+            if len(json.loads((out / "manifest.json").read_text())["chunks_done"]) >= chunks:
+                break
+        except (OSError, ValueError):
+            pass
+        time.sleep(0.02)
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_resumes_without_losing_or_duplicating_a_variant(tmp_path):
+    f = sweep_file(tmp_path, samples=48, chunk=4)
+    spec = load_sweep(f)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "twodof.cli", "sweep", str(f), "--out", str(out)]
+    _kill_after_chunks(cmd, out, 3)
+    done = SweepStore(out, spec).done()
+    assert 3 <= len(done) < spec.n_chunks, done       # killed mid-run
+    stamps = {k: SweepStore(out, spec).chunk_path(k).stat().st_mtime_ns for k in done}
+    assert subprocess.run(cmd, capture_output=True, timeout=600).returncode == 0
+    # resumed, not restarted: the chunks done before the kill were not run again
+    assert all(SweepStore(out, spec).chunk_path(k).stat().st_mtime_ns == t
+               for k, t in stamps.items())
+    d = rows(out)
+    for c in spec.controllers:
+        assert sorted(v for v, cc in zip(d["variant"], d["controller"]) if cc == c) == \
+            list(range(spec.n_variants))
+    run_sweep(spec, tmp_path / "whole", progress=False)
+    whole = rows(tmp_path / "whole")
+    order = np.lexsort((d["controller"], d["variant"]))
+    worder = np.lexsort((whole["controller"], whole["variant"]))
+    np.testing.assert_array_equal(np.asarray(d["ss_end.q1"])[order],
+                                  np.asarray(whole["ss_end.q1"])[worder])
+
+
+@pytest.mark.slow
+def test_a_dask_worker_killed_mid_sweep_has_its_chunk_run_again(tmp_path):
+    from dask.distributed import Client, LocalCluster
+    spec = load_sweep(sweep_file(tmp_path, samples=40, chunk=4))
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})
+    client = Client(cluster)
+    killed = []
+
+    def kill_a_worker(k):
+        if not killed:                   # after the first stored chunk, mid-run
+            pids = client.run(os.getpid)
+            pid = next(iter(pids.values()))
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+    try:
+        run_sweep(spec, tmp_path / "out", scheduler=cluster.scheduler_address,
+                  progress=False, on_chunk=kill_a_worker)
+    finally:
+        client.close()
+        cluster.close()
+    assert killed
+    d = rows(tmp_path / "out")
+    for c in spec.controllers:
+        assert sorted(v for v, cc in zip(d["variant"], d["controller"]) if cc == c) == \
+            list(range(spec.n_variants))
+
+
+# ------------------------------------------------------------------ bad input
+
+def one_line(argv, capsys, words):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err and words in lines[0], err
+    return lines[0]
+
+
+@pytest.mark.parametrize("edit, words", [
+    (("[parameters.m1]", "[parameters.mass1]"), "unknown parameter 'mass1'"),
+    (("[parameters.m1]", "[parameters.\"event9.mL\"]"), "event<i>.<key>, i = 1..2"),
+    (("uniform = [0.4, 0.5]", "uniform = [0.5, 0.5]"), "an empty range"),
+    (("relative = [-0.2, 0.2]", "relative = [-1.5, 0.2]"), "which the plant refuses"),
+    (("relative = [-0.2, 0.2]", "normal = [1.3, 0.1]"), "give truncate"),
+    (("samples = 12", "samples = 12\nsampling2 = 1"), "unknown key 'sampling2'"),
+    (("controllers = [\"2dof\", \"pd\"]", "controllers = [\"lqr\"]"), "no controller 'lqr'"),
+    (("[requirements]", "[requirements\n"), "not valid TOML"),
+])
+def test_a_bad_sweep_file_is_one_line_and_writes_nothing(tmp_path, capsys, edit, words):
+    f = sweep_file(tmp_path, text=SWEEP.format(samples=12, sampling="sobol",
+                                               chunk=8).replace(*edit))
+    one_line(["sweep", str(f), "--out", str(tmp_path / "out")], capsys, words)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_directory_holding_another_sweep_is_refused(tmp_path, capsys):
+    assert main(["sweep", str(sweep_file(tmp_path, samples=2)), "--out",
+                 str(tmp_path / "out")]) == 0
+    capsys.readouterr()
+    before = sorted(p.name for p in (tmp_path / "out" / "chunks").iterdir())
+    other = sweep_file(tmp_path, "other.toml", samples=3)
+    one_line(["sweep", str(other), "--out", str(tmp_path / "out")], capsys,
+             "holds another sweep")
+    assert sorted(p.name for p in (tmp_path / "out" / "chunks").iterdir()) == before
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
+    one_line(["sweep", str(sweep_file(tmp_path, samples=2)), "--out", str(tmp_path / "o"),
+              "--scheduler", "tcp://127.0.0.1:9"], capsys, "cannot reach the Dask scheduler")
+
+
+def test_simulate_params_names_an_unknown_parameter(capsys):
+    one_line(["simulate", "planar-rigid", "--params", "m9=1"], capsys, "unknown parameter 'm9'")
+    one_line(["simulate", "planar-rigid", "--params", "m1=x"], capsys, "is not NAME=NUMBER")
+
+
+def test_load_sweep_raises_sweep_error(tmp_path):
+    with pytest.raises(SweepError, match="needs exactly one of"):
+        load_sweep(sweep_file(tmp_path, text=SWEEP.format(samples=1, sampling="lhs", chunk=1)
+                              .replace("uniform = [0.4, 0.5]", "")))
