@@ -24,7 +24,7 @@ def _checkpoints(m):
 
 
 @pytest.mark.parametrize("name, fig", [("ch3-example", "3.12"), ("planar-rigid", "4.6"),
-                                       ("scara-regulation", "4.8, 4.9"), ("scara-bench", "4.14")])
+                                       ("scara-regulation", "4.8, 4.9")])
 def test_2dof_has_zero_steady_state_error_before_each_event_and_at_the_end(runs, name, fig):
     """Figs. 3.12, 4.6, 4.8, 4.9, 4.14."""
     res = runs[name]["2dof"]
@@ -117,17 +117,22 @@ def test_scara_sine_error_response_is_zero_at_w0_and_tracking_error_is_below_1_p
         assert np.abs(res.e[res.t >= 20.0, j]).max() < 0.01 * amp
 
 
-def test_bench_2dof_nulls_the_error_long_before_the_pid(runs):
-    """Fig. 4.13 vs 4.14 (simulated, digital at 1 ms): 4 s after the move the PID's residual
-    is still over 100 times the 2DOF's."""
-    pid = runs["scara-bench"]["pid"].metrics()
-    tdof = runs["scara-bench"]["2dof"].metrics()
+def test_bench_with_friction_pd_sticks_pid_is_slow_2dof_nulls_the_error():
+    """Figs. 4.12-4.14 with the PUMA 560 friction of scara-bench.toml, over 12 s: the PD
+    sticks with an error (5.6e-3, 3.3e-3 rad), the PID is still 6.2e-4, 2.3e-4 rad off,
+    the 2DOF's integral breaks the joints free and nulls it (1.8e-12, 7.1e-6 rad)."""
+    pd, pid, tdof = (simulate("scara-bench", c, duration=12.0).metrics()
+                     for c in ("pd", "pid", "2dof"))
     for j in (0, 1):
-        assert pid[j].ss_end > 100 * tdof[j].ss_end
+        assert pd[j].ss_end > 30 * ZERO
+        assert pid[j].ss_end > 2 * ZERO
+        assert tdof[j].ss_end < 0.1 * ZERO
 
 
-def test_bench_pd_without_friction_has_no_error(runs):
-    """Fig. 4.12 shows a PD error on the real robot, attributed to friction and the harmonic
-    drives; without them (and without gravity on joints 1, 2) the simulated PD has none."""
-    for j in (0, 1):
-        assert runs["scara-bench"]["pd"].metrics()[j].ss_end < ZERO
+def test_bench_without_friction_the_pd_has_no_error():
+    """The same bench without [friction] (and without gravity on joints 1, 2): the PD
+    reaches zero error, so its error on the bench is the friction's."""
+    from dataclasses import replace
+    scn = replace(load_scenario("scara-bench"), friction=None)
+    for m in simulate(scn, "pd").metrics()[:2]:
+        assert m.ss_end < ZERO

@@ -18,8 +18,10 @@ DOES_NOT_HOLD = {
     # SCARA regulation: the same with the PID gains the report assumes (none are printed)
     *(f"PID (assumed gains) nulls the error on {j} within the text's 10 s"
       for j in ("theta1", "theta2", "d3", "theta4")),
-    # bench, fig. 4.13: by the same band, the PID settles joint 2 sooner (0.146 vs 0.168 s)
-    "2DOF settles faster than PID on theta2 after move",
+    # bench with friction (PUMA 560 values): by 6 s the 2DOF has not yet broken theta1 free
+    # (|e| 2.1e-4; it settles 4.1 s after the move, 6.1 s into the run), nor has the PID
+    "2DOF (Tustin, Table 4.7) reaches zero error on theta1 within the figure's 6 s (fig. 4.14)",
+    "2DOF settles faster than PID on theta1 after move",
     # flexible joints, sec. 5.2: on a 12-pair gain grid the weakest PD (Kp 50, Kd 0.5) stays
     # stable, largest |e| 0.74 rad: by the criterion (diverges or |e| > 1 rad) it
     # does not fail; the 11 others diverge
@@ -119,7 +121,8 @@ def test_a_claim_on_a_reshaped_run_says_so(report):
     claims = _claims(secs)
     reshaped = [c for c in claims if c.reshaped]
     assert reshaped and all(("60 s" in c.reshaped or "assumed" in c.reshaped or "grid" in
-                             c.reshaped or "box of the sweep" in c.reshaped) for c in reshaped)
+                             c.reshaped or "box of the sweep" in c.reshaped or
+                             "extended from 6 s to 12 s" in c.reshaped) for c in reshaped)
     for c in claims:
         if "eventually" in c.text or "persists" in c.text:
             assert "60 s" in c.reshaped, c.text

@@ -25,11 +25,13 @@ def _controllers(which):
             for d in build_controllers(BENCH, which, sample_time=T)]
 
 
-def _bench_loop(which, rest=True):
+def _bench_loop(which, rest=True, friction=True):
     """The bench run in the loop; `rest`: the step objects reset() to hold the robot at
-    q0 (zero torque: joints 1, 2 feel no gravity), as the engine's start = "rest"."""
+    q0 (zero torque: joints 1, 2 feel no gravity), as the engine's start = "rest";
+    `friction`: the scenario's joint friction on the simulated hardware."""
     plant = build_plant(BENCH)
-    hw = SimulatedRobot(plant, T, q0=BENCH.q0, locked=BENCH.locked)
+    hw = SimulatedRobot(plant, T, q0=BENCH.q0, locked=BENCH.locked,
+                        friction=BENCH.friction if friction else None)
     ctrls = _controllers(which)
     if rest:
         hold = plant.gravity(BENCH.q0)
@@ -56,10 +58,12 @@ def test_loop_against_simulated_hardware_equals_the_engine(which):
                                      ("2dof", "pd"), ("pid", "pd")])
 def test_switching_controllers_is_bumpless(frm, to):
     """At 1.5 s joint 1 changes controller: |du| at the switch is below what the new
-    controller changes u in one sample right after; without reset it jumps by newtons."""
+    controller changes u in one sample right after; without reset it jumps by newtons.
+    Without friction: a joint held by static friction changes u less per sample, which
+    says nothing about the transfer."""
     jumps = {}
     for bumpless in (True, False):
-        loop = _bench_loop(frm)
+        loop = _bench_loop(frm, friction=False)
         loop.run(1.5, realtime=False)
         before = loop.last_log["u"][-1, 0]
         loop.request_switch(0, _controllers(to)[0], bumpless=bumpless)

@@ -29,9 +29,10 @@ CASES = [(s, c) for s in available() for c in load_scenario(s).controllers
 
 def _zero_start(name):
     """The stored runs started their controllers from zero states (start = "zero"; the
-    default since is "rest", tested in tests/test_sim_engine.py)."""
+    default since is "rest", tested in tests/test_sim_engine.py) and had no friction
+    (scara-bench's [friction] came later, tested in tests/test_sim_friction.py)."""
     scn = load_scenario(name)
-    return replace(scn, simulation=replace(scn.simulation, start="zero"))
+    return replace(scn, simulation=replace(scn.simulation, start="zero"), friction=None)
 
 
 @pytest.mark.parametrize("scenario, controller", CASES)

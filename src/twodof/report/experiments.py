@@ -19,13 +19,15 @@ row, and is checked beside the one over the text's duration.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from .. import analysis as A
 from .. import plots
 from ..design import lqr_2dof
-from ..sim.scenario import DesignContext, load_scenario, simulate, with_controller, with_design
+from ..sim.scenario import (DesignContext, build_plant, load_scenario, simulate,
+                            with_controller, with_design)
 from .html import Section, esc, fmt, num, table
 
 TOL = 1e-4   #: "zero" steady-state error, rad or m: the settling band of the metrics
@@ -233,30 +235,75 @@ def scara_sine(ctx) -> Section:
 
 
 def scara_bench(ctx) -> Section:
-    """Sec. 4.4.4, figs. 4.12–4.14: the bench run with digital controllers."""
+    """Sec. 4.4.4, figs. 4.12–4.14: the bench run with digital controllers and friction."""
     s = Section("scara-bench", "Sec. 4.4.4, figs. 4.12–4.14 — SCARA bench run, digital "
-                               "controllers at 1 ms (simulated)")
+                               "controllers at 1 ms, joint friction (simulated)")
     scn, res = _run(ctx, s, "scara-bench", "fig4_12_14_bench.png")
+    fr = scn.friction
+    s.p("The text blames the PD's error on the real bench on friction and the harmonic drives "
+        "(sec. 4.4.4). The simulated bench has joint friction (twodof.sim.friction: Coulomb "
+        "and viscous, with Karnopp's zero-velocity band and joints held by static friction "
+        "while the torque holding them stays below breakaway). Its values are not the "
+        "bench's, which the text does not give, nor tuned to any figure: they are the PUMA "
+        "560's joints 1 and 2 (Corke and Armstrong-Hélouvry, ICRA 1994), taken to the link "
+        f"through the gear ratios: Coulomb {fr.coulomb[0]:g} and {fr.coulomb[1]:g} N m, "
+        f"viscous {fr.viscous[0]:g} and {fr.viscous[1]:g} N m s/rad on θ1, θ2. Harmonic-drive "
+        "flexibility is not modelled here (chapter 5 treats it).")
     m2, mp, mpd = (res[c].metrics() for c in ("2dof", "pid", "pd"))
+    longer = 12.0
+    m2l, mpl = (simulate(scn, c, duration=longer).metrics() for c in ("2dof", "pid"))
+    mpd_l = simulate(scn, "pd", duration=longer).metrics()
     for j in (0, 1):
         jn = res["2dof"].joint_names[j]
-        s.claim(f"2DOF (Tustin, Table 4.7) reaches zero error on {jn} (fig. 4.14)",
-                m2[j].ss_end < TOL, "sanity", f"{m2[j].ss_end:.1e}; the internal-model "
-                "principle on a frictionless joint")
+        s.claim(f"the PD keeps a steady-state error on {jn} from friction (fig. 4.12)",
+                mpd[j].ss_end > TOL and mpd_l[j].ss_end > TOL, "behaviour",
+                f"|e| at {scn.duration:g} s {mpd[j].ss_end:.1e}, at {longer:g} s "
+                f"{mpd_l[j].ss_end:.1e}: the joint sticks where Kp e falls below the Coulomb "
+                "level")
+        s.claim(f"2DOF (Tustin, Table 4.7) reaches zero error on {jn} within the figure's "
+                f"{scn.duration:g} s (fig. 4.14)", m2[j].ss_end < TOL, "behaviour",
+                f"|e| at {scn.duration:g} s {m2[j].ss_end:.1e} (band {TOL:g})")
+        s.claim(f"2DOF reaches zero error on {jn} despite friction", m2l[j].ss_end < TOL,
+                "behaviour", f"|e| at {longer:g} s {m2l[j].ss_end:.1e}, settled "
+                f"{fmt(m2l[j].settling['move'], 3)} s after the move",
+                reshaped=f"run extended from {scn.duration:g} s to {longer:g} s")
         _settles(s, m2[j], mp[j], jn, "move", "2DOF", "PID")
         s.claim(f"the PID's residual error on {jn} 4 s after the move is larger than the 2DOF's "
                 "(fig. 4.13)", mp[j].ss_end > m2[j].ss_end, "behaviour",
-                f"PID {mp[j].ss_end:.1e}, 2DOF {m2[j].ss_end:.1e}; the PID's integral mode "
-                "(Kp/Ki = 5 s) creeps")
-    s.p("On the real robot the PD kept a steady-state error (fig. 4.12), which the text "
-        "attributes to friction and the harmonic drives. Neither is modelled here and joints 1, "
-        f"2 feel no gravity, so the simulated PD reaches zero error (|e| at the end "
-        f"{mpd[0].ss_end:.1e}, {mpd[1].ss_end:.1e}).")
-    s.claim("the PD keeps a steady-state error on the bench (fig. 4.12)",
-            max(mpd[0].ss_end, mpd[1].ss_end) > TOL, "not reproduced",
-            f"|e| at the end {mpd[0].ss_end:.1e}, {mpd[1].ss_end:.1e}: the frictionless "
-            "simulation has none, which is consistent with the text's explanation")
+                f"PID {mp[j].ss_end:.1e}, 2DOF {m2[j].ss_end:.1e}; at {longer:g} s PID "
+                f"{mpl[j].ss_end:.1e}, 2DOF {m2l[j].ss_end:.1e}: the PID's integral mode "
+                "(Kp/Ki = 5 s) takes long to break the joint free")
+    s.figure(ctx.save(_friction_sweep(scn), "fig_bench_friction_sweep.png"),
+             "Bench, final |e| of θ1 against the Coulomb level (a batch of runs, the "
+             "shipped values times 0 to 2, 12 s each): where each controller keeps an error.")
     return s
+
+
+def _friction_sweep(scn, levels=np.linspace(0.0, 2.0, 21), duration=12.0):
+    """The bench's final |e| on θ1 for every controller, with the shipped Coulomb and
+    viscous friction scaled by `levels` (one batch run per controller)."""
+    from matplotlib.figure import Figure
+
+    from ..sim.friction import Friction
+    B = levels.size
+    fr = scn.friction
+    batch = Friction(viscous=np.outer(levels, fr.viscous), coulomb=np.outer(levels, fr.coulomb))
+    fig = Figure(figsize=(7, 4), layout="constrained")
+    ax = fig.subplots()
+    plant = build_plant(scn)
+    first = sorted(plant.params)[0]
+    for i, c in enumerate(("2dof", "pd", "pid")):
+        res = simulate(replace(scn, friction=batch), c, duration=duration, metrics_only=True,
+                       params={first: np.full(B, float(plant.params[first]))})
+        e = res.metrics_data.ss_end[:, 0]
+        ax.semilogy(levels * fr.coulomb[0], np.maximum(e, 1e-12), "o-", color=f"C{i}",
+                    label=res.meta.get("label", c))
+    ax.axhline(TOL, color="k", ls="--", lw=1, label=f"band {TOL:g} rad")
+    ax.axvline(fr.coulomb[0], color="0.5", ls=":", lw=1, label="shipped value")
+    ax.set_xlabel("Coulomb friction of θ1 (N m; θ2 scaled alike)")
+    ax.set_ylabel(f"|e| of θ1 in the final window of {duration:g} s (rad)")
+    ax.legend(fontsize=8)
+    return fig
 
 
 def planar_flexible(ctx) -> Section:

@@ -64,10 +64,12 @@ class SimulatedRobot:
         Loads, disturbances (Td of (2.1)) and parameter changes, applied at the first
         period that starts at or after their time (each event applies itself, as in
         the engine).
+    friction : twodof.sim.Friction, optional
+        Joint friction, as in the simulation engine.
     """
 
     def __init__(self, robot, period: float, substeps: int = 1, q0=None, qd0=None,
-                 locked=(), events=()):
+                 locked=(), events=(), friction=None):
         if robot.batch_shape:
             raise HardwareError("a simulated robot is one robot, not a batch")
         if not period > 0 or not (isinstance(substeps, int) and substeps >= 1):
@@ -88,6 +90,11 @@ class SimulatedRobot:
         self.t = 0.0
         self._events = sorted(events, key=lambda e: e.t)
         self._td = np.zeros((1, n))
+        from ..sim.friction import FrictionError, no_friction
+        try:
+            self._fr = no_friction(1, n) if friction is None else friction.rows(1, n)
+        except FrictionError as e:
+            raise HardwareError(str(e)) from None
         self._plant()
         self._uhold = np.zeros((1, n))
         self._status = np.zeros((1, 3), np.int64)
@@ -98,14 +105,15 @@ class SimulatedRobot:
 
     def _plant(self):
         P, K, J = self.robot.engine_rows(1)
-        self._p = layout.Plant(P, K, J, self._td, self.free, self.robot.nconst)
+        self._p = layout.Plant(P, K, J, self._td, self.free, self.robot.nconst, self._fr)
 
     def _advance(self, x, t0, u=None):
         p = self._p
         return self._engine.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
                                       (x, self._uhold, self._status),
                                       self._u0 if u is None else u,
-                                      (t0, self.period / self.substeps, self.substeps))
+                                      (t0, self.period / self.substeps, self.substeps),
+                                      p.FR)
 
     @property
     def q(self) -> np.ndarray:

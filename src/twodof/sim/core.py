@@ -262,9 +262,121 @@ def _controls(ctrl, dr, wk, xs, dx, t, ri, o1):
 
 
 @njit(cache=True, inline="always")
+def _slide(FR, j, v):
+    """Sliding friction of joint j at speed v (outside the band): the Stribeck curve plus
+    viscous (sim/friction.py)."""
+    fv, fc, fs, vs = FR[j, 0], FR[j, 1], FR[j, 2], FR[j, 3]
+    r = v / vs
+    level = fc + (fs - fc) * np.exp(-r * r)
+    return (level if v > 0 else -level) + fv * v
+
+
+@njit(cache=True, inline="always")
+def _unstuck(wk):
+    """wk.sidx[:f] = the free joints not held by static friction; returns f."""
+    f = 0
+    for a in range(wk.nf):
+        j = wk.idx[a]
+        if wk.stk[j] == 0.0:
+            wk.sidx[f] = j
+            f += 1
+    return f
+
+
+@njit(cache=True, inline="always")
+def _rigid_friction(wk, xs):
+    """q'' of a rigid robot with friction (wk.rhs holds u − T_d − C q' − G on entry).
+    Joints inside Karnopp's band are held (q''_j = 0) as long as the torque holding
+    them, with the coupling through H(q) of the others' motion, is within the static
+    level; the joint that needs most beyond it breaks away (friction ∓F_s), and the set
+    is solved again (at most n times). The others slide (Stribeck + viscous)."""
+    n = NJ
+    FR, rhs, qdd, H = wk.FR, wk.rhs, wk.qdd, wk.H
+    for j in range(n):
+        wk.tapp[j] = rhs[j]
+        v = xs[n + j]
+        if wk.free[j] and FR[j, 2] > 0.0 and abs(v) < FR[j, 4]:
+            wk.stk[j] = 1.0
+        else:
+            wk.stk[j] = 0.0
+            if abs(v) < FR[j, 4]:
+                rhs[j] -= FR[j, 0] * v
+            else:
+                rhs[j] -= _slide(FR, j, v)
+    for _ in range(n + 1):
+        f = _unstuck(wk)
+        _solve_free(H, rhs, wk.sidx, f, qdd, wk.Mw)
+        if f < n:
+            for j in range(n):                 # _solve_free left them untouched
+                if wk.stk[j] != 0.0 or not wk.free[j]:
+                    qdd[j] = 0.0
+        worst, excess, lam_w = -1, 0.0, 0.0
+        for j in range(n):
+            if wk.stk[j] == 0.0:
+                continue
+            lam = wk.tapp[j]
+            for l in range(n):
+                lam -= H[j, l] * qdd[l]
+            e = abs(lam) - FR[j, 2]
+            if e > excess:
+                worst, excess, lam_w = j, e, lam
+        if worst < 0:
+            return
+        wk.stk[worst] = 0.0
+        rhs[worst] = wk.tapp[worst] - (FR[worst, 2] if lam_w > 0 else -FR[worst, 2])
+
+
+@njit(cache=True, inline="always")
+def _stick(wk, x, vi):
+    """After a step: the joints held in the last stage, and those whose speed crossed
+    zero with the applied torque below breakaway, are stopped by a plastic impulse on
+    that set S: v'_S = 0 and the momentum (H v)_F of the others kept, v'_F = H_FF⁻¹ (H v)_F
+    (H of the last stage). It removes kinetic energy, never adds any. A rotor (flexible
+    robot) is its own inertia: its speed is set to zero."""
+    n = NJ
+    FR = wk.FR
+    any_ = False
+    for j in range(n):
+        v, v0 = x[vi + j], wk.vold[j]
+        if wk.free[j] and FR[j, 2] > 0.0 and (wk.stk[j] != 0.0 or (
+                v * v0 < 0.0 and abs(wk.tapp[j]) <= FR[j, 2])):
+            wk.stk[j] = 1.0
+            any_ = True
+        else:
+            wk.stk[j] = 0.0
+    if not any_:
+        return
+    if FLEXIBLE:
+        for j in range(n):
+            if wk.stk[j] != 0.0:
+                x[vi + j] = 0.0
+        return
+    for j in range(n):
+        p = 0.0
+        for l in range(n):
+            p += wk.H[j, l] * x[vi + l]
+        wk.rhs[j] = p
+    f = _unstuck(wk)
+    _solve_free(wk.H, wk.rhs, wk.sidx, f, wk.qdd, wk.Mw)
+    for j in range(n):
+        x[vi + j] = wk.qdd[j] if (wk.stk[j] == 0.0 and wk.free[j]) else 0.0
+
+
+@njit(cache=True, inline="always")
+def _rotor_friction(wk, j, v, tm):
+    """Friction on rotor j (its own inertia: Karnopp's band alone decides)."""
+    FR = wk.FR
+    if abs(v) < FR[j, 4]:
+        wk.stk[j] = 1.0 if (FR[j, 2] > 0.0 and abs(tm) <= FR[j, 2]) else 0.0
+        return min(max(tm, -FR[j, 2]), FR[j, 2]) + FR[j, 0] * v
+    wk.stk[j] = 0.0
+    return _slide(FR, j, v)
+
+
+@njit(cache=True, inline="always")
 def _plant(wk, xs, dx, t):
     """The plant's state derivatives under wk.u, real parameters: (2.1) H q'' + C q' + G +
-    Td = u, or Spong's (2.17)-(2.18) when FLEXIBLE."""
+    Td + F = u, or Spong's (2.17)-(2.18) when FLEXIBLE (friction F on the rotors)."""
     n = NJ
     u, TD, fm, rhs = wk.u, wk.TD, wk.fm, wk.rhs
     _dynamics(wk.c, t, xs, wk.H, wk.bv)
@@ -275,14 +387,21 @@ def _plant(wk, xs, dx, t):
     else:
         for j in range(n):
             rhs[j] = u[j] - TD[j] - wk.bv[j]
-    _solve_free(wk.H, rhs, wk.idx, wk.nf, wk.qdd, wk.Mw)
+    if not FLEXIBLE and wk.fric:
+        _rigid_friction(wk, xs)
+    else:
+        _solve_free(wk.H, rhs, wk.idx, wk.nf, wk.qdd, wk.Mw)
     for j in range(n):
         dx[j] = xs[n + j] * fm[j]
         dx[n + j] = wk.qdd[j]
     if FLEXIBLE:
         for j in range(n):
             dx[2 * n + j] = xs[3 * n + j] * fm[j]
-            dx[3 * n + j] = (u[j] - TD[j] - wk.Kr[j] * wk.z[j]) / wk.Jr[j] * fm[j]
+            tm = u[j] - TD[j] - wk.Kr[j] * wk.z[j]
+            if wk.fric:
+                wk.tapp[j] = tm
+                tm -= _rotor_friction(wk, j, xs[3 * n + j], tm)
+            dx[3 * n + j] = tm / wk.Jr[j] * fm[j]
 
 
 @njit(cache=True, inline="always")
@@ -417,14 +536,28 @@ def _integrate(ctrl, dr, st, rec, met, wk, bi):
                 for j in range(nx):
                     acc[j] += ws * dx[j]
                     xs[j] = x[j] + h * dx[j]
+        vi = 3 * n if FLEXIBLE else n        # the speeds friction acts on
+        if wk.fric:
+            for j in range(n):
+                wk.vold[j] = x[vi + j]
         for j in range(nx):
             x[j] += dt / 6.0 * (acc[j] + dx[j])
+        if wk.fric:
+            _stick(wk, x, vi)
         jbad = _diverged(x, n, blocks)
         if jbad >= 0:
             st.status[bi, 0] = 1
             st.status[bi, 1] = g + 1
             st.status[bi, 2] = jbad
             return
+
+
+@njit(cache=True)
+def _has_friction(FR):
+    for j in range(FR.shape[0]):
+        if FR[j, 0] != 0.0 or FR[j, 1] != 0.0 or FR[j, 2] != 0.0:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -449,7 +582,8 @@ def _member(plant, ctrl, dr, st, rec, met, bi):
               np.zeros(n), np.zeros(n), np.zeros((n, 4)), np.zeros((n, 4)), np.zeros(2 * n),
               np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
               np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((4, nx)), np.zeros(nx),
-              np.zeros(nx), st.uhold[bi], nf)
+              np.zeros(nx), st.uhold[bi], nf, plant.FR[bi], np.zeros(n), np.zeros(n),
+              _has_friction(plant.FR[bi]), np.zeros(n), np.zeros(n, np.int64))
     _prepare(plant.P[bi], wk.c)
     if ctrl.mode == 2:
         _prepare(ctrl.Pn, wk.cn)
@@ -471,13 +605,14 @@ def run_parallel(plant, ctrl, dr, st, rec, met):
 
 
 @njit(cache=True)
-def hold_step(rows, free, nconst, state, u, span):
+def hold_step(rows, free, nconst, state, u, span, FR):
     """Advance one robot (row 0 of x) by nsteps RK4 steps of dt (s) from t0 under the
     constant torque u: the simulated hardware's write_command (runtime/hardware.py). The
     core's tuples are built here, inside compiled code, so that a call from Python types
     a dozen arguments instead of the forty arrays of run_serial's tuples (~15 us a call).
     rows = (P, K, J, TD) of the plant, state = (x, uhold, status), span = (t0, dt,
-    nsteps). Returns False, advancing nothing, when a torque is not finite."""
+    nsteps), FR = the plant's friction rows (1, n, 5). Returns False, advancing nothing,
+    when a torque is not finite."""
     P, K, J, TD = rows
     x, uhold, status = state
     t0, dt, nsteps = span
@@ -485,7 +620,7 @@ def hold_step(rows, free, nconst, state, u, span):
     for j in range(n):
         if not np.isfinite(u[j]):
             return False
-    plant = Plant(P, K, J, TD, free, nconst)
+    plant = Plant(P, K, J, TD, free, nconst, FR)
     ctrl = Control(0, 0, False, np.zeros((2, n + 1), np.int64), np.zeros((2, 1, 5)),
                    np.zeros((2, n, 4)), np.full(1, np.inf), np.zeros(1), np.ones(n),
                    np.ones(n))

@@ -28,6 +28,7 @@ from ..errors import TwoDOFError
 from . import layout
 from .bank import rest_states, control_for
 from .events import Event
+from .friction import FrictionError, no_friction
 from .references import Reference
 from .results import SimResult, finish_metrics
 from .specialize import engine_for
@@ -100,6 +101,9 @@ class RunPlan:
         if they had held it there before t = 0: reference at q0, output the torque the
         real robot needs there); "zero": controller states at zero, so a robot under
         gravity starts with a transient. A cascade always starts from zero states.
+    friction : Friction, optional
+        Joint friction of the simulated plant (:mod:`twodof.sim.friction`), per joint or
+        per variant and joint; on the rotors of a flexible robot.
     """
 
     robot: object
@@ -124,6 +128,7 @@ class RunPlan:
     controller_name: str = ""
     progress: Callable[[float], None] | None = field(default=None, repr=False)
     start: str = "rest"
+    friction: object = None
 
     def __post_init__(self):
         duration = _positive_time("duration", self.duration)
@@ -363,6 +368,16 @@ def run(plan: RunPlan) -> SimResult:
     met, event_labels = _metric_arrays(nb, n, phases, plan, umax)
     runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
     td = np.zeros((nb, n))
+    if plan.friction is None:
+        FR = no_friction(nb, n)
+    else:
+        try:
+            FR = plan.friction.rows(nb, n)
+        except FrictionError as e:
+            raise SimulationError(str(e)) from None
+        except AttributeError:
+            raise SimulationError(f"friction must be a Friction, got "
+                                  f"{type(plan.friction).__name__}") from None
     chunk = max(1, int(round(1.0 / dt))) if plan.progress is not None else max(N, 1)
     if not whole:
         chunk = min(chunk, REF_CHUNK)
@@ -371,7 +386,7 @@ def run(plan: RunPlan) -> SimResult:
         if seg > 0:
             robot, td = events[seg - 1].apply(robot, td)
         P, K, J = robot.engine_rows(nb)
-        plant = layout.Plant(P, K, J, np.ascontiguousarray(td), free, robot.nconst)
+        plant = layout.Plant(P, K, J, np.ascontiguousarray(td), free, robot.nconst, FR)
         a, b = bounds[seg], bounds[seg + 1]
         for c0 in range(a, max(b, a + 1), chunk):
             m = min(b, c0 + chunk) - c0

@@ -15,8 +15,9 @@ __all__ = ["QMAX", "Plant", "Control", "Drive", "State", "Rec", "Met", "Work", "
 
 #: per member: P (nb, p) parameter rows, K, J (nb, n) joint stiffness and rotor inertia
 #: (flexible robots; (nb, 0) otherwise), TD (nb, n) input disturbance; free (n,) the joints
-#: not locked; nconst the length of the kind's constants vector
-Plant = namedtuple("Plant", ["P", "K", "J", "TD", "free", "nconst"])
+#: not locked; nconst the length of the kind's constants vector; FR (nb, n, 5) friction
+#: per joint (viscous, coulomb, static, stribeck, band: sim/friction.py)
+Plant = namedtuple("Plant", ["P", "K", "J", "TD", "free", "nconst", "FR"])
 
 #: mode: 0 open loop (u = u_ff), 1 one controller per joint, 2 the cascade of chapter 5;
 #: ns: integration steps per controller sample (0: analog); need_dot: the cascade needs
@@ -54,10 +55,14 @@ QMAX = 1e4  #: |q| beyond this (rad or m), or |q'| beyond 1e4 QMAX, is divergenc
 #: the cascade's nominal ones, TD, Kr, Jr, fm: 1 on free joints, free), scratch space, and
 #: uh: the member's row of State.uhold (the torque sampled controllers hold); vb: a bank's
 #: inputs w (n, 4), w2 the rotor stage's; idx[:nf]: the free joints
+#: FR: the member's friction rows, fric: any of it nonzero, tapp: the torque that would
+#: accelerate each joint without friction (last stage), vold: speeds before the step,
+#: stk: 1 on the joints held by static friction (last stage), sidx: scratch joint list
 Work = namedtuple("Work", ["c", "cn", "TD", "Kr", "Jr", "fm", "free", "H", "Hn", "Hp", "Hm",
                            "Mw", "idx", "bv", "bn", "bp", "bm", "rhs", "qdd", "u", "us", "w",
                            "w2", "xe", "z", "zdot", "wv", "wdot", "zd", "zdd", "v", "qde", "ae",
-                           "kk", "xs", "xn", "uh", "nf"])
+                           "kk", "xs", "xn", "uh", "nf", "FR", "tapp", "vold", "fric", "stk",
+                           "sidx"])
 
 # rows of Drive.REF
 R, RD, RDD, UFF = 0, 1, 2, 3

@@ -156,6 +156,7 @@ class Scenario:
     controllers: dict = field(default_factory=dict)   #: entry name -> ControllerEntry
     n: int = 0
     flexible: bool = False
+    friction: object = None          #: sim.friction.Friction of the simulated plant, or None
 
     # the fields every run needs, by their short names
     duration = property(lambda self: self.simulation.duration)
@@ -410,10 +411,32 @@ def _parse(data: dict, origin: str, stem: str) -> Scenario:
     events = _events(top, n, sim.duration, origin)
     controllers = _controllers(_reader(top.get("controllers"), "[controllers]", origin), n,
                                flexible)
+    friction = _friction(_reader(top.get("friction"), "[friction]", origin), n) \
+        if top.has("friction") else None
     top.done()
     return Scenario(name=name, title=title, figures=figures, origin=origin, stem=stem,
                     robot=robot, design=design, simulation=sim, reference=reference,
-                    events=events, controllers=controllers, n=n, flexible=flexible)
+                    events=events, controllers=controllers, n=n, flexible=flexible,
+                    friction=friction)
+
+
+def _friction(r: TableReader, n: int):
+    """[friction]: per joint (a number is every joint's) viscous (N m s/rad), coulomb and
+    static (N m; N for a prismatic joint), stribeck and band (rad/s or m/s); see
+    sim/friction.py for the model. A `source` string says where the values come from."""
+    from .friction import BAND, STRIBECK, Friction, FrictionError
+    vals = {k: r.numbers(k, n, default=d, nonneg=True) for k, d in
+            (("viscous", 0.0), ("coulomb", 0.0), ("static", None), ("stribeck", STRIBECK),
+             ("band", BAND))}
+    r.string("source", "")
+    r.done()
+    f = Friction(**{k: v for k, v in vals.items()})
+    try:
+        f.rows(1, n)
+    except FrictionError as e:
+        raise ScenarioError(f"{r.origin}: [friction] {str(e).removeprefix('friction ')}") \
+            from None
+    return f
 
 
 # ------------------------------------------------------------------ building blocks
@@ -549,7 +572,8 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every=
     """Run a scenario (name, path or Scenario) with one controller entry ("2dof", "pd",
     ...) or all of them ("all": a dict of results, in the file's order). `params`
     overrides plant parameters; arrays of shape (B,) simulate B variants in one call.
-    `duration` (s) overrides the scenario's."""
+    `duration` (s) overrides the scenario's. Other friction (a sim.friction.Friction,
+    per joint or per variant and joint): ``simulate(replace(scn, friction=f), ...)``."""
     scn = load_scenario(scenario)
     if controller == "all":
         return {c: simulate(scn, c, progress=progress, record_every=record_every, params=params,
@@ -571,6 +595,7 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every=
                    else record_every,
                    metrics_only=metrics_only, on_diverge=on_diverge, scenario=scn.name,
                    start=scn.simulation.start,
+                   friction=scn.friction,
                    controller_name=controller, progress=progress)
     res = run(plan)
     res.meta.update(kind=entry.kind, label=entry.label)
