@@ -66,10 +66,14 @@ class SimulatedRobot:
         the engine).
     friction : twodof.sim.Friction, optional
         Joint friction, as in the simulation engine.
+    sensors : twodof.sim.sensors.Sensors, optional
+        What ``read_state`` reports (encoder resolution, noise, the speed by backward
+        difference) and what ``write_command`` applies (delay, rate limit), as the
+        engine's sampled loop does (one read and one write per period).
     """
 
     def __init__(self, robot, period: float, substeps: int = 1, q0=None, qd0=None,
-                 locked=(), events=(), friction=None):
+                 locked=(), events=(), friction=None, sensors=None):
         if robot.batch_shape:
             raise HardwareError("a simulated robot is one robot, not a batch")
         if not period > 0 or not (isinstance(substeps, int) and substeps >= 1):
@@ -96,6 +100,15 @@ class SimulatedRobot:
         except FrictionError as e:
             raise HardwareError(str(e)) from None
         self._plant()
+        self._sens = None
+        if sensors is not None:
+            from ..sim.sensors import SensorError
+            try:
+                rows = sensors.rows(n, getattr(robot, "rigid", robot).joint_types)
+            except SensorError as e:
+                raise HardwareError(str(e)) from None
+            self._sens = (rows, int(sensors.delay), np.random.default_rng(sensors.seed))
+            self._yprev, self._line, self._uprev, self._k = None, [], np.zeros(n), 0
         self._uhold = np.zeros((1, n))
         self._status = np.zeros((1, 3), np.int64)
         self._engine = engine_for(robot.kind, bool(robot.FLEXIBLE), n)
@@ -105,7 +118,8 @@ class SimulatedRobot:
 
     def _plant(self):
         P, K, J = self.robot.engine_rows(1)
-        self._p = layout.Plant(P, K, J, self._td, self.free, self.robot.nconst, self._fr)
+        self._p = layout.Plant(P, K, J, self._td, self.free, self.robot.nconst, self._fr,
+                               None, 0, 0)
 
     def _advance(self, x, t0, u=None):
         p = self._p
@@ -114,6 +128,21 @@ class SimulatedRobot:
                                       self._u0 if u is None else u,
                                       (t0, self.period / self.substeps, self.substeps),
                                       p.FR)
+
+    def _actuate(self, u):
+        """Delay and rate limit of the commanded torques (sim/sensors.py)."""
+        rows, d, _ = self._sens
+        if d:
+            if self._k == 0:
+                self._line = [u.copy() for _ in range(d)]
+            self._line.append(u.copy())
+            u = self._line.pop(0)
+        r = rows[:, 2] * self.period
+        if self._k > 0:
+            u = np.minimum(np.maximum(u, self._uprev - r), self._uprev + r)
+        self._uprev = np.array(u, float)
+        self._k += 1
+        return np.ascontiguousarray(u)
 
     @property
     def q(self) -> np.ndarray:
@@ -125,7 +154,18 @@ class SimulatedRobot:
 
     def read_state(self) -> JointState:
         x, n = self._x[0], self._n
-        return JointState(x[:n].copy(), x[n:2 * n].copy())
+        if self._sens is None:
+            return JointState(x[:n].copy(), x[n:2 * n].copy())
+        rows, _, rng = self._sens
+        y = x[:n].copy()
+        res, noise = rows[:, 0], rows[:, 1]
+        q = res > 0
+        y[q] = res[q] * np.floor(y[q] / res[q] + 0.5)
+        if np.any(noise > 0):
+            y = y + noise * rng.standard_normal(n)
+        v = np.zeros(n) if self._yprev is None else (y - self._yprev) / self.period
+        self._yprev = y
+        return JointState(y, v)
 
     def write_command(self, effort) -> None:
         u = np.ascontiguousarray(effort, dtype=float)
@@ -137,6 +177,8 @@ class SimulatedRobot:
             changed = True
         if changed:
             self._plant()
+        if self._sens is not None:
+            u = self._actuate(u)
         if not self._advance(self._x, self.t, u):
             raise HardwareError(f"command must be {self._n} finite torques, got {effort!r}")
         self.t += self.period

@@ -39,7 +39,8 @@ def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=No
     r0 = scn.reference.evaluate([0.0])[0][0]
     q0 = np.asarray(r0 if scn.q0 is None else scn.q0, float)
     hw = SimulatedRobot(plant, T, substeps=max(1, int(round(T / scn.dt))), q0=q0,
-                        locked=scn.locked, events=scn.events, friction=scn.friction)
+                        locked=scn.locked, events=scn.events, friction=scn.friction,
+                        sensors=scn.sensors)
     if scn.simulation.start == "rest":
         # as `twodof simulate` starts: the controllers held the robot at q0 before t = 0
         hold = plant.gravity(q0)

@@ -405,14 +405,61 @@ def _plant(wk, xs, dx, t):
 
 
 @njit(cache=True, inline="always")
+def _measure_joints(wk, T):
+    """The sensors at a sample (sim/sensors.py): encoder quantization and noise on y,
+    the speed by backward difference of the measurements."""
+    n = NJ
+    w, SEN, ss = wk.w, wk.SEN, wk.ss
+    for i in range(n):
+        y = w[i, 2]
+        if SEN[i, 0] > 0.0:
+            y = SEN[i, 0] * np.floor(y / SEN[i, 0] + 0.5)
+        if SEN[i, 1] > 0.0:
+            y += SEN[i, 1] * np.random.standard_normal()
+        w[i, 3] = (y - ss[i]) / T if ss[n + i] != 0.0 else 0.0
+        ss[i] = y
+        ss[n + i] = 1.0
+        w[i, 2] = y
+
+
+@njit(cache=True, inline="always")
+def _actuate(wk, uh, k, T):
+    """The commanded torques uh of sample k reach the joints DL samples later, each
+    changing by at most rate limit x T per sample (sim/sensors.py). wk.v holds the
+    torques applied before this sample."""
+    n, DL, ss, SEN = NJ, wk.DL, wk.ss, wk.SEN
+    if DL > 0:
+        base = 2 * n + (k % DL) * n
+        if k == 0:                       # the line starts full of the first command
+            for s in range(DL):
+                for j in range(n):
+                    ss[2 * n + s * n + j] = uh[j]
+        for j in range(n):
+            c = uh[j]
+            uh[j] = ss[base + j]
+            ss[base + j] = c
+    for j in range(n):
+        r = SEN[j, 2] * T
+        if r < np.inf and k > 0:
+            uh[j] = min(max(uh[j], wk.v[j] - r), wk.v[j] + r)
+
+
+@njit(cache=True, inline="always")
 def _sample_controllers(ctrl, dr, wk, x, uh, ri, o1):
     """A controller sample: the held torque u(k) and the states x_c(k+1) from w(k)."""
     n = NJ
     _joint_inputs(wk.w, dr.REF, ri, x)
+    T = ctrl.ns * dr.dt
+    if wk.sensed:
+        _measure_joints(wk, T)
+        for j in range(n):
+            wk.v[j] = uh[j]
     _bank_out(ctrl.BO, ctrl.BD, 0, x, o1, wk.w, uh)
     for j in range(n):
         uh[j] += dr.REF[ri, UFF, j]
     _clip(uh, ctrl.umax)
+    if wk.sensed:
+        _actuate(wk, uh, (dr.step0 + ri // 2) // ctrl.ns, T)
     _bank_next(ctrl.BO, ctrl.BF, 0, x, o1, wk.w, wk.xn)
     for k in range(ctrl.BO[0, n]):
         x[o1 + k] = wk.xn[o1 + k]
@@ -553,6 +600,16 @@ def _integrate(ctrl, dr, st, rec, met, wk, bi):
 
 
 @njit(cache=True)
+def _has_sensors(SEN, DL):
+    if DL > 0:
+        return True
+    for j in range(SEN.shape[0]):
+        if SEN[j, 0] != 0.0 or SEN[j, 1] != 0.0 or SEN[j, 2] < np.inf:
+            return True
+    return False
+
+
+@njit(cache=True)
 def _has_friction(FR):
     for j in range(FR.shape[0]):
         if FR[j, 0] != 0.0 or FR[j, 1] != 0.0 or FR[j, 2] != 0.0:
@@ -583,7 +640,12 @@ def _member(plant, ctrl, dr, st, rec, met, bi):
               np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
               np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((4, nx)), np.zeros(nx),
               np.zeros(nx), st.uhold[bi], nf, plant.FR[bi], np.zeros(n), np.zeros(n),
-              _has_friction(plant.FR[bi]), np.zeros(n), np.zeros(n, np.int64))
+              _has_friction(plant.FR[bi]), np.zeros(n), np.zeros(n, np.int64), plant.SEN,
+              plant.DL, st.SS[bi], _has_sensors(plant.SEN, plant.DL))
+    if wk.sensed and ctrl.ns != 0:
+        # the noise of member bi over the segment from step0: the same numbers in any
+        # thread and any batch split
+        np.random.seed((plant.SEED * 7919 + bi * 104729 + dr.step0) % 2147483647)
     _prepare(plant.P[bi], wk.c)
     if ctrl.mode == 2:
         _prepare(ctrl.Pn, wk.cn)
@@ -620,7 +682,10 @@ def hold_step(rows, free, nconst, state, u, span, FR):
     for j in range(n):
         if not np.isfinite(u[j]):
             return False
-    plant = Plant(P, K, J, TD, free, nconst, FR)
+    SEN = np.zeros((n, 3))
+    for j in range(n):
+        SEN[j, 2] = np.inf
+    plant = Plant(P, K, J, TD, free, nconst, FR, SEN, 0, 0)
     ctrl = Control(0, 0, False, np.zeros((2, n + 1), np.int64), np.zeros((2, 1, 5)),
                    np.zeros((2, n, 4)), np.full(1, np.inf), np.zeros(1), np.ones(n),
                    np.ones(n))
@@ -629,7 +694,7 @@ def hold_step(rows, free, nconst, state, u, span, FR):
         for j in range(n):
             REF[i, UFF, j] = u[j]
     dr = Drive(0, t0, dt, nsteps, REF, False)
-    st = State(x, uhold, status)
+    st = State(x, uhold, status, np.zeros((1, 3 * n)))
     none = np.zeros((1, 0, n))
     rec = Rec(0, none, none, none, none, none)
     met = Met(1.0, np.zeros((2, 0), np.int64), np.zeros((2, 0), np.int64), np.zeros((1, n, 6)),

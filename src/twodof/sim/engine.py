@@ -29,6 +29,7 @@ from . import layout
 from .bank import rest_states, control_for
 from .events import Event
 from .friction import FrictionError, no_friction
+from .sensors import SensorError, exact
 from .references import Reference
 from .results import SimResult, finish_metrics
 from .specialize import engine_for
@@ -104,6 +105,9 @@ class RunPlan:
     friction : Friction, optional
         Joint friction of the simulated plant (:mod:`twodof.sim.friction`), per joint or
         per variant and joint; on the rotors of a flexible robot.
+    sensors : Sensors, optional
+        Encoder resolution, noise, delay and torque rate limit of the sampled loop
+        (:mod:`twodof.sim.sensors`); digital controllers only.
     """
 
     robot: object
@@ -129,6 +133,7 @@ class RunPlan:
     progress: Callable[[float], None] | None = field(default=None, repr=False)
     start: str = "rest"
     friction: object = None
+    sensors: object = None
 
     def __post_init__(self):
         duration = _positive_time("duration", self.duration)
@@ -352,7 +357,22 @@ def run(plan: RunPlan) -> SimResult:
         u_hold = u_hold - REF[0, layout.UFF][None, :]
         xc[:, :int(ctrl.BO[0, n])] = rest_states(ctrl, q0, u_hold * free[None, :])
     x = np.ascontiguousarray(np.concatenate([x0, xc], axis=1))
-    st = layout.State(x, np.zeros((nb, n)), np.zeros((nb, 3), dtype=np.int64))
+    if plan.sensors is None:
+        SEN, DL, SEED = exact(n), 0, 0
+    else:
+        if not ctrl.ns:
+            raise SimulationError("sensors apply to sampled (digital) controllers; these are "
+                                  "analog")
+        try:
+            SEN = plan.sensors.rows(n, getattr(robot, "rigid", robot).joint_types)
+        except SensorError as e:
+            raise SimulationError(str(e)) from None
+        except AttributeError:
+            raise SimulationError(f"sensors must be a Sensors, got "
+                                  f"{type(plan.sensors).__name__}") from None
+        DL, SEED = int(plan.sensors.delay), int(plan.sensors.seed)
+    st = layout.State(x, np.zeros((nb, n)), np.zeros((nb, 3), dtype=np.int64),
+                      np.zeros((nb, (2 + max(DL, 1)) * n)))
     every = 0 if plan.metrics_only else int(plan.record_every)
     nrec = N // every + 1 if every else 0
     rec_extra = flexible and every > 0
@@ -386,7 +406,8 @@ def run(plan: RunPlan) -> SimResult:
         if seg > 0:
             robot, td = events[seg - 1].apply(robot, td)
         P, K, J = robot.engine_rows(nb)
-        plant = layout.Plant(P, K, J, np.ascontiguousarray(td), free, robot.nconst, FR)
+        plant = layout.Plant(P, K, J, np.ascontiguousarray(td), free, robot.nconst, FR, SEN,
+                             DL, SEED)
         a, b = bounds[seg], bounds[seg + 1]
         for c0 in range(a, max(b, a + 1), chunk):
             m = min(b, c0 + chunk) - c0

@@ -16,8 +16,11 @@ __all__ = ["QMAX", "Plant", "Control", "Drive", "State", "Rec", "Met", "Work", "
 #: per member: P (nb, p) parameter rows, K, J (nb, n) joint stiffness and rotor inertia
 #: (flexible robots; (nb, 0) otherwise), TD (nb, n) input disturbance; free (n,) the joints
 #: not locked; nconst the length of the kind's constants vector; FR (nb, n, 5) friction
-#: per joint (viscous, coulomb, static, stribeck, band: sim/friction.py)
-Plant = namedtuple("Plant", ["P", "K", "J", "TD", "free", "nconst", "FR"])
+#: per joint (viscous, coulomb, static, stribeck, band: sim/friction.py); SEN (n, 3) the
+#: sampled loop's sensors and actuators (resolution, noise, rate limit), DL its delay in
+#: samples and SEED its noise seed (sim/sensors.py)
+Plant = namedtuple("Plant", ["P", "K", "J", "TD", "free", "nconst", "FR", "SEN", "DL",
+                             "SEED"])
 
 #: mode: 0 open loop (u = u_ff), 1 one controller per joint, 2 the cascade of chapter 5;
 #: ns: integration steps per controller sample (0: analog); need_dot: the cascade needs
@@ -36,8 +39,9 @@ Control = namedtuple("Control", ["mode", "ns", "need_dot", "BO", "BF", "BD", "um
 Drive = namedtuple("Drive", ["step0", "t0", "dt", "nsteps", "REF", "final"])
 
 #: x (nb, nx) flat states, uhold (nb, n) torques held by sampled controllers, status
-#: (nb, 3): 0/1 diverged, the sample where it did, the joint
-State = namedtuple("State", ["x", "uhold", "status"])
+#: (nb, 3): 0/1 diverged, the sample where it did, the joint; SS (nb, (2 + max(DL, 1)) n)
+#: the sensors' memory: last measurement, a flag that there is one, the delay line
+State = namedtuple("State", ["x", "uhold", "status", "SS"])
 
 #: record every `every` samples (0: none) into q, qd, u, qM, zd, each (nb, nrec, n)
 #: (qM, zd have nrec = 0 for rigid robots)
@@ -62,7 +66,7 @@ Work = namedtuple("Work", ["c", "cn", "TD", "Kr", "Jr", "fm", "free", "H", "Hn",
                            "Mw", "idx", "bv", "bn", "bp", "bm", "rhs", "qdd", "u", "us", "w",
                            "w2", "xe", "z", "zdot", "wv", "wdot", "zd", "zdd", "v", "qde", "ae",
                            "kk", "xs", "xn", "uh", "nf", "FR", "tapp", "vold", "fric", "stk",
-                           "sidx"])
+                           "sidx", "SEN", "DL", "ss", "sensed"])
 
 # rows of Drive.REF
 R, RD, RDD, UFF = 0, 1, 2, 3

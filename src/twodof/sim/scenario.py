@@ -157,6 +157,7 @@ class Scenario:
     n: int = 0
     flexible: bool = False
     friction: object = None          #: sim.friction.Friction of the simulated plant, or None
+    sensors: object = None           #: sim.sensors.Sensors of the sampled loop, or None
 
     # the fields every run needs, by their short names
     duration = property(lambda self: self.simulation.duration)
@@ -413,11 +414,47 @@ def _parse(data: dict, origin: str, stem: str) -> Scenario:
                                flexible)
     friction = _friction(_reader(top.get("friction"), "[friction]", origin), n) \
         if top.has("friction") else None
+    sensors = None
+    if top.has("sensors"):
+        if not sim.sample_time:
+            raise ScenarioError(f"{origin}: [sensors] apply to sampled controllers: give "
+                                "[simulation] sample_time")
+        sensors = _sensors(_reader(top.get("sensors"), "[sensors]", origin), n,
+                           plant.joint_types if hasattr(plant, "joint_types") else
+                           plant.rigid.joint_types)
     top.done()
     return Scenario(name=name, title=title, figures=figures, origin=origin, stem=stem,
                     robot=robot, design=design, simulation=sim, reference=reference,
                     events=events, controllers=controllers, n=n, flexible=flexible,
-                    friction=friction)
+                    friction=friction, sensors=sensors)
+
+
+def _sensors(r: TableReader, n: int, joint_types):
+    """[sensors]: per joint (a number is every joint's) resolution (rad or m per count) or
+    counts (per revolution, revolute joints), noise (rad or m), rate_limit (N m/s); delay
+    (whole samples) and seed; see sim/sensors.py. A rate limit of 0 is none. A `source`
+    string says where they come from."""
+    from .sensors import SensorError, Sensors
+    kw = {k: r.numbers(k, n, nonneg=True) for k in ("resolution", "counts", "noise",
+                                                     "rate_limit") if r.has(k)}
+    if "rate_limit" in kw:                 # 0 in a file: no limit on that joint
+        kw["rate_limit"] = np.where(kw["rate_limit"] == 0, np.inf, kw["rate_limit"])
+    for k in ("delay", "seed"):
+        if r.has(k):
+            v = r.number(k, nonneg=True)
+            if v != int(v):
+                raise ScenarioError(f"{r.origin}: [sensors] {k}: must be a whole number, got "
+                                    f"{v!r}")
+            kw[k] = int(v)
+    r.string("source", "")
+    r.done()
+    s = Sensors(**kw)
+    try:
+        s.rows(n, joint_types)
+    except SensorError as e:
+        raise ScenarioError(f"{r.origin}: [sensors] {str(e).removeprefix('sensors ')}") \
+            from None
+    return s
 
 
 def _friction(r: TableReader, n: int):
@@ -595,7 +632,7 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every=
                    else record_every,
                    metrics_only=metrics_only, on_diverge=on_diverge, scenario=scn.name,
                    start=scn.simulation.start,
-                   friction=scn.friction,
+                   friction=scn.friction, sensors=scn.sensors,
                    controller_name=controller, progress=progress)
     res = run(plan)
     res.meta.update(kind=entry.kind, label=entry.label)
