@@ -1,6 +1,7 @@
 """The engine compiled per robot kind from its template (twodof.sim.specialize)."""
 
 import os
+import time
 
 import pytest
 
@@ -69,10 +70,17 @@ def test_engines_of_an_earlier_source_are_pruned_from_the_cache(tmp_path, monkey
     kind = robots.load("ch3-plant").kind
     stale = d / "twodof_engine_ch3_plant_1rigid_0123456789abcdef.py"
     other = d / "twodof_engine_ch3_plant_2rigid_0123456789abcdef.py"    # another joint count
+    recent = d / "twodof_engine_ch3_plant_1rigid_fedcba9876543210.py"   # in use elsewhere
     (d / "__pycache__").mkdir(parents=True, exist_ok=True)
     stale_nbi = d / "__pycache__" / (stale.stem + "._integrate-355.py311.nbi")
-    for f in (stale, other, stale_nbi):
+    old = time.time() - specialize.PRUNE_AGE - 3600
+    for f in (stale, other, stale_nbi, recent):
         f.write_text("# old")
+        if f is not recent:
+            os.utime(f, (old, old))
     mod = specialize.engine_for(kind, flexible=False, n=1)
     assert not stale.exists() and not stale_nbi.exists()
     assert other.exists() and os.path.exists(mod.__file__)
+    # another version's engine used within PRUNE_AGE is kept: two environments (or a CI
+    # clone beside a checkout) share the cache, and pruning it broke the other's run
+    assert recent.exists()

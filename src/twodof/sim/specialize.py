@@ -32,6 +32,7 @@ import stat
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 import numba
@@ -102,14 +103,23 @@ def _source(kind: RobotKind, flexible: bool, n: int) -> str:
     return head + "".join(out)
 
 
+#: an engine of another source is removed only when unused this long (s): two twodof
+#: versions sharing the cache (two environments, a CI clone beside a checkout) must not
+#: delete each other's engines while they run
+PRUNE_AGE = 7 * 24 * 3600.0
+
+
 def _prune(d: Path, name: str):
     """Remove engines of the same kind, joint count and form from earlier sources (another
-    twodof version, an edited kind): each is a few MB of compiled code in the cache."""
+    twodof version, an edited kind) not used for PRUNE_AGE: each is a few MB of compiled
+    code in the cache."""
     stem = name.rsplit("_", 1)[0] + "_"
+    now = time.time()
     for old in list(d.glob(f"{stem}*.py")) + list((d / "__pycache__").glob(f"{stem}*")):
         if not old.name.startswith(name) and old.name[len(stem):].split(".")[0].isalnum():
             try:
-                old.unlink()
+                if now - max(old.stat().st_mtime, old.stat().st_atime) > PRUNE_AGE:
+                    old.unlink()
             except OSError:
                 pass
 
