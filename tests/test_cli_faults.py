@@ -247,19 +247,27 @@ def test_reading_a_fifo_is_refused_not_a_hang(tmp_path, argv):
 @pytest.mark.parametrize("argv", [["design", *DESIGN, "--save", "{f}"],
                                   ["analyze", *DESIGN, "--plot", "{f}"]])
 def test_a_users_own_file_is_not_overwritten(tmp_path, capsys, argv):
-    """--save or --plot over a file twodof did not write used to replace it silently."""
+    """--save or --plot over a file twodof did not write used to replace it silently; a
+    file that only mentions twodof (a script importing it) is still the user's."""
     f = tmp_path / "notes.png"
-    f.write_text("my notes")
-    one_line([a.format(f=f) for a in argv], capsys, "twodof did not write it")
-    assert f.read_text() == "my notes"
+    for text in ("my notes", "import twodof\nprint(twodof.__version__)\n"):
+        f.write_text(text)
+        one_line([a.format(f=f) for a in argv], capsys, "twodof did not write it")
+        assert f.read_text() == text
 
 
-def test_twodof_replaces_its_own_outputs(tmp_path, capsys):
-    c, png = tmp_path / "c.toml", tmp_path / "loop.png"
-    for _ in range(2):
-        assert main(["design", *DESIGN, "--save", str(c)]) == 0
-        assert main(["analyze", *DESIGN, "--plot", str(png)]) == 0
-    assert b"twodof" in png.read_bytes()[:4096]
+@pytest.mark.parametrize("suffix", ["png", "pdf", "svg"])
+def test_twodof_replaces_its_own_outputs(tmp_path, capsys, suffix):
+    c, fig = tmp_path / "c.toml", tmp_path / f"loop.{suffix}"
+    before = {}
+    for rho in ("1e11", "1e9"):
+        design = [*DESIGN[:5], rho, *DESIGN[6:]]
+        assert main(["design", *design, "--save", str(c)]) == 0, capsys.readouterr().err
+        assert main(["analyze", *design, "--plot", str(fig)]) == 0, capsys.readouterr().err
+        now = (c.read_text(), fig.read_bytes())
+        assert now != before.get("last")                   # replaced, with the new design
+        before["last"] = now
+    assert "rho = 1000000000.0" in c.read_text()
 
 
 def test_export_does_not_overwrite_a_users_c_file(tmp_path, capsys):

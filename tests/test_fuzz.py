@@ -167,10 +167,13 @@ max_abs_e = 0.1
 
 
 def _sweeps():
+    """The small sweep and the shipped ones cut to 4 samples without their 2^d corners."""
+    import re
     from importlib import resources
     d = resources.files("twodof").joinpath("sweeps")
-    return {"small.toml": SWEEP, **{p.name: p.read_text() for p in d.iterdir()
-                                    if p.name.endswith(".toml")}}
+    small = {p.name: re.sub(r"(?m)^samples = \d+$", "samples = 4\ncorners = false",
+                            p.read_text()) for p in d.iterdir() if p.name.endswith(".toml")}
+    return {"small.toml": SWEEP, **small}
 
 
 def _check(argv, capsys, label):

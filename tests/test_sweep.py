@@ -168,18 +168,24 @@ def test_a_dask_worker_killed_mid_sweep_has_its_chunk_run_again(tmp_path):
     killed = []
 
     def kill_a_worker(k):
-        if not killed:                   # after the first stored chunk, mid-run
-            pids = client.run(os.getpid)
-            pid = next(iter(pids.values()))
-            os.kill(pid, signal.SIGKILL)
-            killed.append(pid)
+        """After the first stored chunk: SIGKILL a worker that is running a chunk now."""
+        if killed:
+            return
+        for _ in range(200):
+            busy = [w for w, tasks in client.processing().items() if tasks]
+            if busy:
+                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+                return
+            time.sleep(0.01)
     try:
         run_sweep(spec, tmp_path / "out", scheduler=cluster.scheduler_address,
                   progress=False, on_chunk=kill_a_worker)
     finally:
         client.close()
         cluster.close()
-    assert killed
+    assert killed, "no worker was busy to kill"
     d = rows(tmp_path / "out")
     for c in spec.controllers:
         assert sorted(v for v, cc in zip(d["variant"], d["controller"]) if cc == c) == \
@@ -205,6 +211,10 @@ def one_line(argv, capsys, words):
     (("samples = 12", "samples = 12\nsampling2 = 1"), "unknown key 'sampling2'"),
     (("controllers = [\"2dof\", \"pd\"]", "controllers = [\"lqr\"]"), "no controller 'lqr'"),
     (("[requirements]", "[requirements\n"), "not valid TOML"),
+    (("values = [0.0, 0.6, 2.0]", "uniform = [-5.0, 0.6]"), "which event 1 refuses"),
+    (("chunk = 8", "chunk = 0.5"), "chunk must be a whole number >= 1"),
+    (("seed = 7", "seed = 1.5"), "seed must be a whole number"),
+    (("controllers = [\"2dof\", \"pd\"]", "controllers = [\"pd\", \"pd\"]"), "at most once"),
 ])
 def test_a_bad_sweep_file_is_one_line_and_writes_nothing(tmp_path, capsys, edit, words):
     f = sweep_file(tmp_path, text=SWEEP.format(samples=12, sampling="sobol",
@@ -224,14 +234,65 @@ def test_a_directory_holding_another_sweep_is_refused(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "out" / "chunks").iterdir()) == before
 
 
-def test_an_unreachable_scheduler_is_one_line(tmp_path, capsys):
+@pytest.mark.parametrize("where", ["tcp://127.0.0.1:9", "garbage"])
+def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsys, where):
     one_line(["sweep", str(sweep_file(tmp_path, samples=2)), "--out", str(tmp_path / "o"),
-              "--scheduler", "tcp://127.0.0.1:9"], capsys, "cannot reach the Dask scheduler")
+              "--scheduler", where], capsys, "cannot reach the Dask scheduler")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_changed_scenario_is_another_sweep_not_a_resume(tmp_path, capsys):
+    """The digest covered only the sweep file: editing the scenario's PD gains and
+    re-running mixed chunks of two plants' results in one summary."""
+    from twodof.sim.scenario import shipped_text
+    scn = tmp_path / "myscn.toml"
+    scn.write_text(shipped_text("planar-rigid"))
+    f = sweep_file(tmp_path, text=SWEEP.format(samples=2, sampling="sobol", chunk=8).replace(
+        'scenario = "planar-rigid"', 'scenario = "myscn.toml"'))
+    out = str(tmp_path / "out")
+    assert main(["sweep", str(f), "--out", out]) == 0
+    capsys.readouterr()
+    scn.write_text(shipped_text("planar-rigid").replace("Kp = [2000.0, 2000.0]",
+                                                        "Kp = [20.0, 20.0]"))
+    one_line(["sweep", str(f), "--out", out], capsys, "holds another sweep")
+
+
+def test_chunks_of_the_unit_points_are_slices_of_the_whole(tmp_path):
+    """A chunk's samples are generated for its range only (memory bounded by the chunk);
+    they must be the same numbers as the whole design, for every sampling."""
+    for sampling in ("sobol", "random", "lhs", "grid"):
+        text = SWEEP.format(samples=37, sampling=sampling, chunk=5)
+        if sampling == "grid":
+            text = text.replace("uniform = [0.4, 0.5]", "uniform = [0.4, 0.5]\npoints = 3")
+        spec = load_sweep(sweep_file(tmp_path, f"{sampling}.toml", text=text))
+        whole = spec.unit_points()
+        assert whole.shape == (spec.n_variants, 4)
+        parts = np.vstack([spec.unit_points(lo, lo + 5) for lo in range(0, spec.n_variants, 5)])
+        np.testing.assert_array_equal(parts, whole)
+
+
+def test_a_sweep_file_without_the_toml_suffix_finds_its_scenario(tmp_path):
+    from twodof.sim.scenario import shipped_text
+    (tmp_path / "myscn.toml").write_text(shipped_text("planar-rigid"))
+    f = sweep_file(tmp_path, "minesweep", text=SWEEP.format(samples=2, sampling="sobol",
+                                                           chunk=8).replace(
+        'scenario = "planar-rigid"', 'scenario = "myscn.toml"'))
+    assert load_sweep(f).scenario == str((tmp_path / "myscn.toml").resolve())
 
 
 def test_simulate_params_names_an_unknown_parameter(capsys):
     one_line(["simulate", "planar-rigid", "--params", "m9=1"], capsys, "unknown parameter 'm9'")
     one_line(["simulate", "planar-rigid", "--params", "m1=x"], capsys, "is not NAME=NUMBER")
+
+
+@pytest.mark.parametrize("params, words", [("m1=-1", "m1 must be >= 0"),
+                                           ("event1.mL=-2", "which event 1 refuses"),
+                                           ("m1=0.4,m1=0.5", "m1 given twice"),
+                                           ("", "give NAME=VALUE pairs")])
+def test_simulate_params_refused_before_anything_is_written(tmp_path, capsys, params, words):
+    one_line(["simulate", "planar-rigid", "--controller", "pd", "--params", params, "--out",
+              str(tmp_path / "o")], capsys, words)
+    assert not (tmp_path / "o").exists()
 
 
 def test_load_sweep_raises_sweep_error(tmp_path):

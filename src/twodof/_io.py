@@ -8,6 +8,7 @@ the result keeps its mode (or gets the umask's)."""
 from __future__ import annotations
 
 import os
+import re
 import stat
 import tempfile
 import threading
@@ -44,14 +45,23 @@ def target_mode(path: Path) -> int:
     return stat.S_IMODE(st.st_mode)
 
 
-#: every file twodof writes carries this in its first or last 64 KiB (a comment, a header
-#: field, PNG/PDF/SVG metadata): a file without it is the user's and is not replaced
-SIGNATURE = b"twodof"
+#: what every file twodof writes to a path the user names carries in its first or last
+#: 64 KiB: the controller file's first line, the C export's header comment, the producer
+#: field of a PNG, PDF, SVG or (E)PS figure. A file without one is the user's and is not
+#: replaced (a file that merely mentions twodof, a script that imports it, is the user's)
+SIGNATURES = (
+    re.compile(rb"\A# twodof controller file\."),
+    re.compile(rb"\A/\* [A-Za-z0-9_]+\.[ch]: .{0,300}?[Gg]enerated by twodof", re.S),
+    re.compile(rb"tEXtSoftware\x00twodof \d"),
+    re.compile(rb"/Creator \(twodof \d"),
+    re.compile(rb"<dc:creator>\s*<cc:Agent>\s*<dc:title>twodof \d"),
+    re.compile(rb"%%Creator: twodof \d"),
+)
 _EDGE = 65536
 
 
 def written_by_twodof(path) -> bool:
-    """Whether the regular file at `path` carries twodof's SIGNATURE (see above)."""
+    """Whether the regular file at `path` carries one of twodof's SIGNATURES (above)."""
     try:
         with open_regular(path, OutputError) as f:
             head = f.read(_EDGE)
@@ -61,7 +71,7 @@ def written_by_twodof(path) -> bool:
             tail = f.read(_EDGE)
     except OSError:
         return False
-    return SIGNATURE in head or SIGNATURE in tail
+    return any(sig.search(part) for sig in SIGNATURES for part in (head, tail))
 
 
 def check_user_target(path: Path) -> None:

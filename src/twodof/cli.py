@@ -502,10 +502,10 @@ def cmd_simulate(args):
             raise CLIError(f"--controller: {scn.origin} has no controller {c!r} (it has "
                            f"{', '.join(scn.controllers)}, or all)")
     robot = None
-    if args.params:
+    if args.params is not None:
         scn, robot, tag = _variant(scn, args.params)
     out = results_dir(args.out, scn)
-    if args.params:
+    if args.params is not None:
         out = out / f"params-{tag}"
     results, surprises = {}, []
     for c in which:
@@ -544,8 +544,12 @@ def _variant(scn, text):
     """(scenario, robot parameters, tag) of `--params NAME=VALUE,...`."""
     import hashlib
 
-    from .sweep.spec import SweepError, _base_value, variant_scenario
+    from .errors import TwoDOFError
+    from .sim.scenario import build_plant
+    from .sweep.spec import SweepError, _base_value, _check_event_value, variant_scenario
     values = {}
+    if not text.strip():
+        raise CLIError("--params: give NAME=VALUE pairs, e.g. m1=0.45,event1.mL=0.6")
     for item in text.split(","):
         name, eq, v = item.partition("=")
         name = name.strip()
@@ -555,12 +559,20 @@ def _variant(scn, text):
             x = math.nan
         if not eq or not name or not math.isfinite(x):
             raise CLIError(f"--params: {item.strip()!r} is not NAME=NUMBER")
+        if name in values:
+            raise CLIError(f"--params: {name} given twice")
         try:
             _base_value(scn, name)
+            if name.startswith("event"):
+                _check_event_value(scn, name, x, "--params")
         except SweepError as e:
-            raise CLIError(f"--params: {e}") from None
+            raise CLIError(f"--params: {str(e).removeprefix('--params: ')}") from None
         values[name] = x
     scn, robot = variant_scenario(scn, values)
+    try:                      # checked before any file is written
+        build_plant(scn).with_params(**robot)
+    except TwoDOFError as e:
+        raise CLIError(f"--params: {str(e).splitlines()[0]}") from None
     tag = hashlib.sha256(",".join(f"{k}={v!r}" for k, v in sorted(values.items())).encode()
                          ).hexdigest()[:10]
     return scn, robot, tag

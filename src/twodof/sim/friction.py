@@ -78,11 +78,11 @@ class Friction:
                                     f"per variant and joint, got shape "
                                     f"{np.shape(v)}") from None
             if not np.all(np.isfinite(a)):
-                raise FrictionError(f"friction {name} must be finite, got {v!r}")
+                raise FrictionError(f"friction {name} must be finite, got {np.asarray(v).tolist()!r}")
             if np.any(a < 0):
-                raise FrictionError(f"friction {name} must be >= 0, got {v!r}")
+                raise FrictionError(f"friction {name} must be >= 0, got {np.asarray(v).tolist()!r}")
             if name in ("stribeck", "band") and np.any(a <= 0):
-                raise FrictionError(f"friction {name} must be > 0, got {v!r}")
+                raise FrictionError(f"friction {name} must be > 0, got {np.asarray(v).tolist()!r}")
             cols.append(a)
         out = np.ascontiguousarray(np.stack(cols, axis=-1))
         if np.any(out[..., 2] < out[..., 1]):

@@ -116,16 +116,20 @@ class _Progress:
 
 
 def _client(dask, scheduler, workers):
-    """A dask.distributed Client: on `scheduler`, or on a LocalCluster started here."""
+    """(Client, cluster or None): on `scheduler`, or on a LocalCluster started here."""
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
         raise SweepError("--dask needs dask.distributed: pip install 'twodof[sweep]'") \
             from None
+    import logging
+    # Ctrl-C and lost workers are reported by this command, not by distributed's loggers
+    for name in ("distributed", "tornado"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
     if scheduler:
         try:
             return Client(scheduler, timeout=10), None
-        except (OSError, TimeoutError) as e:
+        except (OSError, TimeoutError, ValueError) as e:
             raise SweepError(f"cannot reach the Dask scheduler {scheduler}: {e}") from None
     # one thread per worker and one numba thread each: the workers are the parallelism
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -137,7 +141,14 @@ def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None
               workers: int = 2, progress: bool = True, on_chunk=None) -> SweepStore:
     """Run every chunk not yet in `out` (resuming a sweep killed before); returns the
     store. `on_chunk(k)` is called after chunk k is stored (tests kill from there)."""
-    store = SweepStore(out, spec).open()
+    # the cluster first: a scheduler that cannot be reached leaves no directory behind
+    client = _client(True, scheduler, workers) if (dask or scheduler) else None
+    try:
+        store = SweepStore(out, spec).open()
+    except BaseException:
+        if client is not None:
+            _close(client)
+        raise
     done = set(store.done())
     todo = [k for k in range(spec.n_chunks) if k not in done]
     bar = _Progress(spec.n_variants, sum(store.rows_expected(k) for k in done) //
@@ -152,26 +163,29 @@ def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None
         if on_chunk is not None:
             on_chunk(k)
     try:
-        if not (dask or scheduler):
+        if client is None:
             for k in todo:
                 stored(k, run_chunk(spec, k))
         else:
-            _run_dask(spec, todo, stored, scheduler, workers)
+            _run_dask(spec, todo, stored, client[0])
     finally:
         if bar is not None:
             bar.close()
+        if client is not None:
+            _close(client)
     return store
 
 
-def _run_dask(spec, todo, stored, scheduler, workers):
+def _close(client):
+    c, cluster = client
+    c.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _run_dask(spec, todo, stored, client):
     from dask.distributed import as_completed
-    client, cluster = _client(True, scheduler, workers)
-    try:
-        # pure=False: a chunk is always computed by a task of its own, never deduplicated
-        futures = {client.submit(run_chunk, spec, k, pure=False, retries=3): k for k in todo}
-        for fut in as_completed(futures):
-            stored(futures[fut], fut.result())
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    # pure=False: a chunk is always computed by a task of its own, never deduplicated
+    futures = {client.submit(run_chunk, spec, k, pure=False, retries=3): k for k in todo}
+    for fut in as_completed(futures):
+        stored(futures[fut], fut.result())

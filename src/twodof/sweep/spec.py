@@ -35,8 +35,8 @@ and largest value). The same file and seed give the same variants, in the same o
 
 from __future__ import annotations
 
+import functools
 import hashlib
-import itertools
 import json
 import math
 import tomllib
@@ -113,6 +113,7 @@ class SweepSpec:
     corners: bool
     requirements: dict             #: name -> bound (rad, m, N m)
     text: str                      #: the file as read (kept in the manifest)
+    scenario_text: str = ""        #: the scenario file as read (part of the digest)
 
     @property
     def names(self) -> tuple:
@@ -120,33 +121,55 @@ class SweepSpec:
 
     @property
     def digest(self) -> str:
-        """What makes two sweeps the same: everything that decides the variants and runs
-        (not the chunk size's effect on scheduling, which is part of it anyway)."""
+        """What makes two sweeps the same: the sweep file's content, the scenario's (a
+        changed scenario is another sweep, never resumed into this one's results) and
+        the twodof version (another engine may give other numbers)."""
+        from .. import __version__
         canon = json.dumps(tomllib.loads(self.text), sort_keys=True, default=str)
-        return hashlib.sha256(canon.encode()).hexdigest()
+        h = hashlib.sha256(canon.encode())
+        h.update(b"\0" + self.scenario_text.encode() + b"\0" + __version__.encode())
+        return h.hexdigest()
 
-    def unit_points(self) -> np.ndarray:
-        """(variants, d) points of the unit cube: corners first, then the samples."""
+    def _corners(self) -> int:
+        return 2 ** len(self.parameters) if self.corners else 0
+
+    def unit_points(self, lo: int = 0, hi: int | None = None) -> np.ndarray:
+        """(hi - lo, d) points of the unit cube of variants lo..hi-1: corners first, then
+        the samples. Generated for that range only (Sobol fast-forwarded, the random
+        stream advanced, the grid indexed), so a chunk's memory is the chunk's; a Latin
+        hypercube is one design of all samples, made once per process and sliced."""
         d = len(self.parameters)
+        hi = self.n_variants if hi is None else min(hi, self.n_variants)
+        nc = self._corners()
+        parts = []
+        if lo < nc:
+            k = np.arange(lo, min(hi, nc))
+            parts.append(((k[:, None] >> np.arange(d - 1, -1, -1)) & 1).astype(float))
+        b0, b1 = max(lo - nc, 0), max(hi - nc, 0)
+        if b1 > b0:
+            parts.append(self._body(b0, b1, d))
+        return np.vstack(parts) if parts else np.zeros((0, d))
+
+    def _body(self, b0, b1, d):
+        m = b1 - b0
         if self.sampling == "grid":
             axes = [np.linspace(0.0, 1.0, p.points) if p.dist != "values" else
                     (np.arange(len(p.values)) + 0.5) / len(p.values) for p in self.parameters]
-            body = np.array(list(itertools.product(*axes)), float).reshape(-1, d)
-        else:
+            idx = np.unravel_index(np.arange(b0, b1), tuple(a.size for a in axes))
+            return np.column_stack([a[i] for a, i in zip(axes, idx)]).reshape(m, d)
+        if self.sampling == "sobol":
             from scipy.stats import qmc
-            if self.sampling == "sobol":
-                eng = qmc.Sobol(d, scramble=True, seed=self.seed)
-                with warnings.catch_warnings():     # balance needs 2^m points; any n is kept
-                    warnings.simplefilter("ignore", UserWarning)
-                    body = eng.random(self.samples)
-            elif self.sampling == "lhs":
-                body = qmc.LatinHypercube(d, seed=self.seed).random(self.samples)
-            else:
-                body = np.random.default_rng(self.seed).random((self.samples, d))
-        if not self.corners:
-            return body
-        corners = np.array(list(itertools.product((0.0, 1.0), repeat=d)), float)
-        return np.vstack([corners, body])
+            eng = qmc.Sobol(d, scramble=True, seed=self.seed)
+            if b0:
+                eng.fast_forward(b0)
+            with warnings.catch_warnings():     # balance needs 2^m points; any n is kept
+                warnings.simplefilter("ignore", UserWarning)
+                return eng.random(m)
+        if self.sampling == "lhs":
+            return _lhs(d, self.samples, self.seed)[b0:b1]
+        rng = np.random.default_rng(self.seed)
+        rng.bit_generator.advance(b0 * d)        # one 64-bit draw per float
+        return rng.random((m, d))
 
     @property
     def n_variants(self) -> int:
@@ -157,12 +180,20 @@ class SweepSpec:
 
     def values(self, lo: int = 0, hi: int | None = None) -> dict:
         """{parameter: values (hi - lo,)} of variants lo..hi-1."""
-        u = self.unit_points()[lo:hi]
+        u = self.unit_points(lo, hi)
         return {p.name: p.quantile(u[:, i]) for i, p in enumerate(self.parameters)}
 
     @property
     def n_chunks(self) -> int:
         return -(-self.n_variants // self.chunk)
+
+
+@functools.lru_cache(maxsize=4)
+def _lhs(d, n, seed):
+    from scipy.stats import qmc
+    out = qmc.LatinHypercube(d, seed=seed).random(n)
+    out.setflags(write=False)
+    return out
 
 
 def _parameter(name, table, origin, base) -> Parameter:
@@ -173,7 +204,7 @@ def _parameter(name, table, origin, base) -> Parameter:
         raise SweepError(f"{origin}: [parameters.{name}] needs exactly one of uniform, "
                          f"relative, normal, values (got {', '.join(given) or 'none'})")
     how = given[0]
-    points = int(r.number("points", 5, positive=True)) if r.has("points") else 5
+    points = _whole(r, "points", 5, 1)
     if how in ("uniform", "relative"):
         lo, hi = r.numbers(how, 2, scalar=False)
         if how == "relative":
@@ -255,12 +286,42 @@ def variant_scenario(scn, values: dict):
     return replace(scn, events=tuple(events)), robot
 
 
+def _whole(r, key, default, least):
+    """A whole number >= least (a sample count, a seed, a chunk size)."""
+    v = r.number(key, float(default))
+    if v != int(v) or v < least:
+        raise SweepError(f"{r.origin}: {key} must be a whole number >= {least}, got {v!r}")
+    return int(v)
+
+
+def _check_event_value(scn, name, end, origin):
+    """An event value the distribution reaches must be one the event accepts on the plant
+    (no negative payload)."""
+    import numpy as _np
+
+    from ..sim.scenario import build_plant
+    scn_v, _ = variant_scenario(scn, {name: end})
+    i = int(name.partition(".")[0][5:]) - 1
+    plant = build_plant(scn_v)
+    try:
+        scn_v.events[i].apply(plant, _np.zeros((plant.n,)))
+    except TwoDOFError as e:
+        raise SweepError(f"{origin}: [parameters.{name}] reaches {end:g}, which event {i + 1} "
+                         f"refuses: {str(e).splitlines()[0].split(', got')[0]}") from None
+
+
 def _check_support(scn, params, origin):
-    """Every value a distribution can reach must be a valid plant (no negative mass)."""
+    """Every value a distribution can reach must be a valid plant (no negative mass) or a
+    valid event value."""
     from ..sim.scenario import build_plant
     plant = build_plant(scn)
     for p in params:
         if p.name.startswith("event"):
+            for end in (p.lo, p.hi):
+                if not math.isfinite(end):
+                    raise SweepError(f"{origin}: [parameters.{p.name}] the normal distribution "
+                                     "is unbounded: give truncate = [low, high]")
+                _check_event_value(scn, p.name, end, origin)
             continue
         for end in (p.lo, p.hi):
             if not math.isfinite(end) and p.name not in getattr(plant, "rigid",
@@ -289,36 +350,40 @@ def load_sweep(path) -> SweepSpec:
     if isinstance(path, str) and path in shipped() and not Path(path).exists():
         from importlib import resources
         text = resources.files("twodof").joinpath("sweeps", f"{path}.toml").read_text()
-        origin, path = f"sweep {path!r}", Path(".")
+        origin, base = f"sweep {path!r}", Path(".")
     else:
         path = Path(path)
         text = read_limited(path, MAX_BYTES, SweepError)
-        origin = str(path)
+        origin, base = str(path), path.parent
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"{origin}: not valid TOML: {str(e).splitlines()[0]}") from None
     r = TableReader(data, "the top level", origin, SweepError)
     scen = r.string("scenario")
-    cand = (path.parent if path.suffix else path) / scen
-    scen_ref = str(cand.resolve()) if scen.endswith(".toml") else scen
+    scen_ref = str((base / scen).resolve()) if scen.endswith(".toml") else scen
     try:
         scn = load_scenario(scen_ref)
     except ScenarioError as e:
         raise SweepError(f"{origin}: scenario: {str(e).splitlines()[0]}") from None
+    from ..sim.scenario import shipped_text
+    scen_text = read_limited(scen_ref, MAX_BYTES, SweepError) if scen.endswith(".toml") \
+        else shipped_text(scen)
     ctrls = r.get("controllers", list(scn.controllers))
     if not isinstance(ctrls, list) or not ctrls or not all(isinstance(c, str) for c in ctrls):
         raise SweepError(f"{origin}: controllers must be a list of names")
+    if len(set(ctrls)) != len(ctrls):
+        raise SweepError(f"{origin}: controllers: each at most once, got {ctrls}")
     for c in ctrls:
         if c not in scn.controllers:
             raise SweepError(f"{origin}: controllers: {scn.origin} has no controller {c!r} "
                              f"(it has {', '.join(scn.controllers)})")
     sampling = r.string("sampling", "sobol", choices=SAMPLINGS)
-    samples = r.number("samples", 0 if sampling == "grid" else ..., nonneg=True)
-    if samples != int(samples):
-        raise SweepError(f"{origin}: samples must be a whole number, got {samples!r}")
-    seed = r.number("seed", 0.0, nonneg=True)
-    chunk = r.number("chunk", 256.0, positive=True)
+    if sampling != "grid" and not r.has("samples"):
+        raise SweepError(f"{origin}: missing key 'samples' in the top level")
+    samples = _whole(r, "samples", 0, 0)
+    seed = _whole(r, "seed", 0, 0)
+    chunk = _whole(r, "chunk", 256, 1)
     corners = r.get("corners", True)
     if not isinstance(corners, bool):
         raise SweepError(f"{origin}: corners must be true or false")
@@ -341,7 +406,7 @@ def load_sweep(path) -> SweepSpec:
     spec = SweepSpec(origin=origin, scenario=scen_ref, controllers=tuple(ctrls),
                      parameters=tuple(params), samples=int(samples), sampling=sampling,
                      seed=int(seed), chunk=int(chunk), corners=corners, requirements=req,
-                     text=text)
+                     text=text, scenario_text=scen_text)
     if spec.n_variants < 1:
         raise SweepError(f"{origin}: no variant to run (samples = 0 and no corners)")
     if spec.n_variants > MAX_VARIANTS:
