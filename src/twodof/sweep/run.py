@@ -115,7 +115,7 @@ class _Progress:
             self.bar.close()
 
 
-def _client(dask, scheduler, workers):
+def _client(scheduler, workers):
     """(Client, cluster or None): on `scheduler`, or on a LocalCluster started here."""
     try:
         from dask.distributed import Client, LocalCluster
@@ -142,7 +142,7 @@ def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None
     """Run every chunk not yet in `out` (resuming a sweep killed before); returns the
     store. `on_chunk(k)` is called after chunk k is stored (tests kill from there)."""
     # the cluster first: a scheduler that cannot be reached leaves no directory behind
-    client = _client(True, scheduler, workers) if (dask or scheduler) else None
+    client = _client(scheduler, workers) if (dask or scheduler) else None
     try:
         store = SweepStore(out, spec).open()
     except BaseException:
