@@ -74,13 +74,21 @@ def test_the_stribeck_peak_needs_more_torque_to_start_than_to_keep_sliding():
 
 
 def test_the_simulated_hardware_has_the_same_friction():
-    hw = SimulatedRobot(FLAT, 1e-3, friction=Friction(coulomb=[2.5, 1.2], static=[3.0, 1.5]))
-    for _ in range(500):
-        hw.write_command([2.0, 1.0])
-    assert np.all(hw.q == 0.0)
-    for _ in range(500):
-        hw.write_command([4.0, 0.0])
-    assert hw.q[0] > 1e-3
+    """twodof run's simulated robot and the engine, the same constant torque over 1 s with
+    every friction term: the same trajectory (viscous, Stribeck and band included)."""
+    fr = Friction(viscous=[0.4, 0.2], coulomb=[2.5, 1.2], static=[3.0, 1.5],
+                  stribeck=[0.05, 0.05], band=[2e-3, 2e-3])
+    u = np.array([4.0, 2.0])
+    hw = SimulatedRobot(FLAT, 1e-3, friction=fr)
+    q = []
+    for _ in range(1000):
+        q.append(hw.q.copy())
+        hw.write_command(u)
+    eng = simulate_system(FLAT, [None, None], Hold([0.0, 0.0]), duration=1.0, dt=1e-3,
+                          qd0=[0.0, 0.0], friction=fr,
+                          feedforward=lambda t: np.tile(u, (len(t), 1)))
+    np.testing.assert_allclose(np.array(q), eng.q[:-1], rtol=0, atol=1e-12)
+    assert eng.q[-1, 0] > 1e-2 and np.any(eng.q[:, 1] != 0.0)    # both joints did move
 
 
 @pytest.mark.parametrize("kw, words", [
