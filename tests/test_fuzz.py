@@ -15,6 +15,7 @@ import os
 import random
 import tomllib
 
+import pytest
 
 import twodof
 from twodof.cli import main
@@ -188,6 +189,7 @@ def _check(argv, capsys, label):
     return code
 
 
+@pytest.mark.slow
 def test_mutated_files_end_in_exit_0_or_one_line_exit_2(tmp_path, capsys, monkeypatch):
     from twodof.sweep import spec as sweep_spec
     monkeypatch.setattr(scenario_module, "MAX_STEPS", 2 * 10**5)

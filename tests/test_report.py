@@ -8,6 +8,9 @@ import pytest
 from twodof.report import render
 from twodof.report.html import CLASSES, Claim, Section, headline
 
+#: the whole report is rendered once for this module (~25 s): CI runs it, not the quick loop
+pytestmark = pytest.mark.slow
+
 #: claims of the text the simulations do not confirm, each with why (the report says so in
 #: its row); a change that makes one hold, or another fail, must update this list
 DOES_NOT_HOLD = {

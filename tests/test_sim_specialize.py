@@ -44,6 +44,7 @@ def test_the_template_has_the_lines_specialization_replaces(flexible):
     assert text.count("# SPECIALIZE") == 4
 
 
+@pytest.mark.slow          # compiles an engine from scratch (~10 s)
 def test_a_first_compile_is_announced_once_and_a_cached_engine_is_not(tmp_path, monkeypatch):
     """The CLI prints the notice: the first run of a kind compiles for 10-30 s."""
     monkeypatch.setenv("TWODOF_CACHE_DIR", str(tmp_path / "c"))

@@ -234,7 +234,8 @@ def test_a_directory_holding_another_sweep_is_refused(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "out" / "chunks").iterdir()) == before
 
 
-@pytest.mark.parametrize("where", ["tcp://127.0.0.1:9", "garbage"])
+@pytest.mark.parametrize("where", [pytest.param("tcp://127.0.0.1:9", marks=pytest.mark.slow),
+                                   "garbage"])     # the first waits out Client's 10 s timeout
 def test_an_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsys, where):
     one_line(["sweep", str(sweep_file(tmp_path, samples=2)), "--out", str(tmp_path / "o"),
               "--scheduler", where], capsys, "cannot reach the Dask scheduler")
