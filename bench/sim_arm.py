@@ -24,9 +24,7 @@ loop. Min and median of several rounds.
 from __future__ import annotations
 
 import os
-import re
 import sys
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -36,6 +34,8 @@ from twodof import robots
 from twodof.control.linear import joint_ss
 from twodof.linearize import joint_models
 from twodof.robots.urdf import shipped_path
+
+from _timing import timed  # bench/ is the script's directory, on sys.path
 from twodof.sim.scenario import build_controllers, build_plant, load_scenario
 
 SCN = load_scenario("ur5-pick")
@@ -47,15 +47,6 @@ LOAD = next(e for e in SCN.events if e.kind == "load")
 DIST = next(e for e in SCN.events if e.kind == "disturbance")
 K_LOAD, K_DIST = int(round(LOAD.t / SCN.dt)), int(round(DIST.t / SCN.dt))
 ROWS = []
-
-
-def timed(fn, rounds):
-    ts, out = [], None
-    for _ in range(rounds):
-        t0 = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t0)
-    return min(ts), float(np.median(ts)), out
 
 
 def row(what, tmin, tmed, steps=N, note=""):
@@ -124,16 +115,9 @@ def pinocchio_closed_loop():
 
 def mujoco_model():
     import mujoco
-    txt = shipped_path("ur5").read_text()
-    txt = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", txt, flags=re.S)
-    txt = re.sub(r"<dynamics[^>]*/>", "", txt)
-    spec = mujoco.MjSpec.from_string(txt)
-    for j in spec.joints:
-        j.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.timestep = SCN.dt
-    spec.option.gravity = [0.0, 0.0, -PLANT.params["g"]]
-    m = spec.compile()
+
+    from twodof.robots.urdf import mujoco_model as load
+    m = load("ur5", dt=SCN.dt, g=PLANT.params["g"])
     for i in range(1, m.nbody):             # moving bodies, in joint order
         m.body_mass[i] *= SCALE[i - 1]
         m.body_inertia[i] *= SCALE[i - 1]

@@ -49,6 +49,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import twodof  # noqa: E402
+from _timing import timed  # noqa: E402
 from twodof.control.linear import joint_ss  # noqa: E402
 from twodof.sim.engine import simulate_system  # noqa: E402
 from twodof.sim.scenario import build_controllers, build_plant, load_scenario  # noqa: E402
@@ -58,15 +59,6 @@ PLANT = build_plant(SCN)
 CTRLS = build_controllers(SCN, "2dof")
 N = int(round(SCN.duration / SCN.dt))
 ROWS = []
-
-
-def timed(fn, rounds):
-    ts, out = [], None
-    for _ in range(rounds):
-        t0 = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t0)
-    return min(ts), float(np.median(ts)), out
 
 
 def row(what, tmin, tmed, steps=N, note=""):

@@ -1,7 +1,6 @@
 """Robots from URDF (twodof.robots.urdf): the shipped arms, what a bad description is told,
 and an independent physics check in MuJoCo."""
 
-import re
 
 import numpy as np
 import pytest
@@ -131,19 +130,8 @@ def test_a_tree_becomes_a_chain_when_the_other_branch_is_locked():
 
 def _mujoco_model(name):
     mujoco = pytest.importorskip("mujoco")
-    txt = shipped_path(name).read_text()
-    # dynamics only: no meshes (MuJoCo cannot resolve package:// paths), no joint damping
-    # or friction (twodof's rigid model has none), no limits (constraint forces)
-    txt = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", txt, flags=re.S)
-    txt = re.sub(r"<dynamics[^>]*/>", "", txt)
-    spec = mujoco.MjSpec.from_string(txt)
-    for j in spec.joints:
-        j.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.timestep = 1e-3
-    spec.option.gravity = [0.0, 0.0, -9.81]
-    m = spec.compile()
-    return mujoco, m
+    from twodof.robots.urdf import mujoco_model
+    return mujoco, mujoco_model(name, dt=1e-3, g=9.81)
 
 
 def test_the_same_torques_give_the_same_motion_in_mujoco():

@@ -27,7 +27,7 @@ import numpy as np
 from .base import RobotError
 from .chain import ChainRobot, chain_parameters
 
-__all__ = ["from_urdf", "SHIPPED", "shipped_path"]
+__all__ = ["from_urdf", "SHIPPED", "shipped_path", "mujoco_model"]
 
 #: arms of example-robot-data loadable by name: (file, fixed joints held, at what)
 SHIPPED = {
@@ -355,3 +355,24 @@ def _flange(model, n, flange, where):
 
 def pin_frame_type(name):
     return getattr(_need_pin().FrameType, name)
+
+
+def mujoco_model(name: str, dt: float = 1e-3, g: float = 9.81):
+    """A shipped arm's URDF as a MuJoCo model for an independent check of the dynamics:
+    meshes removed (MuJoCo cannot resolve package:// paths), no joint damping or friction
+    and no joint limits (twodof's rigid model has neither, and limits would add constraint
+    forces), RK4 at `dt` (s), gravity `g` (m/s^2) along -z. Needs the `mujoco` package
+    (a tests/bench extra)."""
+    import re
+
+    import mujoco
+    txt = shipped_path(name).read_text()
+    txt = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", txt, flags=re.S)
+    txt = re.sub(r"<dynamics[^>]*/>", "", txt)
+    spec = mujoco.MjSpec.from_string(txt)
+    for j in spec.joints:
+        j.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.timestep = dt
+    spec.option.gravity = [0.0, 0.0, -g]
+    return spec.compile()
