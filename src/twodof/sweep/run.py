@@ -149,7 +149,7 @@ def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None
         if client is not None:
             _close(client)
         raise
-    done = set(store.done())
+    done = set(store.found)
     todo = [k for k in range(spec.n_chunks) if k not in done]
     bar = _Progress(spec.n_variants, sum(store.rows_expected(k) for k in done) //
                     len(spec.controllers), spec.origin) if progress else None

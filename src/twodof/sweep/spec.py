@@ -297,14 +297,12 @@ def _whole(r, key, default, least):
 def _check_event_value(scn, name, end, origin):
     """An event value the distribution reaches must be one the event accepts on the plant
     (no negative payload)."""
-    import numpy as _np
-
     from ..sim.scenario import build_plant
     scn_v, _ = variant_scenario(scn, {name: end})
     i = int(name.partition(".")[0][5:]) - 1
     plant = build_plant(scn_v)
     try:
-        scn_v.events[i].apply(plant, _np.zeros((plant.n,)))
+        scn_v.events[i].apply(plant, np.zeros((plant.n,)))
     except TwoDOFError as e:
         raise SweepError(f"{origin}: [parameters.{name}] reaches {end:g}, which event {i + 1} "
                          f"refuses: {str(e).splitlines()[0].split(', got')[0]}") from None

@@ -32,7 +32,8 @@ class SweepStore:
         self.chunks = self.dir / "chunks"
 
     def open(self) -> "SweepStore":
-        """Claim the directory: new, empty, or holding this same sweep (resumed)."""
+        """Claim the directory: new, empty, or holding this same sweep (resumed). The
+        chunks found whole are in `found` (every chunk file is checked once, here)."""
         if self.dir.exists() and not self.dir.is_dir():
             raise SweepError(f"{self.dir}: not a directory")
         if os.path.lexists(self.manifest):
@@ -46,7 +47,8 @@ class SweepStore:
             raise SweepError(f"{self.dir} is not empty and holds no sweep manifest: give "
                              "another --out")
         self.chunks.mkdir(parents=True, exist_ok=True)
-        self.write_manifest()
+        self.found = self.done()
+        self.write_manifest(self.found)
         return self
 
     def read_manifest(self) -> dict:
@@ -86,14 +88,14 @@ class SweepStore:
                              f"{self.rows_expected(k)}")
         return atomic_write(self.chunk_path(k), lambda tmp: pq.write_table(table, tmp))
 
-    def write_manifest(self, done=None) -> None:
+    def write_manifest(self, done) -> None:
         from .. import __version__
         s = self.spec
         m = {"format": FORMAT, "version": 1, "origin": s.origin, "digest": s.digest,
              "twodof": __version__, "scenario": s.scenario, "controllers": list(s.controllers),
              "parameters": list(s.names), "seed": s.seed, "sampling": s.sampling,
              "variants": s.n_variants, "chunk": s.chunk, "chunks": s.n_chunks,
-             "chunks_done": sorted(self.done() if done is None else done), "spec": s.text}
+             "chunks_done": sorted(done), "spec": s.text}
         atomic_write_text(self.manifest, json.dumps(m, indent=1) + "\n")
 
     def tables(self):
