@@ -4,7 +4,10 @@ interpreter's `twodof` on PATH.
 
 A block preceded by ``<!-- readme-test: skip (why) -->`` is not run (the quick start,
 which installs the package: .ci/run runs its test line on a clean clone, and the test
-below checks they agree); ``<!-- readme-test: slow -->`` marks a block as slow.
+below checks they agree); ``<!-- readme-test: slow -->`` marks a block as slow. ``<!-- readme-test: serves -->``
+marks a command that serves a page until Ctrl-C (`twodof tune`): it runs as written with
+$BROWSER set to a script that records the URL it is asked to open; the test fetches
+that page, then sends Ctrl-C and expects exit 130.
 """
 
 import os
@@ -32,6 +35,7 @@ def _blocks():
 
 
 BLOCKS = _blocks()
+SERVES = {code for _, code, mark, _ in BLOCKS if mark == "serves"}
 
 
 def _params():
@@ -48,8 +52,41 @@ def _env():
     return env
 
 
+def _serve_and_open(code, tmp_path):
+    import signal
+    import time
+    import urllib.request
+    opened = tmp_path / "opened-url"
+    browser = tmp_path / "browser.sh"
+    browser.write_text(f'#!/bin/sh\necho "$1" > {opened}\n')
+    browser.chmod(0o755)
+    env = _env()
+    env["BROWSER"] = str(browser)
+    p = subprocess.Popen(["bash", "-euo", "pipefail", "-c", code], cwd=tmp_path, env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    try:
+        end = time.monotonic() + 120
+        while not (opened.exists() and opened.read_text().strip()):
+            assert p.poll() is None, f"exited {p.returncode}: {p.stderr.read()}"
+            assert time.monotonic() < end, "no browser was asked to open the page"
+            time.sleep(0.1)
+        url = opened.read_text().strip()
+        with urllib.request.urlopen(url, timeout=30) as r:
+            page = r.read().decode()
+        assert r.status == 200 and "<title>twodof tune</title>" in page
+    finally:
+        os.killpg(p.pid, signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+    assert p.returncode == 130 and "Traceback" not in err, err
+    return url
+
+
 @pytest.mark.parametrize("lang, code", list(_params()))
 def test_readme_example_runs_as_written(lang, code, tmp_path):
+    if lang == "sh" and code in SERVES:
+        _serve_and_open(code, tmp_path)
+        return
     if lang == "python":
         cmd = [sys.executable, "-c", code]
     else:

@@ -578,6 +578,12 @@ def _variant(scn, text):
     return scn, robot, tag
 
 
+def cmd_tune(args):
+    from .tune.server import serve
+    serve(port=args.port, host=args.host, open_browser=not args.no_browser, workdir=args.dir)
+    return 0
+
+
 def cmd_sweep(args):
     from pathlib import Path
 
@@ -812,6 +818,18 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run on an existing Dask cluster instead")
     sw.add_argument("--workers", type=int, default=2, help="LocalCluster workers (--dask)")
     sw.set_defaults(func=cmd_sweep)
+
+    tu = sub.add_parser("tune", formatter_class=_Help,
+                        help="the interactive design page in the browser: plant, rho, sigma, "
+                             "loops, responses, save")
+    tu.add_argument("--port", type=int, default=5006, help="port (0: any free one)")
+    tu.add_argument("--host", default="127.0.0.1",
+                    help="address to listen on (another than 127.0.0.1 lets other machines "
+                         "design and save files here)")
+    tu.add_argument("--no-browser", action="store_true", help="print the URL only")
+    tu.add_argument("--dir", default=".", help="folder where the page saves and loads "
+                                               "controller files")
+    tu.set_defaults(func=cmd_tune)
 
     z = sub.add_parser("discretize", formatter_class=_Help,
                        help="digital equivalent of a controller file (Table B.1 methods)")

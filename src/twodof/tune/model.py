@@ -1,0 +1,283 @@
+"""What the design page shows, computed from what it was given: pure functions.
+
+:func:`evaluate` takes a :class:`Inputs` (plant, weights, design variant) and
+returns a :class:`View` with the controller of :func:`twodof.design.lqr_2dof`,
+its loop analysis (:mod:`twodof.analysis`) and the linear responses the page
+plots. The page (:mod:`twodof.tune.page`) only draws a View; the browser
+tests compare what it draws with these functions called directly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+from scipy import optimize, signal
+
+from .. import analysis as A
+from .. import poly
+from ..design import check_plant, lqr_2dof
+from ..errors import DesignError, TwoDOFError
+from ..pid import PD, PID
+
+__all__ = ["Inputs", "View", "evaluate", "parse_numbers", "robot_plant", "bandwidth",
+           "responses", "TuneInputError"]
+
+
+class TuneInputError(TwoDOFError, ValueError):
+    """A field of the page that cannot be read (named in the message)."""
+
+
+def parse_numbers(text: str, what: str, *, allow_empty: bool = False) -> tuple:
+    """'1, 0 0' or '[1, 0, 0]' -> (1.0, 0.0, 0.0); an error names the field."""
+    t = str(text).strip().strip("[]()").replace(",", " ").replace(";", " ")
+    if not t:
+        if allow_empty:
+            return ()
+        raise TuneInputError(f"{what}: empty; give numbers separated by spaces or commas")
+    out = []
+    for tok in t.split():
+        try:
+            v = float(tok)
+        except ValueError:
+            raise TuneInputError(f"{what}: {tok!r} is not a number") from None
+        if not math.isfinite(v):
+            raise TuneInputError(f"{what}: {tok!r} is not finite")
+        out.append(v)
+    if len(out) > 21:
+        raise TuneInputError(f"{what}: {len(out)} numbers; the page designs plants up to "
+                             "degree 20")
+    return tuple(out)
+
+
+def parse_roots(text: str, what: str) -> tuple:
+    """'-30, -40+5j, -40-5j' -> complex roots (empty text: none)."""
+    t = str(text).strip().strip("[]()").replace(",", " ")
+    out = []
+    for tok in t.split():
+        try:
+            out.append(complex(tok.replace("i", "j")))
+        except ValueError:
+            raise TuneInputError(f"{what}: {tok!r} is not a number (complex as -3+4j)") from None
+    return tuple(out)
+
+
+def load_robot(robot: str):
+    """A shipped robot's nominal model by name, or a rigid robot from a URDF file path
+    (anything ending in .urdf)."""
+    if str(robot).lower().endswith(".urdf"):
+        from pathlib import Path
+        p = Path(robot)
+        st = p.stat() if p.is_file() else None
+        if st is None:
+            raise TuneInputError(f"URDF file {robot}: not found")
+        return _urdf(str(p.resolve()), st.st_mtime_ns, st.st_size)
+    return _shipped(robot)
+
+
+@lru_cache(maxsize=16)
+def _shipped(name):
+    from .. import robots
+    return robots.load(name, "nominal")
+
+
+@lru_cache(maxsize=8)
+def _urdf(path, mtime_ns, size):
+    from .. import robots
+    return robots.from_urdf(path)
+
+
+def robot_joints(robot: str) -> int:
+    """Number of joints of `robot` (a name or a URDF path)."""
+    return load_robot(robot).n
+
+
+@lru_cache(maxsize=16)
+def _joint_models(rb, mode):
+    from ..linearize import joint_models
+    return joint_models(rb, mode)
+
+
+def robot_plant(robot: str, joint: int, mode: str = "regulation") -> tuple:
+    """(num, den, label) of joint `joint` (0-based) of a robot's nominal model (a shipped
+    name, or a URDF path: :func:`load_robot`), the linear decoupled model (2.8)
+    ("regulation"). Cached per model (a URDF until its file changes): a Panda's models
+    take ~1 s."""
+    rb = load_robot(robot)
+    if not 0 <= joint < rb.n:
+        raise TuneInputError(f"{robot} has joints 1..{rb.n}, got {joint + 1}")
+    m = _joint_models(rb, mode)[joint]
+    label = (f"{robot} joint {joint + 1} ({rb.joint_names[joint]}): "
+             f"{m.H_bar:.7g} s² + {m.G_bar:.7g}, (2.8)")
+    return tuple(map(float, m.num)), tuple(map(float, m.den)), label
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Everything the page's controls set. rho, sigma as in (3.44), (3.51)."""
+
+    num: tuple
+    den: tuple
+    rho: float
+    sigma: float
+    reference: str = "step"          #: step, ramp or sine
+    w0: float | None = None          #: sine reference frequency, rad/s
+    poles: str = "extended"          #: (3.55) or "separate" (3.56)
+    delta_r: tuple | None = None     #: δ_r for "separate"
+    a_bar: str = "product"           #: ā = a p_r or lcm(a, p_r)
+    observer_roots: tuple | None = None
+    disturbance: float = 1.0         #: amplitude of the input-disturbance step (N m), W_s (3.69)
+    baseline: str = "none"           #: none, pd or pid, tuned to the 2DOF's bandwidth
+    horizon: float | None = None     #: time axis length (s); default from the poles
+
+
+@dataclass(frozen=True, eq=False)
+class View:
+    """One evaluated design: the controller, its loop, its numbers and its curves."""
+
+    inputs: Inputs
+    ctrl: object
+    loop: A.Loop
+    margins: A.Margins
+    bandwidth: float                 #: rad/s, |T| first below |T(0)|/√2
+    freq: dict = field(repr=False)   #: "omega" and magnitudes
+    time: dict = field(repr=False)   #: "t", "r", "y", "u", "yd"
+    baseline: dict | None = field(default=None, repr=False)
+
+
+def bandwidth(lp: A.Loop) -> float:
+    """Closed-loop bandwidth (rad/s): the first ω where |T(jω)| = |T(0)|/√2, found on a
+    log grid and refined by brentq; inf if |T| never falls that far."""
+    T = lp.T
+    g0 = abs(T.dcgain())
+    if not math.isfinite(g0) or g0 == 0:
+        return math.nan
+    w = A.default_omega(lp, 600)
+    m = T.mag(w) - g0 / math.sqrt(2.0)
+    below = np.flatnonzero(m < 0)
+    if not below.size:
+        return math.inf
+    i = int(below[0])
+    if i == 0:
+        return float(w[0])
+    f = lambda x: float(T.mag(np.array([math.exp(x)]))[0]) - g0 / math.sqrt(2.0)  # noqa: E731
+    return math.exp(optimize.brentq(f, math.log(w[i - 1]), math.log(w[i])))
+
+
+def _reference(kind, t, w0):
+    if kind == "ramp":
+        return t.copy()
+    if kind == "sine":
+        return np.sin(w0 * t)
+    return np.ones_like(t)
+
+
+def _realization(nums, den):
+    """Controllable canonical form of nums[i]/den (one shared state): A, B, C, D, and a
+    mask of the numerators that are proper (an improper one gets a NaN output: a PD's u
+    for a step reference is an impulse, and the page shows no curve rather than a
+    wrong one)."""
+    den = poly.trim(np.asarray(den, float))
+    n = den.size - 1
+    d = den / den[0]
+    A = np.zeros((n, n))
+    A[0, :] = -d[1:]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    C, D, ok = np.zeros((len(nums), n)), np.zeros((len(nums), 1)), []
+    for i, num in enumerate(nums):
+        num = poly.trim(np.asarray(num, float)) / den[0]
+        ok.append(num.size <= den.size)
+        if not ok[-1]:
+            continue
+        num = np.concatenate([np.zeros(den.size - num.size), num])
+        D[i, 0] = num[0]
+        C[i] = num[1:] - num[0] * d[1:]
+    return A, B, C, D, np.array(ok)
+
+
+def responses(lp: A.Loop, reference: str, w0, disturbance: float, horizon=None) -> dict:
+    """Linear responses of the loop (3.7), (3.10): y and u for the reference over
+    [0, t_end], and y for an input-disturbance step of `disturbance` at t = 0
+    (y/d_in = c k/δ, from a y = c (u + d_in), k u = q r − h y).
+
+    All share δ, so one state-space simulation gives them (scipy.signal.lsim, linear
+    interpolation of the input, exact for steps and ramps): y and u from the state
+    driven by r, y_d from a second copy driven by d_in.
+    """
+    p = lp.poles
+    slow = float(np.min(np.abs(p.real))) if p.size else 1.0
+    t_end = float(horizon) if horizon else min(max(8.0 / max(slow, 1e-9), 1e-3), 1e4)
+    if reference == "sine" and w0:
+        t_end = max(t_end, 3 * 2 * math.pi / w0)
+    t = np.linspace(0.0, t_end, 500)
+    r = _reference(reference, t, w0)
+    d = np.full_like(t, float(disturbance))
+    A1, B1, C1, D1, ok = _realization((poly.mul(lp.c, lp.q), poly.mul(lp.a, lp.q),
+                                       poly.mul(lp.c, lp.k)), lp.delta)
+    n = A1.shape[0]
+    Z, z = np.zeros((n, n)), np.zeros((n, 1))
+    A2 = np.block([[A1, Z], [Z, A1]])
+    B2 = np.block([[B1, z], [z, B1]])
+    C2 = np.block([[C1[:2], np.zeros((2, n))], [np.zeros((1, n)), C1[2:]]])
+    D2 = np.array([[D1[0, 0], 0.0], [D1[1, 0], 0.0], [0.0, D1[2, 0]]])
+    out = signal.lsim(signal.StateSpace(A2, B2, C2, D2), np.column_stack([r, d]), t)[1]
+    out = np.where(ok, out, np.nan)
+    return dict(t=t, r=r, y=out[:, 0], u=out[:, 1], yd=out[:, 2])
+
+
+def _freq(lp: A.Loop, W_s) -> dict:
+    w = A.default_omega(lp, 400)
+    out = dict(omega=w, S=lp.S.mag(w), T=lp.T.mag(w), U=lp.U.mag(w), L=lp.L.mag(w))
+    if W_s is not None:
+        ws = W_s.mag(w)
+        out["W_s"] = ws
+        with np.errstate(divide="ignore"):
+            out["S_bound"] = 1.0 / ws          # (3.28): |S| < 1/|W_s|
+    return out
+
+
+def _baseline(kind: str, lp: A.Loop, wc: float):
+    """A PD (Kp = H̄ wc² − Ḡ floored, Kd = 2 H̄ wc, as twodof design-robot tunes them) or
+    a PID with Ki = Kp wc/10, on the same plant; H̄, Ḡ are a's s² and s⁰ coefficients."""
+    a = lp.a / lp.c[-1] if lp.c[-1] != 0 else lp.a
+    Hb = float(a[-3]) if a.size >= 3 else 1.0
+    Gb = float(a[-1])
+    Kd = 2.0 * Hb * wc
+    Kp = max(Hb * wc * wc - Gb, 0.1 * Hb * wc * wc)
+    if kind == "pd":
+        return PD(Kp, Kd)
+    return PID(Kp, Kp * wc / 10.0, Kd)
+
+
+def evaluate(inp: Inputs) -> View:
+    """Design (3.52)–(3.61) and analyse: the whole page in one pure call."""
+    c, a = check_plant(inp.num, inp.den)
+    ctrl = lqr_2dof(c, a, inp.rho, inp.sigma, reference=inp.reference, w0=inp.w0,
+                    poles=inp.poles, delta_r=inp.delta_r, a_bar=inp.a_bar,
+                    observer_roots=inp.observer_roots)
+    lp = A.loop(ctrl)
+    if not lp.stable:
+        raise DesignError("the designed loop is unstable (a design equation lost accuracy)")
+    mg = A.margins(lp)
+    W_s = A.disturbance_weight(c, a, inp.disturbance) if inp.disturbance else None
+    view_time = responses(lp, inp.reference, inp.w0, inp.disturbance, inp.horizon)
+    base = None
+    if inp.baseline in ("pd", "pid"):
+        wc = float(np.min(np.abs(ctrl.closed_loop_poles)))
+        b = _baseline(inp.baseline, lp, wc)
+        blp = A.loop(b, plant=(c, a))
+        if blp.stable:
+            rt = responses(blp, inp.reference, inp.w0, inp.disturbance,
+                           float(view_time["t"][-1]))
+            base = dict(ctrl=b, loop=blp, margins=A.margins(blp), freq=_freq(blp, None),
+                        time=rt)
+        else:
+            base = dict(ctrl=b, loop=blp, margins=None, freq=None, time=None)
+    elif inp.baseline != "none":
+        raise TuneInputError(f"baseline must be none, pd or pid, got {inp.baseline!r}")
+    return View(inputs=inp, ctrl=ctrl, loop=lp, margins=mg, bandwidth=bandwidth(lp),
+                freq=_freq(lp, W_s), time=view_time, baseline=base)

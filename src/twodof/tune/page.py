@@ -1,0 +1,567 @@
+"""The design page of ``twodof tune``: Bokeh widgets and plots over :mod:`.model`.
+
+Every control calls :meth:`Page.request`, which coalesces a burst of changes (a
+dragged slider) into one evaluation on the next tick of the server's loop; an
+evaluation that fails shows its message and leaves the last good design drawn.
+Numbers the tests read carry element ids (``S_inf``, ``poles``, ``coef-h`` ...);
+coefficients are printed with repr(), all 17 significant digits, so what the page
+shows is what :func:`twodof.design.lqr_2dof` returned.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from .. import poly
+from ..errors import TwoDOFError
+from . import model as M
+
+#: robots whose joints the page can model (rigid kinds and the URDF arms)
+RIGID = ("scara4", "planar2", "ur3", "ur5", "ur10", "panda")
+URDF_CHOICE = "URDF file…"
+DIGITAL_METHODS = ("tustin", "zoh", "backward", "forward", "matched", "impulse")
+
+
+def _fmt(v, digits=6) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "∞" if v is not None and v > 0 else ("—" if v is None or math.isnan(v) else "0")
+    return f"{v:.{digits}g}"
+
+
+def _roots_text(r) -> str:
+    out = []
+    for z in sorted(np.asarray(r, complex), key=lambda z: (z.real, -z.imag)):
+        out.append(repr(float(z.real)) if abs(z.imag) < 1e-12 * max(1.0, abs(z))
+                   else f"{float(z.real)!r}{'+' if z.imag >= 0 else '-'}{float(abs(z.imag))!r}j")
+    return ", ".join(out)
+
+
+def _finite(x):
+    x = np.asarray(x, float).copy()
+    x[~np.isfinite(x)] = np.nan
+    return x
+
+
+def _db(x):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _finite(20.0 * np.log10(np.asarray(x, float)))
+
+
+def _scenarios_for(robot: str) -> list[str]:
+    """Shipped scenarios on this robot with a 2DOF entry (the simulate button's choices)."""
+    from ..sim import scenario as S
+    out = []
+    for name in S.available():
+        try:
+            scn = S.load_scenario(name)
+        except TwoDOFError:
+            continue
+        if scn.robot.model == robot and "2dof" in scn.controllers and not scn.flexible:
+            out.append(name)
+    return out
+
+
+class Page:
+    """One browser session's page (Bokeh builds one per connection)."""
+
+    def __init__(self, doc, workdir: Path):
+        from bokeh.layouts import column, row
+        from bokeh.models import (Button, CheckboxGroup, ColumnDataSource, DataRange1d, Div,
+                                  Select, Slider, TextInput)
+        from bokeh.plotting import figure
+
+        self.doc, self.workdir = doc, Path(workdir).resolve()
+        self.view = None
+        self._pending = False
+        self._syncing = False
+        self._pool = ThreadPoolExecutor(max_workers=1)
+        self.last_update_ms = math.nan
+        self.count = 0               # evaluations so far, shown (tests wait on it)
+        w = self.w = {}
+        w["source"] = Select(title="Plant", value="transfer function",
+                             options=["transfer function", "robot joint"], name="source")
+        w["num"] = TextInput(title="c(s), highest power first", value="1", name="num")
+        w["den"] = TextInput(title="a(s), highest power first", value="1 0 0", name="den")
+        w["robot"] = Select(title="Robot (nominal model)", value="scara4",
+                            options=list(RIGID) + [URDF_CHOICE], name="robot")
+        w["urdf"] = TextInput(title="URDF file (in the working folder)", value="", name="urdf")
+        w["joint"] = Select(title="Joint", value="1", options=["1", "2", "3", "4"], name="joint")
+        w["reference"] = Select(title="Reference", value="step", options=["step", "ramp", "sine"],
+                                name="reference")
+        w["w0"] = TextInput(title="ω0 of a sine reference (rad/s)", value="1", name="w0")
+        w["poles"] = Select(title="Pole variant", value="extended",
+                            options=["extended", "separate"], name="poles")
+        w["delta_r"] = TextInput(title="δ_r for separate (3.56)", value="1 10", name="delta_r")
+        w["a_bar"] = Select(title="ā", value="product", options=["product", "lcm"], name="a_bar")
+        w["log_rho"] = Slider(title="log10 ρ", start=-4, end=18, value=11, step=0.05,
+                              name="log_rho")
+        w["rho"] = TextInput(title="ρ (3.44)", value="1e11", name="rho")
+        w["log_sigma"] = Slider(title="log10 σ", start=-4, end=14, value=4, step=0.05,
+                                name="log_sigma")
+        w["sigma"] = TextInput(title="σ (3.51)", value="1e4", name="sigma")
+        w["observer"] = TextInput(title="observer roots (optional, n−1 of them)", value="",
+                                  name="observer")
+        w["dist"] = TextInput(title="input-disturbance step (N m); W_s (3.69)", value="1",
+                              name="dist")
+        w["baseline"] = Select(title="Baseline", value="none", options=["none", "pd", "pid"],
+                               name="baseline")
+        w["save_path"] = TextInput(title="controller file (in the working folder)",
+                                   value="controller.toml", name="save_path")
+        w["digital"] = CheckboxGroup(labels=["also save the digital controller"], active=[0],
+                                     name="digital")
+        w["T"] = TextInput(title="sample time T (s)", value="0.001", name="T")
+        w["method"] = Select(title="method (Table B.1)", value="tustin",
+                             options=list(DIGITAL_METHODS), name="method")
+        w["save"] = Button(label="Save", button_type="success", name="save")
+        w["load_path"] = TextInput(title="load a controller file", value="", name="load_path")
+        w["load"] = Button(label="Load", name="load")
+        w["scenario"] = Select(title="Scenario", value="", options=[], name="scenario")
+        w["simulate"] = Button(label="Simulate (nonlinear robot)", button_type="primary",
+                               name="simulate")
+        for key, widget in w.items():
+            widget.css_classes = [f"tune-{key}"]
+        # fixed sizes, so that the page does not jump as their text changes
+        self.error = Div(text="", name="error", styles={"color": "#b00020"}, width=300,
+                         height=90)
+        self.plant_label = Div(text="", name="plant_label", width=300, height=40)
+        # one Div for the status line, the numbers and the coefficients: each changed Div
+        # costs the browser a re-render (~14 ms each in a Chrome trace of this page)
+        self.readout = Div(text="", name="readout", width=600, height=470)
+        self._readout_html = ""
+        self.save_msg = Div(text="", name="save_msg", width=300, height=80)
+        self.sim_msg = Div(text="", name="sim_msg", width=300, height=160)
+
+        self.src_cl = ColumnDataSource(dict(x=[], y=[]))
+        self.src_obs = ColumnDataSource(dict(x=[], y=[]))
+        self.src_zero = ColumnDataSource(dict(x=[], y=[]))
+        self.src_f = ColumnDataSource(dict(w=[], S=[], T=[], U=[], L=[], Ws=[], Sb=[]))
+        self.src_t = ColumnDataSource(dict(t=[], r=[], y=[], u=[], yd=[]))
+        # the baseline's curves: sent only while a baseline is chosen
+        self.src_bf = ColumnDataSource(dict(w=[], bS=[], bL=[]))
+        self.src_bt = ColumnDataSource(dict(t=[], by=[], bu=[], byd=[]))
+        self._baseline_shown = False
+        self.src_sim = ColumnDataSource(dict(t=[]))
+
+        pz = figure(title="Closed-loop poles (×), observer poles (○), plant zeros (□)",
+                    width=420, height=320, name="pz")
+        pz.scatter("x", "y", source=self.src_cl, marker="x", size=11, line_width=2,
+                   color="#1f77b4", legend_label="δ̄F")
+        pz.scatter("x", "y", source=self.src_obs, marker="circle", size=9, fill_alpha=0,
+                   line_width=2, color="#d62728", legend_label="q̂")
+        pz.scatter("x", "y", source=self.src_zero, marker="square", size=8, fill_alpha=0,
+                   color="#2ca02c", legend_label="c")
+        pz.xaxis.axis_label, pz.yaxis.axis_label = "Re (1/s)", "Im (rad/s)"
+        # magnitudes in dB: a linear y axis (a log one would span the bounds' 30 decades),
+        # scaled to the loop's own curves, not to the weights'
+        bode = figure(title="|S|, |T|, |u/r|, |L| (dB) and the bounds of (3.28), (3.30)",
+                      x_axis_type="log", width=620, height=320, name="bode",
+                      y_range=DataRange1d(only_visible=True))
+        loop_lines = []
+        for key, color, label, dash in (("S", "#1f77b4", "|S|", "solid"),
+                                        ("T", "#ff7f0e", "|T|", "solid"),
+                                        ("U", "#9467bd", "|u/r|", "solid"),
+                                        ("L", "#2ca02c", "|L|", "solid"),
+                                        ("Ws", "#7f7f7f", "|W_s| (|L| above, 3.30)", "dashed"),
+                                        ("Sb", "#d62728", "1/|W_s| (|S| below, 3.28)", "dashed"),
+                                        ("bS", "#1f77b4", "|S| baseline", "dotted"),
+                                        ("bL", "#2ca02c", "|L| baseline", "dotted")):
+            gl = bode.line("w", key, source=self.src_bf if key[0] == "b" else self.src_f,
+                           color=color, line_dash=dash, line_width=2, legend_label=label)
+            if key in ("S", "T", "U", "L", "bS", "bL"):
+                loop_lines.append(gl)
+        bode.y_range.renderers = loop_lines
+        bode.xaxis.axis_label = "ω (rad/s)"
+        bode.legend.click_policy = "hide"
+        bode.legend.label_text_font_size = "8pt"
+        resp = figure(title="Reference response y (linear loop)", width=420, height=260,
+                      name="resp")
+        resp.line("t", "r", source=self.src_t, color="#7f7f7f", line_dash="dashed",
+                  legend_label="r")
+        resp.line("t", "y", source=self.src_t, color="#1f77b4", line_width=2, legend_label="2DOF")
+        resp.line("t", "by", source=self.src_bt, color="#ff7f0e", line_dash="dotted",
+                  line_width=2, legend_label="baseline")
+        effort = figure(title="Control effort u for the reference", width=420, height=260,
+                        x_range=resp.x_range, name="effort")
+        effort.line("t", "u", source=self.src_t, color="#1f77b4", line_width=2)
+        effort.line("t", "bu", source=self.src_bt, color="#ff7f0e", line_dash="dotted",
+                    line_width=2)
+        dist = figure(title="Output y for an input-disturbance step", width=420, height=260,
+                      name="dist_fig")
+        dist.line("t", "yd", source=self.src_t, color="#1f77b4", line_width=2, legend_label="y")
+        dist.line("t", "byd", source=self.src_bt, color="#ff7f0e", line_dash="dotted",
+                  line_width=2, legend_label="y baseline")
+        for f in (resp, effort, dist):
+            f.xaxis.axis_label = "t (s)"
+        self.sim_err = figure(title="Nonlinear simulation: tracking error per joint (rad or m)",
+                              width=620, height=260, name="sim_err")
+        self.sim_tau = figure(title="Nonlinear simulation: torque per joint (N m or N)",
+                              width=620, height=260, x_range=self.sim_err.x_range,
+                              name="sim_tau")
+        self._sim_lines = [f.line([], []) for f in (self.sim_err, self.sim_tau)]
+
+        for key in ("source", "robot", "joint", "reference", "poles", "a_bar", "baseline"):
+            w[key].on_change("value", self._on_any)
+        w["urdf"].on_change("value", lambda attr, old, new: self._on_robot(attr, None, URDF_CHOICE))
+        for key in ("num", "den", "w0", "delta_r", "observer", "dist"):
+            w[key].on_change("value", self._on_any)
+        w["log_rho"].on_change("value", partial(self._on_slider, "rho"))
+        w["log_sigma"].on_change("value", partial(self._on_slider, "sigma"))
+        w["rho"].on_change("value", partial(self._on_text, "rho"))
+        w["sigma"].on_change("value", partial(self._on_text, "sigma"))
+        w["robot"].on_change("value", self._on_robot)
+        w["save"].on_click(self.save)
+        w["load"].on_click(self.load)
+        w["simulate"].on_click(self.simulate)
+
+        plant_box = column(w["source"], w["num"], w["den"], w["robot"], w["urdf"], w["joint"],
+                           self.plant_label, w["reference"], w["w0"], w["poles"],
+                           w["delta_r"], w["a_bar"], width=300)
+        knobs = column(w["log_rho"], w["rho"], w["log_sigma"], w["sigma"], w["observer"],
+                       w["dist"], w["baseline"], self.error, width=300)
+        files = column(w["save_path"], w["digital"], w["T"], w["method"], w["save"],
+                       self.save_msg, w["load_path"], w["load"], width=300)
+        sim = column(w["scenario"], w["simulate"], self.sim_msg, width=300)
+        layout = column(
+            Div(text="<h2>twodof tune — robust LQR 2DOF design (Wolovich's procedure, "
+                     "ch. 3)</h2>"),
+            row(plant_box, knobs, self.readout),
+            row(pz, bode),
+            row(resp, effort, dist),
+            row(column(files), sim, column(self.sim_err, self.sim_tau)))
+        doc.add_root(layout)
+        doc.title = "twodof tune"
+        self._on_robot(None, None, "scara4")
+        self.update()
+
+    # ------------------------------------------------------------------ events
+
+    def _on_any(self, attr, old, new):
+        self.request()
+
+    def _robot_name(self) -> str:
+        r = self.w["robot"].value
+        if r != URDF_CHOICE:
+            return r
+        return str(self._target(self.w["urdf"].value)) if self.w["urdf"].value.strip() else ""
+
+    def _on_robot(self, attr, old, new):
+        try:
+            name = self._robot_name()
+            n = M.robot_joints(name) if name else 1
+        except (TwoDOFError, OSError) as e:
+            self.error.text = f"<span id='error_text'><b>Robot:</b> {html.escape(str(e))}</span>"
+            n = 1
+        self.w["joint"].options = [str(i + 1) for i in range(n)]
+        if int(self.w["joint"].value) > n:
+            self.w["joint"].value = "1"
+        opts = _scenarios_for(new)
+        self.w["scenario"].options = opts or ["(no shipped scenario on this robot)"]
+        self.w["scenario"].value = self.w["scenario"].options[0]
+        if attr is not None:
+            self.request()
+
+    def _on_slider(self, which, attr, old, new):
+        if self._syncing:
+            return
+        self._syncing = True
+        self.w[which].value = f"{10.0 ** new:.6g}"
+        self._syncing = False
+        self.request()
+
+    def _on_text(self, which, attr, old, new):
+        if self._syncing:
+            return
+        try:
+            v = float(new)
+        except ValueError:
+            v = None
+        if v is not None and v > 0 and math.isfinite(v):
+            sl = self.w["log_" + which]
+            lv = math.log10(v)
+            self._syncing = True
+            sl.start, sl.end = min(sl.start, math.floor(lv)), max(sl.end, math.ceil(lv))
+            sl.value = lv
+            self._syncing = False
+        self.request()
+
+    def request(self):
+        """Evaluate on the next tick, once for any number of changes before it."""
+        if not self._pending:
+            self._pending = True
+            self.doc.add_next_tick_callback(self.update)
+
+    # ------------------------------------------------------------------ reading the page
+
+    def _weight(self, which) -> float:
+        t = self.w[which].value.strip()
+        try:
+            v = float(t)
+        except ValueError:
+            raise M.TuneInputError(f"{which} = {t!r} is not a number") from None
+        return v        # lqr_2dof names rho <= 0, nan, inf itself
+
+    def plant(self) -> tuple:
+        if self.w["source"].value == "robot joint":
+            name = self._robot_name()
+            if not name:
+                raise M.TuneInputError("give the URDF file's name")
+            return M.robot_plant(name, int(self.w["joint"].value) - 1)
+        num = M.parse_numbers(self.w["num"].value, "c(s)")
+        den = M.parse_numbers(self.w["den"].value, "a(s)")
+        return num, den, ""
+
+    def inputs(self) -> M.Inputs:
+        num, den, label = self.plant()
+        self.plant_label.text = f"<span id='plant_label'>{html.escape(label)}</span>"
+        ref = self.w["reference"].value
+        w0 = float(M.parse_numbers(self.w["w0"].value, "ω0")[0]) if ref == "sine" else None
+        poles = self.w["poles"].value
+        dr = M.parse_numbers(self.w["delta_r"].value, "δ_r") if poles == "separate" else None
+        obs = M.parse_roots(self.w["observer"].value, "observer roots") or None
+        dist = M.parse_numbers(self.w["dist"].value, "disturbance", allow_empty=True)
+        return M.Inputs(num=num, den=den, rho=self._weight("rho"), sigma=self._weight("sigma"),
+                        reference=ref, w0=w0, poles=poles, delta_r=dr, a_bar=self.w["a_bar"].value,
+                        observer_roots=obs, disturbance=float(dist[0]) if dist else 0.0,
+                        baseline=self.w["baseline"].value)
+
+    # ------------------------------------------------------------------ drawing
+
+    def update(self):
+        self._pending = False
+        self.count += 1
+        t0 = time.perf_counter()
+        try:
+            view = M.evaluate(self.inputs())
+        except Exception as e:     # noqa: BLE001 - the page must stay up whatever failed
+            kept = " The last good design stays shown." if self.view is not None else ""
+            known = isinstance(e, (TwoDOFError, ArithmeticError, np.linalg.LinAlgError))
+            what = "Cannot design:" if known else f"Internal error ({type(e).__name__}, " \
+                "a check twodof lacks; please report it):"
+            self.error.text = (f"<span id='error_text'><b>{what}</b> "
+                               f"{html.escape(str(e))}.{kept}</span>")
+            self.readout.text = (f"<div>evaluation <span id='evaluation'>{self.count}</span> "
+                                 f"failed</div>{self._readout_html}")
+            return
+        self.view = view
+        # one patch message for the whole redraw, not one per changed property
+        self.doc.hold("combine")
+        try:
+            self.draw(view)
+            self.error.text = ""
+            self.last_update_ms = (time.perf_counter() - t0) * 1e3
+            self.readout.text = (f"<div>evaluation <span id='evaluation'>{self.count}</span>: "
+                                 f"<span id='update_ms'>{self.last_update_ms:.0f}</span> ms "
+                                 "(design, analysis, responses, drawing; server side)</div>"
+                                 + self._readout_html)
+        finally:
+            self.doc.unhold()
+
+    def draw(self, v: M.View):
+        ctrl, lp, mg = v.ctrl, v.loop, v.margins
+        cl, ob = np.asarray(ctrl.closed_loop_poles), np.asarray(ctrl.observer_poles)
+        z = poly.roots(lp.c) if lp.c.size > 1 else np.zeros(0, complex)
+        self.src_cl.data = dict(x=cl.real, y=cl.imag)
+        self.src_obs.data = dict(x=ob.real, y=ob.imag)
+        self.src_zero.data = dict(x=z.real, y=z.imag)
+        f = v.freq
+        nanw = np.full_like(f["omega"], np.nan)
+        self.src_f.data = dict(w=f["omega"], S=_db(f["S"]), T=_db(f["T"]), U=_db(f["U"]),
+                               L=_db(f["L"]), Ws=_db(f.get("W_s", nanw)),
+                               Sb=_db(f.get("S_bound", nanw)))
+        t = v.time
+        self.src_t.data = dict(t=t["t"], r=t["r"], y=_finite(t["y"]), u=_finite(t["u"]),
+                               yd=_finite(t["yd"]))
+        b = v.baseline or {}
+        bf, bt = b.get("freq"), b.get("time")
+        if bf is not None and bt is not None:
+            self.src_bf.data = dict(w=bf["omega"], bS=_db(bf["S"]), bL=_db(bf["L"]))
+            self.src_bt.data = dict(t=bt["t"], by=_finite(bt["y"]), bu=_finite(bt["u"]),
+                                    byd=_finite(bt["yd"]))
+            self._baseline_shown = True
+        elif self._baseline_shown:
+            self.src_bf.data = dict(w=[], bS=[], bL=[])
+            self.src_bt.data = dict(t=[], by=[], bu=[], byd=[])
+            self._baseline_shown = False
+        rows = [("‖S‖∞ (3.17)", "S_inf", repr(float(mg.S_inf)), f"at ω = {_fmt(mg.w_S)} rad/s"),
+                ("gain margin", "gm", _fmt(mg.gm), f"≥ {_fmt(mg.gm_bound)} by (3.18)"),
+                ("lower gain margin", "gm_lower", _fmt(mg.gm_lower),
+                 f"≤ {_fmt(mg.gm_lower_bound)} by (3.18)"),
+                ("phase margin (deg)", "pm", _fmt(mg.pm), f"≥ {_fmt(mg.pm_bound)} by (3.18)"),
+                ("bandwidth (rad/s)", "bandwidth", _fmt(v.bandwidth), "|T| = |T(0)|/√2"),
+                ("peak |u| for the reference", "peak_u", _fmt(float(np.nanmax(np.abs(t["u"]))))
+                 if np.isfinite(t["u"]).any() else "—", "linear loop"),
+                ("peak |y| for the disturbance", "peak_yd",
+                 _fmt(float(np.nanmax(np.abs(t["yd"])))), "y/d_in = c k/δ")]
+        if b.get("margins") is not None:
+            bm = b["margins"]
+            rows.append((f"baseline {type(b['ctrl']).__name__} ‖S‖∞, pm", "baseline",
+                         f"{_fmt(bm.S_inf)}, {_fmt(bm.pm)}°", html.escape(repr(b["ctrl"]))[:80]))
+        elif b:
+            rows.append(("baseline", "baseline", "unstable loop", ""))
+        body = "".join(f"<tr><td>{a}</td><td id='{k}'><b>{val}</b></td><td>{note}</td></tr>"
+                       for a, k, val, note in rows)
+        numbers = (f"<table>{body}<tr><td>closed-loop poles δ̄F</td>"
+                   f"<td colspan=2 id='poles'>{_roots_text(cl)}</td></tr>"
+                   f"<tr><td>observer poles q̂</td><td colspan=2 id='observer_poles'>"
+                   f"{_roots_text(ob)}</td></tr></table>")
+        coef = "".join(f"<tr><td>{n}(s)</td><td id='coef-{n}'>"
+                       f"{', '.join(repr(float(x)) for x in getattr(ctrl, n))}</td></tr>"
+                       for n in ("h", "q", "k"))
+        self._readout_html = numbers + ("<table><tr><td colspan=2>controller, highest power "
+                                        f"first (u = (q r − h y)/k)</td></tr>{coef}</table>")
+
+    # ------------------------------------------------------------------ files
+
+    def _target(self, text: str) -> Path:
+        """A path inside the working folder the server was started in: the page writes
+        nowhere else (anyone who can reach the port can press Save)."""
+        t = text.strip()
+        if not t:
+            raise M.TuneInputError("give a file name")
+        p = (self.workdir / t).resolve()
+        if p != self.workdir and self.workdir not in p.parents:
+            raise M.TuneInputError(f"{t}: outside the working folder {self.workdir}")
+        return p
+
+    def save(self):
+        from ..ctrlfile import save_controller
+        from ..discrete import discretize
+        if self.view is None:
+            self.save_msg.text = "nothing designed yet"
+            return
+        try:
+            path = self._target(self.w["save_path"].value)
+            ctrl = self.view.ctrl
+            dc = None
+            if 0 in self.w["digital"].active:
+                T = M.parse_numbers(self.w["T"].value, "T")[0]
+                dc = discretize(ctrl, T, self.w["method"].value)
+            done = [save_controller(ctrl, path, user_path=True)]
+            if dc is not None:
+                dpath = path.with_name(path.stem + "-digital" + path.suffix)
+                done.append(save_controller(dc, dpath, user_path=True))
+        except (TwoDOFError, OSError, ArithmeticError) as e:
+            self.save_msg.text = f"<span style='color:#b00020'>not saved: {html.escape(str(e))}</span>"
+            return
+        names = " and ".join(f"<code>{html.escape(str(p))}</code>" for p in done)
+        self.save_msg.text = f"<span id='saved'>saved {names}</span>"
+
+    def load(self):
+        from ..ctrlfile import load_controller
+        try:
+            ctrl = load_controller(self._target(self.w["load_path"].value))
+        except (TwoDOFError, OSError) as e:
+            self.save_msg.text = f"<span style='color:#b00020'>not loaded: {html.escape(str(e))}</span>"
+            return
+        data = getattr(ctrl, "data", None)
+        if data is not None and getattr(data, "rho", None) is not None and \
+                getattr(ctrl, "num", None) is not None:
+            # an LQR design: put its plant and weights on the page and design it again
+            self._syncing = True
+            w = self.w
+            w["source"].value = "transfer function"
+            w["num"].value = " ".join(repr(float(x)) for x in ctrl.num)
+            w["den"].value = " ".join(repr(float(x)) for x in ctrl.den)
+            w["rho"].value = f"{data.rho!r}"
+            w["log_rho"].value = math.log10(data.rho)
+            if data.sigma is not None:
+                w["sigma"].value = f"{data.sigma!r}"
+                w["log_sigma"].value = math.log10(data.sigma)
+            if data.reference in ("step", "ramp", "sine"):
+                w["reference"].value = data.reference
+            w["poles"].value = data.poles if data.poles in ("extended", "separate") else "extended"
+            w["a_bar"].value = data.a_bar_method
+            self._syncing = False
+            self.update()
+            self.save_msg.text = "loaded the design; the page shows it designed again"
+            return
+        text = ", ".join(f"{n}: [{', '.join(f'{x:.6g}' for x in getattr(ctrl, n))}]"
+                         for n in ("h", "q", "k"))
+        self.save_msg.text = (f"loaded {html.escape(type(ctrl).__name__)} "
+                              f"{html.escape(getattr(ctrl, 'name', ''))}: {html.escape(text)} "
+                              "(not an LQR design: shown, not redesigned)")
+
+    # ------------------------------------------------------------------ simulation
+
+    def simulate(self):
+        """Run the chosen shipped scenario with this design's ρ, σ on the chosen joint (the
+        other joints as the scenario has them), in a worker thread; the compiled engine
+        releases nothing the page needs."""
+        if self.w["source"].value != "robot joint":
+            self.sim_msg.text = "choose Plant: robot joint to simulate a robot"
+            return
+        name = self.w["scenario"].value
+        if not name or name.startswith("("):
+            self.sim_msg.text = "no shipped scenario uses this robot"
+            return
+        try:
+            inp = self.inputs()
+        except TwoDOFError as e:
+            self.sim_msg.text = html.escape(str(e))
+            return
+        j = int(self.w["joint"].value) - 1
+        self.sim_msg.text = f"simulating {html.escape(name)} …"
+        self._pool.submit(self._simulate, name, j, inp, self.w["baseline"].value)
+
+    def _simulate(self, name, j, inp, baseline):
+        from ..sim import scenario as S
+        try:
+            scn = S.load_scenario(name)
+            spec = scn.controllers["2dof"].spec
+            rho, sigma = np.array(spec.rho, float), np.array(spec.sigma, float)
+            rho[j], sigma[j] = inp.rho, inp.sigma
+            scn = S.with_controller(scn, "2dof", rho=rho, sigma=sigma,
+                                    reference=tuple(inp.reference if i == j else r
+                                                    for i, r in enumerate(spec.reference)))
+            which = ["2dof"] + ([baseline] if baseline in scn.controllers else [])
+            results = {c: S.simulate(scn, c, on_diverge="mark") for c in which}
+        except (TwoDOFError, ArithmeticError) as e:
+            msg = f"<span style='color:#b00020'>simulation failed: {html.escape(str(e))}</span>"
+            self.doc.add_next_tick_callback(partial(self._sim_text, msg))
+            return
+        self.doc.add_next_tick_callback(partial(self._sim_show, name, j, results))
+
+    def _sim_text(self, msg):
+        self.sim_msg.text = msg
+
+    def _sim_show(self, name, j, results):
+        from bokeh.models import ColumnDataSource
+        for r in self._sim_lines:
+            r.visible = False
+        colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
+        lines = []
+        for c, res in results.items():
+            e = np.asarray(res.e)
+            src = ColumnDataSource(dict(t=res.t, **{f"e{i}": e[:, i] for i in range(e.shape[1])},
+                                        **{f"u{i}": res.u[:, i] for i in range(res.u.shape[1])}))
+            dash = "solid" if c == "2dof" else "dotted"
+            for i in range(e.shape[1]):
+                lines.append(self.sim_err.line("t", f"e{i}", source=src, color=colors[i % 7],
+                                               line_dash=dash, legend_label=f"{c} joint {i + 1}"))
+                lines.append(self.sim_tau.line("t", f"u{i}", source=src, color=colors[i % 7],
+                                               line_dash=dash))
+        self._sim_lines = lines
+        parts = []
+        for c, res in results.items():
+            div = res.meta.get("diverged_at")
+            state = f"diverged at t = {div[0]:.4f} s" if div else "stable"
+            mx = np.nanmax(np.abs(np.asarray(res.e)), axis=0)
+            parts.append(f"{c}: {state}; max |e| per joint: "
+                         + ", ".join(f"{x:.3g}" for x in mx))
+        self.sim_msg.text = (f"<span id='simulated'>{html.escape(name)} with ρ, σ of this page "
+                             f"on joint {j + 1}: " + "; ".join(parts) + "</span>")
+
+
+def build(doc, workdir: Path):
+    """Bokeh application entry: one :class:`Page` per browser session."""
+    page = Page(doc, workdir)
+    doc.twodof_page = page        # the tests reach the Page through the session's document
+    return page
+

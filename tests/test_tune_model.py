@@ -1,0 +1,79 @@
+"""What the design page computes (twodof.tune.model), without a browser."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from twodof import analysis as A
+from twodof import robots
+from twodof.design import lqr_2dof
+from twodof.errors import TwoDOFError
+from twodof.linearize import joint_models
+from twodof.tune import model as M
+
+
+def test_evaluate_is_lqr_2dof_and_its_loop():
+    v = M.evaluate(M.Inputs(num=(1.0,), den=(1.0, 0.0, 0.0), rho=1e11, sigma=1e4))
+    c = lqr_2dof([1.0], [1.0, 0.0, 0.0], 1e11, 1e4)
+    for n in ("h", "q", "k"):
+        assert np.array_equal(getattr(v.ctrl, n), getattr(c, n))
+    assert v.margins.S_inf == A.loop(c).S_inf
+
+
+def test_robot_plant_is_the_joint_model_of_the_nominal_robot():
+    num, den, label = M.robot_plant("scara4", 1)
+    m = joint_models(robots.load("scara4", "nominal"))[1]
+    assert np.array_equal(den, m.den) and np.array_equal(num, m.num)
+    assert "scara4 joint 2" in label
+
+
+def test_bandwidth_is_where_T_falls_to_its_dc_gain_over_root_two():
+    v = M.evaluate(M.Inputs(num=(1.0,), den=(1.0, 0.0, 0.0), rho=1e11, sigma=1e4))
+    wb = v.bandwidth
+    assert v.loop.T.mag([wb])[0] == pytest.approx(1 / math.sqrt(2), rel=1e-9)
+    w = np.logspace(-3, math.log10(wb) - 1e-6, 400)
+    assert np.all(v.loop.T.mag(w) > 1 / math.sqrt(2))     # the first crossing, not any
+
+
+def test_step_response_matches_scipy_step_of_T_and_rejects_the_disturbance():
+    v = M.evaluate(M.Inputs(num=(1.0,), den=(1.0, 0.0, 0.0), rho=1e11, sigma=1e4,
+                            disturbance=2.0))
+    t = v.time["t"]
+    _, y = signal.step((v.loop.T.num, v.loop.T.den), T=t)
+    np.testing.assert_allclose(v.time["y"], y, atol=1e-9)
+    assert v.time["y"][-1] == pytest.approx(1.0, abs=1e-6)
+    # robust zero error (internal model, 3.52): the disturbance's effect dies out
+    assert abs(v.time["yd"][-1]) < 1e-3 * np.max(np.abs(v.time["yd"]))
+
+
+def test_ramp_design_tracks_a_ramp_with_zero_error():
+    v = M.evaluate(M.Inputs(num=(1.0,), den=(1.0, 0.0, 0.0), rho=1e9, sigma=1e4,
+                            reference="ramp"))
+    e = v.time["r"] - v.time["y"]
+    assert abs(e[-1]) < 1e-4 * v.time["r"][-1]
+
+
+def test_baseline_pd_without_filter_has_no_effort_curve_not_a_wrong_one():
+    v = M.evaluate(M.Inputs(num=(1.0,), den=(1.0, 0.0, 0.0), rho=1e11, sigma=1e4,
+                            baseline="pd"))
+    assert np.all(np.isnan(v.baseline["time"]["u"]))      # an impulse for a step
+    assert np.all(np.isfinite(v.baseline["time"]["y"]))
+
+
+@pytest.mark.parametrize("text, what", [("1 x 0", "'x' is not a number"), ("", "empty"),
+                                        ("1 inf", "not finite")])
+def test_parse_numbers_names_the_field(text, what):
+    with pytest.raises(M.TuneInputError, match=f"a\\(s\\): .*{what}"):
+        M.parse_numbers(text, "a(s)")
+
+
+@pytest.mark.parametrize("num, den, rho, match", [
+    ((1.0, 0.0, 0.0), (1.0, 0.0, 0.0), 1e11, "improper plant"),
+    ((1.0, 1.0), (1.0, 1.0, 0.0), 1e11, "not coprime: common factor 1 s \\+ 1"),
+    ((1.0,), (1.0, 0.0, 0.0), -1.0, "rho must be finite and > 0"),
+])
+def test_bad_design_inputs_raise_errors_naming_the_problem(num, den, rho, match):
+    with pytest.raises(TwoDOFError, match=match):
+        M.evaluate(M.Inputs(num=num, den=den, rho=rho, sigma=1e4))

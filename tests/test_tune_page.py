@@ -1,0 +1,293 @@
+"""The design page in a real browser: `twodof tune` served in a subprocess, driven by
+Playwright in headless Chromium (Debian's, /usr/bin/chromium; nothing is downloaded).
+
+Every number the page shows is compared with the library called directly for the same
+inputs (lqr_2dof, analysis.loop, discretize), and Tables 3.1 and 4.6 with the printed
+digits the report compares against (report/printed.toml).
+"""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+import urllib.request
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from twodof import analysis as A
+from twodof.ctrlfile import load_controller
+from twodof.design import lqr_2dof
+from twodof.discrete import discretize
+from twodof.report.compare import compare
+from twodof.tune import model as M
+
+playwright = pytest.importorskip("playwright.sync_api", reason="playwright is not installed "
+                                 "(pip install '.[test]')")
+CHROMIUM = os.environ.get("TWODOF_CHROMIUM") or shutil.which("chromium") or \
+    shutil.which("chromium-browser")
+if not CHROMIUM:
+    pytest.skip("no Chromium: apt-get install chromium (or set TWODOF_CHROMIUM to its path)",
+                allow_module_level=True)
+
+# what a sandboxed root session needs: no sandbox, no GPU, and no background connections
+# (this machine's network is closed; Chromium's own update and sync calls would be refused)
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+PRINTED = tomllib.loads(resources.files("twodof.report").joinpath("printed.toml").read_text())
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    work = tmp_path_factory.mktemp("tune")
+    p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "tune", "--no-browser",
+                          "--port", "0", "--dir", str(work)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    line = p.stdout.readline()
+    m = re.search(r"(http://\S+/)", line)
+    if not m:
+        p.kill()
+        pytest.fail(f"no URL from twodof tune: {line!r} {p.stderr.read()!r}")
+    yield m.group(1), work, p
+    p.terminate()
+    p.wait(10)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with playwright.sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(server, browser):
+    url = server[0]
+    pg = browser.new_page(viewport={"width": 1500, "height": 1800})
+    pg.goto(url)
+    pg.locator("#evaluation").wait_for(timeout=60_000)
+    yield pg
+    pg.close()
+
+
+def evaluation(pg) -> int:
+    return int(pg.locator("#evaluation").inner_text())
+
+
+def changed(pg, action, timeout=30.0):
+    """Do `action` and wait for the page's next evaluation."""
+    n = evaluation(pg)
+    action()
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        try:
+            if evaluation(pg) > n:
+                return
+        except (ValueError, playwright.Error):
+            pass
+        time.sleep(0.02)
+    raise AssertionError(f"the page did not evaluate again within {timeout} s")
+
+
+FILE_FIELDS = ("save_path", "load_path", "T")     # read when a button is pressed
+
+
+def set_text(pg, key, value):
+    box = pg.locator(f".tune-{key} input")
+    box.fill(value)
+    if key in FILE_FIELDS:
+        box.press("Enter")
+    else:
+        changed(pg, lambda: box.press("Enter"))
+
+
+def select(pg, key, value):
+    box = pg.locator(f".tune-{key} select")
+    if box.input_value() != value:          # choosing the shown option changes nothing
+        changed(pg, lambda: box.select_option(value))
+
+
+def shown(pg, elem_id) -> str:
+    return pg.locator(f"#{elem_id}").inner_text()
+
+
+def coefficients(pg, name):
+    return np.array([float(x) for x in shown(pg, f"coef-{name}").split(",")])
+
+
+def shown_poles(pg):
+    return np.array(sorted((complex(x.strip().replace(" ", "")) for x in
+                            shown(pg, "poles").split(", ")), key=lambda z: (z.real, z.imag)))
+
+
+def assert_page_is(pg, num, den, rho, sigma):
+    """Coefficients, ‖S‖∞ and poles on the page equal lqr_2dof + analysis.loop."""
+    ctrl = lqr_2dof(num, den, rho, sigma)
+    for n in ("h", "q", "k"):
+        np.testing.assert_array_equal(coefficients(pg, n), getattr(ctrl, n))
+    assert float(shown(pg, "S_inf")) == A.loop(ctrl).S_inf
+    want = np.array(sorted(ctrl.closed_loop_poles, key=lambda z: (z.real, z.imag)))
+    np.testing.assert_allclose(shown_poles(pg), want, rtol=1e-15)
+    return ctrl
+
+
+def test_page_opens_with_the_double_integrator_of_table_3_1(page):
+    ctrl = assert_page_is(page, [1.0], [1.0, 0.0, 0.0], 1e11, 1e4)
+    pr = PRINTED["table_3_1"]
+    for n in ("h", "q", "k"):
+        shown_c = coefficients(page, n)
+        assert all(compare(v, p).agrees for v, p in zip(shown_c, pr[n])), (n, shown_c, pr[n])
+    # the report's S̄ row: the supremum, 1.7404, which the printed 1.7382 is below
+    assert float(shown(page, "S_inf")) == pytest.approx(1.7403914822, abs=1e-9)
+    assert ctrl.data.rho == 1e11
+
+
+def test_moving_the_rho_slider_redesigns_to_what_lqr_2dof_gives(page):
+    handle = page.locator(".tune-log_rho .noUi-handle")
+    handle.focus()
+    changed(page, lambda: handle.press("ArrowRight"))
+    rho = float(page.locator(".tune-rho input").input_value())
+    assert rho == pytest.approx(10 ** 11.05, rel=1e-5)    # one slider step, 0.05 decade
+    assert_page_is(page, [1.0], [1.0, 0.0, 0.0], rho, 1e4)
+
+
+def test_table_4_6_on_the_page_from_the_scara_joints(page):
+    select(page, "source", "robot joint")
+    pr = PRINTED["table_4_6"]
+    for j in (1, 2):
+        select(page, "joint", str(j))
+        num, den, _ = M.robot_plant("scara4", j - 1)
+        assert_page_is(page, num, den, 1e11, 1e4)
+        for n in ("h", "q", "k"):
+            c = coefficients(page, n)
+            assert all(compare(v, p).agrees for v, p in zip(c, pr[f"{n}{j}"])), (j, n, c)
+
+
+@pytest.mark.parametrize("field, text, message", [
+    ("num", "1 1", "not coprime"),
+    ("num", "1 0 0", "improper plant"),
+    ("den", "1 x 0", "'x' is not a number"),
+    ("rho", "-1", "rho must be finite and > 0"),
+    ("observer", "3", "observer_roots"),
+])
+def test_bad_input_shows_a_message_keeps_the_last_design_and_the_server_answers(
+        page, server, field, text, message):
+    before = shown(page, "S_inf")
+    if field == "num":
+        set_text(page, "den", "1 1 0")          # a = s (s + 1): c = s + 1 shares a factor
+        before = shown(page, "S_inf")
+    set_text(page, field, text)
+    assert message in shown(page, "error_text")
+    assert "last good design stays shown" in shown(page, "error_text")
+    assert shown(page, "S_inf") == before
+    with urllib.request.urlopen(server[0], timeout=10) as r:
+        assert r.status == 200
+    good = {"num": "1", "den": "1 0 0", "rho": "1e11", "observer": ""}[field]
+    set_text(page, field, good)
+    assert page.locator("#error_text").count() == 0
+
+
+def test_save_writes_a_controller_file_and_its_digital_version_that_load(page, server):
+    work = server[1]
+    set_text(page, "save_path", "joint.toml")
+    page.locator(".tune-save button").click()
+    page.locator("#saved").wait_for(timeout=30_000)
+    ctrl = lqr_2dof([1.0], [1.0, 0.0, 0.0], 1e11, 1e4)
+    saved = load_controller(work / "joint.toml")
+    for n in ("h", "q", "k"):
+        np.testing.assert_array_equal(getattr(saved, n), getattr(ctrl, n))
+    dig = load_controller(work / "joint-digital.toml")
+    want = discretize(ctrl, 0.001, "tustin")
+    assert dig.T == 0.001
+    for n in ("h", "q", "k"):
+        np.testing.assert_allclose(getattr(dig, n), getattr(want, n), rtol=1e-12)
+
+
+def test_save_refuses_a_path_outside_the_working_folder_and_a_foreign_file(page, server):
+    work = server[1]
+    set_text(page, "save_path", "../outside.toml")
+    page.locator(".tune-save button").click()
+    page.get_by_text("outside the working folder").wait_for(timeout=30_000)
+    assert not (work.parent / "outside.toml").exists()
+    (work / "notes.toml").write_text("my own notes\n")
+    set_text(page, "save_path", "notes.toml")
+    page.locator(".tune-save button").click()
+    page.get_by_text("not saved").wait_for(timeout=30_000)
+    assert (work / "notes.toml").read_text() == "my own notes\n"
+
+
+def test_loading_a_saved_design_puts_its_plant_and_weights_on_the_page(page, server):
+    work = server[1]
+    from twodof.ctrlfile import save_controller
+    ctrl = lqr_2dof([2.0], [3.0, 0.0, 5.0], 1e9, 1e3)
+    save_controller(ctrl, work / "other.toml")
+    set_text(page, "load_path", "other.toml")
+    changed(page, lambda: page.locator(".tune-load button").click())
+    assert page.locator(".tune-rho input").input_value() == "1000000000.0"
+    assert_page_is(page, [2.0], [3.0, 0.0, 5.0], 1e9, 1e3)
+
+
+@pytest.mark.slow
+def test_simulate_runs_the_scara_scenario_with_the_pages_weights(page):
+    select(page, "source", "robot joint")
+    page.locator(".tune-scenario select").select_option("scara-regulation")
+    page.locator(".tune-simulate button").click()
+    page.locator("#simulated").wait_for(timeout=600_000)
+    text = shown(page, "simulated")
+    assert "scara-regulation" in text and "2dof: stable" in text
+
+
+def test_a_urdf_of_ones_own_gives_the_joint_model_of_the_same_arm(page, server):
+    from test_robots_chain import planar2_urdf
+
+    from twodof import robots
+    from twodof.linearize import joint_models
+    pytest.importorskip("pinocchio", reason="URDF robots need the urdf extra")
+    work = server[1]
+    (work / "arm.urdf").write_text(planar2_urdf(robots.load("planar2", "nominal").params))
+    select(page, "source", "robot joint")
+    page.locator(".tune-robot select").select_option("URDF file…")
+    set_text(page, "urdf", "arm.urdf")
+    select(page, "joint", "2")
+    num, den, label = M.robot_plant(str(work / "arm.urdf"), 1)
+    # the hand-written planar2 kernel's joint model (4.6), independent of the URDF route,
+    # with the URDF's standard gravity 9.81 m/s² (planar2's parameter file has 9.8)
+    ref = joint_models(robots.load("planar2", {"g": 9.81}))[1]
+    np.testing.assert_allclose(den, ref.den, rtol=1e-9)
+    assert_page_is(page, num, den, 1e11, 1e4)
+    assert shown(page, "plant_label") == label and "arm.urdf joint 2" in label
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--dir", "no-such-folder"], "is not a directory"),
+    (["--port", "70000"], "--port must be 1..65535"),
+])
+def test_tune_cli_errors_are_one_line_exit_2(argv, message):
+    p = subprocess.run([sys.executable, "-m", "twodof.cli", "tune", "--no-browser", *argv],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2
+    assert p.stderr.count("\n") == 1 and message in p.stderr, p.stderr
+
+
+def test_tune_refuses_a_port_in_use_with_one_line(server):
+    port = re.search(r":(\d+)/", server[0]).group(1)
+    p = subprocess.run([sys.executable, "-m", "twodof.cli", "tune", "--no-browser", "--port",
+                        port], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "cannot listen on" in p.stderr, p.stderr
+    assert p.stderr.count("\n") == 1
+
+
+def test_ctrl_c_stops_the_server_with_the_interrupted_line(tmp_path):
+    import signal
+    p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "tune", "--no-browser", "--port",
+                          "0", "--dir", str(tmp_path)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert "http://127.0.0.1:" in p.stdout.readline()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=30)
+    assert p.returncode == 130 and err.strip() == "twodof: interrupted", err
