@@ -13,6 +13,7 @@ from twodof.cli import main
 from twodof.control.digital import Coefficients, Digital2DOF, from_digital
 from twodof.runtime import ControlLoop, SimulatedRobot
 from twodof.runtime.run import run_scenario
+from twodof.runtime.safety import SafetyPolicy
 from twodof.sim.references import Hold
 from twodof.sim.scenario import build_controllers, build_plant, load_scenario, simulate
 
@@ -108,7 +109,9 @@ def test_coefficient_changes_from_another_thread_are_applied_whole():
 def test_real_time_run_writes_a_log_matlab_can_read(tmp_path):
     """`twodof run scara-bench` in real time: the .mat log has t, set-point, position,
     speed and u per joint."""
-    rep, _ = run_scenario("scara-bench", rate=1000, duration=0.5, log=tmp_path / "bench")
+    # missed deadlines are not what this test checks: a loaded machine must not stop it
+    rep, _ = run_scenario("scara-bench", rate=1000, duration=0.5, log=tmp_path / "bench",
+                          safety=SafetyPolicy(misses=0, action="zero"))
     assert rep.cycles == 500
     m = scipy.io.loadmat(tmp_path / "bench.mat")
     for key in ("t", "r", "q", "qd", "u", "controller"):

@@ -662,13 +662,19 @@ def cmd_run(args):
     else:                          # a new log per run: a run never overwrites an old one
         stamp = time.strftime("%Y%m%d-%H%M%S")
         log = str(results_dir("results", scn) / f"run-{safe_name(args.controller)}-{stamp}")
+    from .runtime.run import safety_policy
+    if args.max_misses is not None and args.max_misses < 0:
+        raise CLIError(f"--max-misses must be >= 0, got {args.max_misses}")
+    policy = safety_policy(scn, action=args.safe_action, misses=args.max_misses)
     loop, scn = prepare_run(scn, rate=args.rate, controller=args.controller, log=log)
     loop.keep = False                    # the streamed log is the record
 
-    def started():
-        print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, "
-              f"{'real time' if not args.no_realtime else 'back to back'}, log {log}.stream",
-              file=sys.stderr, flush=True)
+    def started(rt):
+        for w in rt.warnings:
+            print(f"twodof: warning: {w}", file=sys.stderr, flush=True)
+        how = f"real time: {rt.text()}" if not args.no_realtime else "back to back"
+        print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, {how}, log "
+              f"{log}.stream", file=sys.stderr, flush=True)
     from .runtime import loop as loop_mod
 
     def after_stop(signum, frame):
@@ -679,13 +685,17 @@ def cmd_run(args):
     if threading_main():
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, after_stop)
-    rep = loop.run(duration, realtime=not args.no_realtime, on_start=started)
+    rep = loop.run(duration, realtime=not args.no_realtime, on_start=started, safety=policy,
+                   rt_priority=args.rt_priority, cpu=args.cpu, lock_memory=not args.no_mlock)
     if rep.interrupted and threading_main():
         # the user asked to stop and the log is complete: a further signal must not kill
         # the process on its way out
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, signal.SIG_IGN)
     ct = rep.cycle_time
+    if not args.no_realtime:
+        print(f"real time  {rep.extra['realtime'].text()}")
+    print(f"cycle      {'one compiled call (read, controllers, log row, plant)' if rep.extra['compiled_cycle'] else 'Python around the compiled controllers'}")
     print(f"cycles     {rep.cycles} at T = {rep.period * 1e3:g} ms")
     print(f"missed     {rep.missed} deadlines ({100 * rep.miss_fraction:.3f} %)")
     print("cycle time " + ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in ct.items()))
@@ -697,6 +707,10 @@ def cmd_run(args):
         print(f"twodof: stopped by {rep.stop_reason} after {rep.cycles} cycles (all of them in "
               "the log)", file=sys.stderr)
         return EXIT_TERM if rep.stop_reason == "SIGTERM" else EXIT_INT
+    if rep.fault is not None:
+        print(f"twodof: error: safety stop: {rep.fault.text(loop.hw.joint_names)}",
+              file=sys.stderr)
+        return EXIT_USAGE
     if not args.no_realtime and rep.miss_fraction > MISS_LIMIT:
         print(f"twodof: error: {100 * rep.miss_fraction:.1f} % of the deadlines were missed "
               f"(more than {100 * MISS_LIMIT:g} %): this machine cannot hold {args.rate:g} Hz",
@@ -875,6 +889,19 @@ def build_parser() -> argparse.ArgumentParser:
                          "log is never overwritten")
     rn.add_argument("--no-realtime", action="store_true",
                     help="run the cycles back to back instead of on deadlines")
+    rn.add_argument("--rt-priority", type=int, default=None, metavar="N",
+                    help="SCHED_FIFO priority of the loop thread (1..99); a warning, not a "
+                         "failure, where the OS refuses it")
+    rn.add_argument("--cpu", type=int, default=None, metavar="K",
+                    help="pin the loop thread to CPU K")
+    rn.add_argument("--no-mlock", action="store_true",
+                    help="do not lock the process's memory (mlockall)")
+    rn.add_argument("--safe-action", choices=("zero", "hold", "stop"), default=None,
+                    help="what a safety fault applies (default: the scenario's [safety], "
+                         "else hold)")
+    rn.add_argument("--max-misses", type=int, default=None, metavar="K",
+                    help="consecutive missed deadlines that are a safety fault (default: "
+                         "[safety] misses, else 100; 0: never)")
     rn.set_defaults(func=cmd_run)
 
     lg = sub.add_parser("log", formatter_class=_Help, help="run logs: make the .csv and .mat "

@@ -29,10 +29,13 @@ class HardwareError(TwoDOFError, RuntimeError):
 
 @dataclass(frozen=True)
 class JointState:
-    """The state interfaces: joint positions (rad or m) and velocities (rad/s or m/s)."""
+    """The state interfaces: joint positions (rad or m) and velocities (rad/s or m/s),
+    and optionally the reading's `stamp` (a sequence number or the sensor's time): the
+    loop's safety policy takes a stamp that stops advancing for a stale sensor."""
 
     position: np.ndarray
     velocity: np.ndarray
+    stamp: object = None
 
 
 @runtime_checkable
@@ -167,6 +170,16 @@ class SimulatedRobot:
         self._yprev = y
         return JointState(y, v)
 
+    def compiled_cycle(self):
+        """The loop's whole cycle in one compiled call (read, controllers, log row, one
+        period of the plant: the engine's rt_cycle), or None where it does not apply:
+        simulated sensors (their reading is done here, in Python), or a subclass that
+        reads or writes differently (a test injecting a fault)."""
+        if self._sens is not None or type(self).read_state is not SimulatedRobot.read_state \
+                or type(self).write_command is not SimulatedRobot.write_command:
+            return None
+        return _CompiledCycle(self)
+
     def write_command(self, effort) -> None:
         u = np.ascontiguousarray(effort, dtype=float)
         if u.shape != (self._n,):
@@ -184,3 +197,45 @@ class SimulatedRobot:
         self.t += self.period
         if self._status[0, 0]:          # the core's check: a bound left, or not finite
             raise HardwareError(f"the simulated robot diverged at t = {self.t:.4f} s")
+
+
+class _CompiledCycle:
+    """SimulatedRobot's side of the compiled cycle: events (loads, disturbances) are
+    applied here between two cycles, as write_command applies them."""
+
+    def __init__(self, hw: SimulatedRobot):
+        self.hw = hw
+        self.rt_cycle = hw._engine.rt_cycle
+        self.span = [0.0, hw.period / hw.substeps, hw.substeps]
+
+    def position(self) -> np.ndarray:
+        return self.hw.q
+
+    def warm(self, bank, io):
+        """Compile (or load) rt_cycle for these argument types before the first deadline,
+        on copies: the robot, the bank and the log stay as they are."""
+        import copy
+        hw, p = self.hw, self.hw._p
+        f = self.rt_cycle
+        f((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+          (hw._x.copy(), hw._uhold.copy(), hw._status.copy()), copy.deepcopy(bank),
+          copy.deepcopy(io), (hw.t, hw.period / hw.substeps, hw.substeps), p.FR)
+        # the compiled entry for these types, called without numba's dispatch, which
+        # would type every array of the nested tuples again at each cycle (~10 us)
+        if len(f.signatures) == 1:
+            self.rt_cycle = f.overloads[f.signatures[0]].entry_point
+
+    def cycle(self, bank, io) -> int:
+        hw = self.hw
+        if hw._events and hw._events[0].t <= hw.t + 1e-12:
+            while hw._events and hw._events[0].t <= hw.t + 1e-12:
+                hw.robot, hw._td = hw._events.pop(0).apply(hw.robot, hw._td)
+            hw._plant()
+        p = hw._p
+        code = self.rt_cycle((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+                             (hw._x, hw._uhold, hw._status), bank, io,
+                             (hw.t, hw.period / hw.substeps, hw.substeps), p.FR)
+        hw.t += hw.period
+        if code == -2:
+            raise HardwareError(f"the simulated robot diverged at t = {hw.t:.4f} s")
+        return code

@@ -24,14 +24,18 @@ import gc
 import math
 import signal
 import threading
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..control import kernels as KN
 from ..errors import TwoDOFError
+from . import realtime as realtime_mod
+from .cycle import load_row, pack, store_row, unpack
+from .hardware import HardwareError
 from .log import StreamLog
+from .safety import REASONS, Fault, SafetyPolicy
 
 __all__ = ["ControlLoop", "LoopReport", "LoopError", "controller_codes"]
 
@@ -41,9 +45,11 @@ class LoopError(TwoDOFError, ValueError):
 
 
 def controller_codes() -> dict:
-    """Codes of the active controller in the log: 0 none, then each kind's own."""
+    """Codes of the active controller in the log: 0 none, each kind's own, and 127 on the
+    rows where the safety policy's action ran."""
     from ..control import kinds
-    return {"none": 0, **{k: kinds.get(k).code for k in kinds.names()}}
+    return {"none": 0, **{k: kinds.get(k).code for k in kinds.names()},
+            "safe action": KN.SAFE}
 
 
 def _code(c) -> int:
@@ -62,8 +68,9 @@ class LoopReport:
     log_files: tuple = ()
     interrupted: bool = False
     changes_applied: int = 0
-    stop_reason: str = "done"    #: done, SIGINT, SIGTERM or interrupt
+    stop_reason: str = "done"    #: done, SIGINT, SIGTERM, interrupt or safety
     extra: dict = field(default_factory=dict)
+    fault: object = None         #: the safety.Fault that stopped the controllers, or None
 
     @property
     def miss_fraction(self) -> float:
@@ -206,124 +213,247 @@ class ControlLoop:
         self._pending.append(("coefficients", joint, coefficients, None))
 
     # ------------------------------------------------------------------ run
+    def _apply_pending(self, q, r, u, codes, bank):
+        """The changes requested before this cycle began (a flood of requests from another
+        thread cannot starve the loop), each checked on request; applied to the controller
+        objects and to their bank rows. Returns how many."""
+        done = 0
+        for _ in range(len(self._pending)):
+            what, j, obj, bumpless = self._pending.popleft()
+            if what == "switch":
+                old = self.controllers[j]
+                if old is not None:
+                    store_row(bank, j, old)         # the old one keeps its last state
+                    old.u = float(u[j])
+                if obj is not None and bumpless:
+                    obj.reset(float(q[j]), float(r[j]), float(u[j]))
+                self.controllers[j] = obj
+                codes[j] = _code(obj)
+                load_row(bank, j, obj)
+            else:
+                c = self.controllers[j]
+                c.set_coefficients(obj)
+                m = obj.order
+                bank.H[j, :m + 1], bank.Q[j, :m + 1], bank.K[j, :m + 1] = obj.h, obj.q, obj.k
+            done += 1
+        return done
+
     def run(self, duration: float, realtime: bool = True, start_delay: float = 0.02,
-            on_start=None) -> LoopReport:
+            on_start=None, safety: SafetyPolicy | None = None, rt_priority: int | None = None,
+            cpu: int | None = None, lock_memory: bool = False) -> LoopReport:
         """Run for `duration` s of loop time, continuing from the loop time where the
         previous run stopped. With `realtime`, cycles wait for their deadlines; without,
-        they run back to back (for tests and batch work). `on_start()` is called when
-        everything is ready (the log open), just before the first cycle."""
+        they run back to back (for tests and batch work). `on_start(setup)` is called when
+        everything is ready (the log open, the real-time set-up made: a
+        :class:`~twodof.runtime.realtime.RealtimeSetup`), just before the first cycle.
+
+        `safety` (a :class:`~twodof.runtime.safety.SafetyPolicy`; default: a state value
+        that is not finite stops the controllers, zero torque; missed deadlines are only
+        counted) and the
+        real-time requests `rt_priority` (SCHED_FIFO), `cpu` (affinity) and `lock_memory`
+        (mlockall) apply to this run; a request the OS refuses is a warning in
+        ``report.extra["realtime"]``.
+        """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
             raise LoopError(f"duration must be > 0 (s), got {duration!r}")
         N = int(round(duration / self.T))
         if N < 1:
             raise LoopError(f"duration {duration} s is less than one period {self.T} s")
+        policy = safety if safety is not None else SafetyPolicy(misses=0, action="zero")
         n, T, B = self.n, self.T, self.block
+        guard = policy.guard(n)
+        if realtime:
+            realtime_mod.validate(rt_priority, cpu)     # before the log is opened
+        flags = guard[7]
         k0 = int(round(self.t / T))
         t_loop = (k0 + np.arange(N)) * T
         pre = None
         if hasattr(self.setpoint, "evaluate"):
             r_all, rd_all, _ = self.setpoint.evaluate(t_loop)
-            pre = (r_all, rd_all)
+            pre = (np.ascontiguousarray(r_all, float), np.ascontiguousarray(rd_all, float))
         names = list(self.names or self.hw.joint_names)
+        bank = pack(self.controllers, T)
+        ba = bank.arrays()
+        python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
+        fast = None
+        if pre is not None and self.ramp is None and not python_rows:
+            io = getattr(self.hw, "compiled_cycle", None)
+            fast = io() if io is not None else None
         stream = StreamLog(self.log, names, T, B).open() if self.log is not None else None
         keep = {k: np.full((N, n), np.nan) for k in ("r", "q", "qd", "u")} if self.keep else None
         if keep is not None:
             keep["controller"] = np.zeros((N, n), np.int8)
-        buf = {k: np.zeros((B, n)) for k in ("r", "q", "qd", "u")}
-        buf["t"] = np.zeros(B)
-        buf["controller"] = np.zeros((B, n), np.int8)
+        LT = np.zeros(B)
+        LR, LQ, LQD, LU = (np.zeros((B, n)) for _ in range(4))
+        LC = np.zeros((B, n), np.int64)
         cyc = np.zeros(N)
         late = np.zeros(N)
         missed = applied = done = 0
         interrupted = False
-        codes = [_code(c) for c in self.controllers]
-        spin = 3e-4
-        gc_was = gc.isenabled()
+        codes = np.array([_code(c) for c in self.controllers], np.int64)
+        u = self._u
+        y, yd = np.zeros(n), np.zeros(n)
+        r = np.zeros(n)
+        rd = np.zeros(n)
         reason = "done"
+        fault = None
+        end_k = N
+        consecutive = 0
+        stamp_last, stamp_same = None, 0
+        gc_was = gc.isenabled()
+        rt = realtime_mod.setup(rt_priority, cpu, lock_memory) if realtime else \
+            realtime_mod.RealtimeSetup()
+        fault_log = None
+        if fast is not None:
+            fast.warm(ba, (pre, 0, u.copy(), y, yd, guard,
+                           (LT, LR, LQ, LQD, LU, LC, 0, 0.0), codes))
         if on_start is not None:
-            on_start()
+            on_start(rt)
+        clock = realtime_mod.now
+        wait = realtime_mod.wait_until
+        # the spin absorbs the last stretch of wake-up latency; at most a quarter period, so
+        # that a SCHED_FIFO loop leaves the CPU most of each period (the kernel throttles
+        # real-time tasks that use more than sched_rt_runtime_us, 95 % by default)
+        spin = min(3e-4, 0.25 * T)
+
+        def flush(m, k_first):
+            if stream is not None:
+                stream.put(LT[:m], LR[:m], LQ[:m], LQD[:m], LU[:m], LC[:m].astype(np.int8))
+            if keep is not None:
+                sl = slice(k_first, k_first + m)
+                keep["r"][sl], keep["q"][sl], keep["qd"][sl], keep["u"][sl] = \
+                    LR[:m], LQ[:m], LQD[:m], LU[:m]
+                keep["controller"][sl] = LC[:m]
+
         with _Signals() as sig:
             gc.disable()      # no collector pauses inside the loop
             try:
-                t0 = time.perf_counter() + start_delay
-                ctrls = self.controllers
-                u = self._u
+                t0 = clock() + start_delay
                 for k in range(N):
                     if sig.stop:
                         reason, interrupted = sig.stop, True
                         break
+                    if k >= end_k:
+                        break
                     deadline = t0 + k * T
                     if realtime:
-                        while True:
-                            rem = deadline - time.perf_counter()
-                            if rem <= 0:
-                                break
-                            if rem > spin:
-                                time.sleep(rem - spin)
-                    wake = time.perf_counter()
-                    st = self.hw.read_state()
-                    q, qd = st.position, st.velocity
-                    if pre is not None:
-                        r, rd = pre[0][k], pre[1][k]
-                    else:
-                        r, rd = (np.asarray(a, float) for a in self.setpoint(t_loop[k]))
-                    if self.ramp is not None:
-                        r = np.array([f(x) for f, x in zip(self.ramp, r)])
-                    # what was requested before this cycle began (a flood of requests from
-                    # another thread cannot starve the loop); each was checked on request
-                    for _ in range(len(self._pending)):
-                        what, j, obj, bumpless = self._pending.popleft()
-                        if what == "switch":
-                            if obj is not None and bumpless:
-                                obj.reset(float(q[j]), float(r[j]), float(u[j]))
-                            ctrls[j] = obj
-                            codes[j] = _code(obj)
-                        else:
-                            ctrls[j].set_coefficients(obj)
-                        applied += 1
-                    for j in range(n):
-                        c = ctrls[j]
-                        u[j] = 0.0 if c is None else c.step(float(r[j]), float(q[j]),
-                                                             float(rd[j]), float(qd[j]))
-                    # the row is logged before the command goes out
+                        wait(deadline, spin)
+                    wake = clock()
                     i = k % B
-                    buf["t"][i] = t_loop[k]
-                    buf["r"][i], buf["q"][i], buf["qd"][i], buf["u"][i] = r, q, qd, u
-                    buf["controller"][i] = codes
-                    if i == B - 1 and stream is not None:
-                        stream.put(buf["t"], buf["r"], buf["q"], buf["qd"], buf["u"],
-                                   buf["controller"])
-                    if keep is not None:
-                        keep["r"][k], keep["q"][k], keep["qd"][k], keep["u"][k] = r, q, qd, u
-                        keep["controller"][k] = codes
+                    if fast is not None:
+                        if self._pending:
+                            if pre is not None:
+                                r = pre[0][k]
+                            applied += self._apply_pending(fast.position(), r, u, codes, bank)
+                        code = fast.cycle(ba, (pre, k, u, y, yd, guard,
+                                               (LT, LR, LQ, LQD, LU, LC, i, t_loop[k]), codes))
+                    else:
+                        st = self.hw.read_state()
+                        y[:] = st.position
+                        yd[:] = st.velocity
+                        stamp = getattr(st, "stamp", None)
+                        if stamp is not None and not flags[0]:
+                            stamp_same = stamp_same + 1 if stamp == stamp_last else 0
+                            stamp_last = stamp
+                            if stamp_same >= policy.stale:
+                                flags[0], flags[1] = 1, 5000
+                        if pre is not None:
+                            r[:], rd[:] = pre[0][k], pre[1][k]
+                        else:
+                            r[:], rd[:] = (np.asarray(a, float) for a in
+                                           self.setpoint(t_loop[k]))
+                        if self.ramp is not None:
+                            r[:] = [f(x) for f, x in zip(self.ramp, r)]
+                        if self._pending:
+                            applied += self._apply_pending(y, r, u, codes, bank)
+                            python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
+                        for j in python_rows:
+                            if not flags[0]:
+                                u[j] = self.controllers[j].step(float(r[j]), float(y[j]),
+                                                                float(rd[j]), float(yd[j]))
+                        code = KN.guarded_step(ba, r, rd, y, yd, u, guard)
+                        KN.log_row((LT, LR, LQ, LQD, LU, LC, i, t_loop[k]), y, yd, u, r,
+                                   codes, flags[0] != 0)
+                        # the row is logged before the command goes out
+                        self.hw.write_command(u)
+                        if flags[1] == 5000 and fault is None:
+                            code = 5000
+                    if code < 0:
+                        raise HardwareError("the simulated robot diverged" if code == -2 else
+                                            "a torque command was not finite")
                     done = k + 1
-                    self.hw.write_command(u)
-                    end = time.perf_counter()
+                    if i == B - 1:
+                        flush(B, k - B + 1)
+                    end = clock()
                     cyc[k] = end - wake
                     late[k] = wake - deadline if realtime else 0.0
                     if realtime and end > deadline + T:
                         missed += 1
+                        consecutive += 1
+                        if policy.misses and consecutive >= policy.misses and not flags[0]:
+                            flags[0], flags[1] = 1, 4000      # the next cycle is safe
+                            fault = Fault(REASONS[4], None, float(t_loop[k] + T), k + 1,
+                                          policy.action, f"{consecutive} in a row")
+                    else:
+                        consecutive = 0
+                    if code > 0 and fault is None:
+                        jj = None if code // 1000 in (4, 5) else code % 1000
+                        fault = Fault(REASONS[code // 1000], jj, float(t_loop[k]), k,
+                                      policy.action, self._fault_detail(code, y, yd, guard))
+                    if fault is not None and end_k == N:
+                        hold = 0 if policy.action == "stop" else \
+                            int(round(policy.hold_time / T))
+                        end_k = min(N, fault.cycle + 1 + hold)
                 if sig.stop and reason == "done":
                     reason, interrupted = sig.stop, True
             except KeyboardInterrupt:
                 interrupted, reason = True, "interrupt"
             finally:
+                realtime_mod.restore(rt)
                 if gc_was:
                     gc.enable()
                 self.t = float((k0 + done) * T)
+                unpack(bank, self.controllers, u)
+                m = done % B
+                if m:                                     # the last, partial block
+                    flush(m, done - m)
                 if stream is not None:
-                    if done > stream.rows:             # the last, partial block
-                        m = done - stream.rows
-                        stream.put(buf["t"][:m], buf["r"][:m], buf["q"][:m], buf["qd"][:m],
-                                   buf["u"][:m], buf["controller"][:m])
                     stream.close()
                 self.last_log = None if keep is None else \
                     {"t": t_loop[:done], **{key: v[:done] for key, v in keep.items()}}
                 files = ()
                 if stream is not None:
                     files = tuple(str(p) for p in stream.finish(controller_codes()))
+                if fault is not None and self.log is not None:
+                    fault_log = self.log.with_name(self.log.name + ".fault.json")
+                    _write_fault(fault_log, fault, names)
+                    files = files + (str(fault_log),)
+        if fault is not None and reason == "done":
+            reason = "safety"
         return LoopReport(cycles=done, missed=missed, period=T,
                           cycle_time=_percentiles(cyc[:done]),
                           lateness=_percentiles(late[:done]), log_files=files,
                           interrupted=interrupted, changes_applied=applied, stop_reason=reason,
-                          extra={"signals": sig.count})
+                          extra={"signals": sig.count, "realtime": rt,
+                                 "compiled_cycle": fast is not None},
+                          fault=fault)
+
+    @staticmethod
+    def _fault_detail(code, y, yd, guard) -> str:
+        kind, j = code // 1000, code % 1000
+        lo, hi, vmax = guard[0], guard[1], guard[2]
+        if kind == 1:
+            return f"q = {y[j]!r}, q' = {yd[j]!r}"
+        if kind == 2:
+            return f"q = {y[j]:.6g} outside [{lo[j]:.6g}, {hi[j]:.6g}]"
+        if kind == 3:
+            return f"|q'| = {abs(yd[j]):.6g} above {vmax[j]:.6g}"
+        return ""
+
+
+def _write_fault(path, fault, names):
+    import json
+
+    from .._io import atomic_write_text
+    atomic_write_text(path, json.dumps({"fault": fault.as_dict(),
+                                        "text": fault.text(names)}, indent=1) + "\n")

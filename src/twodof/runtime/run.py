@@ -12,7 +12,33 @@ from ..sim.scenario import ScenarioError, build_controllers, build_plant, entry_
 from .hardware import SimulatedRobot
 from .loop import ControlLoop
 
-__all__ = ["prepare_run", "run_scenario"]
+__all__ = ["prepare_run", "run_scenario", "safety_policy"]
+
+#: the holding PD of the safe action "hold" when [safety] gives none: critically damped at
+#: this bandwidth (rad/s) on each joint's design model, Kp = H w^2, Kd = 2 H w
+HOLD_BANDWIDTH = 10.0
+
+
+def safety_policy(scn, **overrides):
+    """The scenario's [safety] with `overrides` (None values ignored); the holding PD
+    defaults to HOLD_BANDWIDTH on the design models (H = a's s² coefficient / c(0))."""
+    from ..sim.scenario import DesignContext
+    from .safety import SafetyPolicy
+    d = dict(scn.safety or {})
+    d.update({k: v for k, v in overrides.items() if v is not None})
+    if "kp" not in d and d.get("action", "hold") == "hold":
+        kp, kd = [], []
+        for j, pl in enumerate(DesignContext(scn).plants()):
+            if pl is None or j in scn.locked:
+                kp.append(0.0)
+                kd.append(0.0)
+                continue
+            num, den = pl
+            H = float(den[0]) / float(num[-1])
+            kp.append(H * HOLD_BANDWIDTH ** 2)
+            kd.append(2 * H * HOLD_BANDWIDTH)
+        d["kp"], d["kd"] = kp, kd
+    return SafetyPolicy(**d)
 
 
 def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=None, umax=None):
@@ -51,7 +77,10 @@ def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=No
 
 
 def run_scenario(scenario, rate: float = 1000.0, duration: float | None = None,
-                 controller: str = "2dof", log=None, realtime: bool = True, umax=None):
-    """Prepare and run; returns (LoopReport, ControlLoop)."""
+                 controller: str = "2dof", log=None, realtime: bool = True, umax=None,
+                 **run_options):
+    """Prepare and run (with the scenario's safety policy unless `safety` is given);
+    returns (LoopReport, ControlLoop)."""
     loop, scn = prepare_run(scenario, rate, controller, log, umax)
-    return loop.run(duration or scn.duration, realtime=realtime), loop
+    run_options.setdefault("safety", safety_policy(scn))
+    return loop.run(duration or scn.duration, realtime=realtime, **run_options), loop

@@ -44,6 +44,7 @@ from numba import njit, prange
 
 from twodof.robots.registry import template_dynamics as _dynamics  # SPECIALIZE
 from twodof.robots.registry import template_prepare as _prepare  # SPECIALIZE
+from twodof.control.kernels import guarded_step, log_row
 from twodof.sim.layout import (IAE, MAXE, PEAKU, PREVE, PREVT, QMAX, R, RD, RDD, SAT, UFF,
                                Control, Drive, Met, Plant, Rec, State, Work)
 
@@ -51,7 +52,7 @@ FLEXIBLE = False  # SPECIALIZE: True in the copy for Spong's flexible-joint mode
 NJ = 0  # SPECIALIZE: the number of joints in the copy compiled for one (a constant, so that
 #         every loop over the joints is unrolled)
 
-__all__ = ["run_serial", "run_parallel", "eval_terms", "hold_step"]
+__all__ = ["run_serial", "run_parallel", "eval_terms", "hold_step", "rt_cycle"]
 
 
 # ------------------------------------------------------------------ small pieces
@@ -701,6 +702,30 @@ def hold_step(rows, free, nconst, state, u, span, FR):
               np.zeros((1, n, 0)), np.zeros((1, n, 0), np.int64), np.full(n, np.inf))
     _member(plant, ctrl, dr, st, rec, met, 0)
     return True
+
+
+@njit(cache=True)
+def rt_cycle(rows, free, nconst, state, bank, io, span, FR):
+    """One cycle of the run-time loop (runtime/loop.py) against the simulated robot, in
+    one compiled call: read q, q' from the state, the controllers of the bank under the
+    safety policy (control/kernels.py), the log row, then one period of the plant under
+    the torques held (hold_step). io = (REF, k, u, y, yd, guard, log, codes) with REF =
+    (r, r') of every cycle. Returns the safety code of this cycle (0: none), or -1 if a
+    torque was not finite, -2 if the plant diverged."""
+    x, uhold, status = state
+    REF, k, u, y, yd, guard, log, codes = io
+    n = NJ
+    for j in range(n):
+        y[j] = x[0, j]
+        yd[j] = x[0, n + j]
+    r, rd = REF[0][k], REF[1][k]
+    code = guarded_step(bank, r, rd, y, yd, u, guard)
+    log_row(log, y, yd, u, r, codes, guard[7][0] != 0)
+    if not hold_step(rows, free, nconst, state, u, span, FR):
+        return -1
+    if status[0, 0] != 0:
+        return -2
+    return code
 
 
 @njit(cache=True, parallel=True)

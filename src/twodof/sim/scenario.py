@@ -158,6 +158,7 @@ class Scenario:
     flexible: bool = False
     friction: object = None          #: sim.friction.Friction of the simulated plant, or None
     sensors: object = None           #: sim.sensors.Sensors of the sampled loop, or None
+    safety: dict = None              #: [safety] of `twodof run` (runtime/safety.py), or None
 
     # the fields every run needs, by their short names
     duration = property(lambda self: self.simulation.duration)
@@ -422,11 +423,36 @@ def _parse(data: dict, origin: str, stem: str) -> Scenario:
         sensors = _sensors(_reader(top.get("sensors"), "[sensors]", origin), n,
                            plant.joint_types if hasattr(plant, "joint_types") else
                            plant.rigid.joint_types)
+    safety = _safety(_reader(top.get("safety"), "[safety]", origin), n) \
+        if top.has("safety") else None
     top.done()
     return Scenario(name=name, title=title, figures=figures, origin=origin, stem=stem,
                     robot=robot, design=design, simulation=sim, reference=reference,
                     events=events, controllers=controllers, n=n, flexible=flexible,
-                    friction=friction, sensors=sensors)
+                    friction=friction, sensors=sensors, safety=safety)
+
+
+def _safety(r: TableReader, n: int) -> dict:
+    """[safety] of `twodof run` (runtime/safety.py): misses (consecutive missed deadlines,
+    0: never), q_min, q_max (rad or m), qd_max (rad/s or m/s), stale (cycles), action
+    ("zero", "hold", "stop"), kp, kd (the holding PD, N m/rad, N m s/rad), hold_time (s).
+    Kept as the keys given; the run checks them against the robot."""
+    out = {}
+    for key in ("q_min", "q_max", "qd_max", "kp", "kd"):
+        if r.has(key):
+            out[key] = tuple(r.numbers(key, n).tolist())
+    for key in ("misses", "stale"):
+        if r.has(key):
+            v = r.number(key, nonneg=True)
+            if v != int(v):
+                raise r._err(key, f"must be a whole number, got {v!r}")
+            out[key] = int(v)
+    if r.has("hold_time"):
+        out["hold_time"] = r.number("hold_time", nonneg=True)
+    if r.has("action"):
+        out["action"] = r.string("action", choices=("zero", "hold", "stop"))
+    r.done()
+    return out
 
 
 def _sensors(r: TableReader, n: int, joint_types):

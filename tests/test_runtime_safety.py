@@ -1,0 +1,161 @@
+"""The run-time loop's safety policy, with injected faults: a NaN reading, a joint driven
+past its limit, a sleep in the hardware read, a sensor whose stamp stops, and the
+`twodof run` exit it gives."""
+
+import json
+import time
+
+import numpy as np
+import pytest
+
+from twodof.cli import main
+from twodof.runtime import SimulatedRobot
+from twodof.runtime.hardware import JointState
+from twodof.runtime.run import prepare_run
+from twodof.runtime.safety import SafetyError, SafetyPolicy
+
+KP, KD = [400.0, 100.0, 0.0, 0.0], [40.0, 10.0, 0.0, 0.0]
+
+
+class Faulty(SimulatedRobot):
+    """The simulated SCARA with a fault injected into its reading from cycle `at`."""
+
+    def __init__(self, base: SimulatedRobot, fault, at):
+        self.__dict__.update(base.__dict__)
+        self.fault, self.at, self.k = fault, at, 0
+
+    def read_state(self):
+        st = super().read_state()
+        k, self.k = self.k, self.k + 1
+        if k < self.at:
+            return JointState(st.position, st.velocity, stamp=k)
+        if self.fault == "nan":
+            p = st.position.copy()
+            p[1] = np.nan
+            return JointState(p, st.velocity, stamp=k)
+        if self.fault == "sleep":
+            time.sleep(0.003)
+        if self.fault == "stale":
+            return JointState(st.position, st.velocity, stamp=self.at)
+        return JointState(st.position, st.velocity, stamp=k)
+
+
+def loop_with(fault=None, at=0):
+    loop, scn = prepare_run("scara-bench", 1000, "2dof")
+    if fault is not None:
+        loop.hw = Faulty(loop.hw, fault, at)
+    return loop
+
+
+def test_a_nan_reading_gets_zero_torque_in_the_same_cycle_and_is_logged(tmp_path):
+    loop = loop_with("nan", 50)
+    loop.log = tmp_path / "run"
+    rep = loop.run(1.0, realtime=False, safety=SafetyPolicy(action="hold", kp=KP, kd=KD,
+                                                            hold_time=0.1))
+    f = rep.fault
+    assert f.reason == "a state value is not finite" and f.joint == 1 and f.cycle == 50
+    log = loop.last_log
+    assert np.all(log["u"][1:50, :2] != 0) and np.all(log["u"][50:] == 0)  # hold: q not finite
+    assert np.all(log["controller"][50:] == 127) and np.all(log["controller"][:50, :2] == 3)
+    assert rep.cycles == 50 + 1 + 100 and rep.stop_reason == "safety"
+    saved = json.loads((tmp_path / "run.fault.json").read_text())
+    assert saved["fault"]["cycle"] == 50 and "not finite" in saved["text"]
+
+
+def test_a_joint_past_its_limit_is_held_where_it_was_by_the_safety_pd():
+    # scara-bench moves joint 1 from -1 to -0.5 rad: a limit at -0.9 is crossed on the way
+    loop = loop_with()
+    pol = SafetyPolicy(q_min=[-1.1, -0.2, -1, -1], q_max=[-0.9, 0.6, 1, 1], action="hold",
+                       kp=[4000.0, 1000.0, 0, 0], kd=[400.0, 60.0, 0, 0], hold_time=1.0)
+    rep = loop.run(3.0, realtime=False, safety=pol)
+    f, log = rep.fault, loop.last_log
+    k = f.cycle
+    assert f.reason == "position outside its limits" and f.joint == 0
+    assert log["q"][k, 0] > -0.9 >= log["q"][k - 1, 0]          # the first cycle past it
+    # from that cycle the torque is the PD about the position of that cycle
+    q_hold = log["q"][k, :2]
+    want = np.array(pol.kp[:2]) * (q_hold - log["q"][k:, :2]) - \
+        np.array(pol.kd[:2]) * log["qd"][k:, :2]
+    np.testing.assert_allclose(log["u"][k:, :2], want, rtol=1e-12, atol=1e-9)
+    # and it holds: joint 1 stops within a few mrad of where the fault found it
+    assert abs(log["q"][-1, 0] - q_hold[0]) < 0.02 and abs(log["qd"][-1, 0]) < 0.05
+    assert rep.cycles == k + 1 + 1000
+
+
+def test_a_sleep_in_the_hardware_read_stops_after_k_missed_deadlines():
+    loop = loop_with("sleep", 100)
+    rep = loop.run(1.0, realtime=True, safety=SafetyPolicy(misses=5, action="zero",
+                                                           hold_time=0.05))
+    f = rep.fault
+    assert f.reason == "consecutive missed deadlines" and f.joint is None
+    assert 105 <= f.cycle <= 110           # five late cycles in a row after cycle 100
+    log = loop.last_log
+    assert np.all(log["u"][f.cycle:] == 0) and np.all(log["controller"][f.cycle:] == 127)
+    assert np.any(log["u"][f.cycle - 1, :2] != 0)        # the cycle before was still control
+
+
+def test_a_sensor_whose_stamp_stops_is_a_stale_reading():
+    loop = loop_with("stale", 30)
+    rep = loop.run(1.0, realtime=False, safety=SafetyPolicy(stale=3, action="stop"))
+    f = rep.fault
+    assert f.reason == "stale sensor reading"
+    # stamps 0..29, then 30 repeated: the third repeat (cycle 33) is the fault
+    assert f.cycle == 33 and rep.cycles == 34
+    assert np.all(loop.last_log["u"][33] == 0) and np.any(loop.last_log["u"][32, :2] != 0)
+
+
+def test_stop_ends_the_loop_in_the_cycle_of_the_fault():
+    loop = loop_with("nan", 20)
+    rep = loop.run(1.0, realtime=False, safety=SafetyPolicy(action="stop"))
+    assert rep.fault.cycle == 20 and rep.cycles == 21
+
+
+def test_the_compiled_cycle_checks_the_state_as_the_python_path_does():
+    # the same limit fault on the compiled path (SimulatedRobot as shipped) and on the
+    # Python path (a subclass that reads the same values)
+    pol = SafetyPolicy(q_max=[-0.9, 1, 1, 1], action="zero", hold_time=0.01)
+    a = loop_with()
+    ra = a.run(2.0, realtime=False, safety=pol)
+    b = loop_with("nan", 10 ** 9)                      # never faulty: only the path differs
+    rb = b.run(2.0, realtime=False, safety=pol)
+    assert ra.extra["compiled_cycle"] and not rb.extra["compiled_cycle"]
+    assert ra.fault.cycle == rb.fault.cycle
+    for key in ("q", "qd", "u", "r", "controller"):
+        np.testing.assert_array_equal(a.last_log[key], b.last_log[key])
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(action="brake"), "zero, hold or stop"),
+    (dict(misses=-1), "misses must be an integer >= 0"),
+    (dict(q_min=[0, 0, 0, 0], q_max=[0, 1, 1, 1]), "q_min must be below q_max"),
+    (dict(q_min=[0, 0]), "4 values, one per joint"),
+    (dict(action="hold"), "needs kp > 0"),
+    (dict(stale=0), "stale must be an integer >= 1"),
+])
+def test_a_bad_policy_is_an_error_naming_it(kw, msg):
+    with pytest.raises(SafetyError, match=msg):
+        SafetyPolicy(**kw).guard(4)
+
+
+def test_run_cli_safety_stop_is_one_line_exit_2_and_the_fault_file(tmp_path, capsys):
+    from twodof.sim.scenario import shipped_text
+    text = shipped_text("scara-bench") + ('\n[safety]\nq_max = [-0.9, 1.0, 1.0, 1.0]\n'
+                                          'action = "hold"\nhold_time = 0.1\n')
+    (tmp_path / "bench.toml").write_text(text)
+    code = main(["run", str(tmp_path / "bench.toml"), "--duration", "3", "--no-realtime",
+                 "--log", str(tmp_path / "r")])
+    out, err = capsys.readouterr()
+    assert code == 2
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("twodof: error: safety stop: position outside its limits (joint 1 "
+                           "theta1) at t = ") and "applied hold" in last
+    assert (tmp_path / "r.fault.json").exists() and (tmp_path / "r.csv").exists()
+
+
+def test_a_speed_above_its_bound_is_a_fault_on_that_joint():
+    loop = loop_with()
+    rep = loop.run(3.0, realtime=False, safety=SafetyPolicy(qd_max=[10, 0.3, 10, 10],
+                                                            action="zero", hold_time=0.0))
+    f, log = rep.fault, loop.last_log
+    assert f.reason == "speed above its bound" and f.joint == 1
+    assert abs(log["qd"][f.cycle, 1]) > 0.3 >= np.max(np.abs(log["qd"][:f.cycle, 1]))
