@@ -118,7 +118,8 @@ def browser_side(rounds: int):
         return None
     work = tempfile.mkdtemp()
     p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "tune", "--no-browser", "--port",
-                          "0", "--dir", work], stdout=subprocess.PIPE, text=True)
+                          "0", "--dir", work], stdout=subprocess.PIPE,
+                         stderr=subprocess.DEVNULL, text=True)
     url = re.search(r"(http://\S+/)", p.stdout.readline()).group(1)
     args = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
             "--disable-background-networking", "--disable-component-update", "--disable-sync"]

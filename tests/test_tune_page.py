@@ -44,17 +44,24 @@ PRINTED = tomllib.loads(resources.files("twodof.report").joinpath("printed.toml"
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     work = tmp_path_factory.mktemp("tune")
+    # the server's log goes to a file: a pipe nobody reads would fill and block it
+    err = open(tmp_path_factory.mktemp("tune-log") / "server.err", "w+")
     p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "tune", "--no-browser",
                           "--port", "0", "--dir", str(work)], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=err, text=True)
     line = p.stdout.readline()
     m = re.search(r"(http://\S+/)", line)
     if not m:
         p.kill()
-        pytest.fail(f"no URL from twodof tune: {line!r} {p.stderr.read()!r}")
+        err.seek(0)
+        pytest.fail(f"no URL from twodof tune: {line!r} {err.read()!r}")
     yield m.group(1), work, p
     p.terminate()
     p.wait(10)
+    err.seek(0)
+    log = err.read()
+    err.close()
+    assert "Traceback" not in log, log
 
 
 @pytest.fixture(scope="module")
@@ -125,14 +132,26 @@ def shown_poles(pg):
                             shown(pg, "poles").split(", ")), key=lambda z: (z.real, z.imag)))
 
 
-def assert_page_is(pg, num, den, rho, sigma):
-    """Coefficients, ‖S‖∞ and poles on the page equal lqr_2dof + analysis.loop."""
-    ctrl = lqr_2dof(num, den, rho, sigma)
+def assert_page_is(pg, num, den, rho, sigma, **design):
+    """Coefficients, ‖S‖∞, poles, margins and bandwidth on the page equal lqr_2dof +
+    analysis for the same inputs."""
+    ctrl = lqr_2dof(num, den, rho, sigma, **design)
     for n in ("h", "q", "k"):
         np.testing.assert_array_equal(coefficients(pg, n), getattr(ctrl, n))
     assert float(shown(pg, "S_inf")) == A.loop(ctrl).S_inf
     want = np.array(sorted(ctrl.closed_loop_poles, key=lambda z: (z.real, z.imag)))
     np.testing.assert_allclose(shown_poles(pg), want, rtol=1e-15)
+    lp = A.loop(ctrl)
+    mg = A.margins(lp)
+    for key, v in (("gm", mg.gm), ("gm_lower", mg.gm_lower), ("pm", mg.pm),
+                   ("bandwidth", M.bandwidth(lp))):
+        txt = shown(pg, key)
+        assert (txt == "∞") if v == float("inf") else float(txt) == pytest.approx(v, rel=1e-5), \
+            (key, txt, v)
+    obs = np.array(sorted(ctrl.observer_poles, key=lambda z: (z.real, z.imag)))
+    got = np.array(sorted((complex(x.strip()) for x in shown(pg, "observer_poles").split(", ")
+                           if x.strip()), key=lambda z: (z.real, z.imag)))
+    np.testing.assert_allclose(got, obs, rtol=1e-15)
     return ctrl
 
 
@@ -240,6 +259,13 @@ def test_simulate_runs_the_scara_scenario_with_the_pages_weights(page):
     page.locator("#simulated").wait_for(timeout=600_000)
     text = shown(page, "simulated")
     assert "scara-regulation" in text and "2dof: stable" in text
+    # the page's weights were the ones simulated: a run of the scenario with them agrees
+    from twodof.sim import scenario as S
+    scn = S.load_scenario("scara-regulation")
+    res = S.simulate(scn, "2dof")
+    want = np.nanmax(np.abs(np.asarray(res.e)), axis=0)
+    got = [float(x) for x in text.split("max |e| per joint: ")[1].split(";")[0].split(", ")]
+    np.testing.assert_allclose(got, want, rtol=2e-3)
 
 
 def test_a_urdf_of_ones_own_gives_the_joint_model_of_the_same_arm(page, server):
@@ -260,7 +286,9 @@ def test_a_urdf_of_ones_own_gives_the_joint_model_of_the_same_arm(page, server):
     ref = joint_models(robots.load("planar2", {"g": 9.81}))[1]
     np.testing.assert_allclose(den, ref.den, rtol=1e-9)
     assert_page_is(page, num, den, 1e11, 1e4)
-    assert shown(page, "plant_label") == label and "arm.urdf joint 2" in label
+    # the label names the file as the user did, not by the server's absolute path
+    assert shown(page, "plant_label") == label.replace(f"{work}/", "")
+    assert shown(page, "plant_label").startswith("arm.urdf joint 2 (q2)")
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -291,3 +319,96 @@ def test_ctrl_c_stops_the_server_with_the_interrupted_line(tmp_path):
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=30)
     assert p.returncode == 130 and err.strip() == "twodof: interrupted", err
+
+
+@pytest.mark.parametrize("choices, design", [
+    ({"reference": "ramp"}, dict(reference="ramp")),
+    ({"reference": "sine", "w0": "5"}, dict(reference="sine", w0=5.0)),
+    ({"poles": "separate", "delta_r": "1 20"}, dict(poles="separate", delta_r=[1, 20])),
+    ({"sigma": "1000"}, {}),
+    ({"observer": "-30"}, dict(observer_roots=[-30.0])),
+])
+def test_every_design_choice_on_the_page_is_the_one_lqr_2dof_gets(page, choices, design):
+    for key, value in choices.items():
+        if key in ("reference", "poles"):
+            select(page, key, value)
+        else:
+            set_text(page, key, value)
+    sigma = float(choices.get("sigma", 1e4))
+    assert_page_is(page, [1.0], [1.0, 0.0, 0.0], 1e11, sigma, **design)
+
+
+def test_the_pid_baseline_shown_is_the_rule_of_the_model(page):
+    select(page, "baseline", "pid")
+    v = M.evaluate(M.Inputs(num=(1.0,), den=(1.0, 0.0, 0.0), rho=1e11, sigma=1e4,
+                            baseline="pid"))
+    bm = v.baseline["margins"]
+    S_txt, pm_txt = shown(page, "baseline").rstrip("°").split(", ")
+    assert float(S_txt) == pytest.approx(bm.S_inf, rel=1e-5)
+    assert float(pm_txt.rstrip("°")) == pytest.approx(bm.pm, rel=1e-5)
+
+
+def test_a_baseline_the_rule_cannot_tune_is_a_note_and_the_design_stands(page):
+    set_text(page, "den", "1 0 0 0")
+    select(page, "baseline", "pd")
+    assert page.locator("#error_text").count() == 0
+    assert "no PD baseline for this plant" in shown(page, "baseline")
+    assert_page_is(page, [1.0], [1.0, 0.0, 0.0, 0.0], 1e11, 1e4)
+
+
+@pytest.mark.parametrize("design", [dict(reference="sine", w0=5.0),
+                                    dict(poles="separate", delta_r=[1.0, 20.0]),
+                                    dict(observer_roots=[-30.0])])
+def test_load_restores_every_choice_of_the_design(page, server, design):
+    from twodof.ctrlfile import save_controller
+    ctrl = lqr_2dof([1.0], [1.0, 0.0, 0.0], 1e11, 1e4, **design)
+    name = f"d{abs(hash(str(design))) % 10 ** 6}.toml"
+    save_controller(ctrl, server[1] / name)
+    set_text(page, "load_path", name)
+    changed(page, lambda: page.locator(".tune-load button").click())
+    assert "the page shows it" in shown(page, "file_msg")
+    for n in ("h", "q", "k"):
+        np.testing.assert_array_equal(coefficients(page, n), getattr(ctrl, n))
+
+
+def test_save_from_a_robot_joint_writes_that_joints_design(page, server):
+    select(page, "source", "robot joint")
+    select(page, "joint", "2")
+    set_text(page, "save_path", "scara-j2.toml")
+    page.locator(".tune-save button").click()
+    page.locator("#saved").wait_for(timeout=30_000)
+    num, den, _ = M.robot_plant("scara4", 1)
+    saved = load_controller(server[1] / "scara-j2.toml")
+    ctrl = lqr_2dof(num, den, 1e11, 1e4)
+    for n in ("h", "q", "k"):
+        np.testing.assert_array_equal(getattr(saved, n), getattr(ctrl, n))
+
+
+def test_save_refuses_a_symlink_and_says_what_a_partial_save_wrote(page, server):
+    work = server[1]
+    (work / "target.toml").write_text("mine\n")
+    (work / "lnk.toml").symlink_to(work / "target.toml")
+    set_text(page, "save_path", "lnk.toml")
+    page.locator(".tune-save button").click()
+    page.get_by_text("not saved").wait_for(timeout=30_000)
+    assert (work / "target.toml").read_text() == "mine\n"
+    (work / "half-digital.toml").write_text("someone else's\n")
+    set_text(page, "save_path", "half.toml")
+    page.locator(".tune-save button").click()
+    page.locator("#file_msg", has_text="half-digital.toml").wait_for(timeout=30_000)
+    msg = shown(page, "file_msg")
+    assert "half-digital.toml" in msg and "(written: " in msg and "half.toml" in msg
+
+
+def test_save_while_the_page_shows_an_error_saves_nothing(page, server):
+    set_text(page, "rho", "-1")
+    set_text(page, "save_path", "during-error.toml")
+    page.locator(".tune-save button").click()
+    page.get_by_text("not saved: the page shows an error").wait_for(timeout=30_000)
+    assert not (server[1] / "during-error.toml").exists()
+
+
+def test_a_nul_byte_in_a_file_name_is_a_message(page):
+    set_text(page, "save_path", "a\x00b.toml")
+    page.locator(".tune-save button").click()
+    page.get_by_text("cannot hold a NUL character").wait_for(timeout=30_000)

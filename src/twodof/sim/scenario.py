@@ -6,7 +6,9 @@ design model (``[design]``: parameter set, joint-model mode, or an explicit
 plant), the integration (``[simulation]``), the reference, the events and
 the controllers: ``[controllers.<entry>]`` tables, each of a registered
 controller kind (``kind = "..."``, by default the entry's name) whose own
-module parses the rest of the table (:mod:`twodof.control.kinds`). The
+module parses the rest of the table (:mod:`twodof.control.kinds`). Optional:
+``[friction]``, ``[sensors]`` and, for ``twodof run``, ``[safety]`` (limits and the
+safe action of the run-time loop, :mod:`twodof.runtime.safety`). The
 shipped scenarios reproduce the dissertation's experiments; a copied and
 edited file runs by path. Joints in files are numbered from 1, as in the
 text.

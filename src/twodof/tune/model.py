@@ -52,15 +52,27 @@ def parse_numbers(text: str, what: str, *, allow_empty: bool = False) -> tuple:
     return tuple(out)
 
 
+def parse_one(text: str, what: str) -> float:
+    """Exactly one finite number."""
+    v = parse_numbers(text, what)
+    if len(v) != 1:
+        raise TuneInputError(f"{what}: give one number, got {len(v)}")
+    return v[0]
+
+
 def parse_roots(text: str, what: str) -> tuple:
-    """'-30, -40+5j, -40-5j' -> complex roots (empty text: none)."""
+    """'-30, -40+5j, -40-5j' (or -40+5i) -> complex roots (empty text: none)."""
     t = str(text).strip().strip("[]()").replace(",", " ")
     out = []
     for tok in t.split():
+        z = tok[:-1] + "j" if tok.endswith("i") and not tok.lower().endswith("inf") else tok
         try:
-            out.append(complex(tok.replace("i", "j")))
+            v = complex(z)
         except ValueError:
             raise TuneInputError(f"{what}: {tok!r} is not a number (complex as -3+4j)") from None
+        if not (math.isfinite(v.real) and math.isfinite(v.imag)):
+            raise TuneInputError(f"{what}: {tok!r} is not finite")
+        out.append(v)
     return tuple(out)
 
 
@@ -210,10 +222,14 @@ def responses(lp: A.Loop, reference: str, w0, disturbance: float, horizon=None) 
     """
     p = lp.poles
     slow = float(np.min(np.abs(p.real))) if p.size else 1.0
+    fast = float(np.max(np.abs(p))) if p.size else 1.0
     t_end = float(horizon) if horizon else min(max(8.0 / max(slow, 1e-9), 1e-3), 1e4)
     if reference == "sine" and w0:
-        t_end = max(t_end, 3 * 2 * math.pi / w0)
-    t = np.linspace(0.0, t_end, 500)
+        # three periods, but never so long that 2000 samples miss the fastest transient
+        # (the peaks shown would be wrong): then the axis shows the start of the first
+        t_end = max(t_end, min(3 * 2 * math.pi / w0, 2000 / (5 * fast)))
+    t = np.linspace(0.0, t_end, 500 if t_end * fast * 5 <= 500 else
+                    int(min(2000, math.ceil(t_end * fast * 5))))
     r = _reference(reference, t, w0)
     d = np.full_like(t, float(disturbance))
     A1, B1, C1, D1, ok = _realization((poly.mul(lp.c, lp.q), poly.mul(lp.a, lp.q),
@@ -268,7 +284,16 @@ def evaluate(inp: Inputs) -> View:
     base = None
     if inp.baseline in ("pd", "pid"):
         wc = float(np.min(np.abs(ctrl.closed_loop_poles)))
-        b = _baseline(inp.baseline, lp, wc)
+        try:
+            b = _baseline(inp.baseline, lp, wc)
+        except TwoDOFError as e:
+            # the rule is for H s² + G plants; the 2DOF design stands without it
+            b = None
+            base = dict(ctrl=None, loop=None, margins=None, freq=None, time=None,
+                        note=f"no {inp.baseline.upper()} baseline for this plant: {e}")
+    else:
+        b = None
+    if b is not None:
         blp = A.loop(b, plant=(c, a))
         if blp.stable:
             rt = responses(blp, inp.reference, inp.w0, inp.disturbance,
@@ -276,8 +301,9 @@ def evaluate(inp: Inputs) -> View:
             base = dict(ctrl=b, loop=blp, margins=A.margins(blp), freq=_freq(blp, None),
                         time=rt)
         else:
-            base = dict(ctrl=b, loop=blp, margins=None, freq=None, time=None)
-    elif inp.baseline != "none":
+            base = dict(ctrl=b, loop=blp, margins=None, freq=None, time=None,
+                        note="the baseline's loop is unstable on this plant")
+    if inp.baseline not in ("none", "pd", "pid"):
         raise TuneInputError(f"baseline must be none, pd or pid, got {inp.baseline!r}")
     return View(inputs=inp, ctrl=ctrl, loop=lp, margins=mg, bandwidth=bandwidth(lp),
                 freq=_freq(lp, W_s), time=view_time, baseline=base)

@@ -84,6 +84,7 @@ class Page:
         self._pool = ThreadPoolExecutor(max_workers=1)
         self.last_update_ms = math.nan
         self.count = 0               # evaluations so far, shown (tests wait on it)
+        self._label = ""
         w = self.w = {}
         w["source"] = Select(title="Plant", value="transfer function",
                              options=["transfer function", "robot joint"], name="source")
@@ -249,15 +250,21 @@ class Page:
         r = self.w["robot"].value
         if r != URDF_CHOICE:
             return r
-        return str(self._target(self.w["urdf"].value)) if self.w["urdf"].value.strip() else ""
+        t = self.w["urdf"].value.strip()
+        if not t:
+            return ""
+        if not t.lower().endswith(".urdf"):
+            raise M.TuneInputError(f"URDF file {t!r}: its name must end in .urdf")
+        return str(self._target(t))
 
     def _on_robot(self, attr, old, new):
         try:
             name = self._robot_name()
-            n = M.robot_joints(name) if name else 1
+            n = M.robot_joints(name) if name else len(self.w["joint"].options)
         except (TwoDOFError, OSError) as e:
+            # the joints offered stay those of the design shown
             self.error.text = f"<span id='error_text'><b>Robot:</b> {html.escape(str(e))}</span>"
-            n = 1
+            n = len(self.w["joint"].options)
         self.w["joint"].options = [str(i + 1) for i in range(n)]
         if int(self.w["joint"].value) > n:
             self.w["joint"].value = "1"
@@ -312,20 +319,23 @@ class Page:
             name = self._robot_name()
             if not name:
                 raise M.TuneInputError("give the URDF file's name")
-            return M.robot_plant(name, int(self.w["joint"].value) - 1)
+            num, den, label = M.robot_plant(name, int(self.w["joint"].value) - 1)
+            return num, den, label.replace(str(self.workdir) + "/", "")
         num = M.parse_numbers(self.w["num"].value, "c(s)")
         den = M.parse_numbers(self.w["den"].value, "a(s)")
         return num, den, ""
 
     def inputs(self) -> M.Inputs:
         num, den, label = self.plant()
-        self.plant_label.text = f"<span id='plant_label'>{html.escape(label)}</span>"
+        self._label = label
         ref = self.w["reference"].value
-        w0 = float(M.parse_numbers(self.w["w0"].value, "ω0")[0]) if ref == "sine" else None
+        w0 = M.parse_one(self.w["w0"].value, "ω0") if ref == "sine" else None
         poles = self.w["poles"].value
         dr = M.parse_numbers(self.w["delta_r"].value, "δ_r") if poles == "separate" else None
         obs = M.parse_roots(self.w["observer"].value, "observer roots") or None
         dist = M.parse_numbers(self.w["dist"].value, "disturbance", allow_empty=True)
+        if len(dist) > 1:
+            raise M.TuneInputError("disturbance: give one number (N m), or none")
         return M.Inputs(num=num, den=den, rho=self._weight("rho"), sigma=self._weight("sigma"),
                         reference=ref, w0=w0, poles=poles, delta_r=dr, a_bar=self.w["a_bar"].value,
                         observer_roots=obs, disturbance=float(dist[0]) if dist else 0.0,
@@ -353,6 +363,7 @@ class Page:
         # one patch message for the whole redraw, not one per changed property
         self.doc.hold("combine")
         try:
+            self.plant_label.text = f"<span id='plant_label'>{html.escape(self._label)}</span>"
             self.draw(view)
             self.error.text = ""
             self.last_update_ms = (time.perf_counter() - t0) * 1e3
@@ -404,7 +415,7 @@ class Page:
             rows.append((f"baseline {type(b['ctrl']).__name__} ‖S‖∞, pm", "baseline",
                          f"{_fmt(bm.S_inf)}, {_fmt(bm.pm)}°", html.escape(repr(b["ctrl"]))[:80]))
         elif b:
-            rows.append(("baseline", "baseline", "unstable loop", ""))
+            rows.append(("baseline", "baseline", html.escape(b.get("note", "")), ""))
         body = "".join(f"<tr><td>{a}</td><td id='{k}'><b>{val}</b></td><td>{note}</td></tr>"
                        for a, k, val, note in rows)
         numbers = (f"<table>{body}<tr><td>closed-loop poles δ̄F</td>"
@@ -425,68 +436,106 @@ class Page:
         t = text.strip()
         if not t:
             raise M.TuneInputError("give a file name")
-        p = (self.workdir / t).resolve()
-        if p != self.workdir and self.workdir not in p.parents:
+        if "\x00" in t or len(t) > 4096:
+            raise M.TuneInputError("a file name cannot hold a NUL character or be that long")
+        p = self.workdir / t
+        try:
+            real = p.resolve()
+        except (OSError, RuntimeError) as e:
+            raise M.TuneInputError(f"{t}: {e}") from None
+        if real != self.workdir and self.workdir not in real.parents:
             raise M.TuneInputError(f"{t}: outside the working folder {self.workdir}")
+        # the path as named (not resolved): the writer refuses a symbolic link there
         return p
 
     def save(self):
         from ..ctrlfile import save_controller
         from ..discrete import discretize
-        if self.view is None:
-            self.save_msg.text = "nothing designed yet"
+        if self.view is None or self.error.text:
+            self._save_text("not saved: the page shows an error, so its inputs are not the "
+                            "design drawn; fix them first", bad=True)
             return
+        done = []
         try:
             path = self._target(self.w["save_path"].value)
             ctrl = self.view.ctrl
-            dc = None
+            dc = dpath = None
             if 0 in self.w["digital"].active:
-                T = M.parse_numbers(self.w["T"].value, "T")[0]
+                T = M.parse_one(self.w["T"].value, "T")
                 dc = discretize(ctrl, T, self.w["method"].value)
-            done = [save_controller(ctrl, path, user_path=True)]
-            if dc is not None:
                 dpath = path.with_name(path.stem + "-digital" + path.suffix)
+                self._target(str(dpath.relative_to(self.workdir)))
+            done.append(save_controller(ctrl, path, user_path=True))
+            if dc is not None:
                 done.append(save_controller(dc, dpath, user_path=True))
         except (TwoDOFError, OSError, ArithmeticError) as e:
-            self.save_msg.text = f"<span style='color:#b00020'>not saved: {html.escape(str(e))}</span>"
+            wrote = (" (written: " + ", ".join(str(p) for p in done) + ")") if done else ""
+            self._save_text(f"not saved: {e}{wrote}", bad=True)
             return
         names = " and ".join(f"<code>{html.escape(str(p))}</code>" for p in done)
         self.save_msg.text = f"<span id='saved'>saved {names}</span>"
+
+    def _save_text(self, text, bad=False):
+        style = " style='color:#b00020'" if bad else ""
+        self.save_msg.text = f"<span id='file_msg'{style}>{html.escape(text)}</span>"
 
     def load(self):
         from ..ctrlfile import load_controller
         try:
             ctrl = load_controller(self._target(self.w["load_path"].value))
         except (TwoDOFError, OSError) as e:
-            self.save_msg.text = f"<span style='color:#b00020'>not loaded: {html.escape(str(e))}</span>"
+            self._save_text(f"not loaded: {e}", bad=True)
             return
         data = getattr(ctrl, "data", None)
         if data is not None and getattr(data, "rho", None) is not None and \
                 getattr(ctrl, "num", None) is not None:
-            # an LQR design: put its plant and weights on the page and design it again
-            self._syncing = True
-            w = self.w
-            w["source"].value = "transfer function"
-            w["num"].value = " ".join(repr(float(x)) for x in ctrl.num)
-            w["den"].value = " ".join(repr(float(x)) for x in ctrl.den)
-            w["rho"].value = f"{data.rho!r}"
-            w["log_rho"].value = math.log10(data.rho)
-            if data.sigma is not None:
-                w["sigma"].value = f"{data.sigma!r}"
-                w["log_sigma"].value = math.log10(data.sigma)
-            if data.reference in ("step", "ramp", "sine"):
-                w["reference"].value = data.reference
-            w["poles"].value = data.poles if data.poles in ("extended", "separate") else "extended"
-            w["a_bar"].value = data.a_bar_method
-            self._syncing = False
-            self.update()
-            self.save_msg.text = "loaded the design; the page shows it designed again"
+            self._show_design(ctrl, data)
             return
         text = ", ".join(f"{n}: [{', '.join(f'{x:.6g}' for x in getattr(ctrl, n))}]"
                          for n in ("h", "q", "k"))
-        self.save_msg.text = (f"loaded {html.escape(type(ctrl).__name__)} "
-                              f"{html.escape(getattr(ctrl, 'name', ''))}: {html.escape(text)} "
-                              "(not an LQR design: shown, not redesigned)")
+        self._save_text(f"loaded {type(ctrl).__name__} {getattr(ctrl, 'name', '')}: {text} "
+                        "(not an LQR design: shown, not redesigned)")
+
+    def _show_design(self, ctrl, data):
+        """Put an LQR design's plant and every design choice on the page, design it again
+        and say whether the page now shows the file's controller."""
+        w = self.w
+        fmt = lambda p: " ".join(repr(float(x)) for x in p)  # noqa: E731
+        self._syncing = True
+        try:
+            w["source"].value = "transfer function"
+            w["num"].value, w["den"].value = fmt(ctrl.num), fmt(ctrl.den)
+            for which, v in (("rho", data.rho), ("sigma", data.sigma)):
+                if v is None:
+                    continue
+                w[which].value = repr(float(v))
+                sl, lv = w["log_" + which], math.log10(v)
+                sl.start, sl.end = min(sl.start, math.floor(lv)), max(sl.end, math.ceil(lv))
+                sl.value = lv
+            if data.reference in ("step", "ramp", "sine"):
+                w["reference"].value = data.reference
+            if data.w0 is not None:
+                w["w0"].value = repr(float(data.w0))
+            w["poles"].value = data.poles if data.poles in ("extended", "separate") \
+                else "extended"
+            if data.delta_r is not None:
+                w["delta_r"].value = fmt(data.delta_r)
+            w["a_bar"].value = data.a_bar_method
+            # a design with given observer roots records no sigma: the roots are the file's
+            w["observer"].value = "" if data.sigma is not None else \
+                _roots_text(ctrl.observer_poles).replace(", ", " ")
+        finally:
+            self._syncing = False
+        self._pending = False
+        self.update()
+        v = self.view
+        same = v is not None and not self.error.text and all(
+            np.allclose(getattr(v.ctrl, n), getattr(ctrl, n), rtol=1e-9, atol=0)
+            for n in ("h", "q", "k"))
+        self._save_text("loaded the design: the page shows it, designed again from its "
+                        "plant and choices" if same else
+                        "loaded the file, but the page's design differs from it (see the "
+                        "message above)", bad=not same)
 
     # ------------------------------------------------------------------ simulation
 
@@ -506,8 +555,14 @@ class Page:
         except TwoDOFError as e:
             self.sim_msg.text = html.escape(str(e))
             return
+        if inp.observer_roots is not None:
+            self.sim_msg.text = ("a scenario's 2DOF entry takes ρ and σ, not observer roots: "
+                                 "clear the observer roots to simulate")
+            return
         j = int(self.w["joint"].value) - 1
-        self.sim_msg.text = f"simulating {html.escape(name)} …"
+        self.w["simulate"].disabled = True           # one run at a time
+        self.sim_msg.text = (f"simulating {html.escape(name)} … (ρ, σ and the reference on "
+                             f"joint {j + 1}; the pole variant, δ_r and ā on every joint)")
         self._pool.submit(self._simulate, name, j, inp, self.w["baseline"].value)
 
     def _simulate(self, name, j, inp, baseline):
@@ -519,7 +574,10 @@ class Page:
             rho[j], sigma[j] = inp.rho, inp.sigma
             scn = S.with_controller(scn, "2dof", rho=rho, sigma=sigma,
                                     reference=tuple(inp.reference if i == j else r
-                                                    for i, r in enumerate(spec.reference)))
+                                                    for i, r in enumerate(spec.reference)),
+                                    poles=inp.poles, a_bar=inp.a_bar,
+                                    delta_r=None if inp.delta_r is None else
+                                    np.asarray(inp.delta_r, float))
             which = ["2dof"] + ([baseline] if baseline in scn.controllers else [])
             results = {c: S.simulate(scn, c, on_diverge="mark") for c in which}
         except (TwoDOFError, ArithmeticError) as e:
@@ -530,9 +588,11 @@ class Page:
 
     def _sim_text(self, msg):
         self.sim_msg.text = msg
+        self.w["simulate"].disabled = False
 
     def _sim_show(self, name, j, results):
         from bokeh.models import ColumnDataSource
+        self.w["simulate"].disabled = False
         for r in self._sim_lines:
             r.visible = False
         colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
@@ -562,6 +622,6 @@ class Page:
 def build(doc, workdir: Path):
     """Bokeh application entry: one :class:`Page` per browser session."""
     page = Page(doc, workdir)
-    doc.twodof_page = page        # the tests reach the Page through the session's document
+    doc.on_session_destroyed(lambda ctx: page._pool.shutdown(wait=False))
     return page
 
