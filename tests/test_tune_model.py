@@ -77,3 +77,17 @@ def test_parse_numbers_names_the_field(text, what):
 def test_bad_design_inputs_raise_errors_naming_the_problem(num, den, rho, match):
     with pytest.raises(TwoDOFError, match=match):
         M.evaluate(M.Inputs(num=num, den=den, rho=rho, sigma=1e4))
+
+
+def test_a_slow_sine_keeps_the_transient_resolved_and_says_the_axis_is_short():
+    # ω0 = 0.001 rad/s: three periods are 18850 s, the closed loop's fastest mode 68 rad/s
+    v = M.evaluate(M.Inputs(num=(1.0,), den=(1.0, 0.0, 0.0), rho=1e11, sigma=1e4,
+                            reference="sine", w0=0.001, disturbance=1.0))
+    t = v.time["t"]
+    fast = float(np.max(np.abs(v.loop.poles)))
+    assert (t[1] - t[0]) * fast <= 0.2 + 1e-12            # 5 samples per 1/|p| at least
+    # the disturbance peak is the step response's (scipy, on a fine grid of its own)
+    tf = np.linspace(0, 2.0, 20001)
+    _, yd = signal.step((np.polymul(v.loop.c, v.loop.k), v.loop.delta), T=tf)
+    assert np.max(np.abs(v.time["yd"])) == pytest.approx(np.max(np.abs(yd)), rel=1e-3)
+    assert "before 1.88e+04 s" in v.time["note"]

@@ -223,13 +223,15 @@ def responses(lp: A.Loop, reference: str, w0, disturbance: float, horizon=None) 
     p = lp.poles
     slow = float(np.min(np.abs(p.real))) if p.size else 1.0
     fast = float(np.max(np.abs(p))) if p.size else 1.0
-    t_end = float(horizon) if horizon else min(max(8.0 / max(slow, 1e-9), 1e-3), 1e4)
-    if reference == "sine" and w0:
-        # three periods, but never so long that 2000 samples miss the fastest transient
-        # (the peaks shown would be wrong): then the axis shows the start of the first
-        t_end = max(t_end, min(3 * 2 * math.pi / w0, 2000 / (5 * fast)))
+    settle = 8.0 / max(slow, 1e-9)
+    t_end = float(horizon) if horizon else max(settle, 1e-3)
+    if reference == "sine" and w0 and not horizon:
+        t_end = max(t_end, 3 * 2 * math.pi / w0)
+    # never so long that 2000 samples miss the fastest mode (5 per 1/|p|): the peaks shown
+    # would be wrong; the axis then ends before the slowest mode has settled, and says so
+    t_end = min(t_end, 2000 / (5 * fast))
     t = np.linspace(0.0, t_end, 500 if t_end * fast * 5 <= 500 else
-                    int(min(2000, math.ceil(t_end * fast * 5))))
+                    int(math.ceil(t_end * fast * 5)) + 1)
     r = _reference(reference, t, w0)
     d = np.full_like(t, float(disturbance))
     A1, B1, C1, D1, ok = _realization((poly.mul(lp.c, lp.q), poly.mul(lp.a, lp.q),
@@ -242,7 +244,12 @@ def responses(lp: A.Loop, reference: str, w0, disturbance: float, horizon=None) 
     D2 = np.array([[D1[0, 0], 0.0], [D1[1, 0], 0.0], [0.0, D1[2, 0]]])
     out = signal.lsim(signal.StateSpace(A2, B2, C2, D2), np.column_stack([r, d]), t)[1]
     out = np.where(ok, out, np.nan)
-    return dict(t=t, r=r, y=out[:, 0], u=out[:, 1], yd=out[:, 2])
+    wanted = settle if not (reference == "sine" and w0) else max(settle, 6 * math.pi / w0)
+    note = "" if horizon or t_end >= 0.999 * wanted else (
+        f"the time axis ends at {t_end:.3g} s, before {wanted:.3g} s (the slowest mode's "
+        f"settling{', three periods of the sine' if wanted > settle else ''}): 2000 samples "
+        f"resolve the fastest mode ({fast:.3g} rad/s) no longer")
+    return dict(t=t, r=r, y=out[:, 0], u=out[:, 1], yd=out[:, 2], note=note)
 
 
 def _freq(lp: A.Loop, W_s) -> dict:

@@ -370,6 +370,8 @@ class Page:
             self.readout.text = (f"<div>evaluation <span id='evaluation'>{self.count}</span>: "
                                  f"<span id='update_ms'>{self.last_update_ms:.0f}</span> ms "
                                  "(design, analysis, responses, drawing; server side)</div>"
+                                 + (f"<div id='time_note'>{html.escape(view.time['note'])}"
+                                    "</div>" if view.time.get("note") else "")
                                  + self._readout_html)
         finally:
             self.doc.unhold()
