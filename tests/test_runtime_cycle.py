@@ -14,15 +14,20 @@ from twodof.runtime.cycle import pack, unpack
 from twodof.runtime.run import prepare_run
 
 
-@pytest.mark.parametrize("which", ["2dof", "pd", "pid"])
+@pytest.mark.parametrize("which", ["2dof", "direct", "pd", "pd-measured", "pid"])
 def test_the_bank_steps_every_kind_as_its_python_step_to_the_bit(which):
-    loop, _ = prepare_run("scara-bench", 1000, which)
+    loop, _ = prepare_run("scara-bench", 1000, which.split("-")[0].replace("direct", "2dof"))
     ctrls = loop.controllers
+    for c in ctrls:
+        if c is not None and which == "direct":
+            c.form = "direct"
+        if c is not None and which == "pd-measured":
+            c.derivative = "measured"
     for c in ctrls:
         if c is not None:
             c.umax = 50.0                        # saturation and anti-windup are exercised
     twin = copy.deepcopy(ctrls)
-    if which == "pd":
+    if which.startswith("pd"):
         for c in ctrls + twin:
             if c is not None:
                 c.bias = 3.0                     # a bumpless switch's decaying bias
@@ -56,12 +61,15 @@ class PythonPath(SimulatedRobot):
         return super().read_state()
 
 
-@pytest.mark.parametrize("which", ["2dof", "pid"])
-def test_the_compiled_cycle_gives_the_python_paths_run(which):
-    a, _ = prepare_run("scara-bench", 1000, which)
-    b, _ = prepare_run("scara-bench", 1000, which)
+@pytest.mark.parametrize("scenario, which, seconds", [
+    ("scara-bench", "2dof", 3.0), ("scara-bench", "pd", 3.0), ("scara-bench", "pid", 3.0),
+    ("scara-regulation", "2dof", 7.0)])      # its two events, at 4 s and 6 s
+def test_the_compiled_cycle_gives_the_python_paths_run(scenario, which, seconds):
+    a, scn = prepare_run(scenario, 1000, which)
+    assert scenario == "scara-bench" or len(scn.events) >= 2
+    b, _ = prepare_run(scenario, 1000, which)
     b.hw = PythonPath(b.hw)
-    ra, rb = a.run(3.0, realtime=False), b.run(3.0, realtime=False)
+    ra, rb = a.run(seconds, realtime=False), b.run(seconds, realtime=False)
     assert ra.extra["compiled_cycle"] and not rb.extra["compiled_cycle"]
     for key in ("q", "qd", "u", "r", "controller"):
         np.testing.assert_array_equal(a.last_log[key], b.last_log[key])

@@ -84,11 +84,13 @@ def test_a_joint_past_its_limit_is_held_where_it_was_by_the_safety_pd():
 
 def test_a_sleep_in_the_hardware_read_stops_after_k_missed_deadlines():
     loop = loop_with("sleep", 100)
-    rep = loop.run(1.0, realtime=True, safety=SafetyPolicy(misses=5, action="zero",
+    rep = loop.run(1.0, realtime=True, safety=SafetyPolicy(misses=10, action="zero",
                                                            hold_time=0.05))
     f = rep.fault
     assert f.reason == "consecutive missed deadlines" and f.joint is None
-    assert 105 <= f.cycle <= 110           # five late cycles in a row after cycle 100
+    # cycles 100.. each take the 3 ms: the tenth in a row is 109 at the latest (earlier if
+    # cycles before 100 were late too), and the safe action is the next cycle
+    assert 101 <= f.cycle <= 110 and f.detail == "10 in a row"
     log = loop.last_log
     assert np.all(log["u"][f.cycle:] == 0) and np.all(log["controller"][f.cycle:] == 127)
     assert np.any(log["u"][f.cycle - 1, :2] != 0)        # the cycle before was still control
@@ -159,3 +161,49 @@ def test_a_speed_above_its_bound_is_a_fault_on_that_joint():
     f, log = rep.fault, loop.last_log
     assert f.reason == "speed above its bound" and f.joint == 1
     assert abs(log["qd"][f.cycle, 1]) > 0.3 >= np.max(np.abs(log["qd"][:f.cycle, 1]))
+
+
+def test_a_fault_the_run_ends_before_applying_is_not_reported():
+    # the 5th consecutive miss in the last cycle: no cycle applied a safe action
+    loop = loop_with("sleep", 95)
+    rep = loop.run(0.1, realtime=True, safety=SafetyPolicy(misses=5, action="zero"))
+    assert rep.cycles == 100 and rep.fault is None
+    assert not np.any(loop.last_log["controller"] == 127)
+
+
+def test_a_switch_to_a_controller_the_bank_cannot_step_runs_it_in_python():
+    from twodof.control.digital import DigitalPID
+
+    class Mine(DigitalPID):
+        def step(self, r, y, r_dot=None, y_dot=None):
+            return DigitalPID.step(self, r, y, r_dot, y_dot)
+    loop = loop_with()
+    loop.run(0.2, realtime=False)
+    pid = prepare_run("scara-bench", 1000, "pid")[0].controllers[0]
+    loop.request_switch(0, Mine.from_coefficients(pid.coefficients))   # applied in the run
+    loop.run(0.5, realtime=False)
+    assert len(np.unique(loop.last_log["u"][:, 0])) > 400       # stepped every cycle
+
+
+def test_a_switch_to_a_wider_controller_mid_run_repacks_the_bank():
+    from twodof.control.digital import Coefficients, Digital2DOF
+    loop, _ = prepare_run("scara-bench", 1000, "pd")
+    c = loop.controllers[0]
+    k = [1.0, -1.5, 0.3, 0.2, 0.01]                 # order 4, wider than the PD's bank
+    wide = Digital2DOF(Coefficients.of([c.Kp, 0, 0, 0, 0], [c.Kp, 0, 0, 0, 0], k, c.T))
+    loop.request_switch(0, wide)
+    rep = loop.run(0.1, realtime=False)
+    assert rep.cycles == 100 and rep.changes_applied == 1
+    assert np.all(loop.last_log["controller"][:, 0] == 3)
+
+
+def test_on_start_raising_undoes_the_real_time_set_up():
+    import os
+    before = os.sched_getscheduler(0), os.sched_getaffinity(0)
+    loop = loop_with()
+
+    def boom(rt):
+        raise RuntimeError("on_start failed")
+    with pytest.raises(RuntimeError):
+        loop.run(0.1, realtime=True, rt_priority=10, cpu=sorted(before[1])[0], on_start=boom)
+    assert (os.sched_getscheduler(0), os.sched_getaffinity(0)) == before

@@ -1,7 +1,8 @@
 """The design page in a real browser: `twodof tune` served in a subprocess, driven by
 Playwright in headless Chromium (Debian's, /usr/bin/chromium; nothing is downloaded).
 
-Every number the page shows is compared with the library called directly for the same
+The quick loop (-m "not slow") keeps four of them (Tables 3.1 and 4.6, the slider, the
+save); the rest are marked slow. Every number the page shows is compared with the library called directly for the same
 inputs (lqr_2dof, analysis.loop, discretize), and Tables 3.1 and 4.6 with the printed
 digits the report compares against (report/printed.toml).
 """
@@ -194,6 +195,7 @@ def test_table_4_6_on_the_page_from_the_scara_joints(page):
     ("rho", "-1", "rho must be finite and > 0"),
     ("observer", "3", "observer_roots"),
 ])
+@pytest.mark.slow
 def test_bad_input_shows_a_message_keeps_the_last_design_and_the_server_answers(
         page, server, field, text, message):
     before = shown(page, "S_inf")
@@ -227,6 +229,7 @@ def test_save_writes_a_controller_file_and_its_digital_version_that_load(page, s
         np.testing.assert_allclose(getattr(dig, n), getattr(want, n), rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_save_refuses_a_path_outside_the_working_folder_and_a_foreign_file(page, server):
     work = server[1]
     set_text(page, "save_path", "../outside.toml")
@@ -240,6 +243,7 @@ def test_save_refuses_a_path_outside_the_working_folder_and_a_foreign_file(page,
     assert (work / "notes.toml").read_text() == "my own notes\n"
 
 
+@pytest.mark.slow
 def test_loading_a_saved_design_puts_its_plant_and_weights_on_the_page(page, server):
     work = server[1]
     from twodof.ctrlfile import save_controller
@@ -268,6 +272,7 @@ def test_simulate_runs_the_scara_scenario_with_the_pages_weights(page):
     np.testing.assert_allclose(got, want, rtol=2e-3)
 
 
+@pytest.mark.slow
 def test_a_urdf_of_ones_own_gives_the_joint_model_of_the_same_arm(page, server):
     from test_robots_chain import planar2_urdf
 
@@ -295,6 +300,7 @@ def test_a_urdf_of_ones_own_gives_the_joint_model_of_the_same_arm(page, server):
     (["--dir", "no-such-folder"], "is not a directory"),
     (["--port", "70000"], "--port must be 1..65535"),
 ])
+@pytest.mark.slow
 def test_tune_cli_errors_are_one_line_exit_2(argv, message):
     p = subprocess.run([sys.executable, "-m", "twodof.cli", "tune", "--no-browser", *argv],
                        capture_output=True, text=True, timeout=60)
@@ -302,6 +308,7 @@ def test_tune_cli_errors_are_one_line_exit_2(argv, message):
     assert p.stderr.count("\n") == 1 and message in p.stderr, p.stderr
 
 
+@pytest.mark.slow
 def test_tune_refuses_a_port_in_use_with_one_line(server):
     port = re.search(r":(\d+)/", server[0]).group(1)
     p = subprocess.run([sys.executable, "-m", "twodof.cli", "tune", "--no-browser", "--port",
@@ -310,6 +317,7 @@ def test_tune_refuses_a_port_in_use_with_one_line(server):
     assert p.stderr.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_the_server_with_the_interrupted_line(tmp_path):
     import signal
     p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "tune", "--no-browser", "--port",
@@ -328,6 +336,7 @@ def test_ctrl_c_stops_the_server_with_the_interrupted_line(tmp_path):
     ({"sigma": "1000"}, {}),
     ({"observer": "-30"}, dict(observer_roots=[-30.0])),
 ])
+@pytest.mark.slow
 def test_every_design_choice_on_the_page_is_the_one_lqr_2dof_gets(page, choices, design):
     for key, value in choices.items():
         if key in ("reference", "poles"):
@@ -338,6 +347,7 @@ def test_every_design_choice_on_the_page_is_the_one_lqr_2dof_gets(page, choices,
     assert_page_is(page, [1.0], [1.0, 0.0, 0.0], 1e11, sigma, **design)
 
 
+@pytest.mark.slow
 def test_the_pid_baseline_shown_is_the_rule_of_the_model(page):
     select(page, "baseline", "pid")
     v = M.evaluate(M.Inputs(num=(1.0,), den=(1.0, 0.0, 0.0), rho=1e11, sigma=1e4,
@@ -348,6 +358,7 @@ def test_the_pid_baseline_shown_is_the_rule_of_the_model(page):
     assert float(pm_txt.rstrip("°")) == pytest.approx(bm.pm, rel=1e-5)
 
 
+@pytest.mark.slow
 def test_a_baseline_the_rule_cannot_tune_is_a_note_and_the_design_stands(page):
     set_text(page, "den", "1 0 0 0")
     select(page, "baseline", "pd")
@@ -359,6 +370,7 @@ def test_a_baseline_the_rule_cannot_tune_is_a_note_and_the_design_stands(page):
 @pytest.mark.parametrize("design", [dict(reference="sine", w0=5.0),
                                     dict(poles="separate", delta_r=[1.0, 20.0]),
                                     dict(observer_roots=[-30.0])])
+@pytest.mark.slow
 def test_load_restores_every_choice_of_the_design(page, server, design):
     from twodof.ctrlfile import save_controller
     ctrl = lqr_2dof([1.0], [1.0, 0.0, 0.0], 1e11, 1e4, **design)
@@ -371,6 +383,7 @@ def test_load_restores_every_choice_of_the_design(page, server, design):
         np.testing.assert_array_equal(coefficients(page, n), getattr(ctrl, n))
 
 
+@pytest.mark.slow
 def test_save_from_a_robot_joint_writes_that_joints_design(page, server):
     select(page, "source", "robot joint")
     select(page, "joint", "2")
@@ -384,6 +397,7 @@ def test_save_from_a_robot_joint_writes_that_joints_design(page, server):
         np.testing.assert_array_equal(getattr(saved, n), getattr(ctrl, n))
 
 
+@pytest.mark.slow
 def test_save_refuses_a_symlink_and_says_what_a_partial_save_wrote(page, server):
     work = server[1]
     (work / "target.toml").write_text("mine\n")
@@ -400,6 +414,7 @@ def test_save_refuses_a_symlink_and_says_what_a_partial_save_wrote(page, server)
     assert "half-digital.toml" in msg and "(written: " in msg and "half.toml" in msg
 
 
+@pytest.mark.slow
 def test_save_while_the_page_shows_an_error_saves_nothing(page, server):
     set_text(page, "rho", "-1")
     set_text(page, "save_path", "during-error.toml")
@@ -408,6 +423,7 @@ def test_save_while_the_page_shows_an_error_saves_nothing(page, server):
     assert not (server[1] / "during-error.toml").exists()
 
 
+@pytest.mark.slow
 def test_a_nul_byte_in_a_file_name_is_a_message(page):
     set_text(page, "save_path", "a\x00b.toml")
     page.locator(".tune-save button").click()

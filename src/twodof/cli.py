@@ -699,13 +699,15 @@ def cmd_run(args):
     print(f"cycles     {rep.cycles} at T = {rep.period * 1e3:g} ms")
     print(f"missed     {rep.missed} deadlines ({100 * rep.miss_fraction:.3f} %)")
     print("cycle time " + ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in ct.items()))
-    if rep.lateness:
+    if rep.lateness and not args.no_realtime:
         print("wake-up    " + ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in rep.lateness.items()))
     for f in rep.log_files:
         print(f"log        {f}")
     if rep.interrupted:
+        during = "" if rep.fault is None else \
+            f", during a safety stop: {rep.fault.text(loop.hw.joint_names)}"
         print(f"twodof: stopped by {rep.stop_reason} after {rep.cycles} cycles (all of them in "
-              "the log)", file=sys.stderr)
+              f"the log){during}", file=sys.stderr)
         return EXIT_TERM if rep.stop_reason == "SIGTERM" else EXIT_INT
     if rep.fault is not None:
         print(f"twodof: error: safety stop: {rep.fault.text(loop.hw.joint_names)}",

@@ -216,7 +216,8 @@ class ControlLoop:
     def _apply_pending(self, q, r, u, codes, bank):
         """The changes requested before this cycle began (a flood of requests from another
         thread cannot starve the loop), each checked on request; applied to the controller
-        objects and to their bank rows. Returns how many."""
+        objects and to their bank rows. Returns (how many, the bank): a controller of
+        higher order than the bank holds gets a wider bank (every row packed again)."""
         done = 0
         for _ in range(len(self._pending)):
             what, j, obj, bumpless = self._pending.popleft()
@@ -229,14 +230,34 @@ class ControlLoop:
                     obj.reset(float(q[j]), float(r[j]), float(u[j]))
                 self.controllers[j] = obj
                 codes[j] = _code(obj)
-                load_row(bank, j, obj)
+                co = getattr(obj, "coefficients", None)
+                if co is not None and co.order + 1 > bank.H.shape[1]:
+                    unpack(bank, [c if i != j else None for i, c in
+                                  enumerate(self.controllers)], u)
+                    bank = pack(self.controllers, self.T)
+                else:
+                    load_row(bank, j, obj)
             else:
                 c = self.controllers[j]
                 c.set_coefficients(obj)
                 m = obj.order
                 bank.H[j, :m + 1], bank.Q[j, :m + 1], bank.K[j, :m + 1] = obj.h, obj.q, obj.k
             done += 1
-        return done
+        return done, bank
+
+    @staticmethod
+    def _warm(fast, ba, bufs):
+        """Compile or load the cycle's compiled functions on copies of its arguments."""
+        import copy
+        pre, u, y, yd, guard, logs, codes = copy.deepcopy(bufs)
+        ba = copy.deepcopy(ba)
+        r = np.zeros_like(u) if pre is None else pre[0][0].copy()
+        rd = np.zeros_like(u) if pre is None else pre[1][0].copy()
+        KN.check_state(y, yd, (guard[0], guard[1], guard[2]))
+        KN.guarded_step(ba, r, rd, y, yd, u, guard)
+        KN.log_row((*logs, 0, 0.0), y, yd, u, r, codes, False)
+        if fast is not None:
+            fast.warm(ba, (pre, 0, u, y, yd, guard, (*logs, 0, 0.0), codes))
 
     def run(self, duration: float, realtime: bool = True, start_delay: float = 0.02,
             on_start=None, safety: SafetyPolicy | None = None, rt_priority: int | None = None,
@@ -262,8 +283,7 @@ class ControlLoop:
         policy = safety if safety is not None else SafetyPolicy(misses=0, action="zero")
         n, T, B = self.n, self.T, self.block
         guard = policy.guard(n)
-        if realtime:
-            realtime_mod.validate(rt_priority, cpu)     # before the log is opened
+        realtime_mod.validate(rt_priority, cpu)         # before the log is opened
         flags = guard[7]
         k0 = int(round(self.t / T))
         t_loop = (k0 + np.arange(N)) * T
@@ -301,14 +321,9 @@ class ControlLoop:
         consecutive = 0
         stamp_last, stamp_same = None, 0
         gc_was = gc.isenabled()
-        rt = realtime_mod.setup(rt_priority, cpu, lock_memory) if realtime else \
-            realtime_mod.RealtimeSetup()
+        rt = realtime_mod.RealtimeSetup()
         fault_log = None
-        if fast is not None:
-            fast.warm(ba, (pre, 0, u.copy(), y, yd, guard,
-                           (LT, LR, LQ, LQD, LU, LC, 0, 0.0), codes))
-        if on_start is not None:
-            on_start(rt)
+        pending_fault = None
         clock = realtime_mod.now
         wait = realtime_mod.wait_until
         # the spin absorbs the last stretch of wake-up latency; at most a quarter period, so
@@ -326,8 +341,15 @@ class ControlLoop:
                 keep["controller"][sl] = LC[:m]
 
         with _Signals() as sig:
-            gc.disable()      # no collector pauses inside the loop
             try:
+                # compile (or load) every compiled piece now, on copies, before the first
+                # deadline and before the thread is made real-time
+                self._warm(fast, ba, (pre, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC), codes))
+                if realtime:
+                    rt = realtime_mod.setup(rt_priority, cpu, lock_memory)
+                if on_start is not None:
+                    on_start(rt)
+                gc.disable()      # no collector pauses inside the loop
                 t0 = clock() + start_delay
                 for k in range(N):
                     if sig.stop:
@@ -340,11 +362,17 @@ class ControlLoop:
                         wait(deadline, spin)
                     wake = clock()
                     i = k % B
+                    if pending_fault is not None:       # the cycle that applies it
+                        fault, pending_fault = pending_fault, None
+                    if fast is not None and self._pending:
+                        got, bank = self._apply_pending(fast.position(), pre[0][k], u, codes,
+                                                        bank)
+                        applied += got
+                        ba = bank.arrays()
+                        python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
+                        if python_rows:          # a controller the bank cannot step
+                            fast = None
                     if fast is not None:
-                        if self._pending:
-                            if pre is not None:
-                                r = pre[0][k]
-                            applied += self._apply_pending(fast.position(), r, u, codes, bank)
                         code = fast.cycle(ba, (pre, k, u, y, yd, guard,
                                                (LT, LR, LQ, LQD, LU, LC, i, t_loop[k]), codes))
                     else:
@@ -365,10 +393,15 @@ class ControlLoop:
                         if self.ramp is not None:
                             r[:] = [f(x) for f, x in zip(self.ramp, r)]
                         if self._pending:
-                            applied += self._apply_pending(y, r, u, codes, bank)
+                            got, bank = self._apply_pending(y, r, u, codes, bank)
+                            applied += got
+                            ba = bank.arrays()
                             python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
-                        for j in python_rows:
-                            if not flags[0]:
+                        # a controller stepped in Python is not stepped on a reading the
+                        # safety checks will refuse (its state would take the bad sample)
+                        if python_rows and not flags[0] and \
+                                KN.check_state(y, yd, (guard[0], guard[1], guard[2])) == 0:
+                            for j in python_rows:
                                 u[j] = self.controllers[j].step(float(r[j]), float(y[j]),
                                                                 float(rd[j]), float(yd[j]))
                         code = KN.guarded_step(ba, r, rd, y, yd, u, guard)
@@ -392,8 +425,11 @@ class ControlLoop:
                         consecutive += 1
                         if policy.misses and consecutive >= policy.misses and not flags[0]:
                             flags[0], flags[1] = 1, 4000      # the next cycle is safe
-                            fault = Fault(REASONS[4], None, float(t_loop[k] + T), k + 1,
-                                          policy.action, f"{consecutive} in a row")
+                            # reported when that cycle runs (a run that ends first has
+                            # applied nothing)
+                            pending_fault = Fault(REASONS[4], None, float(t_loop[k] + T),
+                                                  k + 1, policy.action,
+                                                  f"{consecutive} in a row")
                     else:
                         consecutive = 0
                     if code > 0 and fault is None:
@@ -404,6 +440,8 @@ class ControlLoop:
                         hold = 0 if policy.action == "stop" else \
                             int(round(policy.hold_time / T))
                         end_k = min(N, fault.cycle + 1 + hold)
+                    elif pending_fault is not None and end_k == N and k + 1 >= N:
+                        pending_fault = None
                 if sig.stop and reason == "done":
                     reason, interrupted = sig.stop, True
             except KeyboardInterrupt:

@@ -69,7 +69,7 @@ def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=No
                         sensors=scn.sensors)
     if scn.simulation.start == "rest":
         # as `twodof simulate` starts: the controllers held the robot at q0 before t = 0
-        hold = plant.gravity(q0)
+        hold = getattr(plant, "rigid", plant).gravity(q0)   # a flexible robot's links
         for j, c in enumerate(ctrls):
             if c is not None:
                 c.reset(float(q0[j]), float(q0[j]), float(hold[j]))

@@ -14,6 +14,7 @@ compiled cycle (:func:`twodof.control.kernels.guarded_step`).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,8 +37,9 @@ class SafetyError(TwoDOFError, ValueError):
 
 @dataclass(frozen=True)
 class Fault:
-    """What stopped the controllers: reason, the joint (0-based, None for the loop), loop
-    time (s) and cycle of the cycle that applied the safe action first, and the action."""
+    """What stopped the controllers: reason, the joint (0-based, None for the loop), the
+    loop time (s) of the cycle that applied the safe action first and its index in this
+    run (the row of its log), and the action."""
 
     reason: str
     joint: int | None
@@ -99,9 +101,11 @@ class SafetyPolicy:
         """The compiled cycle's guard tuple for n joints (fresh flags)."""
         if self.action not in ACTIONS:
             raise SafetyError(f"safety action must be zero, hold or stop, got {self.action!r}")
-        if isinstance(self.misses, bool) or not isinstance(self.misses, int) or self.misses < 0:
+        if isinstance(self.misses, bool) or not isinstance(self.misses, numbers.Integral) or \
+                self.misses < 0:
             raise SafetyError(f"safety misses must be an integer >= 0, got {self.misses!r}")
-        if isinstance(self.stale, bool) or not isinstance(self.stale, int) or self.stale < 1:
+        if isinstance(self.stale, bool) or not isinstance(self.stale, numbers.Integral) or \
+                self.stale < 1:
             raise SafetyError(f"safety stale must be an integer >= 1, got {self.stale!r}")
         if not (isinstance(self.hold_time, (int, float)) and math.isfinite(self.hold_time)
                 and self.hold_time >= 0):
