@@ -191,7 +191,8 @@ def test_table_4_6_on_the_page_from_the_scara_joints(page):
 @pytest.mark.parametrize("field, text, message", [
     ("num", "1 1", "not coprime"),
     ("num", "1 0 0", "improper plant"),
-    ("den", "1 x 0", "'x' is not a number"),
+    ("den", "1 x 0", "a(s): cannot parse 'x' as a number"),
+    ("num", "1e300", "c(s): coefficient '1e300' is outside 1e-150..1e150"),
     ("rho", "-1", "rho must be finite and > 0"),
     ("observer", "3", "observer_roots"),
 ])

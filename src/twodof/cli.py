@@ -29,11 +29,13 @@ import sys
 import time
 import warnings
 
+from . import _text
+
 EXIT_USAGE, EXIT_BUG, EXIT_INT, EXIT_TERM, EXIT_PIPE = 2, 1, 130, 143, 141
 PLOT_FORMATS = ("png", "pdf", "svg")
 METHODS = ("impulse", "zoh", "forward", "backward", "tustin", "matched")
 #: the longest polynomial accepted on the command line (degree 20)
-MAX_COEFFICIENTS = 21
+MAX_COEFFICIENTS = _text.MAX_COEFFICIENTS
 
 
 class CLIError(ValueError):
@@ -58,30 +60,8 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpF
 # ------------------------------------------------------------------ argument parsing
 
 def parse_coefficients(text: str, name: str) -> list[float]:
-    """Coefficients from "4.2359 0 0", "4.2359,0,0" or "[4.2359, 0, 0]"."""
-    body = text.strip()
-    if body.startswith("[") and body.endswith("]"):
-        body = body[1:-1]
-    tokens = [t for t in re.split(r"[\s,;]+", body) if t]
-    if not tokens:
-        raise CLIError(f"{name}: no coefficients given")
-    if len(tokens) > MAX_COEFFICIENTS:
-        raise CLIError(f"{name}: {len(tokens)} coefficients, more than the {MAX_COEFFICIENTS} "
-                       "(degree 20) accepted")
-    out = []
-    for t in tokens:
-        try:
-            v = float(t)
-        except ValueError:
-            raise CLIError(f"{name}: cannot parse {t[:20]!r} as a number") from None
-        if not math.isfinite(v):
-            raise CLIError(f"{name}: coefficients must be finite, got {t!r}")
-        if v != 0 and not 1e-150 < abs(v) < 1e150:
-            raise CLIError(f"{name}: coefficient {t!r} is outside 1e-150..1e150")
-        out.append(v)
-    if all(v == 0 for v in out):
-        raise CLIError(f"{name}: the zero polynomial is not allowed")
-    return out
+    """Coefficients from "4.2359 0 0", "4.2359,0,0" or "[4.2359, 0, 0]" (twodof._text)."""
+    return _text.parse_coefficients(text, name, CLIError)
 
 
 def _positive(name, lo=0.0, hi=math.inf, unit=""):

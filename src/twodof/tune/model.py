@@ -22,7 +22,8 @@ from ..design import check_plant, lqr_2dof
 from ..errors import DesignError, TwoDOFError
 from ..pid import PD, PID
 
-__all__ = ["Inputs", "View", "evaluate", "parse_numbers", "robot_plant", "bandwidth",
+__all__ = ["Inputs", "View", "evaluate", "parse_numbers", "parse_polynomial", "robot_plant",
+           "bandwidth",
            "responses", "TuneInputError"]
 
 
@@ -50,6 +51,12 @@ def parse_numbers(text: str, what: str, *, allow_empty: bool = False) -> tuple:
         raise TuneInputError(f"{what}: {len(out)} numbers; the page designs plants up to "
                              "degree 20")
     return tuple(out)
+
+
+def parse_polynomial(text: str, what: str) -> tuple:
+    """A typed polynomial, with the command line's parser and limits (twodof._text)."""
+    from .._text import parse_coefficients
+    return tuple(parse_coefficients(text, what, TuneInputError))
 
 
 def parse_one(text: str, what: str) -> float:

@@ -321,8 +321,8 @@ class Page:
                 raise M.TuneInputError("give the URDF file's name")
             num, den, label = M.robot_plant(name, int(self.w["joint"].value) - 1)
             return num, den, label.replace(str(self.workdir) + "/", "")
-        num = M.parse_numbers(self.w["num"].value, "c(s)")
-        den = M.parse_numbers(self.w["den"].value, "a(s)")
+        num = M.parse_polynomial(self.w["num"].value, "c(s)")
+        den = M.parse_polynomial(self.w["den"].value, "a(s)")
         return num, den, ""
 
     def inputs(self) -> M.Inputs:
@@ -331,7 +331,8 @@ class Page:
         ref = self.w["reference"].value
         w0 = M.parse_one(self.w["w0"].value, "ω0") if ref == "sine" else None
         poles = self.w["poles"].value
-        dr = M.parse_numbers(self.w["delta_r"].value, "δ_r") if poles == "separate" else None
+        dr = M.parse_polynomial(self.w["delta_r"].value, "δ_r") if poles == "separate" \
+            else None
         obs = M.parse_roots(self.w["observer"].value, "observer roots") or None
         dist = M.parse_numbers(self.w["dist"].value, "disturbance", allow_empty=True)
         if len(dist) > 1:

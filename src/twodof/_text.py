@@ -1,0 +1,41 @@
+"""Coefficients typed by a user (the command line, the design page): one parser, one
+set of limits, errors that name the field."""
+
+from __future__ import annotations
+
+import math
+import re
+
+__all__ = ["parse_coefficients", "MAX_COEFFICIENTS"]
+
+#: a polynomial of degree 20 at most from typed text
+MAX_COEFFICIENTS = 21
+
+
+def parse_coefficients(text: str, name: str, error) -> list[float]:
+    """Coefficients from "4.2359 0 0", "4.2359,0,0" or "[4.2359, 0, 0]", highest power
+    first; finite, within 1e-150..1e150 in magnitude (or 0), not all zero. A bad one
+    raises `error` (a TwoDOFError class) with a message naming `name`."""
+    body = str(text).strip()
+    if body.startswith("[") and body.endswith("]"):
+        body = body[1:-1]
+    tokens = [t for t in re.split(r"[\s,;]+", body) if t]
+    if not tokens:
+        raise error(f"{name}: no coefficients given")
+    if len(tokens) > MAX_COEFFICIENTS:
+        raise error(f"{name}: {len(tokens)} coefficients, more than the {MAX_COEFFICIENTS} "
+                    "(degree 20) accepted")
+    out = []
+    for t in tokens:
+        try:
+            v = float(t)
+        except ValueError:
+            raise error(f"{name}: cannot parse {t[:20]!r} as a number") from None
+        if not math.isfinite(v):
+            raise error(f"{name}: coefficients must be finite, got {t!r}")
+        if v != 0 and not 1e-150 < abs(v) < 1e150:
+            raise error(f"{name}: coefficient {t!r} is outside 1e-150..1e150")
+        out.append(v)
+    if all(v == 0 for v in out):
+        raise error(f"{name}: the zero polynomial is not allowed")
+    return out
