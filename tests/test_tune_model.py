@@ -62,8 +62,9 @@ def test_baseline_pd_without_filter_has_no_effort_curve_not_a_wrong_one():
     assert np.all(np.isfinite(v.baseline["time"]["y"]))
 
 
-@pytest.mark.parametrize("text, what", [("1 x 0", "'x' is not a number"), ("", "empty"),
-                                        ("1 inf", "not finite")])
+@pytest.mark.parametrize("text, what", [("1 x 0", "cannot parse 'x' as a number"),
+                                        ("", "no numbers given"),
+                                        ("1 inf", "must be finite, got 'inf'")])
 def test_parse_numbers_names_the_field(text, what):
     with pytest.raises(M.TuneInputError, match=f"a\\(s\\): .*{what}"):
         M.parse_numbers(text, "a(s)")

@@ -33,24 +33,8 @@ class TuneInputError(TwoDOFError, ValueError):
 
 def parse_numbers(text: str, what: str, *, allow_empty: bool = False) -> tuple:
     """'1, 0 0' or '[1, 0, 0]' -> (1.0, 0.0, 0.0); an error names the field."""
-    t = str(text).strip().strip("[]()").replace(",", " ").replace(";", " ")
-    if not t:
-        if allow_empty:
-            return ()
-        raise TuneInputError(f"{what}: empty; give numbers separated by spaces or commas")
-    out = []
-    for tok in t.split():
-        try:
-            v = float(tok)
-        except ValueError:
-            raise TuneInputError(f"{what}: {tok!r} is not a number") from None
-        if not math.isfinite(v):
-            raise TuneInputError(f"{what}: {tok!r} is not finite")
-        out.append(v)
-    if len(out) > 21:
-        raise TuneInputError(f"{what}: {len(out)} numbers; the page designs plants up to "
-                             "degree 20")
-    return tuple(out)
+    from .._text import parse_numbers
+    return tuple(parse_numbers(text, what, TuneInputError, allow_empty=allow_empty))
 
 
 def parse_polynomial(text: str, what: str) -> tuple:
