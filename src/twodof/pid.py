@@ -83,3 +83,12 @@ def pd_from_bandwidth(w: float, name: str = "PD") -> PD:
     """Critically damped PD on a double integrator: Kp = w², Kd = 2w (3.7.1, 5.3.3)."""
     w = _gain(w, "w", False)
     return PD(w * w, 2 * w, name=name)
+
+
+def baseline_gains(H_bar: float, G_bar: float, wc: float) -> tuple:
+    """(Kp, Ki, Kd) of the PD/PID baselines twodof sets beside a 2DOF design of
+    closed-loop bandwidth wc (rad/s) on the joint model H̄ s² + Ḡ: Kd = 2 H̄ wc,
+    Kp = H̄ wc² − Ḡ (floored at 0.1 H̄ wc²), Ki = Kp wc/10 (the PID; the PD takes Kp, Kd)."""
+    Kd = 2.0 * H_bar * wc
+    Kp = max(H_bar * wc * wc - G_bar, 0.1 * H_bar * wc * wc)
+    return Kp, Kp * wc / 10.0, Kd

@@ -22,7 +22,7 @@ from . import analysis as A
 from .design import lqr_2dof
 from .errors import DesignError
 from .linearize import JointModel, joint_models
-from .pid import PD, PID
+from .pid import PD, PID, baseline_gains
 
 __all__ = ["JointDesign", "RobotDesign", "design_robot"]
 
@@ -116,11 +116,9 @@ def design_robot(robot, rho, sigma, *, reference: str = "step", w0=None, locked=
             raise DesignError(f"joint {name}: {e}") from None
         ctrl = dataclasses.replace(ctrl, name=name[:64])
         wc = float(np.min(np.abs(ctrl.closed_loop_poles)))
-        Hb, Gb = m.H_bar, m.G_bar
-        Kd = 2.0 * Hb * wc
-        Kp = max(Hb * wc * wc - Gb, 0.1 * Hb * wc * wc)
+        Kp, Ki, Kd = baseline_gains(m.H_bar, m.G_bar, wc)
         pd = PD(Kp, Kd, name=f"PD {name}"[:64])
-        pid = PID(Kp, Kp * wc / 10.0, Kd, name=f"PID {name}"[:64])
+        pid = PID(Kp, Ki, Kd, name=f"PID {name}"[:64])
         plant = (m.num, m.den)
         loops = {"2dof": _loop_figures(A.loop(ctrl)),
                  "pd": _loop_figures(A.loop(pd, plant=plant)),

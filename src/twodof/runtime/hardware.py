@@ -170,6 +170,14 @@ class SimulatedRobot:
         self._yprev = y
         return JointState(y, v)
 
+    def _apply_events(self):
+        """The events due at the start of this period (each applies itself, as in the
+        engine); the plant's rows are rebuilt once if any did."""
+        if self._events and self._events[0].t <= self.t + 1e-12:
+            while self._events and self._events[0].t <= self.t + 1e-12:
+                self.robot, self._td = self._events.pop(0).apply(self.robot, self._td)
+            self._plant()
+
     def compiled_cycle(self):
         """The loop's whole cycle in one compiled call (read, controllers, log row, one
         period of the plant: the engine's rt_cycle), or None where it does not apply:
@@ -184,12 +192,7 @@ class SimulatedRobot:
         u = np.ascontiguousarray(effort, dtype=float)
         if u.shape != (self._n,):
             raise HardwareError(f"command must be {self._n} finite torques, got {effort!r}")
-        changed = False
-        while self._events and self._events[0].t <= self.t + 1e-12:
-            self.robot, self._td = self._events.pop(0).apply(self.robot, self._td)
-            changed = True
-        if changed:
-            self._plant()
+        self._apply_events()
         if self._sens is not None:
             u = self._actuate(u)
         if not self._advance(self._x, self.t, u):
@@ -227,10 +230,7 @@ class _CompiledCycle:
 
     def cycle(self, bank, io) -> int:
         hw = self.hw
-        if hw._events and hw._events[0].t <= hw.t + 1e-12:
-            while hw._events and hw._events[0].t <= hw.t + 1e-12:
-                hw.robot, hw._td = hw._events.pop(0).apply(hw.robot, hw._td)
-            hw._plant()
+        hw._apply_events()
         p = hw._p
         code = self.rt_cycle((p.P, p.K, p.J, p.TD), p.free, p.nconst,
                              (hw._x, hw._uhold, hw._status), bank, io,

@@ -20,7 +20,7 @@ from .. import analysis as A
 from .. import poly
 from ..design import check_plant, lqr_2dof
 from ..errors import DesignError, TwoDOFError
-from ..pid import PD, PID
+from ..pid import PD, PID, baseline_gains
 
 __all__ = ["Inputs", "View", "evaluate", "parse_numbers", "parse_polynomial", "robot_plant",
            "bandwidth",
@@ -259,12 +259,8 @@ def _baseline(kind: str, lp: A.Loop, wc: float):
     a PID with Ki = Kp wc/10, on the same plant; H̄, Ḡ are a's s² and s⁰ coefficients."""
     a = lp.a / lp.c[-1] if lp.c[-1] != 0 else lp.a
     Hb = float(a[-3]) if a.size >= 3 else 1.0
-    Gb = float(a[-1])
-    Kd = 2.0 * Hb * wc
-    Kp = max(Hb * wc * wc - Gb, 0.1 * Hb * wc * wc)
-    if kind == "pd":
-        return PD(Kp, Kd)
-    return PID(Kp, Kp * wc / 10.0, Kd)
+    Kp, Ki, Kd = baseline_gains(Hb, float(a[-1]), wc)
+    return PD(Kp, Kd) if kind == "pd" else PID(Kp, Ki, Kd)
 
 
 def evaluate(inp: Inputs) -> View:

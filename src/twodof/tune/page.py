@@ -10,6 +10,7 @@ shows is what :func:`twodof.design.lqr_2dof` returned.
 
 from __future__ import annotations
 
+import functools
 import html
 import math
 import time
@@ -54,8 +55,11 @@ def _db(x):
         return _finite(20.0 * np.log10(np.asarray(x, float)))
 
 
-def _scenarios_for(robot: str) -> list[str]:
-    """Shipped scenarios on this robot with a 2DOF entry (the simulate button's choices)."""
+@functools.cache
+def _scenarios_for(robot: str) -> tuple:
+    """Shipped scenarios on this robot with a 2DOF entry (the simulate button's choices);
+    the shipped files do not change while the server runs, so each robot is looked up
+    once, not at every change of the robot choice."""
     from ..sim import scenario as S
     out = []
     for name in S.available():
@@ -65,7 +69,7 @@ def _scenarios_for(robot: str) -> list[str]:
             continue
         if scn.robot.model == robot and "2dof" in scn.controllers and not scn.flexible:
             out.append(name)
-    return out
+    return tuple(out)
 
 
 class Page:
@@ -269,7 +273,7 @@ class Page:
         if int(self.w["joint"].value) > n:
             self.w["joint"].value = "1"
         opts = _scenarios_for(new)
-        self.w["scenario"].options = opts or ["(no shipped scenario on this robot)"]
+        self.w["scenario"].options = list(opts) or ["(no shipped scenario on this robot)"]
         self.w["scenario"].value = self.w["scenario"].options[0]
         if attr is not None:
             self.request()
