@@ -23,6 +23,7 @@ class Faulty(SimulatedRobot):
     def __init__(self, base: SimulatedRobot, fault, at):
         self.__dict__.update(base.__dict__)
         self.fault, self.at, self.k = fault, at, 0
+        self.sleep = time.sleep
 
     def read_state(self):
         st = super().read_state()
@@ -34,16 +35,37 @@ class Faulty(SimulatedRobot):
             p[1] = np.nan
             return JointState(p, st.velocity, stamp=k)
         if self.fault == "sleep":
-            time.sleep(0.003)
+            self.sleep(0.003)
+        if self.fault == "stall" and k == self.at:
+            self.sleep(0.15)                 # one stall of a loaded machine: 150 periods
         if self.fault == "stale":
             return JointState(st.position, st.velocity, stamp=self.at)
         return JointState(st.position, st.velocity, stamp=k)
 
 
-def loop_with(fault=None, at=0):
+class VirtualClock:
+    """The loop's clock with no time passing but what the hardware's `sleep` takes: the
+    misses a test injects are then the only ones (a loaded CI machine's stalls are not)."""
+
+    def __init__(self, monkeypatch):
+        from twodof.runtime import realtime
+        self.t = 1000.0
+        monkeypatch.setattr(realtime, "now", lambda: self.t)
+        monkeypatch.setattr(realtime, "wait_until", self.wait_until)
+
+    def wait_until(self, deadline, spin=0.0):
+        self.t = max(self.t, deadline)
+
+    def sleep(self, s):
+        self.t += s
+
+
+def loop_with(fault=None, at=0, clock=None):
     loop, scn = prepare_run("scara-bench", 1000, "2dof")
     if fault is not None:
         loop.hw = Faulty(loop.hw, fault, at)
+        if clock is not None:
+            loop.hw.sleep = clock.sleep
     return loop
 
 
@@ -83,17 +105,47 @@ def test_a_joint_past_its_limit_is_held_where_it_was_by_the_safety_pd():
 
 
 def test_a_sleep_in_the_hardware_read_stops_after_k_missed_deadlines():
+    # real time, a real 3 ms sleep from cycle 100: the fault comes by cycle 110 (earlier if
+    # the machine itself made the cycles before late)
     loop = loop_with("sleep", 100)
     rep = loop.run(1.0, realtime=True, safety=SafetyPolicy(misses=10, action="zero",
                                                            hold_time=0.05))
     f = rep.fault
     assert f.reason == "consecutive missed deadlines" and f.joint is None
-    # cycles 100.. each take the 3 ms: the tenth in a row is 109 at the latest (earlier if
-    # cycles before 100 were late too), and the safe action is the next cycle
-    assert 101 <= f.cycle <= 110 and f.detail == "10 in a row"
+    assert f.cycle <= 110 and f.detail == "10 in a row"
     log = loop.last_log
     assert np.all(log["u"][f.cycle:] == 0) and np.all(log["controller"][f.cycle:] == 127)
     assert np.any(log["u"][f.cycle - 1, :2] != 0)        # the cycle before was still control
+
+
+def test_the_kth_missed_deadline_in_a_row_makes_the_next_cycle_safe(monkeypatch):
+    clock = VirtualClock(monkeypatch)
+    loop = loop_with("sleep", 100, clock)
+    rep = loop.run(1.0, realtime=True, safety=SafetyPolicy(misses=10, action="zero",
+                                                           hold_time=0.05))
+    # cycles 100..109 each take the 3 ms: the tenth in a row is 109, the safe action 110
+    # (the safe cycles read with the sleep too: 100..160 are all late)
+    assert rep.fault.cycle == 110 and rep.cycles == 110 + 1 + 50 and rep.missed == 61
+    log = loop.last_log
+    assert np.all(log["controller"][110:] == 127) and np.all(log["controller"][:110, :2] == 3)
+
+
+def test_a_scenario_run_counts_a_long_stall_and_faults_on_it_only_when_asked(monkeypatch):
+    # the CI failure of stop 18: one ~120 ms stall ended `twodof run scara-bench` (the
+    # simulated robot) with "100 missed deadlines in a row"
+    from twodof.runtime.run import safety_policy
+    from twodof.sim.scenario import load_scenario
+    scn = load_scenario("scara-bench")
+    assert safety_policy(scn).misses == 0
+    clock = VirtualClock(monkeypatch)
+    loop = loop_with("stall", 100, clock)
+    rep = loop.run(0.5, realtime=True, safety=safety_policy(scn))
+    # cycle 100 ends 150 ms late; the cycles after it run at once until back on time:
+    # cycle k is late while 100 T + 0.15 s > (k + 1) T, k = 100..248
+    assert rep.fault is None and rep.cycles == 500 and rep.missed == 149
+    loop = loop_with("stall", 100, clock)
+    rep = loop.run(0.5, realtime=True, safety=safety_policy(scn, misses=100))
+    assert rep.fault.reason == "consecutive missed deadlines" and rep.fault.cycle == 200
 
 
 def test_a_sensor_whose_stamp_stops_is_a_stale_reading():
@@ -163,9 +215,9 @@ def test_a_speed_above_its_bound_is_a_fault_on_that_joint():
     assert abs(log["qd"][f.cycle, 1]) > 0.3 >= np.max(np.abs(log["qd"][:f.cycle, 1]))
 
 
-def test_a_fault_the_run_ends_before_applying_is_not_reported():
+def test_a_fault_the_run_ends_before_applying_is_not_reported(monkeypatch):
     # the 5th consecutive miss in the last cycle: no cycle applied a safe action
-    loop = loop_with("sleep", 95)
+    loop = loop_with("sleep", 95, VirtualClock(monkeypatch))
     rep = loop.run(0.1, realtime=True, safety=SafetyPolicy(misses=5, action="zero"))
     assert rep.cycles == 100 and rep.fault is None
     assert not np.any(loop.last_log["controller"] == 127)

@@ -653,6 +653,10 @@ def cmd_run(args):
         for w in rt.warnings:
             print(f"twodof: warning: {w}", file=sys.stderr, flush=True)
         how = f"real time: {rt.text()}" if not args.no_realtime else "back to back"
+        if not args.no_realtime:
+            how += (f", a safety fault after {policy.misses} missed deadlines in a row"
+                    if policy.misses else ", missed deadlines counted (a fault only with "
+                    "--max-misses K: the robot is simulated)")
         print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, {how}, log "
               f"{log}.stream", file=sys.stderr, flush=True)
     from .runtime import loop as loop_mod
@@ -883,7 +887,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "else hold)")
     rn.add_argument("--max-misses", type=int, default=None, metavar="K",
                     help="consecutive missed deadlines that are a safety fault (default: "
-                         "[safety] misses, else 100; 0: never)")
+                         "[safety] misses, else 0: never, the robot being simulated)")
     rn.set_defaults(func=cmd_run)
 
     lg = sub.add_parser("log", formatter_class=_Help, help="run logs: make the .csv and .mat "

@@ -21,11 +21,20 @@ HOLD_BANDWIDTH = 10.0
 
 def safety_policy(scn, **overrides):
     """The scenario's [safety] with `overrides` (None values ignored); the holding PD
-    defaults to HOLD_BANDWIDTH on the design models (H = a's s² coefficient / c(0))."""
+    defaults to HOLD_BANDWIDTH on the design models (H = a's s² coefficient / c(0)).
+
+    Missed deadlines are not a fault unless [safety] `misses` or an override asks for
+    it (SafetyPolicy's own default, 100, is for hardware): a scenario's robot is
+    simulated and advances by T per cycle whatever the wall clock does, so a late cycle
+    changes nothing in the run, while one stall of a loaded machine (100 ms on a shared
+    CI runner) would end it. The misses are still counted and reported, and `twodof run`
+    fails when more than MISS_LIMIT of them were missed.
+    """
     from ..sim.scenario import DesignContext
     from .safety import SafetyPolicy
     d = dict(scn.safety or {})
     d.update({k: v for k, v in overrides.items() if v is not None})
+    d.setdefault("misses", 0)
     if "kp" not in d and d.get("action", "hold") == "hold":
         kp, kd = [], []
         for j, pl in enumerate(DesignContext(scn).plants()):
