@@ -6,7 +6,7 @@ In one session, at the same period (1 ms), SCHED_FIFO priority and CPU:
    wake-up latency with no work; skipped with a note if it is not installed)
 2. twodof run scara-bench --rate 1000 --duration D --rt-priority PRIO --cpu CPU
    (the bench experiment of sec. 4.4.4: four joints, digital 2DOF, the simulated SCARA,
-   one compiled call per cycle)
+   the compiled loop: waits and cycles in one call without the GIL)
 3. and 4. both again beside one bounded, self-terminating CPU-bound process
 5. twodof run at 4 kHz, idle
 

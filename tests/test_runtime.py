@@ -136,6 +136,25 @@ def test_ctrl_c_keeps_the_log(tmp_path):
     assert scipy.io.loadmat(tmp_path / "x.mat")["q"].shape == (199, 4)
 
 
+def test_sigint_stops_the_compiled_loop_within_its_return_interval(tmp_path):
+    """The compiled loop runs without Python between its returns: a SIGINT 0.3 s into a
+    real-time run ends it within RETURN_EVERY (0.1 s) of loop time, all rows logged."""
+    import os
+    import signal
+    import threading
+    from twodof.runtime import loop as loop_mod
+    hw = SimulatedRobot(build_plant(BENCH), T, q0=BENCH.q0, locked=BENCH.locked)
+    loop = ControlLoop(hw, _controllers("2dof"), 1000.0, BENCH.reference, log=tmp_path / "s")
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    rep = loop.run(5.0, realtime=True, on_start=lambda rt: timer.start())
+    timer.join()
+    assert rep.extra["compiled_cycle"] and rep.interrupted and rep.stop_reason == "SIGINT"
+    # ~280 cycles to the signal + at most 100 to see it (and room for a stall of the
+    # machine, after which late cycles run at once); 5000 if nothing saw it
+    assert 0 < rep.cycles <= 300 + loop_mod.RETURN_EVERY / T + 600, rep.cycles
+    assert scipy.io.loadmat(tmp_path / "s.mat")["q"].shape == (rep.cycles, 4)
+
+
 def test_run_cli_prints_deadlines_and_writes_the_log(tmp_path, capsys):
     """Real time on a shared machine: more than 5 % of deadlines may be missed when other
     work runs (exit 2 and its one-line reason); the statistics and the log are there

@@ -1,6 +1,6 @@
 """The compiled cycle: the controller bank steps as the Python controllers do, to the
-bit; the compiled path and the Python path give the same run; a cycle allocates no
-Python memory."""
+bit; the compiled path and the Python path give the same run; the compiled loop
+allocates nothing per cycle."""
 
 import copy
 import tracemalloc
@@ -79,38 +79,88 @@ def test_the_compiled_cycle_gives_the_python_paths_run(scenario, which, seconds)
             assert ca.state() == cb.state()
 
 
-def test_a_cycle_allocates_no_python_memory():
-    """tracemalloc around 20,000 cycles of the Python-visible part: the compiled call with
-    the arguments the loop builds (the wait is a ctypes call on preallocated structures)."""
-    loop, _ = prepare_run("scara-bench", 1000, "2dof")
-    loop.run(0.05, realtime=False)                     # compiled and warm
-    fast = loop.hw.compiled_cycle()
+def _block_args(loop, N, B):
+    """The compiled loop's arguments as ControlLoop.run makes them, for N cycles in log
+    blocks of B rows."""
     from twodof.runtime.safety import SafetyPolicy
-    bank = pack(loop.controllers, loop.T)
-    ba = bank.arrays()
-    n, N, B = 4, 20000, 200
+    from twodof.sim import core as C
+    n = loop.n
+    ba = pack(loop.controllers, loop.T).arrays()
     t = np.arange(N) * loop.T
     r_all, rd_all, _ = loop.setpoint.evaluate(t)
     pre = (np.ascontiguousarray(r_all), np.ascontiguousarray(rd_all))
-    u, y, yd = np.zeros(n), np.zeros(n), np.zeros(n)
     guard = SafetyPolicy(misses=0, action="zero").guard(n)
-    LT = np.zeros(B)
-    LR, LQ, LQD, LU = (np.zeros((B, n)) for _ in range(4))
-    LC = np.zeros((B, n), np.int64)
-    codes = np.zeros(n, np.int64)
+    log = (np.zeros(B), *(np.zeros((B, n)) for _ in range(4)), np.zeros((B, n), np.int64))
+    io = (pre, np.zeros(n), np.zeros(n), np.zeros(n), guard, log, np.zeros(n, np.int64), t,
+          np.zeros(N), np.zeros(N), np.zeros(2, np.int64), np.zeros(1, np.int64))
+    ist, fst = np.zeros(11, np.int64), np.zeros(8)
+    ist[C.RT_B], ist[C.RT_NSTEPS], ist[C.RT_REALTIME] = B, loop.hw.substeps, 1
+    fst[C.RT_T], fst[C.RT_DT] = loop.T, loop.T / loop.hw.substeps
+    return ba, io, ist, fst
+
+
+def test_the_compiled_loop_allocates_nothing_per_cycle():
+    """numba's allocation counter (arrays, and the wrappers of arguments from Python) and
+    tracemalloc (Python memory) around the compiled loop: a call of 20,000 cycles makes
+    the same allocations as a call of 10, its arguments' wrappers; the cycles none.
+    Seen to fail with hold_into's work arrays made each period (hold_step)."""
+    from numba.core.runtime import _nrt_python as nrt
+    from numba.core.runtime import rtsys
     from twodof.runtime.realtime import now
-    fast.warm(ba, (pre, 0, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC, 0, 0.0), codes))
-    for k in range(100):
-        fast.cycle(ba, (pre, k, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC, k % B, t[k]), codes))
-    tracemalloc.start()
-    before = tracemalloc.take_snapshot()
-    for k in range(100, N):
-        now()
-        fast.cycle(ba, (pre, k, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC, k % B, t[k]), codes))
-        now()
-    after = tracemalloc.take_snapshot()
-    tracemalloc.stop()
-    grown = [s for s in after.compare_to(before, "lineno") if s.size_diff > 0]
-    total = sum(s.size_diff for s in grown)
-    assert total < 2048, grown[:5]          # the snapshot's own bookkeeping, not per cycle
-    assert np.all(np.isfinite(loop.hw.q))
+    from twodof.sim import core as C
+    loop, _ = prepare_run("scara-bench", 1000, "2dof")
+    loop.run(0.05, realtime=False)                     # compiled and warm
+    fast = loop.hw.compiled_cycle()
+    N = 20010
+    ba, io, ist, fst = _block_args(loop, N, N)         # one log block: no return inside
+    fast.warm(ba, io, ist, fst)
+
+    def cycles(k, m):
+        ist[C.RT_K], ist[C.RT_STOP] = k, k + m
+        fst[C.RT_T0] = now() - k * loop.T - 1.0        # every deadline passed: no sleep
+        before = rtsys.get_allocation_stats()
+        assert fast.block(ba, io, ist, fst) == 0 and ist[C.RT_K] == k + m
+        after = rtsys.get_allocation_stats()
+        return after.alloc - before.alloc, after.free - before.free
+    was = nrt.memsys_stats_enabled()
+    nrt.memsys_enable_stats()
+    try:
+        cycles(0, 10)
+        few = cycles(10, 10)
+        tracemalloc.start()
+        snap = tracemalloc.take_snapshot()
+        many = cycles(20, 19990)
+        grown = [d for d in tracemalloc.take_snapshot().compare_to(snap, "lineno")
+                 if d.size_diff > 0]
+        tracemalloc.stop()
+    finally:
+        if not was:
+            nrt.memsys_disable_stats()
+    assert many == few and few[0] == few[1], (few, many)
+    assert sum(d.size_diff for d in grown) < 2048, grown[:5]   # the snapshot's own
+    assert np.all(np.isfinite(loop.hw.q)) and np.all(io[8][20:N] > 0)   # cycles timed
+
+
+def test_work_arrays_kept_between_periods_give_fresh_ones_results_to_the_bit():
+    """hold_into zeroes the work arrays it keeps (SimulatedRobot._hold) instead of making
+    them each period: the robot's state equals, to the bit, hold_step's on arrays made
+    for each call, with friction sticking and slipping and the scenario's load events."""
+    from twodof.sim.scenario import build_plant, load_scenario
+    scn, bench = load_scenario("scara-regulation"), load_scenario("scara-bench")
+    assert scn.events and bench.friction is not None
+    hw = SimulatedRobot(build_plant(scn), 1e-3, substeps=2, q0=scn.q0, events=scn.events,
+                        friction=bench.friction)
+    x, uh, status = hw._x.copy(), hw._uhold.copy(), hw._status.copy()
+    stuck = moved = 0
+    for k in range(7000):                                    # past the events at 4 and 6 s
+        t = k * 1e-3
+        u = np.array([40.0 * np.sin(3 * t), 20.0 * np.sin(2 * t + 1), 0.4 * np.sin(5 * t),
+                      0.02 * np.sin(7 * t)]) - 2.0 * hw.qd
+        hw.write_command(u)
+        p = hw._p                                  # this period's plant, events applied
+        assert hw._engine.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+                                    (x, uh, status), u, (t, 0.5e-3, 2), p.FR)
+        np.testing.assert_array_equal(hw._x, x)
+        stuck += int(np.any(hw.qd == 0.0))
+        moved += int(np.all(hw.qd[:2] != 0.0))
+    assert stuck > 0 and moved > 0                       # friction held and let go

@@ -12,10 +12,11 @@ loop gives the same torques to the last bit either way (tests/test_runtime_cycle
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 __all__ = ["NONE", "B3", "DIRECT", "PD", "PD_MEASURED", "PID", "PYTHON", "step_bank",
-           "check_state", "guarded_step", "log_row", "ZERO", "HOLD", "STOP", "SAFE"]
+           "check_state", "guarded_step", "log_row", "ZERO", "HOLD", "STOP", "SAFE", "now",
+           "wait_until"]
 
 #: kind codes of a bank row
 NONE, B3, DIRECT, PD, PD_MEASURED, PID, PYTHON = 0, 1, 2, 3, 4, 5, -1
@@ -164,3 +165,37 @@ def log_row(log, y, yd, u, r, codes, faulted):
         LQD[i, j] = yd[j]
         LU[i, j] = u[j]
         LC[i, j] = SAFE if faulted else codes[j]
+
+
+# The loop's clock inside compiled code (the run-time loop's compiled block, sim/core.py
+# rt_block), as runtime/realtime.py's `now` and `wait_until` do from Python: libc's
+# clock_gettime and clock_nanosleep, declared by name (numba resolves them in the
+# process, so the functions stay cacheable); timespec pointers are passed as addresses
+# (intp: the same register as a pointer in the x86-64 and AArch64 Linux ABIs).
+_clock_gettime = types.ExternalFunction("clock_gettime", types.int32(types.int32, types.intp))
+_clock_nanosleep = types.ExternalFunction(
+    "clock_nanosleep", types.int32(types.int32, types.int32, types.intp, types.intp))
+_CLOCK_MONOTONIC, _TIMER_ABSTIME, _EINTR = 1, 1, 4
+
+
+@njit(cache=True, nogil=True)
+def now(ts):
+    """CLOCK_MONOTONIC in s; ts: an int64 array of 2 (a struct timespec) to use."""
+    _clock_gettime(_CLOCK_MONOTONIC, ts.ctypes.data)
+    return ts[0] + ts[1] * 1e-9
+
+
+@njit(cache=True, nogil=True)
+def wait_until(ts, deadline, spin):
+    """Sleep until `spin` s before `deadline` (CLOCK_MONOTONIC, s) on the absolute
+    deadline (TIMER_ABSTIME: no drift), again if a signal interrupts it, then spin."""
+    s = deadline - spin
+    if s > now(ts):
+        sec = int(s)
+        while True:
+            ts[0] = sec
+            ts[1] = int((s - sec) * 1e9)
+            if _clock_nanosleep(_CLOCK_MONOTONIC, _TIMER_ABSTIME, ts.ctypes.data, 0) != _EINTR:
+                break
+    while now(ts) < deadline:
+        pass

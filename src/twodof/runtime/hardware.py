@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import TwoDOFError
 from ..sim import layout
+from ..sim.core import RT_PERIOD, RT_TEV, RT_THW
 from ..sim.specialize import engine_for
 
 __all__ = ["JointState", "HardwareInterface", "SimulatedRobot", "HardwareError"]
@@ -118,19 +119,38 @@ class SimulatedRobot:
         self._u0 = np.zeros(n)
         # compile (or load) the core now, not in the first cycle of a real-time loop
         self._advance(self._x.copy(), 0.0)
+        self._hold()
 
     def _plant(self):
         P, K, J = self.robot.engine_rows(1)
         self._p = layout.Plant(P, K, J, self._td, self.free, self.robot.nconst, self._fr,
                                None, 0, 0)
+        self._work = None                   # the core's work arrays: made again for them
+
+    def _span(self, t0):
+        return (t0, self.period / self.substeps, self.substeps)
+
+    def _hold(self):
+        """The core's work arrays for this robot's state (hold_work, made once per plant)
+        and the compiled entry of hold_into for their types."""
+        if self._work is None:
+            p = self._p
+            self._work = self._engine.hold_work((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+                                                (self._x, self._uhold, self._status),
+                                                self._span(0.0), p.FR)
+            self._hold_into = entry(self._engine.hold_into,
+                                    (self._work, self._u0, self._span(0.0)))
+        return self._work
 
     def _advance(self, x, t0, u=None):
-        p = self._p
-        return self._engine.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
-                                      (x, self._uhold, self._status),
-                                      self._u0 if u is None else u,
-                                      (t0, self.period / self.substeps, self.substeps),
-                                      p.FR)
+        u = self._u0 if u is None else u
+        if x is not self._x:                # a trial on a copy: work arrays of its own
+            p = self._p
+            return self._engine.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+                                          (x, self._uhold.copy(), self._status.copy()), u,
+                                          self._span(t0), p.FR)
+        work = self._hold()
+        return self._hold_into(work, u, self._span(t0))
 
     def _actuate(self, u):
         """Delay and rate limit of the commanded torques (sim/sensors.py)."""
@@ -179,8 +199,8 @@ class SimulatedRobot:
             self._plant()
 
     def compiled_cycle(self):
-        """The loop's whole cycle in one compiled call (read, controllers, log row, one
-        period of the plant: the engine's rt_cycle), or None where it does not apply:
+        """The loop's cycles in one compiled call, waits included (read, controllers, log
+        row, one period of the plant: the engine's rt_block), or None where it does not apply:
         simulated sensors (their reading is done here, in Python), or a subclass that
         reads or writes differently (a test injecting a fault)."""
         if self._sens is not None or type(self).read_state is not SimulatedRobot.read_state \
@@ -202,40 +222,51 @@ class SimulatedRobot:
             raise HardwareError(f"the simulated robot diverged at t = {self.t:.4f} s")
 
 
+def entry(f, args):
+    """The compiled entry point of numba dispatcher `f` for the types of `args`
+    (compiled, or loaded from the cache, if needed). Called directly it skips numba's
+    dispatch, which would type every array of the nested tuples again at each call
+    (~10 us a cycle); the arguments must then keep exactly these types."""
+    from numba import typeof
+    sig = tuple(typeof(a) for a in args)
+    if sig not in f.overloads:
+        f.compile(sig)
+    return f.overloads[sig].entry_point
+
+
 class _CompiledCycle:
-    """SimulatedRobot's side of the compiled cycle: events (loads, disturbances) are
-    applied here between two cycles, as write_command applies them."""
+    """SimulatedRobot's side of the compiled loop (the engine's rt_block): events (loads,
+    disturbances) are applied here between two blocks, as write_command applies them."""
 
     def __init__(self, hw: SimulatedRobot):
         self.hw = hw
-        self.rt_cycle = hw._engine.rt_cycle
-        self.span = [0.0, hw.period / hw.substeps, hw.substeps]
+        self._for = None                   # the work arrays rt_block's entry was made for
 
     def position(self) -> np.ndarray:
         return self.hw.q
 
-    def warm(self, bank, io):
-        """Compile (or load) rt_cycle for these argument types before the first deadline,
-        on copies: the robot, the bank and the log stay as they are."""
-        import copy
-        hw, p = self.hw, self.hw._p
-        f = self.rt_cycle
-        f((p.P, p.K, p.J, p.TD), p.free, p.nconst,
-          (hw._x.copy(), hw._uhold.copy(), hw._status.copy()), copy.deepcopy(bank),
-          copy.deepcopy(io), (hw.t, hw.period / hw.substeps, hw.substeps), p.FR)
-        # the compiled entry for these types, called without numba's dispatch, which
-        # would type every array of the nested tuples again at each cycle (~10 us)
-        if len(f.signatures) == 1:
-            self.rt_cycle = f.overloads[f.signatures[0]].entry_point
+    def warm(self, bank, io, ist, fst):
+        """Compile (or load) rt_block for these argument types before the first deadline;
+        nothing runs: the robot, the bank and the log stay as they are."""
+        self._entry(bank, io, ist, fst)
 
-    def cycle(self, bank, io) -> int:
+    def _entry(self, bank, io, ist, fst):
+        hw = self.hw
+        work = hw._hold()
+        if work is not self._for:          # a new plant (an event): its types again
+            self.rt_block = entry(hw._engine.rt_block, (work, bank, io, ist, fst))
+            self._for = work
+        return work
+
+    def block(self, bank, io, ist, fst) -> int:
+        """Cycles ist[RT_K] .. ist[RT_STOP] - 1, or fewer (rt_block's return says why)."""
         hw = self.hw
         hw._apply_events()
-        p = hw._p
-        code = self.rt_cycle((p.P, p.K, p.J, p.TD), p.free, p.nconst,
-                             (hw._x, hw._uhold, hw._status), bank, io,
-                             (hw.t, hw.period / hw.substeps, hw.substeps), p.FR)
-        hw.t += hw.period
-        if code == -2:
+        work = self._entry(bank, io, ist, fst)
+        fst[RT_THW], fst[RT_PERIOD] = hw.t, hw.period
+        fst[RT_TEV] = hw._events[0].t if hw._events else np.inf
+        ret = self.rt_block(work, bank, io, ist, fst)
+        hw.t = float(fst[RT_THW])
+        if ret == -2:
             raise HardwareError(f"the simulated robot diverged at t = {hw.t:.4f} s")
-        return code
+        return ret

@@ -10,8 +10,14 @@ ends after the next deadline is a missed deadline; late cycles are not
 skipped (every sample is computed, the plant of a simulated robot advances
 once per cycle), they run at once until the loop is back on time.
 
+Against :class:`~twodof.runtime.SimulatedRobot` the waits and cycles run in one
+compiled call without the interpreter lock (the engine's ``rt_block``), which
+returns to Python only for a requested change, a due event, a safety fault, a
+full log block, or every RETURN_EVERY s; other hardware runs the compiled
+controller bank between its own ``read_state`` and ``write_command`` in Python.
+
 Stopping: SIGINT (Ctrl-C) and SIGTERM end the loop after the cycle under
-way; further signals while the log is finished are noted and ignored. The
+way (on the compiled path: within RETURN_EVERY s); further signals while the log is finished are noted and ignored. The
 log is streamed (:mod:`twodof.runtime.log`): every command is logged before
 it is sent, a crash loses at most one block of rows, and the CSV and
 ``.mat`` are made from the stream at the end.
@@ -30,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..control import kernels as KN
+from ..sim import core as C
 from ..errors import TwoDOFError
 from . import realtime as realtime_mod
 from .cycle import load_row, pack, store_row, unpack
@@ -38,6 +45,10 @@ from .log import StreamLog
 from .safety import REASONS, Fault, SafetyPolicy
 
 __all__ = ["ControlLoop", "LoopReport", "LoopError", "controller_codes"]
+
+#: the compiled loop returns to Python at least this often (s): how long a signal
+#: (Ctrl-C, SIGTERM) may wait for the loop to see it
+RETURN_EVERY = 0.1
 
 
 class LoopError(TwoDOFError, ValueError):
@@ -162,6 +173,8 @@ class ControlLoop:
         self.names = names
         self.keep, self.block = keep, int(block)
         self._pending = collections.deque()
+        self._ctl = np.zeros(1, np.int64)    # 1 once a change is requested: the compiled
+        #                                      loop returns before its next cycle
         self._u = np.zeros(self.n)
         self.t = 0.0            #: loop time of the next cycle (s); run() continues from it
         self.last_log = None    #: the in-memory log of the last run (keep=True)
@@ -194,6 +207,7 @@ class ControlLoop:
         self._check_joint(joint)
         self._check_controller(joint, controller)
         self._pending.append(("switch", joint, controller, bumpless))
+        self._ctl[0] = 1
 
     def request_coefficients(self, joint: int, coefficients):
         """New polynomials (or gains, as Coefficients) for joint `joint` at the next cycle,
@@ -211,6 +225,7 @@ class ControlLoop:
                             f"{getattr(coefficients, 'T', None)} s on a loop of T = {self.T} s")
         target.check_coefficients(coefficients)
         self._pending.append(("coefficients", joint, coefficients, None))
+        self._ctl[0] = 1
 
     # ------------------------------------------------------------------ run
     def _apply_pending(self, q, r, u, codes, bank):
@@ -219,6 +234,7 @@ class ControlLoop:
         objects and to their bank rows. Returns (how many, the bank): a controller of
         higher order than the bank holds gets a wider bank (every row packed again)."""
         done = 0
+        self._ctl[0] = 0             # before the pops: a request made meanwhile sets it again
         for _ in range(len(self._pending)):
             what, j, obj, bumpless = self._pending.popleft()
             if what == "switch":
@@ -246,18 +262,21 @@ class ControlLoop:
         return done, bank
 
     @staticmethod
-    def _warm(fast, ba, bufs):
-        """Compile or load the cycle's compiled functions on copies of its arguments."""
+    def _warm(fast, ba, bufs, block):
+        """Compile or load the cycle's compiled functions on copies of its arguments (the
+        compiled loop: for the types of its arguments, running nothing)."""
         import copy
         pre, u, y, yd, guard, logs, codes = copy.deepcopy(bufs)
-        ba = copy.deepcopy(ba)
+        ba2 = copy.deepcopy(ba)
         r = np.zeros_like(u) if pre is None else pre[0][0].copy()
         rd = np.zeros_like(u) if pre is None else pre[1][0].copy()
         KN.check_state(y, yd, (guard[0], guard[1], guard[2]))
-        KN.guarded_step(ba, r, rd, y, yd, u, guard)
+        KN.guarded_step(ba2, r, rd, y, yd, u, guard)
         KN.log_row((*logs, 0, 0.0), y, yd, u, r, codes, False)
+        ts = np.zeros(2, np.int64)
+        KN.wait_until(ts, KN.now(ts), 0.0)
         if fast is not None:
-            fast.warm(ba, (pre, 0, u, y, yd, guard, (*logs, 0, 0.0), codes))
+            fast.warm(ba, *block)
 
     def run(self, duration: float, realtime: bool = True, start_delay: float = 0.02,
             on_start=None, safety: SafetyPolicy | None = None, rt_priority: int | None = None,
@@ -340,80 +359,143 @@ class ControlLoop:
                     LR[:m], LQ[:m], LQD[:m], LU[:m]
                 keep["controller"][sl] = LC[:m]
 
+        # the compiled loop's arguments (rt_block, sim/core.py), made once
+        ts = np.zeros(2, np.int64)
+        ist = np.zeros(11, np.int64)
+        fst = np.zeros(8)
+        bio = None
+        if fast is not None:
+            bio = (pre, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC), codes, t_loop, cyc, late,
+                   ts, self._ctl)
+            ist[C.RT_B], ist[C.RT_NSTEPS] = B, getattr(self.hw, "substeps", 1)
+            ist[C.RT_MISSES], ist[C.RT_REALTIME] = policy.misses, bool(realtime)
+            fst[C.RT_T], fst[C.RT_SPIN] = T, spin
+            fst[C.RT_DT] = getattr(self.hw, "period", T) / ist[C.RT_NSTEPS]
+        # back in Python at least every 0.1 s, for signals (Python runs its handlers only
+        # between two bytecodes of the main thread); each return costs some tens of us of
+        # Python between two cycles, and fewer returns measured fewer missed deadlines
+        chunk = max(1, int(RETURN_EVERY / T))
+
+        def after_cycle(kk, code):
+            """The loop's work after cycle kk: its safety code, the log block, the end."""
+            nonlocal fault, end_k, pending_fault
+            if code > 0 and fault is None:
+                jj = None if code // 1000 in (4, 5) else code % 1000
+                fault = Fault(REASONS[code // 1000], jj, float(t_loop[kk]), kk,
+                              policy.action, self._fault_detail(code, y, yd, guard))
+            if fault is not None and end_k == N:
+                hold = 0 if policy.action == "stop" else int(round(policy.hold_time / T))
+                end_k = min(N, fault.cycle + 1 + hold)
+            elif pending_fault is not None and end_k == N and kk + 1 >= N:
+                pending_fault = None
+
+        def miss_fault(kk, count):
+            # the next cycle is safe (flags set), reported when that cycle runs (a run
+            # that ends first has applied nothing)
+            nonlocal pending_fault
+            pending_fault = Fault(REASONS[4], None, float(t_loop[kk] + T), kk + 1,
+                                  policy.action, f"{count} in a row")
+
         with _Signals() as sig:
             try:
                 # compile (or load) every compiled piece now, on copies, before the first
                 # deadline and before the thread is made real-time
-                self._warm(fast, ba, (pre, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC), codes))
+                self._warm(fast, ba, (pre, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC), codes),
+                           (bio, ist, fst))
                 if realtime:
                     rt = realtime_mod.setup(rt_priority, cpu, lock_memory)
                 if on_start is not None:
                     on_start(rt)
                 gc.disable()      # no collector pauses inside the loop
                 t0 = clock() + start_delay
-                for k in range(N):
+                fst[C.RT_T0] = t0
+                k = 0
+                waited = None          # the wake-up of cycle k, when it was waited for
+                while k < N:
                     if sig.stop:
                         reason, interrupted = sig.stop, True
                         break
                     if k >= end_k:
                         break
-                    deadline = t0 + k * T
-                    if realtime:
-                        wait(deadline, spin)
-                    wake = clock()
-                    i = k % B
                     if pending_fault is not None:       # the cycle that applies it
                         fault, pending_fault = pending_fault, None
-                    if fast is not None and self._pending:
-                        got, bank = self._apply_pending(fast.position(), pre[0][k], u, codes,
-                                                        bank)
+                        after_cycle(k - 1, 0)
+                    if fast is not None:
+                        # the compiled loop runs cycles (waits included) without the GIL
+                        # until a change is asked for, an event is due, a safety code, a
+                        # full log block, the end or `chunk` cycles
+                        if self._pending:
+                            self._ctl[0] = 1      # a request the flag may have missed
+                        ist[C.RT_K], ist[C.RT_STOP] = k, min(end_k, k + chunk)
+                        ist[C.RT_WAITED] = waited is not None
+                        fst[C.RT_WAKE] = 0.0 if waited is None else waited
+                        ret = fast.block(ba, bio, ist, fst)
+                        missed, consecutive = int(ist[C.RT_MISSED]), int(ist[C.RT_CONSECUTIVE])
+                        k = done = int(ist[C.RT_K])
+                        waited = None
+                        if ret == 1:               # woken for cycle k, not run
+                            waited = float(fst[C.RT_WAKE])
+                            if self._pending:
+                                got, bank = self._apply_pending(fast.position(), pre[0][k], u,
+                                                                codes, bank)
+                                applied += got
+                                ba = bank.arrays()
+                                python_rows = [j for j in range(n)
+                                               if bank.kind[j] == KN.PYTHON]
+                                if python_rows:    # a controller the bank cannot step
+                                    fast = None
+                            continue
+                        if ret < 0:
+                            raise HardwareError("a torque command was not finite")
+                        if ist[C.RT_MISS_FAULT]:
+                            miss_fault(k - 1, consecutive)
+                        after_cycle(k - 1, int(ist[C.RT_CODE]))
+                        if (k - 1) % B == B - 1:
+                            flush(B, k - B)
+                        continue
+                    deadline = t0 + k * T
+                    if waited is not None:
+                        wake, waited = waited, None
+                    else:
+                        if realtime:
+                            wait(deadline, spin)
+                        wake = clock()
+                    i = k % B
+                    st = self.hw.read_state()
+                    y[:] = st.position
+                    yd[:] = st.velocity
+                    stamp = getattr(st, "stamp", None)
+                    if stamp is not None and not flags[0]:
+                        stamp_same = stamp_same + 1 if stamp == stamp_last else 0
+                        stamp_last = stamp
+                        if stamp_same >= policy.stale:
+                            flags[0], flags[1] = 1, 5000
+                    if pre is not None:
+                        r[:], rd[:] = pre[0][k], pre[1][k]
+                    else:
+                        r[:], rd[:] = (np.asarray(a, float) for a in
+                                       self.setpoint(t_loop[k]))
+                    if self.ramp is not None:
+                        r[:] = [f(x) for f, x in zip(self.ramp, r)]
+                    if self._pending:
+                        got, bank = self._apply_pending(y, r, u, codes, bank)
                         applied += got
                         ba = bank.arrays()
                         python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
-                        if python_rows:          # a controller the bank cannot step
-                            fast = None
-                    if fast is not None:
-                        code = fast.cycle(ba, (pre, k, u, y, yd, guard,
-                                               (LT, LR, LQ, LQD, LU, LC, i, t_loop[k]), codes))
-                    else:
-                        st = self.hw.read_state()
-                        y[:] = st.position
-                        yd[:] = st.velocity
-                        stamp = getattr(st, "stamp", None)
-                        if stamp is not None and not flags[0]:
-                            stamp_same = stamp_same + 1 if stamp == stamp_last else 0
-                            stamp_last = stamp
-                            if stamp_same >= policy.stale:
-                                flags[0], flags[1] = 1, 5000
-                        if pre is not None:
-                            r[:], rd[:] = pre[0][k], pre[1][k]
-                        else:
-                            r[:], rd[:] = (np.asarray(a, float) for a in
-                                           self.setpoint(t_loop[k]))
-                        if self.ramp is not None:
-                            r[:] = [f(x) for f, x in zip(self.ramp, r)]
-                        if self._pending:
-                            got, bank = self._apply_pending(y, r, u, codes, bank)
-                            applied += got
-                            ba = bank.arrays()
-                            python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
-                        # a controller stepped in Python is not stepped on a reading the
-                        # safety checks will refuse (its state would take the bad sample)
-                        if python_rows and not flags[0] and \
-                                KN.check_state(y, yd, (guard[0], guard[1], guard[2])) == 0:
-                            for j in python_rows:
-                                u[j] = self.controllers[j].step(float(r[j]), float(y[j]),
-                                                                float(rd[j]), float(yd[j]))
-                        code = KN.guarded_step(ba, r, rd, y, yd, u, guard)
-                        KN.log_row((LT, LR, LQ, LQD, LU, LC, i, t_loop[k]), y, yd, u, r,
-                                   codes, flags[0] != 0)
-                        # the row is logged before the command goes out
-                        self.hw.write_command(u)
-                        if flags[1] == 5000 and fault is None:
-                            code = 5000
-                    if code < 0:
-                        raise HardwareError("the simulated robot diverged" if code == -2 else
-                                            "a torque command was not finite")
+                    # a controller stepped in Python is not stepped on a reading the
+                    # safety checks will refuse (its state would take the bad sample)
+                    if python_rows and not flags[0] and \
+                            KN.check_state(y, yd, (guard[0], guard[1], guard[2])) == 0:
+                        for j in python_rows:
+                            u[j] = self.controllers[j].step(float(r[j]), float(y[j]),
+                                                            float(rd[j]), float(yd[j]))
+                    code = KN.guarded_step(ba, r, rd, y, yd, u, guard)
+                    KN.log_row((LT, LR, LQ, LQD, LU, LC, i, t_loop[k]), y, yd, u, r,
+                               codes, flags[0] != 0)
+                    # the row is logged before the command goes out
+                    self.hw.write_command(u)
+                    if flags[1] == 5000 and fault is None:
+                        code = 5000
                     done = k + 1
                     if i == B - 1:
                         flush(B, k - B + 1)
@@ -424,24 +506,12 @@ class ControlLoop:
                         missed += 1
                         consecutive += 1
                         if policy.misses and consecutive >= policy.misses and not flags[0]:
-                            flags[0], flags[1] = 1, 4000      # the next cycle is safe
-                            # reported when that cycle runs (a run that ends first has
-                            # applied nothing)
-                            pending_fault = Fault(REASONS[4], None, float(t_loop[k] + T),
-                                                  k + 1, policy.action,
-                                                  f"{consecutive} in a row")
+                            flags[0], flags[1] = 1, 4000
+                            miss_fault(k, consecutive)
                     else:
                         consecutive = 0
-                    if code > 0 and fault is None:
-                        jj = None if code // 1000 in (4, 5) else code % 1000
-                        fault = Fault(REASONS[code // 1000], jj, float(t_loop[k]), k,
-                                      policy.action, self._fault_detail(code, y, yd, guard))
-                    if fault is not None and end_k == N:
-                        hold = 0 if policy.action == "stop" else \
-                            int(round(policy.hold_time / T))
-                        end_k = min(N, fault.cycle + 1 + hold)
-                    elif pending_fault is not None and end_k == N and k + 1 >= N:
-                        pending_fault = None
+                    after_cycle(k, code)
+                    k += 1
                 if sig.stop and reason == "done":
                     reason, interrupted = sig.stop, True
             except KeyboardInterrupt:

@@ -44,7 +44,7 @@ from numba import njit, prange
 
 from twodof.robots.registry import template_dynamics as _dynamics  # SPECIALIZE
 from twodof.robots.registry import template_prepare as _prepare  # SPECIALIZE
-from twodof.control.kernels import guarded_step, log_row
+from twodof.control.kernels import guarded_step, log_row, now, wait_until
 from twodof.sim.layout import (IAE, MAXE, PEAKU, PREVE, PREVT, QMAX, R, RD, RDD, SAT, UFF,
                                Control, Drive, Met, Plant, Rec, State, Work)
 
@@ -52,7 +52,15 @@ FLEXIBLE = False  # SPECIALIZE: True in the copy for Spong's flexible-joint mode
 NJ = 0  # SPECIALIZE: the number of joints in the copy compiled for one (a constant, so that
 #         every loop over the joints is unrolled)
 
-__all__ = ["run_serial", "run_parallel", "eval_terms", "hold_step", "rt_cycle"]
+__all__ = ["run_serial", "run_parallel", "eval_terms", "hold_work", "hold_into", "hold_step",
+           "rt_block", "RT_K", "RT_STOP", "RT_B", "RT_NSTEPS", "RT_MISSES",
+           "RT_CONSECUTIVE", "RT_MISSED", "RT_WAITED", "RT_REALTIME", "RT_CODE", "RT_MISS_FAULT",
+           "RT_T0", "RT_T", "RT_SPIN", "RT_THW", "RT_PERIOD", "RT_DT", "RT_TEV", "RT_WAKE"]
+
+# rt_block's state, in and out: ist (int64) and fst (float64) entries
+RT_K, RT_STOP, RT_B, RT_NSTEPS, RT_MISSES, RT_CONSECUTIVE, RT_MISSED, RT_WAITED, RT_REALTIME, \
+    RT_CODE, RT_MISS_FAULT = range(11)
+RT_T0, RT_T, RT_SPIN, RT_THW, RT_PERIOD, RT_DT, RT_TEV, RT_WAKE = range(8)
 
 
 # ------------------------------------------------------------------ small pieces
@@ -619,10 +627,8 @@ def _has_friction(FR):
 
 
 @njit(cache=True)
-def _member(plant, ctrl, dr, st, rec, met, bi):
-    """Allocate member bi's work arrays, prepare its constants, integrate."""
-    if st.status[bi, 0] != 0:
-        return
+def _new_work(plant, st, bi):
+    """Member bi's work arrays (Work), allocated."""
     n = plant.free.size
     nx = st.x.shape[1]
     fm = np.zeros(n)
@@ -633,16 +639,21 @@ def _member(plant, ctrl, dr, st, rec, met, bi):
             fm[j] = 1.0
             idx[nf] = j
             nf += 1
-    wk = Work(np.empty(plant.nconst), np.empty(plant.nconst), plant.TD[bi], plant.K[bi],
-              plant.J[bi], fm, plant.free, np.zeros((n, n)), np.zeros((n, n)),
-              np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n + 1)), idx,
-              np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
-              np.zeros(n), np.zeros(n), np.zeros((n, 4)), np.zeros((n, 4)), np.zeros(2 * n),
-              np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
-              np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((4, nx)), np.zeros(nx),
-              np.zeros(nx), st.uhold[bi], nf, plant.FR[bi], np.zeros(n), np.zeros(n),
-              _has_friction(plant.FR[bi]), np.zeros(n), np.zeros(n, np.int64), plant.SEN,
-              plant.DL, st.SS[bi], _has_sensors(plant.SEN, plant.DL))
+    return Work(np.empty(plant.nconst), np.empty(plant.nconst), plant.TD[bi], plant.K[bi],
+                plant.J[bi], fm, plant.free, np.zeros((n, n)), np.zeros((n, n)),
+                np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n + 1)), idx,
+                np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
+                np.zeros(n), np.zeros(n), np.zeros((n, 4)), np.zeros((n, 4)), np.zeros(2 * n),
+                np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
+                np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((4, nx)), np.zeros(nx),
+                np.zeros(nx), st.uhold[bi], nf, plant.FR[bi], np.zeros(n), np.zeros(n),
+                _has_friction(plant.FR[bi]), np.zeros(n), np.zeros(n, np.int64), plant.SEN,
+                plant.DL, st.SS[bi], _has_sensors(plant.SEN, plant.DL))
+
+
+@njit(cache=True)
+def _run_work(plant, ctrl, dr, st, rec, met, wk, bi):
+    """Prepare member bi's constants into wk and integrate the segment."""
     if wk.sensed and ctrl.ns != 0:
         # the noise of member bi over the segment from step0: the same numbers in any
         # thread and any batch split
@@ -651,6 +662,14 @@ def _member(plant, ctrl, dr, st, rec, met, bi):
     if ctrl.mode == 2:
         _prepare(ctrl.Pn, wk.cn)
     _integrate(ctrl, dr, st, rec, met, wk, bi)
+
+
+@njit(cache=True)
+def _member(plant, ctrl, dr, st, rec, met, bi):
+    """Allocate member bi's work arrays, prepare its constants, integrate."""
+    if st.status[bi, 0] != 0:
+        return
+    _run_work(plant, ctrl, dr, st, rec, met, _new_work(plant, st, bi), bi)
 
 
 @njit(cache=True)
@@ -668,21 +687,16 @@ def run_parallel(plant, ctrl, dr, st, rec, met):
 
 
 @njit(cache=True)
-def hold_step(rows, free, nconst, state, u, span, FR):
-    """Advance one robot (row 0 of x) by nsteps RK4 steps of dt (s) from t0 under the
-    constant torque u: the simulated hardware's write_command (runtime/hardware.py). The
-    core's tuples are built here, inside compiled code, so that a call from Python types
-    a dozen arguments instead of the forty arrays of run_serial's tuples (~15 us a call).
+def hold_work(rows, free, nconst, state, span, FR):
+    """Everything hold_into needs for one robot (row 0 of x), allocated once: the core's
+    tuples (Plant, Control, Drive's REF, State, Rec, Met) and the member's Work, for
     rows = (P, K, J, TD) of the plant, state = (x, uhold, status), span = (t0, dt,
-    nsteps), FR = the plant's friction rows (1, n, 5). Returns False, advancing nothing,
-    when a torque is not finite."""
+    nsteps), FR = the plant's friction rows (1, n, 5). Built inside compiled code, so
+    that Python handles one tuple instead of the forty arrays of run_serial's."""
     P, K, J, TD = rows
     x, uhold, status = state
-    t0, dt, nsteps = span
+    nsteps = span[2]
     n = NJ
-    for j in range(n):
-        if not np.isfinite(u[j]):
-            return False
     SEN = np.zeros((n, 3))
     for j in range(n):
         SEN[j, 2] = np.inf
@@ -691,41 +705,136 @@ def hold_step(rows, free, nconst, state, u, span, FR):
                    np.zeros((2, n, 4)), np.full(1, np.inf), np.zeros(1), np.ones(n),
                    np.ones(n))
     REF = np.zeros((2 * nsteps + 1, 4, n))
-    for i in range(2 * nsteps + 1):
-        for j in range(n):
-            REF[i, UFF, j] = u[j]
-    dr = Drive(0, t0, dt, nsteps, REF, False)
     st = State(x, uhold, status, np.zeros((1, 3 * n)))
     none = np.zeros((1, 0, n))
     rec = Rec(0, none, none, none, none, none)
     met = Met(1.0, np.zeros((2, 0), np.int64), np.zeros((2, 0), np.int64), np.zeros((1, n, 6)),
               np.zeros((1, n, 0)), np.zeros((1, n, 0), np.int64), np.full(n, np.inf))
-    _member(plant, ctrl, dr, st, rec, met, 0)
+    return (plant, ctrl, REF, st, rec, met, _new_work(plant, st, 0))
+
+
+@njit(cache=True)
+def _reset(a):
+    for i in range(a.size):
+        a.flat[i] = 0
+
+
+@njit(cache=True)
+def hold_into(work, u, span):
+    """Advance the robot of `work` (hold_work) by nsteps RK4 steps of dt (s) from t0
+    under the constant torque u: the simulated hardware's write_command and the run-time
+    loop's compiled cycle. No allocation: the scratch arrays are zeroed instead, so each
+    period starts from the same work state as a fresh one (the same numbers to the bit).
+    Returns False, advancing nothing, when a torque is not finite."""
+    plant, ctrl, REF, st, rec, met, wk = work
+    t0, dt, nsteps = span
+    n = NJ
+    for j in range(n):
+        if not np.isfinite(u[j]):
+            return False
+    for i in range(2 * nsteps + 1):
+        for j in range(n):
+            REF[i, UFF, j] = u[j]
+    if st.status[0, 0] != 0:
+        return True
+    _reset(st.SS)
+    _reset(met.ACC)
+    for a in (wk.H, wk.Hn, wk.Hp, wk.Hm, wk.Mw, wk.w, wk.w2, wk.kk):
+        _reset(a)
+    for a in (wk.bv, wk.bn, wk.bp, wk.bm, wk.rhs, wk.qdd, wk.u, wk.us, wk.xe, wk.z,
+              wk.zdot, wk.wv, wk.wdot, wk.zd, wk.zdd, wk.v, wk.qde, wk.ae, wk.xs, wk.xn,
+              wk.tapp, wk.vold, wk.stk):
+        _reset(a)
+    _reset(wk.sidx)
+    dr = Drive(0, t0, dt, nsteps, REF, False)
+    _run_work(plant, ctrl, dr, st, rec, met, wk, 0)
     return True
 
 
 @njit(cache=True)
-def rt_cycle(rows, free, nconst, state, bank, io, span, FR):
-    """One cycle of the run-time loop (runtime/loop.py) against the simulated robot, in
-    one compiled call: read q, q' from the state, the controllers of the bank under the
-    safety policy (control/kernels.py), the log row, then one period of the plant under
-    the torques held (hold_step). io = (REF, k, u, y, yd, guard, log, codes) with REF =
-    (r, r') of every cycle. Returns the safety code of this cycle (0: none), or -1 if a
-    torque was not finite, -2 if the plant diverged."""
-    x, uhold, status = state
-    REF, k, u, y, yd, guard, log, codes = io
+def hold_step(rows, free, nconst, state, u, span, FR):
+    """hold_into on work arrays made for this call (hold_work)."""
+    return hold_into(hold_work(rows, free, nconst, state, span, FR), u, span)
+
+
+@njit(cache=True, nogil=True)
+def rt_block(work, bank, io, ist, fst):
+    """Cycles ist[RT_K] .. ist[RT_STOP] - 1 of the run-time loop (runtime/loop.py)
+    against the simulated robot in one compiled call without the GIL. For each: wait
+    for its absolute deadline t0 + k T (sleep, then spin the last fst[RT_SPIN] s; no
+    wait unless ist[RT_REALTIME]); read q, q' from the state; the controllers of the
+    bank under the safety policy (control/kernels.py); the log row; one period of the
+    plant under the torques held (hold_into on the robot's `work`, no allocation); its
+    compute time, lateness and missed deadline. io = (REF, u, y, yd, guard, log, codes,
+    t_loop, cyc, late, ts, ctl) with log = (LT, LR, LQ, LQD, LU, LC), ts an int64
+    timespec, ctl[0] != 0 when a change is requested. The robot's time fst[RT_THW]
+    advances by fst[RT_PERIOD] a cycle, as SimulatedRobot.t does.
+
+    Returns, with ist[RT_K] the next cycle:
+      0  after the last cycle asked for, a cycle with a safety code (ist[RT_CODE]), the
+         `misses`-th missed deadline in a row (ist[RT_MISS_FAULT] = 1, flags set: the
+         next cycle is safe), or the last row of a log block (k % B == B - 1);
+      1  woken for cycle k (fst[RT_WAKE]) but not run: a change is requested or an
+         event is due (its time fst[RT_TEV] reached); called again with ist[RT_WAITED]
+         = 1 it runs cycle k without waiting again;
+     -1  a torque was not finite, -2 the plant diverged (cycle k not done).
+    """
+    REF, u, y, yd, guard, log, codes, t_loop, cyc, late, ts, ctl = io
+    LT, LR, LQ, LQD, LU, LC = log
+    st = work[3]
+    x, status = st.x, st.status
+    flags = guard[7]
     n = NJ
-    for j in range(n):
-        y[j] = x[0, j]
-        yd[j] = x[0, n + j]
-    r, rd = REF[0][k], REF[1][k]
-    code = guarded_step(bank, r, rd, y, yd, u, guard)
-    log_row(log, y, yd, u, r, codes, guard[7][0] != 0)
-    if not hold_step(rows, free, nconst, state, u, span, FR):
-        return -1
-    if status[0, 0] != 0:
-        return -2
-    return code
+    k, stop, B, nsteps = ist[RT_K], ist[RT_STOP], ist[RT_B], ist[RT_NSTEPS]
+    misses, realtime = ist[RT_MISSES], ist[RT_REALTIME] != 0
+    t0, T, spin, period, dt = fst[RT_T0], fst[RT_T], fst[RT_SPIN], fst[RT_PERIOD], fst[RT_DT]
+    ist[RT_CODE] = 0
+    ist[RT_MISS_FAULT] = 0
+    while k < stop:
+        deadline = t0 + k * T
+        if ist[RT_WAITED] != 0:
+            ist[RT_WAITED] = 0
+            wake = fst[RT_WAKE]
+        else:
+            if realtime:
+                wait_until(ts, deadline, spin)
+            wake = now(ts)
+            if ctl[0] != 0 or fst[RT_TEV] <= fst[RT_THW] + 1e-12:
+                ist[RT_K] = k
+                fst[RT_WAKE] = wake
+                return 1
+        i = k % B
+        for j in range(n):
+            y[j] = x[0, j]
+            yd[j] = x[0, n + j]
+        code = guarded_step(bank, REF[0][k], REF[1][k], y, yd, u, guard)
+        log_row((LT, LR, LQ, LQD, LU, LC, i, t_loop[k]), y, yd, u, REF[0][k], codes,
+                flags[0] != 0)
+        if not hold_into(work, u, (fst[RT_THW], dt, nsteps)):
+            ist[RT_K] = k
+            return -1
+        fst[RT_THW] += period
+        if status[0, 0] != 0:
+            ist[RT_K] = k
+            return -2
+        end = now(ts)
+        cyc[k] = end - wake
+        late[k] = wake - deadline if realtime else 0.0
+        k += 1
+        ist[RT_K] = k
+        if realtime and end > deadline + T:
+            ist[RT_MISSED] += 1
+            ist[RT_CONSECUTIVE] += 1
+            if misses != 0 and ist[RT_CONSECUTIVE] >= misses and flags[0] == 0:
+                flags[0] = 1
+                flags[1] = 4000
+                ist[RT_MISS_FAULT] = 1
+        else:
+            ist[RT_CONSECUTIVE] = 0
+        if code != 0 or ist[RT_MISS_FAULT] != 0 or i == B - 1:
+            ist[RT_CODE] = code
+            return 0
+    return 0
 
 
 @njit(cache=True, parallel=True)
