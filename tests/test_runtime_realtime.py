@@ -77,7 +77,7 @@ def test_run_cli_reports_its_real_time_setup(tmp_path, capsys):
     assert code in (0, 2), err
     assert "real time  " in out and ("SCHED_FIFO 20" in out or "warning: SCHED_FIFO" in err)
     assert "memory locked" in out or "memory not locked" in err
-    assert "cycle      one compiled call" in out and "wake-up    p50" in out
+    assert "cycle      compiled loop without the GIL" in out and "wake-up    p50" in out
 
 
 def test_wait_until_keeps_absolute_deadlines_without_drift():

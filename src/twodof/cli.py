@@ -679,7 +679,9 @@ def cmd_run(args):
     ct = rep.cycle_time
     if not args.no_realtime:
         print(f"real time  {rep.extra['realtime'].text()}")
-    print(f"cycle      {'one compiled call (read, controllers, log row, plant)' if rep.extra['compiled_cycle'] else 'Python around the compiled controllers'}")
+    print("cycle      " + ("compiled loop without the GIL (wait, read, controllers, log row, "
+                             "plant)" if rep.extra["compiled_cycle"] else
+                             "Python around the compiled controllers"))
     print(f"cycles     {rep.cycles} at T = {rep.period * 1e3:g} ms")
     print(f"missed     {rep.missed} deadlines ({100 * rep.miss_fraction:.3f} %)")
     print("cycle time " + ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in ct.items()))
