@@ -7,7 +7,7 @@ import pytest
 
 from twodof.cli import main
 from twodof.runtime import realtime as RT
-from twodof.runtime.run import run_scenario
+from twodof.runtime.run import prepare_run, run_scenario
 from twodof.runtime.safety import SafetyPolicy
 
 OFF = SafetyPolicy(misses=0, action="zero")
@@ -96,3 +96,15 @@ def test_a_refused_request_leaves_no_log_behind(tmp_path, capsys):
     assert main(["run", "scara-bench", "--duration", "0.1", "--rt-priority", "0", "--log",
                  str(tmp_path / "r")]) == 2
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(rt_priority=0), "rt_priority must be 1..99, got 0"),
+    (dict(cpu=4096), "cpu = 4096: this process may run on CPUs"),
+])
+def test_the_loops_real_time_errors_name_its_own_parameters(kw, msg):
+    from twodof.runtime.realtime import RealtimeError
+    loop, _ = prepare_run("scara-bench", 1000, "2dof")
+    with pytest.raises(RealtimeError, match=msg) as e:
+        loop.run(0.01, **kw)
+    assert "--" not in str(e.value)

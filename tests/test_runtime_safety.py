@@ -259,3 +259,21 @@ def test_on_start_raising_undoes_the_real_time_set_up():
     with pytest.raises(RuntimeError):
         loop.run(0.1, realtime=True, rt_priority=10, cpu=sorted(before[1])[0], on_start=boom)
     assert (os.sched_getscheduler(0), os.sched_getaffinity(0)) == before
+
+
+def test_a_safety_table_leaves_a_joint_unbounded_with_inf_and_refuses_nan(tmp_path, capsys):
+    from twodof.sim.scenario import ScenarioError, load_scenario, shipped_text
+    from twodof.runtime.run import safety_policy
+    base = shipped_text("scara-bench")
+    (tmp_path / "a.toml").write_text(base + '\n[safety]\nq_max = [-0.9, inf, inf, inf]\n'
+                                     'q_min = -inf\nqd_max = [inf, 0.3, inf, inf]\n')
+    pol = safety_policy(load_scenario(tmp_path / "a.toml"))
+    assert pol.q_max == (-0.9, np.inf, np.inf, np.inf) and pol.q_min == (-np.inf,) * 4
+    lo, hi, vmax = pol.guard(4)[:3]
+    assert np.isinf(hi[1:]).all() and hi[0] == -0.9 and vmax[1] == 0.3
+    (tmp_path / "b.toml").write_text(base + '\n[safety]\nq_max = [nan, 1, 1, 1]\n')
+    with pytest.raises(ScenarioError, match=r"q_max: must be numbers or ±inf, got \[nan"):
+        load_scenario(tmp_path / "b.toml")
+    (tmp_path / "c.toml").write_text(base + '\n[safety]\nkp = [inf, 1, 1, 1]\n')
+    with pytest.raises(ScenarioError, match="kp: must be finite"):
+        load_scenario(tmp_path / "c.toml")

@@ -75,14 +75,16 @@ class TableReader:
             raise self._err(key, f"must be one of {', '.join(choices)}, got {_short(v)}")
         return v
 
-    def numbers(self, key, n=None, default=..., nonneg=False, scalar=True, positive=False):
-        """A list of finite numbers (a scalar is repeated n times when `scalar`)."""
+    def numbers(self, key, n=None, default=..., nonneg=False, scalar=True, positive=False,
+                infinite=False):
+        """A list of finite numbers (a scalar is repeated n times when `scalar`); with
+        `infinite`, TOML's inf and -inf are taken too (no bound), never nan."""
         v = self.get(key, default)
         if v is default and default is not ...:
             return v
         if scalar and isinstance(v, (int, float)) and not isinstance(v, bool):
             v = [v] * (n or 1)
-        a = self.numbers_value(key, v)
+        a = self.numbers_value(key, v, infinite)
         if n is not None and a.size != n:
             raise self._err(key, f"needs {n} values (one per joint), got {a.size}")
         if nonneg and np.any(a < 0):
@@ -91,16 +93,18 @@ class TableReader:
             raise self._err(key, f"must be > 0, got {_short(v)}")
         return a
 
-    def numbers_value(self, key, v):
-        """`v` checked to be a non-empty list of finite numbers (at most MAX_LIST)."""
+    def numbers_value(self, key, v, infinite=False):
+        """`v` checked to be a non-empty list of finite numbers (at most MAX_LIST; with
+        `infinite`, ±inf allowed)."""
         if not isinstance(v, list) or not v or not all(
                 isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
             raise self._err(key, f"must be a list of numbers, got {_short(v)}")
         if len(v) > MAX_LIST:
             raise self._err(key, f"has {len(v)} values, more than the {MAX_LIST} accepted")
         a = np.asarray(v, float)
-        if not np.all(np.isfinite(a)):
-            raise self._err(key, f"must be finite, got {_short(v)}")
+        if np.any(np.isnan(a)) if infinite else not np.all(np.isfinite(a)):
+            raise self._err(key, f"must be {'numbers or ±inf' if infinite else 'finite'}, "
+                                 f"got {_short(v)}")
         return a
 
     def strings(self, key, n, default=..., choices=None):

@@ -642,7 +642,9 @@ def cmd_run(args):
     else:                          # a new log per run: a run never overwrites an old one
         stamp = time.strftime("%Y%m%d-%H%M%S")
         log = str(results_dir("results", scn) / f"run-{safe_name(args.controller)}-{stamp}")
+    from .runtime import realtime
     from .runtime.run import safety_policy
+    realtime.validate(args.rt_priority, args.cpu, cli=True)
     if args.max_misses is not None and args.max_misses < 0:
         raise CLIError(f"--max-misses must be >= 0, got {args.max_misses}")
     policy = safety_policy(scn, action=args.safe_action, misses=args.max_misses)

@@ -98,20 +98,22 @@ class RealtimeSetup:
                 "+ spin (0.3 ms, at most T/4)")
 
 
-def validate(priority: int | None = None, cpu: int | None = None) -> None:
+def validate(priority: int | None = None, cpu: int | None = None, cli: bool = False) -> None:
     """Raise RealtimeError for a request that cannot be right, before anything is set up
-    (a run checks this before it opens its log)."""
+    (a run checks this before it opens its log); the message names the parameter as
+    ControlLoop.run takes it, or with `cli`, as `twodof run`'s option."""
+    p_name, c_name = ("--rt-priority", "--cpu") if cli else ("rt_priority", "cpu =")
     linux = sys.platform.startswith("linux")
     if priority is not None:
         lo, hi = (os.sched_get_priority_min(os.SCHED_FIFO), os.sched_get_priority_max(
             os.SCHED_FIFO)) if linux else (1, 99)
         if isinstance(priority, bool) or not isinstance(priority, int) or \
                 not lo <= priority <= hi:
-            raise RealtimeError(f"--rt-priority must be {lo}..{hi}, got {priority}")
+            raise RealtimeError(f"{p_name} must be {lo}..{hi}, got {priority}")
     if cpu is not None and hasattr(os, "sched_getaffinity"):
         cpus = os.sched_getaffinity(0)
         if cpu not in cpus:
-            raise RealtimeError(f"--cpu {cpu}: this process may run on CPUs "
+            raise RealtimeError(f"{c_name} {cpu}: this process may run on CPUs "
                                 f"{', '.join(map(str, sorted(cpus)))}")
 
 

@@ -440,7 +440,10 @@ def _safety(r: TableReader, n: int) -> dict:
     ("zero", "hold", "stop"), kp, kd (the holding PD, N m/rad, N m s/rad), hold_time (s).
     Kept as the keys given; the run checks them against the robot."""
     out = {}
-    for key in ("q_min", "q_max", "qd_max", "kp", "kd"):
+    for key in ("q_min", "q_max", "qd_max"):      # inf / -inf: no bound on that joint
+        if r.has(key):
+            out[key] = tuple(r.numbers(key, n, infinite=True).tolist())
+    for key in ("kp", "kd"):
         if r.has(key):
             out[key] = tuple(r.numbers(key, n).tolist())
     for key in ("misses", "stale"):
