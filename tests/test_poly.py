@@ -139,3 +139,11 @@ def test_divide_is_exact_or_refuses():
     np.testing.assert_allclose(poly.divide(poly.mul([1, 2], [3, 4, 5]), [1, 2]), [3, 4, 5])
     with pytest.raises(PolynomialError):
         poly.divide([1, 2, 3], [1, 1])
+
+
+def test_to_text_writes_terms_highest_first_and_leaves_zero_terms_out():
+    assert poly.to_text([4.2358756, 0, 0]) == "4.2358756 s^2"
+    assert poly.to_text([1, -3, 1]) == "s^2 - 3 s + 1"
+    assert poly.to_text([-1, 0, 2.5], "z") == "-z^2 + 2.5"
+    assert poly.to_text([0.0]) == "0" and poly.to_text([7.0]) == "7"
+    assert poly.to_text([1 / 3, 1], digits=3) == "0.333 s + 1"

@@ -179,18 +179,8 @@ def design_summary(ctrl) -> dict:
 
 
 def _poly_text(p, var="s") -> str:
-    import numpy as np
-    p = np.asarray(p, float)
-    n = p.size - 1
-    terms = []
-    for i, c in enumerate(p):
-        d = n - i
-        if c == 0 and n > 0:
-            continue
-        mono = "" if d == 0 else f"{var}" if d == 1 else f"{var}^{d}"
-        coef = "" if (c == 1 and mono) else "-" if (c == -1 and mono) else f"{c:.10g} "
-        terms.append(f"{coef}{mono}".strip())
-    return " + ".join(terms).replace("+ -", "- ")
+    from . import poly
+    return poly.to_text(p, var)
 
 
 def _roots_text(z) -> str:

@@ -170,7 +170,7 @@ def check_plant(num, den) -> tuple[np.ndarray, np.ndarray]:
     if not poly.are_coprime(a, c):
         g = poly.gcd(a, c)
         raise PlantError(f"plant numerator and denominator are not coprime: common factor "
-                         f"{_fmt_poly(g)} (3.2)")
+                         f"{poly.to_text(poly.trim(g), digits=6)} (3.2)")
     if a[0] < 0:
         a, c = -a, -c
     return c, a
@@ -219,19 +219,6 @@ def reference_modes(reference="step", w0: float | None = None) -> tuple[np.ndarr
         raise DesignError(f"reference modes must lie on the imaginary axis (3.52), got roots "
                           f"{np.round(r, 6).tolist()}")
     return p_r, "custom"
-
-
-def _fmt_poly(p) -> str:
-    p = poly.trim(p)
-    n = p.size - 1
-    terms = []
-    for i, c in enumerate(p):
-        d = n - i
-        if c == 0:
-            continue
-        s = f"{c:.6g}"
-        terms.append(s if d == 0 else f"{s} s" if d == 1 else f"{s} s^{d}")
-    return " + ".join(terms) if terms else "0"
 
 
 def _check_roots(r, name: str, count: int | None = None) -> np.ndarray:

@@ -27,7 +27,7 @@ __all__ = [
     "as_poly", "degree", "trim", "pad", "mirror", "scale", "add", "sub", "mul", "monic",
     "polyval", "roots", "natural_frequency", "relative_residual", "divide",
     "convolution_matrix", "diophantine", "gcd", "lcm", "are_coprime",
-    "is_even", "spectral_factor", "from_roots", "real_part_reduction",
+    "is_even", "spectral_factor", "from_roots", "real_part_reduction", "to_text",
 ]
 
 EPS = np.finfo(float).eps
@@ -67,6 +67,22 @@ def trim(p, rtol: float = 0.0) -> np.ndarray:
     if nz.size == 0:
         return np.zeros(1)
     return p[nz[0]:].copy()
+
+
+def to_text(p, var: str = "s", digits: int = 10) -> str:
+    """p as text, highest power first: "4.2358756 s^2 - 3 s + 1" (zero terms left out,
+    unit coefficients as "s^2", "-s"; `digits` significant digits)."""
+    p = np.atleast_1d(np.asarray(p, dtype=float))
+    n = p.size - 1
+    terms = []
+    for i, c in enumerate(p):
+        d = n - i
+        if c == 0 and n > 0:
+            continue
+        mono = "" if d == 0 else var if d == 1 else f"{var}^{d}"
+        coef = "" if (c == 1 and mono) else "-" if (c == -1 and mono) else f"{c:.{digits}g} "
+        terms.append(f"{coef}{mono}".strip())
+    return " + ".join(terms).replace("+ -", "- ") if terms else "0"
 
 
 def degree(p) -> int:
