@@ -103,7 +103,9 @@ def test_coefficient_changes_from_another_thread_are_applied_whole():
     log = loop.last_log
     gain = log["u"][:, 0] / (log["r"][:, 0] - log["q"][:, 0])
     assert np.all(np.abs(gain - np.round(gain)) < 1e-6)
-    assert len(np.unique(np.round(gain))) > 5 and rep.changes_applied > 50
+    # a request is applied at the next cycle (the compiled loop returns for it), so the
+    # versions change every cycle or two, not once per return of the loop (5 in 0.5 s)
+    assert len(np.unique(np.round(gain))) > 30 and rep.changes_applied > 50
 
 
 def test_real_time_run_writes_a_log_matlab_can_read(tmp_path):
@@ -144,7 +146,9 @@ def test_sigint_stops_the_compiled_loop_within_its_return_interval(tmp_path):
     import threading
     from twodof.runtime import loop as loop_mod
     hw = SimulatedRobot(build_plant(BENCH), T, q0=BENCH.q0, locked=BENCH.locked)
-    loop = ControlLoop(hw, _controllers("2dof"), 1000.0, BENCH.reference, log=tmp_path / "s")
+    # one log block for the whole run: the loop returns for nothing but its interval
+    loop = ControlLoop(hw, _controllers("2dof"), 1000.0, BENCH.reference, log=tmp_path / "s",
+                       block=5000)
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     rep = loop.run(5.0, realtime=True, on_start=lambda rt: timer.start())
     timer.join()

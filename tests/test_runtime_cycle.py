@@ -61,10 +61,24 @@ class PythonPath(SimulatedRobot):
         return super().read_state()
 
 
+def _moved_events(tmp_path):
+    """scara-regulation with its events at 0.2345 s and 0.3717 s: inside the compiled
+    loop's blocks (4 s and 6 s fall on their 0.1 s returns)."""
+    from twodof.sim.scenario import shipped_text
+    text = shipped_text("scara-regulation")
+    assert "t = 4.0" in text and "t = 6.0" in text
+    f = tmp_path / "moved.toml"
+    f.write_text(text.replace("t = 4.0", "t = 0.2345").replace("t = 6.0", "t = 0.3717"))
+    return f
+
+
 @pytest.mark.parametrize("scenario, which, seconds", [
     ("scara-bench", "2dof", 3.0), ("scara-bench", "pd", 3.0), ("scara-bench", "pid", 3.0),
-    ("scara-regulation", "2dof", 7.0)])      # its two events, at 4 s and 6 s
-def test_the_compiled_cycle_gives_the_python_paths_run(scenario, which, seconds):
+    ("scara-regulation", "2dof", 7.0),       # its two events, at 4 s and 6 s
+    ("moved", "2dof", 0.6)])
+def test_the_compiled_cycle_gives_the_python_paths_run(scenario, which, seconds, tmp_path):
+    if scenario == "moved":
+        scenario = _moved_events(tmp_path)
     a, scn = prepare_run(scenario, 1000, which)
     assert scenario == "scara-bench" or len(scn.events) >= 2
     b, _ = prepare_run(scenario, 1000, which)
@@ -99,25 +113,30 @@ def _block_args(loop, N, B):
     return ba, io, ist, fst
 
 
-def test_the_compiled_loop_allocates_nothing_per_cycle():
+@pytest.mark.parametrize("which", ["2dof", "pd", "pid"])
+def test_the_compiled_loop_allocates_nothing_per_cycle(which):
     """numba's allocation counter (arrays, and the wrappers of arguments from Python) and
-    tracemalloc (Python memory) around the compiled loop: a call of 20,000 cycles makes
-    the same allocations as a call of 10, its arguments' wrappers; the cycles none.
+    tracemalloc (Python memory) around the compiled loop: a call of 20,000 cycles back to
+    back, or of 200 in real time (each sleeping to its deadline), makes the same
+    allocations as a call of 10, its arguments' wrappers (~100); the cycles none.
     Seen to fail with hold_into's work arrays made each period (hold_step)."""
     from numba.core.runtime import _nrt_python as nrt
     from numba.core.runtime import rtsys
     from twodof.runtime.realtime import now
     from twodof.sim import core as C
-    loop, _ = prepare_run("scara-bench", 1000, "2dof")
+    loop, _ = prepare_run("scara-bench", 1000, which)
     loop.run(0.05, realtime=False)                     # compiled and warm
     fast = loop.hw.compiled_cycle()
-    N = 20010
+    N = 20210
     ba, io, ist, fst = _block_args(loop, N, N)         # one log block: no return inside
+    fst[C.RT_SPIN] = 3e-4
     fast.warm(ba, io, ist, fst)
 
-    def cycles(k, m):
+    def cycles(k, m, sleep=False):
         ist[C.RT_K], ist[C.RT_STOP] = k, k + m
-        fst[C.RT_T0] = now() - k * loop.T - 1.0        # every deadline passed: no sleep
+        # back to back (no wait), or in real time from 5 ms ahead (every cycle sleeps)
+        ist[C.RT_REALTIME] = sleep
+        fst[C.RT_T0] = now() - k * loop.T + 0.005
         before = rtsys.get_allocation_stats()
         assert fast.block(ba, io, ist, fst) == 0 and ist[C.RT_K] == k + m
         after = rtsys.get_allocation_stats()
@@ -130,15 +149,18 @@ def test_the_compiled_loop_allocates_nothing_per_cycle():
         tracemalloc.start()
         snap = tracemalloc.take_snapshot()
         many = cycles(20, 19990)
+        slept = cycles(20010, 200, sleep=True)           # 0.2 s of real time
         grown = [d for d in tracemalloc.take_snapshot().compare_to(snap, "lineno")
                  if d.size_diff > 0]
         tracemalloc.stop()
     finally:
         if not was:
             nrt.memsys_disable_stats()
-    assert many == few and few[0] == few[1], (few, many)
+    assert many == few == slept and few[0] == few[1], (few, many, slept)
     assert sum(d.size_diff for d in grown) < 2048, grown[:5]   # the snapshot's own
     assert np.all(np.isfinite(loop.hw.q)) and np.all(io[8][20:N] > 0)   # cycles timed
+    # the last window slept to its deadlines (it woke on time at the median)
+    assert np.all(io[9][20:20010] == 0) and np.median(io[9][20010:]) < 1e-3
 
 
 def test_work_arrays_kept_between_periods_give_fresh_ones_results_to_the_bit():
@@ -164,3 +186,67 @@ def test_work_arrays_kept_between_periods_give_fresh_ones_results_to_the_bit():
         stuck += int(np.any(hw.qd == 0.0))
         moved += int(np.all(hw.qd[:2] != 0.0))
     assert stuck > 0 and moved > 0                       # friction held and let go
+
+
+def test_a_diverging_plant_leaves_the_same_log_and_time_on_both_paths(tmp_path):
+    """planar-flexible's rigid 2DOF diverges at 1.925 s: both paths log the 1924 cycles
+    done and end at the same loop time (the compiled path once lost the block under way)."""
+    from twodof.runtime.hardware import HardwareError
+    out = []
+    for python in (False, True):
+        loop, _ = prepare_run("planar-flexible", 1000, "rigid-2dof")
+        if python:
+            loop.hw = PythonPath(loop.hw)
+        with pytest.raises(HardwareError, match="diverged at t = "):
+            loop.run(3.0, realtime=False)
+        out.append((len(loop.last_log["t"]), loop.t, loop.last_log["q"]))
+    (na, ta, qa), (nb, tb, qb) = out
+    assert na == nb and ta == tb and na > 1000
+    np.testing.assert_array_equal(qa, qb)
+
+
+def test_a_change_flag_left_set_does_not_keep_the_loop_in_python(monkeypatch):
+    from twodof.runtime import hardware
+    calls = []
+    block = hardware._CompiledCycle.block
+    monkeypatch.setattr(hardware._CompiledCycle, "block",
+                        lambda self, *a: calls.append(1) or block(self, *a))
+    loop, _ = prepare_run("scara-bench", 1000, "2dof")
+    loop._ctl[0] = 1                      # as a request whose flag came after it was taken
+    rep = loop.run(1.0, realtime=False)
+    assert rep.cycles == 1000 and loop._ctl[0] == 0
+    assert len(calls) <= 12               # 5 log blocks, 10 returns of 0.1 s, once more
+
+
+def test_a_set_point_of_the_wrong_shape_is_refused_before_the_run():
+    from twodof.runtime.loop import LoopError
+
+    class TwoColumns:
+        def evaluate(self, t):
+            return np.zeros((t.size, 2)), np.zeros((t.size, 2)), None
+    loop, _ = prepare_run("scara-bench", 1000, "2dof")
+    loop.setpoint = TwoColumns()
+    with pytest.raises(LoopError, match=r"set-point's r has shape \(100, 2\) for 100 cycles "
+                                        r"of 4 joints"):
+        loop.run(0.1, realtime=False)
+
+
+@pytest.mark.parametrize("which", ["2dof", "pid"])
+def test_a_missed_deadline_fault_comes_at_the_same_cycle_on_both_paths(which):
+    """A run started 1 s late (start_delay = -1): every cycle misses its deadline until
+    the loop has caught up, so the 10th in a row is cycle 9 and cycle 10 is the first
+    safe one, on the compiled path as on the Python path."""
+    from twodof.runtime.safety import SafetyPolicy
+    pol = SafetyPolicy(misses=10, action="zero", hold_time=0.02)
+    got = []
+    for python in (False, True):
+        loop, _ = prepare_run("scara-bench", 1000, which)
+        if python:
+            loop.hw = PythonPath(loop.hw)
+        rep = loop.run(1.0, realtime=True, start_delay=-1.0, safety=pol)
+        assert rep.extra["compiled_cycle"] is not python
+        got.append((rep.fault.cycle, rep.fault.detail, rep.cycles,
+                    loop.last_log["controller"].copy()))
+    for g in got:
+        assert g[:3] == (10, "10 in a row", 10 + 1 + 20)
+        assert np.all(g[3][10:] == 127) and not np.any(g[3][:10] == 127)

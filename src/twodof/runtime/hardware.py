@@ -11,6 +11,7 @@ is the bench experiment without the bench.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -122,7 +123,19 @@ class SimulatedRobot:
         self._hold()
 
     def _plant(self):
-        P, K, J = self.robot.engine_rows(1)
+        # copies: the robot's rows may be read-only, and an event writes into these
+        P, K, J = (np.array(a, float, order="C") for a in self.robot.engine_rows(1))
+        old = getattr(self, "_p", None)
+        if getattr(self, "_work", None) is not None and all(
+                a.shape == b.shape and a.dtype == b.dtype
+                for a, b in ((old.P, P), (old.K, K), (old.J, J), (old.TD, self._td))):
+            # an event: the kept work arrays refer to these rows, so they take the new
+            # values in place (making the work again would cost ~1 ms inside the cycle)
+            old.P[...], old.K[...], old.J[...] = P, K, J
+            if old.TD is not self._td:
+                old.TD[...] = self._td
+                self._td = old.TD
+            return
         self._p = layout.Plant(P, K, J, self._td, self.free, self.robot.nconst, self._fr,
                                None, 0, 0)
         self._work = None                   # the core's work arrays: made again for them
@@ -130,16 +143,31 @@ class SimulatedRobot:
     def _span(self, t0):
         return (t0, self.period / self.substeps, self.substeps)
 
+    def _types(self):
+        """What numba's types of the plant's arrays depend on (dtype, ndim, layout,
+        writeable, aligned): a plant made again by an event has the same, and the
+        compiled entries made for the old one are reused (typing them again takes ~1 ms
+        inside the cycle of the event)."""
+        p = self._p
+        return tuple((a.dtype.str, a.ndim, a.flags.c_contiguous, a.flags.f_contiguous,
+                      a.flags.writeable, a.flags.aligned)
+                     for a in (p.P, p.K, p.J, p.TD, p.FR, p.free))
+
     def _hold(self):
         """The core's work arrays for this robot's state (hold_work, made once per plant)
         and the compiled entry of hold_into for their types."""
         if self._work is None:
             p = self._p
-            self._work = self._engine.hold_work((p.P, p.K, p.J, p.TD), p.free, p.nconst,
-                                                (self._x, self._uhold, self._status),
-                                                self._span(0.0), p.FR)
-            self._hold_into = entry(self._engine.hold_into,
-                                    (self._work, self._u0, self._span(0.0)))
+            types = self._types()
+            args = ((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+                    (self._x, self._uhold, self._status), self._span(0.0), p.FR)
+            if types != getattr(self, "_work_types", None):
+                self._hold_work = entry(self._engine.hold_work, args)
+            self._work = self._hold_work(*args)
+            if types != getattr(self, "_work_types", None):
+                self._hold_into = entry(self._engine.hold_into,
+                                        (self._work, self._u0, self._span(0.0)))
+                self._work_types = types
         return self._work
 
     def _advance(self, x, t0, u=None):
@@ -149,6 +177,9 @@ class SimulatedRobot:
             return self._engine.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
                                           (x, self._uhold.copy(), self._status.copy()), u,
                                           self._span(t0), p.FR)
+        if u.dtype != np.float64 or u.shape != (self._n,) or not u.flags.c_contiguous:
+            # the compiled entry takes its argument types on trust
+            raise HardwareError(f"command must be {self._n} float64 torques, got {u!r}")
         work = self._hold()
         return self._hold_into(work, u, self._span(t0))
 
@@ -204,7 +235,8 @@ class SimulatedRobot:
         simulated sensors (their reading is done here, in Python), or a subclass that
         reads or writes differently (a test injecting a fault)."""
         if self._sens is not None or type(self).read_state is not SimulatedRobot.read_state \
-                or type(self).write_command is not SimulatedRobot.write_command:
+                or type(self).write_command is not SimulatedRobot.write_command or \
+                not sys.platform.startswith("linux"):   # its clock is Linux's clock_nanosleep
             return None
         return _CompiledCycle(self)
 
@@ -240,7 +272,7 @@ class _CompiledCycle:
 
     def __init__(self, hw: SimulatedRobot):
         self.hw = hw
-        self._for = None                   # the work arrays rt_block's entry was made for
+        self._for = None                   # the plant's types rt_block's entry was made for
 
     def position(self) -> np.ndarray:
         return self.hw.q
@@ -248,18 +280,22 @@ class _CompiledCycle:
     def warm(self, bank, io, ist, fst):
         """Compile (or load) rt_block for these argument types before the first deadline;
         nothing runs: the robot, the bank and the log stay as they are."""
+        self._for = None
         self._entry(bank, io, ist, fst)
 
     def _entry(self, bank, io, ist, fst):
         hw = self.hw
         work = hw._hold()
-        if work is not self._for:          # a new plant (an event): its types again
+        # the run's own arrays keep their types; a plant made again by an event may not
+        if self._for != hw._work_types:
             self.rt_block = entry(hw._engine.rt_block, (work, bank, io, ist, fst))
-            self._for = work
+            self._for = hw._work_types
         return work
 
     def block(self, bank, io, ist, fst) -> int:
-        """Cycles ist[RT_K] .. ist[RT_STOP] - 1, or fewer (rt_block's return says why)."""
+        """Cycles ist[RT_K] .. ist[RT_STOP] - 1, or fewer (rt_block's return says why: -2,
+        the plant diverged, is the caller's to raise, after it has counted the cycles
+        done)."""
         hw = self.hw
         hw._apply_events()
         work = self._entry(bank, io, ist, fst)
@@ -267,6 +303,4 @@ class _CompiledCycle:
         fst[RT_TEV] = hw._events[0].t if hw._events else np.inf
         ret = self.rt_block(work, bank, io, ist, fst)
         hw.t = float(fst[RT_THW])
-        if ret == -2:
-            raise HardwareError(f"the simulated robot diverged at t = {hw.t:.4f} s")
         return ret

@@ -17,7 +17,8 @@ full log block, or every RETURN_EVERY s; other hardware runs the compiled
 controller bank between its own ``read_state`` and ``write_command`` in Python.
 
 Stopping: SIGINT (Ctrl-C) and SIGTERM end the loop after the cycle under
-way (on the compiled path: within RETURN_EVERY s); further signals while the log is finished are noted and ignored. The
+way (on the compiled path: within RETURN_EVERY s, or one period if that is
+longer); further signals while the log is finished are noted and ignored. The
 log is streamed (:mod:`twodof.runtime.log`): every command is logged before
 it is sent, a crash loses at most one block of rows, and the CSV and
 ``.mat`` are made from the stream at the end.
@@ -46,8 +47,8 @@ from .safety import REASONS, Fault, SafetyPolicy
 
 __all__ = ["ControlLoop", "LoopReport", "LoopError", "controller_codes"]
 
-#: the compiled loop returns to Python at least this often (s): how long a signal
-#: (Ctrl-C, SIGTERM) may wait for the loop to see it
+#: the compiled loop returns to Python at least this often (s; at least once a cycle):
+#: how long a signal (Ctrl-C, SIGTERM) may wait for the loop to see it
 RETURN_EVERY = 0.1
 
 
@@ -273,9 +274,9 @@ class ControlLoop:
         KN.check_state(y, yd, (guard[0], guard[1], guard[2]))
         KN.guarded_step(ba2, r, rd, y, yd, u, guard)
         KN.log_row((*logs, 0, 0.0), y, yd, u, r, codes, False)
-        ts = np.zeros(2, np.int64)
-        KN.wait_until(ts, KN.now(ts), 0.0)
         if fast is not None:
+            ts = np.zeros(2, np.int64)
+            KN.wait_until(ts, KN.now(ts), 0.0)
             fast.warm(ba, *block)
 
     def run(self, duration: float, realtime: bool = True, start_delay: float = 0.02,
@@ -310,6 +311,10 @@ class ControlLoop:
         if hasattr(self.setpoint, "evaluate"):
             r_all, rd_all, _ = self.setpoint.evaluate(t_loop)
             pre = (np.ascontiguousarray(r_all, float), np.ascontiguousarray(rd_all, float))
+            for name, a in zip(("r", "r'"), pre):
+                if a.shape != (N, n):     # the compiled loop indexes them unchecked
+                    raise LoopError(f"the set-point's {name} has shape {a.shape} for {N} "
+                                    f"cycles of {n} joints, not ({N}, {n})")
         names = list(self.names or self.hw.joint_names)
         bank = pack(self.controllers, T)
         ba = bank.arrays()
@@ -444,9 +449,18 @@ class ControlLoop:
                                                if bank.kind[j] == KN.PYTHON]
                                 if python_rows:    # a controller the bank cannot step
                                     fast = None
+                            else:
+                                # a request's flag set after _apply_pending took it: left
+                                # set, every cycle would come back here
+                                self._ctl[0] = 0
+                                if self._pending:
+                                    self._ctl[0] = 1
                             continue
-                        if ret < 0:
+                        if ret == -1:
                             raise HardwareError("a torque command was not finite")
+                        if ret == -2:
+                            raise HardwareError(f"the simulated robot diverged at t = "
+                                                f"{self.hw.t:.4f} s")
                         if ist[C.RT_MISS_FAULT]:
                             miss_fault(k - 1, consecutive)
                         after_cycle(k - 1, int(ist[C.RT_CODE]))
