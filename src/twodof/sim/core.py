@@ -724,7 +724,9 @@ def hold_into(work, u, span):
     """Advance the robot of `work` (hold_work) by nsteps RK4 steps of dt (s) from t0
     under the constant torque u: the simulated hardware's write_command and the run-time
     loop's compiled cycle. No allocation: the scratch arrays are zeroed instead, so each
-    period starts from the same work state as a fresh one (the same numbers to the bit).
+    period starts from the work state of a fresh one (today's integrator writes each
+    scratch value before reading it, so the zeroing is a guard for later changes: the
+    to-the-bit test against fresh arrays passes without it).
     Returns False, advancing nothing, when a torque is not finite."""
     plant, ctrl, REF, st, rec, met, wk = work
     t0, dt, nsteps = span

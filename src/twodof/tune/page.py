@@ -36,6 +36,16 @@ def _fmt(v, digits=6) -> str:
     return f"{v:.{digits}g}"
 
 
+#: the page's roots: the controls and the readout side by side, the plots below
+TEMPLATE = """{% block contents %}
+<div style="display: flex; align-items: flex-start">
+{{ embed(roots.tune_controls) }}
+<div style="margin-top: 60px">{{ embed(roots.tune_readout) }}</div>
+</div>
+{{ embed(roots.tune_plots) }}
+{% endblock %}"""
+
+
 def _roots_text(r) -> str:
     out = []
     for z in sorted(np.asarray(r, complex), key=lambda z: (z.real, -z.imag)):
@@ -233,14 +243,19 @@ class Page:
         files = column(w["save_path"], w["digital"], w["T"], w["method"], w["save"],
                        self.save_msg, w["load_path"], w["load"], width=300)
         sim = column(w["scenario"], w["simulate"], self.sim_msg, width=300)
-        layout = column(
+        # three roots placed by TEMPLATE: a change of the readout's text lays out its own
+        # root again, not the plots (in a Chrome trace, ~20 ms of the browser's update
+        # was that layout, measuring every plot's tick labels)
+        controls = column(
             Div(text="<h2>twodof tune — robust LQR 2DOF design (Wolovich's procedure, "
                      "ch. 3)</h2>"),
-            row(plant_box, knobs, self.readout),
-            row(pz, bode),
-            row(resp, effort, dist),
-            row(column(files), sim, column(self.sim_err, self.sim_tau)))
-        doc.add_root(layout)
+            row(plant_box, knobs), name="tune_controls")
+        plots = column(row(pz, bode), row(resp, effort, dist),
+                       row(column(files), sim, column(self.sim_err, self.sim_tau)),
+                       name="tune_plots")
+        for root in (controls, column(self.readout, name="tune_readout"), plots):
+            doc.add_root(root)
+        doc.template = TEMPLATE
         doc.title = "twodof tune"
         self._on_robot(None, None, "scara4")
         self.update()
