@@ -72,7 +72,7 @@ def test_parse_numbers_names_the_field(text, what):
 
 @pytest.mark.parametrize("num, den, rho, match", [
     ((1.0, 0.0, 0.0), (1.0, 0.0, 0.0), 1e11, "improper plant"),
-    ((1.0, 1.0), (1.0, 1.0, 0.0), 1e11, "not coprime: common factor 1 s \\+ 1"),
+    ((1.0, 1.0), (1.0, 1.0, 0.0), 1e11, "not coprime: common factor s \\+ 1"),
     ((1.0,), (1.0, 0.0, 0.0), -1.0, "rho must be finite and > 0"),
 ])
 def test_bad_design_inputs_raise_errors_naming_the_problem(num, den, rho, match):
