@@ -119,7 +119,6 @@ class SimulatedRobot:
         self._engine = engine_for(robot.kind, bool(robot.FLEXIBLE), n)
         self._u0 = np.zeros(n)
         # compile (or load) the core now, not in the first cycle of a real-time loop
-        self._advance(self._x.copy(), 0.0)
         self._hold()
 
     def _plant(self):
@@ -130,7 +129,8 @@ class SimulatedRobot:
                 a.shape == b.shape and a.dtype == b.dtype
                 for a, b in ((old.P, P), (old.K, K), (old.J, J), (old.TD, self._td))):
             # an event: the kept work arrays refer to these rows, so they take the new
-            # values in place (making the work again would cost ~1 ms inside the cycle)
+            # values in place (making the work again, and typing it for the compiled
+            # entries, would cost ~3 ms inside the cycle)
             old.P[...], old.K[...], old.J[...] = P, K, J
             if old.TD is not self._td:
                 old.TD[...] = self._td
@@ -143,45 +143,26 @@ class SimulatedRobot:
     def _span(self, t0):
         return (t0, self.period / self.substeps, self.substeps)
 
-    def _types(self):
-        """What numba's types of the plant's arrays depend on (dtype, ndim, layout,
-        writeable, aligned): a plant made again by an event has the same, and the
-        compiled entries made for the old one are reused (typing them again takes ~1 ms
-        inside the cycle of the event)."""
-        p = self._p
-        return tuple((a.dtype.str, a.ndim, a.flags.c_contiguous, a.flags.f_contiguous,
-                      a.flags.writeable, a.flags.aligned)
-                     for a in (p.P, p.K, p.J, p.TD, p.FR, p.free))
-
     def _hold(self):
-        """The core's work arrays for this robot's state (hold_work, made once per plant)
-        and the compiled entry of hold_into for their types."""
+        """The core's work arrays for this robot's state (hold_work: made once per plant,
+        an event writes its rows into them) and the compiled entry of hold_into for
+        their types."""
         if self._work is None:
             p = self._p
-            types = self._types()
-            args = ((p.P, p.K, p.J, p.TD), p.free, p.nconst,
-                    (self._x, self._uhold, self._status), self._span(0.0), p.FR)
-            if types != getattr(self, "_work_types", None):
-                self._hold_work = entry(self._engine.hold_work, args)
-            self._work = self._hold_work(*args)
-            if types != getattr(self, "_work_types", None):
-                self._hold_into = entry(self._engine.hold_into,
-                                        (self._work, self._u0, self._span(0.0)))
-                self._work_types = types
+            self._work = self._engine.hold_work((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+                                                (self._x, self._uhold, self._status),
+                                                self._span(0.0), p.FR)
+            self._hold_into = entry(self._engine.hold_into,
+                                    (self._work, self._u0, self._span(0.0)))
         return self._work
 
-    def _advance(self, x, t0, u=None):
-        u = self._u0 if u is None else u
-        if x is not self._x:                # a trial on a copy: work arrays of its own
-            p = self._p
-            return self._engine.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
-                                          (x, self._uhold.copy(), self._status.copy()), u,
-                                          self._span(t0), p.FR)
+    def _advance(self, t0, u):
+        """One period of the plant from t0 under the torques u; False if one is not
+        finite."""
         if u.dtype != np.float64 or u.shape != (self._n,) or not u.flags.c_contiguous:
             # the compiled entry takes its argument types on trust
             raise HardwareError(f"command must be {self._n} float64 torques, got {u!r}")
-        work = self._hold()
-        return self._hold_into(work, u, self._span(t0))
+        return self._hold_into(self._hold(), u, self._span(t0))
 
     def _actuate(self, u):
         """Delay and rate limit of the commanded torques (sim/sensors.py)."""
@@ -247,7 +228,7 @@ class SimulatedRobot:
         self._apply_events()
         if self._sens is not None:
             u = self._actuate(u)
-        if not self._advance(self._x, self.t, u):
+        if not self._advance(self.t, u):
             raise HardwareError(f"command must be {self._n} finite torques, got {effort!r}")
         self.t += self.period
         if self._status[0, 0]:          # the core's check: a bound left, or not finite
@@ -272,7 +253,7 @@ class _CompiledCycle:
 
     def __init__(self, hw: SimulatedRobot):
         self.hw = hw
-        self._for = None                   # the plant's types rt_block's entry was made for
+        self._for = None                   # the work arrays rt_block's entry was made for
 
     def position(self) -> np.ndarray:
         return self.hw.q
@@ -286,10 +267,9 @@ class _CompiledCycle:
     def _entry(self, bank, io, ist, fst):
         hw = self.hw
         work = hw._hold()
-        # the run's own arrays keep their types; a plant made again by an event may not
-        if self._for != hw._work_types:
+        if work is not self._for:          # the run's own arrays keep their types
             self.rt_block = entry(hw._engine.rt_block, (work, bank, io, ist, fst))
-            self._for = hw._work_types
+            self._for = work
         return work
 
     def block(self, bank, io, ist, fst) -> int:

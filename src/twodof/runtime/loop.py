@@ -394,6 +394,14 @@ class ControlLoop:
             elif pending_fault is not None and end_k == N and kk + 1 >= N:
                 pending_fault = None
 
+        def apply_requests(q, r):
+            """The changes requested so far, applied before this cycle."""
+            nonlocal applied, bank, ba, python_rows
+            got, bank = self._apply_pending(q, r, u, codes, bank)
+            applied += got
+            ba = bank.arrays()
+            python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
+
         def miss_fault(kk, count):
             # the next cycle is safe (flags set), reported when that cycle runs (a run
             # that ends first has applied nothing)
@@ -441,12 +449,7 @@ class ControlLoop:
                         if ret == 1:               # woken for cycle k, not run
                             waited = float(fst[C.RT_WAKE])
                             if self._pending:
-                                got, bank = self._apply_pending(fast.position(), pre[0][k], u,
-                                                                codes, bank)
-                                applied += got
-                                ba = bank.arrays()
-                                python_rows = [j for j in range(n)
-                                               if bank.kind[j] == KN.PYTHON]
+                                apply_requests(fast.position(), pre[0][k])
                                 if python_rows:    # a controller the bank cannot step
                                     fast = None
                             else:
@@ -492,10 +495,7 @@ class ControlLoop:
                     if self.ramp is not None:
                         r[:] = [f(x) for f, x in zip(self.ramp, r)]
                     if self._pending:
-                        got, bank = self._apply_pending(y, r, u, codes, bank)
-                        applied += got
-                        ba = bank.arrays()
-                        python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
+                        apply_requests(y, r)
                     # a controller stepped in Python is not stepped on a reading the
                     # safety checks will refuse (its state would take the bad sample)
                     if python_rows and not flags[0] and \
