@@ -43,15 +43,83 @@ def _in_tmp(tmp_path, monkeypatch):
 
 # ------------------------------------------------------------------ start-up and signals
 
-@pytest.mark.parametrize("delay", [0.05, 0.15, 0.3, 0.45, 0.8])
+_SITECUSTOMIZE = """
+import os, signal, sys
+_at, _sig = os.environ["TWODOF_TEST_SIGNAL_AT"], getattr(signal, os.environ["TWODOF_TEST_SIGNAL"])
+def _hook(event, args):
+    if event == "import" and args[0] == _at:
+        os.kill(os.getpid(), _sig)
+sys.addaudithook(_hook)
+"""
+
+# the program's start-up, in order: the command line's own modules, the heavy imports
+# held by main(), then the command (the signal is then an ordinary KeyboardInterrupt)
+_START_UP = ["argparse", "json", "twodof._text", "numpy", "scipy.linalg", "numba",
+             "twodof.sim.engine", "twodof.design"]
+_ENTRIES = {"python -m twodof.cli": ["-m", "twodof.cli"], "python -m twodof": ["-m", "twodof"],
+            "console script": ["-c", "import sys; from twodof._start import main; "
+                                     "sys.exit(main())"]}
+
+
+def _child_env(tmp_path, **extra):
+    """An environment whose interpreter runs tests/_sitecustomize's hook first (the
+    PYTHONPATH the test run has, e.g. a mutated src/, stays behind it)."""
+    import os
+    site = tmp_path / "site"
+    site.mkdir(exist_ok=True)
+    (site / "sitecustomize.py").write_text(_SITECUSTOMIZE)
+    env = dict(os.environ, **extra)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(site), env.get("PYTHONPATH")) if p)
+    return env
+
+
+_SIGNALS = {"SIGINT": (130, "twodof: interrupted"), "SIGTERM": (143, "twodof: terminated")}
+# every import of the start-up for one entry and SIGINT; the other entries and SIGTERM at
+# the first of the command line's imports and at the heavy ones
+_CASES = ([("python -m twodof.cli", "SIGINT", at) for at in _START_UP]
+          + [(e, sig, at) for e in _ENTRIES for sig in _SIGNALS for at in ("argparse", "numba")
+             if (e, sig) != ("python -m twodof.cli", "SIGINT")])
+
+
+@pytest.mark.parametrize("entry,sig,at", _CASES)
+def test_a_signal_at_any_import_of_start_up_is_one_line(tmp_path, entry, sig, at):
+    """Issue 23: SIGINT in the first 50-300 ms was a KeyboardInterrupt traceback (it landed
+    in the command line's own imports, before main() held it). The signal is sent by the
+    child itself at the moment it starts importing `at` (an audit hook): the same instant
+    on a fast and a slow machine."""
+    p = subprocess.run([sys.executable, *_ENTRIES[entry], "design", *DESIGN],
+                       env=_child_env(tmp_path, TWODOF_TEST_SIGNAL_AT=at,
+                                      TWODOF_TEST_SIGNAL=sig),
+                       capture_output=True, text=True, timeout=300)
+    code, line = _SIGNALS[sig]
+    assert "Traceback" not in p.stderr, p.stderr
+    assert (p.returncode, p.stderr.strip().splitlines()) == (code, [line]), p.stderr
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/PID/status")
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.3])
 def test_ctrl_c_during_start_up_is_one_line(delay):
-    """The imports used to run before main()'s handler: a 26-64 line traceback."""
-    p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "simulate", "planar-rigid",
+    """A real Ctrl-C while the program starts, sent once twodof's first line has held the
+    signals: the child's /proc status shows SIGTERM caught (Python's own start-up does
+    not catch it), so the verdict does not depend on how fast the interpreter starts.
+    A signal before that instant is Python's own (its start-up, `site`), which no
+    program can handle."""
+    p = subprocess.Popen([sys.executable, "-m", "twodof", "simulate", "planar-rigid",
                           "--out", "startup-test"], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
+    term_bit = 1 << (signal.SIGTERM - 1)
+    while p.poll() is None:
+        try:
+            with open(f"/proc/{p.pid}/status") as f:
+                cgt = next(int(x.split()[1], 16) for x in f if x.startswith("SigCgt:"))
+        except (OSError, StopIteration):
+            break
+        if cgt & term_bit:
+            break
+        time.sleep(0.001)
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=120)
+    out, err = p.communicate(timeout=300)
     assert "Traceback" not in err
     if p.returncode != 0:                 # the run may have finished before the signal
         assert p.returncode == 130 and err.strip().splitlines()[-1] == "twodof: interrupted"

@@ -9,8 +9,8 @@ for every command:
   exhausted by the request) is one line on stderr, ``twodof: error: ...``
   naming the field or argument, and exit status 2; warnings raised on the
   way are folded into that line, or printed one line each on success;
-- Ctrl-C is one line and status 130, SIGTERM one line and 143: the signal
-  handling is in place before numpy, scipy or numba is imported;
+- Ctrl-C is one line and status 130, SIGTERM one line and 143: both are held
+  from the program's first line (twodof._start) until the imports are done;
 - a bug (an exception no input should cause) is one line and status 1
   (``TWODOF_DEBUG=1`` shows its traceback).
 
@@ -18,6 +18,11 @@ Only the standard library is imported at module level.
 """
 
 from __future__ import annotations
+
+from . import _start
+
+if __name__ == "__main__":      # `python -m twodof.cli`: hold signals before the imports
+    _start.hold()
 
 import argparse
 import json
@@ -933,23 +938,12 @@ def _on_sigterm(signum, frame):
 
 
 def _import_heavy():
-    """Import numpy, scipy, numba and the engine with SIGINT and SIGTERM held: an import
-    cut by KeyboardInterrupt can leave an extension half-initialized (seen: a crash at
-    exit). Returns the signal that arrived meanwhile, if any."""
-    held = []
-    main_thread = threading_main()
-    if main_thread:
-        old = {s: signal.signal(s, lambda signum, frame: held.append(signum))
-               for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        import numpy  # noqa: F401
-        import scipy.linalg  # noqa: F401
-        from . import sim  # noqa: F401  (numba and the engine)
-    finally:
-        if main_thread:
-            for s, h in old.items():
-                signal.signal(s, h)
-    return held[0] if held else None
+    """Import numpy, scipy, numba and the engine (with SIGINT and SIGTERM held by main: an
+    import cut by KeyboardInterrupt can leave an extension half-initialized, seen as a
+    crash at exit)."""
+    import numpy  # noqa: F401
+    import scipy.linalg  # noqa: F401
+    from . import sim  # noqa: F401  (numba and the engine)
 
 
 def _notice_compiles():
@@ -970,19 +964,24 @@ def _notice_compiles():
 
 
 def main(argv=None) -> int:
-    if threading_main():
-        signal.signal(signal.SIGTERM, _on_sigterm)
+    main_thread = threading_main()
+    if main_thread:                 # already held by the console script (twodof._start)
+        _start.hold()
     caught = []
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            parser = build_parser()
-            args = parser.parse_args(argv)
+            try:
+                parser = build_parser()
+                args = parser.parse_args(argv)
+                if args.command is not None:
+                    _import_heavy()
+                    _notice_compiles()
+            finally:
+                held = _start.release(_on_sigterm) if main_thread else None
             if args.command is None:
                 parser.print_help()
                 return 0
-            held = _import_heavy()
-            _notice_compiles()
             if held == signal.SIGINT:
                 raise KeyboardInterrupt
             if held == signal.SIGTERM:
