@@ -151,6 +151,19 @@ def test_binary_junk_in_a_scenario(tmp_path, capsys):
     one_line(["simulate", str(p)], capsys, "not UTF-8")
 
 
+def test_a_tiny_rho_prints_the_whole_design_with_infinite_bounds(capsys):
+    """Issue 23: --rho 1e-308 printed half the design, then `internal error: TypeError`
+    (the GM bound S/(S-1) of (3.18) is unbounded for ||S||inf = 1 and reached the
+    printer as None). An unbounded bound prints as inf, and the JSON says null."""
+    argv = ["design", "--num", "1", "--den", "1 0 0", "--rho", "1e-308", "--sigma", "1e4"]
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and "GM = inf (bound >= inf)" in out.splitlines()[-1]
+    assert main([*argv, "--json"]) == 0
+    import json
+    assert json.loads(capsys.readouterr().out)["margins"]["gm_bound"] is None
+
+
 def test_a_tiny_dt(tmp_path, capsys):
     one_line(["simulate", scenario(tmp_path, PLANAR.replace("dt = 0.001", "dt = 5e-324"))],
              capsys, "steps, more than")

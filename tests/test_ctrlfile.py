@@ -118,6 +118,18 @@ def test_an_edit_of_any_field_is_refused(tmp_path, text):
         assert want in str(info.value), key
 
 
+@pytest.mark.parametrize("literal", ["nan", "inf", "-inf"])
+def test_a_nan_or_inf_number_is_one_error_naming_it(literal):
+    """Issue 23: TOML has nan and inf literals; one in a coefficient crashed in the hash
+    (canonical JSON has no NaN): internal error, exit 1."""
+    text = re.sub(r"(?m)^h = \[[^,]*", f"h = [{literal}", DIGITAL, count=1)
+    assert text != DIGITAL
+    with pytest.raises(ControllerFileError, match=r"polynomials\.h\[0\] is not a finite"):
+        loads(text)
+    with pytest.raises(ControllerFileError, match=r"polynomials\.h\[0\] is not a finite"):
+        loads(text, accept_edit=True)
+
+
 def test_a_file_without_its_check_is_refused():
     with pytest.raises(ControllerFileError, match="no \\[check\\] table"):
         loads(DIGITAL.split("\n[check]")[0])

@@ -186,3 +186,12 @@ def test_loop_rejects_a_controller_of_another_period():
     c = Digital2DOF(Coefficients.of([1.0], [1.0], [1.0], 2e-3))
     with pytest.raises(Exception, match="period"):
         ControlLoop(hw, [c], 1000.0, Hold([0.0]))
+
+
+@pytest.mark.parametrize("rate", [float("inf"), float("nan"), 0.0, -1.0, True, "1000"])
+def test_prepare_run_refuses_a_rate_that_is_not_a_finite_positive_number(rate):
+    """Issue 23: rate=inf went through (T = 0) to an AttributeError deep in discretize."""
+    from twodof.runtime.run import prepare_run
+    from twodof.sim.scenario import ScenarioError
+    with pytest.raises(ScenarioError, match="rate must be a finite number > 0"):
+        prepare_run("scara-bench", rate=rate)

@@ -163,12 +163,11 @@ def _complex_list(z):
     return [[float(np.real(v)), float(np.imag(v))] for v in np.asarray(z)]
 
 
-def design_summary(ctrl) -> dict:
+def design_summary(ctrl, m=None) -> dict:
     """The design as a JSON-ready dict (keys used by scripts: h, q, k, closed_loop_poles,
-    observer_poles, S_inf)."""
-    from .analysis import loop, margins
-    lp = loop(ctrl)
-    m = margins(lp)
+    observer_poles, S_inf); `m`: its margins, if already computed."""
+    if m is None:
+        m = design_margins(ctrl)
     d = ctrl.data
     return {
         "h": ctrl.h.tolist(), "q": ctrl.q.tolist(), "k": ctrl.k.tolist(),
@@ -183,6 +182,11 @@ def design_summary(ctrl) -> dict:
     }
 
 
+def design_margins(ctrl):
+    from .analysis import loop, margins
+    return margins(loop(ctrl))
+
+
 def _poly_text(p, var="s") -> str:
     from . import poly
     return poly.to_text(p, var)
@@ -194,34 +198,33 @@ def _roots_text(z) -> str:
                      for v in np.asarray(z))
 
 
-def _print_design(ctrl, s):
-    m = s["margins"]
-    print(f"plant      c(s) = {_poly_text(ctrl.num)}")
-    print(f"           a(s) = {_poly_text(ctrl.den)}")
+def _design_text(ctrl, s, m) -> str:
+    """The design as printed: made whole before anything is written, so that no half
+    of it reaches stdout before an error. An unbounded margin or bound prints as inf."""
     sigma = "(observer roots given)" if s["sigma"] is None else f"{s['sigma']:g}"
-    print(f"design     rho = {s['rho']:g}, sigma = {sigma}, reference {s['reference']} "
-          f"(p_r = {_poly_text(s['p_r'])}), poles {s['poles_method']}")
-    print(f"h(s) = {_poly_text(ctrl.h)}")
-    print(f"q(s) = {_poly_text(ctrl.q)}")
-    print(f"k(s) = {_poly_text(ctrl.k)}")
-    print(f"closed-loop poles (delta_F_bar): {_roots_text(ctrl.closed_loop_poles)}")
-    print(f"observer poles (q_hat):          {_roots_text(ctrl.observer_poles)}")
-    print(f"||S||inf = {s['S_inf']:.6f} at w = {s['w_S_inf']:.6g} rad/s")
-    gm = "inf" if m["gm"] is None else f"{m['gm']:.4g}"
-    print(f"margins    GM = {gm} (bound >= {m['gm_bound']:.4g}), "
-          f"GM_lower = {m['gm_lower']:.4g} (bound <= {m['gm_lower_bound']:.4g}), "
-          f"PM = {m['pm']:.2f} deg (bound >= {m['pm_bound']:.2f} deg)")
+    return "\n".join([
+        f"plant      c(s) = {_poly_text(ctrl.num)}",
+        f"           a(s) = {_poly_text(ctrl.den)}",
+        f"design     rho = {s['rho']:g}, sigma = {sigma}, reference {s['reference']} "
+        f"(p_r = {_poly_text(s['p_r'])}), poles {s['poles_method']}",
+        f"h(s) = {_poly_text(ctrl.h)}",
+        f"q(s) = {_poly_text(ctrl.q)}",
+        f"k(s) = {_poly_text(ctrl.k)}",
+        f"closed-loop poles (delta_F_bar): {_roots_text(ctrl.closed_loop_poles)}",
+        f"observer poles (q_hat):          {_roots_text(ctrl.observer_poles)}",
+        f"||S||inf = {m.S_inf:.6f} at w = {m.w_S:.6g} rad/s",
+        f"margins    GM = {m.gm:.4g} (bound >= {m.gm_bound:.4g}), "
+        f"GM_lower = {m.gm_lower:.4g} (bound <= {m.gm_lower_bound:.4g}), "
+        f"PM = {m.pm:.2f} deg (bound >= {m.pm_bound:.2f} deg)"])
 
 
 # ------------------------------------------------------------------ commands
 
 def cmd_design(args):
     ctrl = _design_from_args(args)
-    s = design_summary(ctrl)
-    if args.json:
-        print(json.dumps(s, indent=2))
-    else:
-        _print_design(ctrl, s)
+    m = design_margins(ctrl)
+    s = design_summary(ctrl, m)
+    print(json.dumps(s, indent=2) if args.json else _design_text(ctrl, s, m))
     if args.save:
         from .ctrlfile import save_controller
         path = save_controller(ctrl, args.save, user_path=True)
@@ -237,7 +240,8 @@ def cmd_analyze(args):
     lp = A.loop(ctrl, name="2DOF")
     W_s = A.disturbance_weight(ctrl.num, ctrl.den, args.disturbance)
     checks = [A.check_disturbance(lp, W_s), A.check_disturbance(lp, W_s, exact=True)]
-    s = design_summary(ctrl)
+    m = A.margins(lp)
+    s = design_summary(ctrl, m)
     s["loop_checks"] = [{"equation": c.equation, "holds": c.holds, "failing": list(c.failing),
                          "worst_margin": c.worst, "w_worst": c.w_worst} for c in checks]
     extra = {}
@@ -254,17 +258,18 @@ def cmd_analyze(args):
         plots.save(fig, args.plot, user_path=True)
     if args.json:
         print(json.dumps(s, indent=2))
-    else:
-        _print_design(ctrl, s)
-        for c in checks:
-            status = "holds" if c.holds else f"FAILS on {c.failing}"
-            print(f"check      {c.equation}: {status} (worst margin {c.worst:.3g} "
-                  f"at {c.w_worst:.3g} rad/s)")
-        for label, other in extra.items():
-            print(f"compare    {label}: ||S||inf = {other.S_inf:.4f}" if other.stable
-                  else f"compare    {label}: closed loop unstable")
-        if args.plot:
-            print(f"plot       {args.plot}")
+        return 0
+    lines = [_design_text(ctrl, s, m)]
+    for c in checks:
+        status = "holds" if c.holds else f"FAILS on {c.failing}"
+        lines.append(f"check      {c.equation}: {status} (worst margin {c.worst:.3g} "
+                     f"at {c.w_worst:.3g} rad/s)")
+    for label, other in extra.items():
+        lines.append(f"compare    {label}: ||S||inf = {other.S_inf:.4f}" if other.stable
+                     else f"compare    {label}: closed loop unstable")
+    if args.plot:
+        lines.append(f"plot       {args.plot}")
+    print("\n".join(lines))
     return 0
 
 

@@ -105,6 +105,20 @@ def _canonical(data: dict) -> str:
                       separators=(",", ":"), allow_nan=False)
 
 
+def _non_finite(o, where=""):
+    """The dotted key of the first NaN or infinity in parsed TOML, else None (TOML has
+    nan and inf literals; the canonical JSON of the hash has not)."""
+    if isinstance(o, float) and not math.isfinite(o):
+        return where or "the top level"
+    items = o.items() if isinstance(o, dict) else enumerate(o) if isinstance(o, list) else ()
+    for k, v in items:
+        hit = _non_finite(v, f"{where}[{k}]" if isinstance(k, int) else
+                          f"{where}.{k}" if where else str(k))
+        if hit:
+            return hit
+    return None
+
+
 def _digest(data: dict) -> str:
     return hashlib.sha256(_canonical(data).encode()).hexdigest()
 
@@ -212,6 +226,10 @@ def loads(text: str, origin: str = "controller file", accept_edit: bool = False)
                "again)" if version == 1 and not isinstance(version, bool) else ""
         raise ControllerFileError(f"{origin}: version {version!r} is not supported (this "
                                   f"twodof reads version {VERSION}){hint}")
+    bad = _non_finite(data)
+    if bad:
+        raise ControllerFileError(f"{origin}: {bad} is not a finite number (every number of "
+                                  "a controller file is finite)")
     chk = _R(top.get("check", None) if "check" in data else {}, "[check]", origin)
     stored = chk.string("sha256", None)
     chk.done()

@@ -4,6 +4,8 @@ experiment of sec. 4.4.4 without the bench)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..control import kinds
@@ -62,8 +64,9 @@ def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=No
     if not kinds.get(entry_of(scn, controller).kind).per_joint:
         raise ScenarioError(f"{scn.origin}: [controllers.{controller}] is a cascade: it runs "
                             "analog in `twodof simulate`, not in the digital loop")
-    if not rate > 0:
-        raise ScenarioError(f"rate must be > 0 (Hz), got {rate!r}")
+    if isinstance(rate, bool) or not (isinstance(rate, (int, float)) and math.isfinite(rate)
+                                      and rate > 0):
+        raise ScenarioError(f"rate must be a finite number > 0 (Hz), got {rate!r}")
     T = 1.0 / rate
     digital = build_controllers(scn, controller, sample_time=T)
     limits = scn.torque_limit if umax is None else umax
