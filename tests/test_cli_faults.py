@@ -239,14 +239,48 @@ def test_simulate_dev_zero(capsys):
     one_line(["simulate", "/dev/zero"], capsys, "not a regular file")
 
 
-def test_a_run_that_misses_its_deadlines_fails(tmp_path, capsys, monkeypatch):
-    """`run --rate 1e6` missed every deadline and exited 0 without a word."""
-    import twodof.cli as cli
-    monkeypatch.setattr(cli, "MISS_LIMIT", -1.0)        # any miss at all is too many here
-    code = main(["run", "scara-bench", "--rate", "20000", "--duration", "0.05", "--log",
+def _missing_every_other_deadline(monkeypatch):
+    """ControlLoop.run as it is, its report saying half the deadlines were missed (a
+    machine that cannot hold the rate, without depending on this machine's speed)."""
+    import dataclasses
+
+    from twodof.runtime.loop import ControlLoop
+    run = ControlLoop.run
+
+    def late(self, *a, **k):
+        rep = run(self, *a, **k)
+        return dataclasses.replace(rep, missed=rep.cycles // 2)
+    monkeypatch.setattr(ControlLoop, "run", late)
+
+
+def test_a_run_that_misses_its_deadlines_says_so_and_keeps_its_log(tmp_path, capsys,
+                                                                   monkeypatch):
+    """`run --rate 1e6` missed every deadline and exited 0 without a word; then (issue 23)
+    a run of the simulated robot exited 2 on a busy machine by a "more than 5 %" rule that
+    neither the README nor --help stated, while both say its misses are only counted.
+    They are counted, said in one warning line, and the run is the run: exit 0."""
+    _missing_every_other_deadline(monkeypatch)
+    code = main(["run", "scara-bench", "--duration", "0.05", "--log", str(tmp_path / "miss")])
+    out, err = capsys.readouterr()
+    assert code == 0 and (tmp_path / "miss.mat").exists()
+    assert "missed     25 deadlines (50.000 %)" in out
+    assert err.strip().splitlines()[-1].startswith(
+        "twodof: warning: 50.0 % of the deadlines were missed: this machine did not hold "
+        "1000 Hz")
+
+
+def test_a_run_with_max_misses_faults_on_missed_deadlines(tmp_path, capsys, monkeypatch):
+    """--max-misses K makes K in a row a safety fault (exit 2). The run starts 1 s late
+    (ControlLoop.run's start_delay = -1, as tests/test_runtime_cycle.py does): its 500
+    cycles are all past their deadlines, whatever this machine's speed."""
+    from twodof.runtime.loop import ControlLoop
+    run = ControlLoop.run
+    monkeypatch.setattr(ControlLoop, "run", lambda self, *a, **k: run(self, *a, **k,
+                                                                      start_delay=-1.0))
+    code = main(["run", "scara-bench", "--duration", "0.5", "--max-misses", "10", "--log",
                  str(tmp_path / "miss")])
     err = capsys.readouterr().err
-    assert code == 2 and "of the deadlines were missed" in err
+    assert code == 2 and "safety stop: consecutive missed deadlines" in err, err
 
 
 def test_a_run_of_no_cycle_is_refused(capsys):

@@ -93,15 +93,6 @@ def test_readme_example_runs_as_written(lang, code, tmp_path):
         cmd = ["bash", "-euo", "pipefail", "-c", code]
     r = subprocess.run(cmd, cwd=tmp_path, env=_env(), capture_output=True, text=True,
                        timeout=900)
-    last = (r.stderr.strip().splitlines() or [""])[-1]
-    if r.returncode == 2 and code.strip().splitlines()[-1].startswith("twodof run ") and \
-            re.fullmatch(r"twodof: error: [0-9.]+ % of the deadlines were missed \(more than "
-                         r"5 %\): this machine cannot hold [0-9.]+ Hz", last) and \
-            "cycle time p50" in r.stdout:
-        # as in tests/test_runtime.py: a shared machine under load may miss more than 5 % of
-        # a real-time run's deadlines; that one line, after the statistics, is the
-        # documented outcome, not a broken example (every command before it succeeded)
-        return
     assert r.returncode == 0, f"exit {r.returncode}\n--- stdout\n{r.stdout}\n--- stderr\n" \
                               f"{r.stderr}"
     assert "Traceback" not in r.stderr

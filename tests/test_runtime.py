@@ -160,13 +160,12 @@ def test_sigint_stops_the_compiled_loop_within_its_return_interval(tmp_path):
 
 
 def test_run_cli_prints_deadlines_and_writes_the_log(tmp_path, capsys):
-    """Real time on a shared machine: more than 5 % of deadlines may be missed when other
-    work runs (exit 2 and its one-line reason); the statistics and the log are there
-    either way."""
+    """Real time on a shared machine: deadlines may be missed when other work runs (a
+    warning line past 5 %); the run, its statistics and its log are the same either way."""
     code = main(["run", "scara-bench", "--rate", "1000", "--duration", "0.3", "--log",
                  str(tmp_path / "r")])
     out, err = capsys.readouterr()
-    assert code == 0 or (code == 2 and "of the deadlines were missed" in err), err
+    assert code == 0, err
     assert "missed" in out and "cycle time p50" in out and (tmp_path / "r.mat").exists()
 
 

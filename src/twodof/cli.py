@@ -701,11 +701,13 @@ def cmd_run(args):
         print(f"twodof: error: safety stop: {rep.fault.text(loop.hw.joint_names)}",
               file=sys.stderr)
         return EXIT_USAGE
-    if not args.no_realtime and rep.miss_fraction > MISS_LIMIT:
-        print(f"twodof: error: {100 * rep.miss_fraction:.1f} % of the deadlines were missed "
-              f"(more than {100 * MISS_LIMIT:g} %): this machine cannot hold {args.rate:g} Hz",
+    if not args.no_realtime and rep.miss_fraction > MISS_WARNING:
+        # the robot is simulated: a late cycle changes nothing in its run, so this is a
+        # statement about the machine, not a failed run (--max-misses makes it one)
+        print(f"twodof: warning: {100 * rep.miss_fraction:.1f} % of the deadlines were "
+              f"missed: this machine did not hold {args.rate:g} Hz (the simulated robot's "
+              "run is the same; --max-misses K makes K in a row a safety fault)",
               file=sys.stderr)
-        return EXIT_USAGE
     return 0
 
 
@@ -716,8 +718,9 @@ def cmd_log(args):
     return 0
 
 
-#: the fraction of missed deadlines above which `twodof run` fails
-MISS_LIMIT = 0.05
+#: the fraction of missed deadlines above which `twodof run` warns that the machine did
+#: not hold the rate
+MISS_WARNING = 0.05
 
 
 def cmd_reproduce(args):

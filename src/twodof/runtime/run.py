@@ -30,7 +30,7 @@ def safety_policy(scn, **overrides):
     simulated and advances by T per cycle whatever the wall clock does, so a late cycle
     changes nothing in the run, while one stall of a loaded machine (100 ms on a shared
     CI runner) would end it. The misses are still counted and reported, and `twodof run`
-    fails when more than MISS_LIMIT of them were missed.
+    warns when more than 5 % of them were missed.
     """
     from ..sim.scenario import DesignContext
     from .safety import SafetyPolicy
