@@ -3,6 +3,8 @@ pass found, each as its own test named after it. Every one must end in exit
 status 2 (130 for Ctrl-C) with one line naming the field or argument, and no
 traceback; and the public API raises the library's exception types."""
 
+import math
+import re
 import signal
 import subprocess
 import sys
@@ -141,6 +143,82 @@ def test_help_shows_choices_and_defaults(capsys):
         main(["run", "--help"])
     out = capsys.readouterr().out
     assert "(default: 1000.0)" in out and "(default: 2dof)" in out
+
+
+def _help(capsys, *argv):
+    with pytest.raises(SystemExit):
+        main([*argv, "--help"])
+    return capsys.readouterr().out
+
+
+def test_every_command_has_a_description_in_its_help(capsys):
+    """Issue 23: no command's --help said what the command does, only its options."""
+    from twodof.cli import _ABOUT, build_parser
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    assert set(sub.choices) == set(_ABOUT)
+    for name in sub.choices:
+        out = _help(capsys, name)
+        head = " ".join(out.split("\n\n")[1].split())      # the paragraph after the usage
+        assert head == " ".join(_ABOUT[name].split()), name
+
+
+def test_help_shows_a_default_only_where_there_is_one(capsys):
+    """Issue 23: required options showed "(default: None)", a help that names its default
+    showed it twice ("(default: FILE-digital.toml) (default: None)")."""
+    for name in ("design", "analyze", "design-robot", "simulate", "sweep", "discretize",
+                 "export", "run", "tune", "reproduce"):
+        out = " ".join(_help(capsys, name).split())
+        assert "(default: None)" not in out and "(default: False)" not in out, name
+        assert not re.search(r"default[^()]*\) \(default:", out), name
+    out = _help(capsys, "discretize")
+    assert out.count("FILE-digital.toml") == 1 and "(default: tustin)" in out
+
+
+@pytest.mark.parametrize("argv", [["design", "--foo"], ["design", "--num", "1", "--foo"],
+                                  ["simulate", "--foo"], ["sweep", "--bar", "x"]])
+def test_an_unknown_option_is_named_even_when_required_ones_are_missing(argv, capsys):
+    """Issue 23: `twodof design --foo` said only which options are required."""
+    line = one_line(argv, capsys, "unrecognized arguments:")
+    assert argv[-1] in line or argv[-2] in line
+
+
+def test_a_log_gets_progress_lines_by_time_not_by_fraction(monkeypatch):
+    """Issue 23: piped progress printed lines at 25 % steps, all with the same time (the
+    run went faster than the clock's one decimal). A log gets a line at most every
+    Progress.LOG_EVERY s and the last one; the clock is the test's."""
+    import io
+
+    import twodof.cli as cli
+    t = [0.0]
+    monkeypatch.setattr(cli.time, "monotonic", lambda: t[0])
+    buf = io.StringIO()
+    p = cli.Progress("run", stream=buf)
+    for step in range(100):             # 0.1 s per percent: 10 s in all
+        t[0] = 0.1 * step
+        p(step / 100)
+    t[0] = 10.0
+    p(1.0)
+    lines = buf.getvalue().splitlines()
+    times = [float(re.search(r"\(([0-9.]+) s\)", x).group(1)) for x in lines]
+    assert lines[-1] == "run: 100% (10.0 s)"
+    assert len(set(times)) == len(times) and all(b - a >= 2.0 for a, b in zip(times, times[1:-1]))
+    assert 4 <= len(lines) <= 6
+
+
+def test_the_metrics_table_aligns_long_joint_names():
+    """Issue 23: a URDF's joint names (shoulder_lift_joint) pushed their rows' numbers out
+    of their columns; a loop that never settled was shown as inf."""
+    from types import SimpleNamespace
+
+    from twodof.cli import _metrics_table
+    m = SimpleNamespace(max_abs_e=1e-3, ss_end=1e-5, iae=2e-3, peak_u=12.5,
+                        settling={"move": 0.41, "load@4s": math.inf})
+    res = SimpleNamespace(joint_names=["q1", "shoulder_lift_joint"], metrics=lambda: [m, m])
+    lines = _metrics_table({"2dof": res, "a-long-controller": res}).splitlines()
+    cols = [line.index("max|e|") + len("max|e|") for line in lines[:1]]
+    for line in lines[1:]:
+        assert line.index("e-03") + len("e-03") == cols[0], line
+    assert "load@4s not settled" in lines[1] and "inf" not in lines[1]
 
 
 # ------------------------------------------------------------------ inputs that used to exit 1

@@ -167,6 +167,8 @@ def test_run_cli_prints_deadlines_and_writes_the_log(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert code == 0, err
     assert "missed" in out and "cycle time p50" in out and (tmp_path / "r.mat").exists()
+    # the real-time set-up is said once, in the statistics (issue 23: also in the start line)
+    assert (out + err).count("clock_nanosleep") == 1 and "real time  " in out
 
 
 @pytest.mark.parametrize("argv, words", [

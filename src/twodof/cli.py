@@ -31,6 +31,7 @@ import os
 import re
 import signal
 import sys
+import textwrap
 import time
 import warnings
 
@@ -52,14 +53,46 @@ class Terminated(BaseException):
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (its default prints the usage too)."""
+    """argparse with one-line errors (its default prints the usage too), and an unknown
+    option named even when required ones are missing (argparse reports those first)."""
 
     def error(self, message):
         raise CLIError(message)
 
+    def parse_known_args(self, args=None, namespace=None):
+        try:
+            return super().parse_known_args(args, namespace)
+        except CLIError as e:
+            if "required" not in str(e):
+                raise
+            extras = self._unknown(args)
+            if extras:
+                raise CLIError(f"unrecognized arguments: {' '.join(extras)}") from None
+            raise
+
+    def _unknown(self, args):
+        """The arguments that look like options this parser does not have (by name or as
+        the unique abbreviation argparse accepts)."""
+        opts = self._option_string_actions
+        out = []
+        for a in args or ():
+            name = str(a).split("=", 1)[0]
+            if re.match(r"--?[A-Za-z]", name) and name not in opts and not (
+                    name.startswith("--") and any(o.startswith(name) for o in opts)):
+                out.append(a)
+        return out
+
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    pass
+    """Defaults shown where there is one to show: not for required options, options
+    without a default, flags, or help that states its default itself."""
+
+    def _get_help_string(self, action):
+        h = action.help or ""
+        if action.required or action.default in (None, False, argparse.SUPPRESS) or \
+                "default" in h:
+            return h
+        return super()._get_help_string(action)
 
 
 # ------------------------------------------------------------------ argument parsing
@@ -389,7 +422,10 @@ class Progress:
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.t0 = time.monotonic()
         self.shown = False
-        self.last = -1.0
+        self.last = -math.inf
+
+    #: a log (not a terminal) gets a line at most this often (s), and the last one
+    LOG_EVERY = 2.0
 
     def __call__(self, frac: float):
         el = time.monotonic() - self.t0
@@ -401,9 +437,12 @@ class Progress:
                               f"{100 * frac:5.1f}% {el:6.1f} s")
             if frac >= 1:
                 self.stream.write("\n")
-        elif frac >= 1 or frac - self.last >= 0.25:
+        elif frac >= 1 or el - self.last >= self.LOG_EVERY:
+            # by time, not by fraction: lines of one instant say nothing a log reader wants
             self.stream.write(f"{self.label}: {100 * frac:.0f}% ({el:.1f} s)\n")
-            self.last = frac
+            self.last = el
+        else:
+            return
         self.shown = True
         self.stream.flush()
 
@@ -445,12 +484,18 @@ def cmd_scenarios(args):
 
 
 def _metrics_table(results: dict) -> str:
-    lines = [f"{'controller':<12} {'joint':<7} {'max|e|':>10} {'ss end':>10} {'IAE':>10} "
-             f"{'peak|u|':>9}  settling after each phase (s)"]
+    """Per controller and joint, columns as wide as their longest name (a URDF's joint
+    names are long); a loop that never settles is "not settled", not inf."""
+    names = [(c, jn) for c, res in results.items() for jn in res.joint_names]
+    wc = max([10, *(len(c) for c, _ in names)])
+    wj = max([5, *(len(j) for _, j in names)])
+    lines = [f"{'controller':<{wc}} {'joint':<{wj}} {'max|e|':>10} {'ss end':>10} "
+             f"{'IAE':>10} {'peak|u|':>9}  settling after each phase (s)"]
     for cname, res in results.items():
         for jn, m in zip(res.joint_names, res.metrics()):
-            settle = ", ".join(f"{k} {v:.3g}" for k, v in m.settling.items())
-            lines.append(f"{cname:<12} {jn:<7} {m.max_abs_e:10.3e} {m.ss_end:10.3e} "
+            settle = ", ".join(f"{k} {v:.3g}" if math.isfinite(v) else f"{k} not settled"
+                               for k, v in m.settling.items())
+            lines.append(f"{cname:<{wc}} {jn:<{wj}} {m.max_abs_e:10.3e} {m.ss_end:10.3e} "
                          f"{m.iae:10.3e} {m.peak_u:9.4g}  {settle}")
     return "\n".join(lines)
 
@@ -654,7 +699,8 @@ def cmd_run(args):
     def started(rt):
         for w in rt.warnings:
             print(f"twodof: warning: {w}", file=sys.stderr, flush=True)
-        how = f"real time: {rt.text()}" if not args.no_realtime else "back to back"
+        # the set-up itself is printed once, in the statistics ("real time  ...")
+        how = "real time" if not args.no_realtime else "back to back"
         if not args.no_realtime:
             how += (f", a safety fault after {policy.misses} missed deadlines in a row"
                     if policy.misses else ", missed deadlines counted (a fault only with "
@@ -735,6 +781,78 @@ def cmd_reproduce(args):
 
 # ------------------------------------------------------------------ parser
 
+#: what each command does: its --help's description
+_ABOUT = {
+    "design": (
+        'Design the robust LQR 2DOF controller of sec. 3.6.3 for a plant c(s)/a(s): the '
+        'LQR closed-loop poles of the spectral factorization (3.50)/(3.55), the '
+        'observer poles (3.51), the internal model of the reference (p_r) and the '
+        'Diophantine equations (3.57)-(3.59). Prints h, q, k, the poles, ||S||inf and '
+        'the margins with their bounds (3.18); --save writes a controller file (hash-'
+        'checked) for discretize, export and run.'),
+    "analyze": (
+        'Design as `twodof design` does, then analyse the loop: ||S||inf, gain and '
+        'phase margins with their bounds (3.18), the input-disturbance condition '
+        '(3.28)/(3.30) for a step of --disturbance, optionally against a PD or PID on '
+        'the same plant, and a figure of |L|, |S|, |C| and |W_s|.'),
+    "design-robot": (
+        'Design every joint of an arm: the linear joint models (2.8) bounded over the '
+        'joint box, then per joint the 2DOF controller (rho, sigma), a PD and a PID '
+        'baseline (the same tuning rule as the design page); writes one controller file '
+        'per joint and controller and summary.json into --out.'),
+    "robots": (
+        "List the robots twodof ships (the dissertation's planar and SCARA arms, and "
+        "arms from example-robot-data's URDFs), or print a shipped arm's URDF path to "
+        'copy and edit.'),
+    "scenarios": (
+        'List the shipped experiments (the simulations of chapters 3, 4 and 5), or '
+        'print one as TOML to start your own.'),
+    "simulate": (
+        'Run an experiment: the nonlinear robot with its real parameters in closed loop '
+        "with controllers designed on its nominal model, with the scenario's loads, "
+        'disturbances, limits and sensors. Writes OUT/<scenario>/<controller>.csv, .mat '
+        'and _metrics.json, and prints the metrics (settling band 1e-4 rad).'),
+    "sweep": (
+        'Run a scenario over an uncertainty set (a box of plant parameters and event '
+        'values, its corners and random samples) in batches, metrics only; resumable '
+        'after a kill, locally or on Dask. Writes Parquet chunks, a manifest and '
+        'summary.html into --out.'),
+    "tune": (
+        'Serve the interactive design page on this machine and open it in the browser: '
+        'plant or robot joint, rho and sigma, poles, |S| |T| |u/r| |L|, margins, '
+        'responses, a baseline, simulate, save and load. Ctrl-C stops it.'),
+    "discretize": (
+        'Make the digital equivalent of an analog controller file by a method of Table '
+        'B.1 at sampling period T, and write it as a digital controller file (for '
+        'export and run).'),
+    "export": (
+        'Generate C code (a .h and a .c) of a digital controller file: its difference '
+        'equations in the form (B.3) or direct, with the coefficients as saved.'),
+    "accept": (
+        'Check a hand-edited controller file with every check a load runs (schema, the '
+        "design identity, the kind's layout) and write its [check] hash anew."),
+    "run": (
+        "Run a scenario's digital controllers in the fixed-rate loop of appendix C "
+        'against the simulated robot: absolute deadlines, optional SCHED_FIFO, CPU '
+        'pinning and locked memory, a safety policy, and a log streamed to disk '
+        '(.stream, then .csv and .mat). Missed deadlines are counted (a warning past 5 '
+        'percent); --max-misses K makes K in a row a safety fault.'),
+    "log": (
+        'Run logs: make the .csv and .mat of a streamed log (for example of a killed '
+        'run).'),
+    "reproduce": (
+        "Recompute the dissertation's tables and figures and write the report "
+        '(index.html): every printed value beside ours with the digit comparison, every '
+        'claim of the text with its evidence class and numbers.'),
+}
+
+
+def _command(sub, name, **kw):
+    """A command's parser: its help line, its description (_ABOUT), the help format."""
+    return sub.add_parser(name, formatter_class=_Help,
+                          description=textwrap.fill(_ABOUT[name], 79), **kw)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
     p = _Parser(prog="twodof", formatter_class=_Help,
@@ -745,14 +863,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"twodof {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
 
-    d = sub.add_parser("design", formatter_class=_Help,
+    d = _command(sub, "design",
                        help="design a robust LQR 2DOF controller for a plant c(s)/a(s)")
     _add_design_args(d)
     d.add_argument("--json", action="store_true", help="print a JSON object")
     d.add_argument("--save", metavar="FILE.toml", help="write the controller file")
     d.set_defaults(func=cmd_design)
 
-    a = sub.add_parser("analyze", formatter_class=_Help,
+    a = _command(sub, "analyze",
                        help="loop analysis of a design (margins, ||S||inf, disturbance check)")
     _add_design_args(a)
     a.add_argument("--disturbance", type=_positive("--disturbance", hi=1e12), default=1.0,
@@ -766,7 +884,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--json", action="store_true", help="print a JSON object")
     a.set_defaults(func=cmd_analyze)
 
-    dr = sub.add_parser("design-robot", formatter_class=_Help,
+    dr = _command(sub, "design-robot",
                         help="design every joint of an arm (a URDF or a shipped robot): "
                              "2DOF, PD and PID controller files and a summary")
     dr.add_argument("robot", help="a URDF file, or a shipped robot (planar2, scara4, ur5, "
@@ -784,20 +902,20 @@ def build_parser() -> argparse.ArgumentParser:
     dr.add_argument("--json", action="store_true", help="print the summary as JSON")
     dr.set_defaults(func=cmd_design_robot)
 
-    rb = sub.add_parser("robots", formatter_class=_Help,
+    rb = _command(sub, "robots",
                         help="list the robots twodof ships, or print a shipped arm's URDF path")
     rb.add_argument("--path", metavar="ARM", default=None,
                     help="print the URDF file of a shipped arm (e.g. ur5), to copy and edit")
     rb.set_defaults(func=cmd_robots)
 
-    sc = sub.add_parser("scenarios", formatter_class=_Help,
+    sc = _command(sub, "scenarios",
                         help="list the shipped experiments, or print one to start your own")
     sc.add_argument("--show", metavar="NAME", default=None,
                     help="print the scenario file NAME (e.g. `twodof scenarios --show "
                          "planar-rigid > mine.toml`, edit, `twodof simulate mine.toml`)")
     sc.set_defaults(func=cmd_scenarios)
 
-    sm = sub.add_parser("simulate", formatter_class=_Help,
+    sm = _command(sub, "simulate",
                         help="run an experiment: a shipped name or a scenario .toml file")
     sm.add_argument("scenario", help="scenario name (see `twodof scenarios`) or path to a .toml")
     sm.add_argument("--controller", default="all",
@@ -811,11 +929,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "OUT/<scenario>/params-<hash>/")
     sm.set_defaults(func=cmd_simulate)
 
-    sw = sub.add_parser("sweep", formatter_class=_Help,
+    sw = _command(sub, "sweep",
                         help="a scenario over an uncertainty set: metrics of every variant, "
                              "resumable, locally or on Dask")
-    sw.add_argument("file", help="sweep file (.toml): scenario, controllers, parameters, "
-                                 "sampling, requirements")
+    sw.add_argument("file", help="a shipped sweep (planar-rigid, scara-regulation) or a sweep "
+                                 "file (.toml): scenario, controllers, parameters, sampling, "
+                                 "requirements")
     sw.add_argument("--out", required=True, help="directory for the Parquet results, the "
                                                   "manifest and summary.html (a sweep killed "
                                                   "before resumes from it)")
@@ -826,7 +945,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, default=2, help="LocalCluster workers (--dask)")
     sw.set_defaults(func=cmd_sweep)
 
-    tu = sub.add_parser("tune", formatter_class=_Help,
+    tu = _command(sub, "tune",
                         help="the interactive design page in the browser: plant, rho, sigma, "
                              "loops, responses, save")
     tu.add_argument("--port", type=int, default=5006, help="port (0: any free one)")
@@ -838,7 +957,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                "controller files")
     tu.set_defaults(func=cmd_tune)
 
-    z = sub.add_parser("discretize", formatter_class=_Help,
+    z = _command(sub, "discretize",
                        help="digital equivalent of a controller file (Table B.1 methods)")
     z.add_argument("file", help="analog controller file (from twodof design --save)")
     z.add_argument("--T", required=True, type=_positive("--T", hi=1e6, unit=" s"),
@@ -851,7 +970,7 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--out", help="digital controller file (default: FILE-digital.toml)")
     z.set_defaults(func=cmd_discretize)
 
-    x = sub.add_parser("export", formatter_class=_Help,
+    x = _command(sub, "export",
                        help="generate C code of a digital controller file")
     x.add_argument("file", help="digital controller file (from twodof discretize)")
     x.add_argument("--lang", default="c", choices=["c"], help="output language")
@@ -862,12 +981,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "the direct k u = q r - h y")
     x.set_defaults(func=cmd_export)
 
-    ac = sub.add_parser("accept", formatter_class=_Help,
+    ac = _command(sub, "accept",
                         help="check a hand-edited controller file and re-write its [check]")
     ac.add_argument("file", help="controller file")
     ac.set_defaults(func=cmd_accept)
 
-    rn = sub.add_parser("run", formatter_class=_Help,
+    rn = _command(sub, "run",
                         help="run a scenario's digital controllers in the real-time loop against "
                              "the simulated robot")
     rn.add_argument("scenario", help="scenario name or .toml")
@@ -897,7 +1016,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "[safety] misses, else 0: never, the robot being simulated)")
     rn.set_defaults(func=cmd_run)
 
-    lg = sub.add_parser("log", formatter_class=_Help, help="run logs: make the .csv and .mat "
+    lg = _command(sub, "log", help="run logs: make the .csv and .mat "
                                                           "of a streamed log")
     lg_sub = lg.add_subparsers(dest="log_command", parser_class=_Parser, metavar="ACTION",
                                required=True)
@@ -906,7 +1025,7 @@ def build_parser() -> argparse.ArgumentParser:
     cv.add_argument("file", help="the streamed log, <log>.stream")
     cv.set_defaults(func=cmd_log)
 
-    r = sub.add_parser("reproduce", formatter_class=_Help,
+    r = _command(sub, "reproduce",
                        help="recompute the dissertation's tables and figures into a report")
     r.add_argument("--out", default="report", help="output directory")
     r.set_defaults(func=cmd_reproduce)
