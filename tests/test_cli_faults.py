@@ -127,6 +127,49 @@ def test_ctrl_c_during_start_up_is_one_line(delay):
         assert p.returncode == 130 and err.strip().splitlines()[-1] == "twodof: interrupted"
 
 
+def test_main_leaves_the_callers_signal_handlers_as_it_found_them(tmp_path, capsys):
+    """Issue 23: pytest ignored SIGTERM inside the README-examples test and kept starting
+    examples: main() left its own SIGTERM handler installed in the caller's process."""
+    def mine(signum, frame):
+        pass
+    old = {s: signal.signal(s, mine) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        for argv in (["design", *DESIGN], ["design", "--foo"],
+                     ["run", "scara-bench", "--duration", "0.05", "--no-realtime", "--log",
+                      str(tmp_path / "r")]):
+            main(argv)
+            assert signal.getsignal(signal.SIGINT) is mine, argv
+            assert signal.getsignal(signal.SIGTERM) is mine, argv
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    capsys.readouterr()
+
+
+def test_a_test_run_that_called_main_still_stops_on_sigterm(tmp_path):
+    """The same through pytest itself: a test that called main() then waits; SIGTERM sent
+    once it waits (it writes a file) ends the pytest process (killed by the signal), not
+    a Terminated exception that fails one test and lets the next start."""
+    (tmp_path / "test_waits.py").write_text(
+        "import pathlib, time\n"
+        "from twodof.cli import main\n"
+        "def test_waits():\n"
+        "    main(['design', '--num', '1', '--den', '1 0 0', '--rho', '1', '--sigma', '1'])\n"
+        "    pathlib.Path('waiting').write_text('')\n"
+        "    time.sleep(120)\n"
+        "def test_next():\n"
+        "    pathlib.Path('next-started').write_text('')\n")
+    p = subprocess.Popen([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          "test_waits.py"], cwd=tmp_path, stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True)
+    while not (tmp_path / "waiting").exists():
+        assert p.poll() is None, p.stdout.read()
+        time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    p.communicate(timeout=120)
+    assert p.returncode == -signal.SIGTERM and not (tmp_path / "next-started").exists()
+
+
 def test_twodof_alone_prints_the_help(capsys):
     assert main([]) == 0
     out = capsys.readouterr().out

@@ -1091,7 +1091,24 @@ def _notice_compiles():
 
 
 def main(argv=None) -> int:
-    main_thread = threading_main()
+    """The command line; returns the exit status.
+
+    The caller's SIGINT and SIGTERM handlers are as they were when it returns: a test run
+    (pytest) that called it stays stoppable by SIGTERM, and the console script's are
+    twodof._start's hold, so a signal on the way out is held, not a traceback.
+    """
+    if not threading_main():
+        return _main(argv, False)
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return _main(argv, True)
+    finally:
+        _start.hold()
+        for s, h in old.items():
+            signal.signal(s, signal.SIG_DFL if h is None else h)
+
+
+def _main(argv, main_thread: bool) -> int:
     if main_thread:                 # already held by the console script (twodof._start)
         _start.hold()
     caught = []
