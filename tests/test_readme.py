@@ -52,6 +52,26 @@ def _env():
     return env
 
 
+#: the README's step after the quick start: activate the environment the tests run in
+#: (CI's .venv), as a user's shell would; outside a venv, this interpreter's bin on PATH
+_ACTIVATE = Path(sys.prefix) / "bin" / "activate"
+
+
+def _as_a_user_runs(code: str) -> str:
+    if sys.prefix != sys.base_prefix and _ACTIVATE.exists():
+        return f'source "{_ACTIVATE}"\n{code}'
+    return code
+
+
+def test_the_readme_says_to_activate_the_environment_the_examples_use():
+    """Issue 23: after the quick start every block calls a bare `twodof`, which is not on
+    PATH until the venv is activated; the README must say so right after it."""
+    text = README.read_text()
+    quick_end = text.index("```", text.index(".venv/bin/python -m pytest"))
+    first_bare = text.index("\ntwodof ", quick_end)
+    assert "source .venv/bin/activate" in text[quick_end:first_bare]
+
+
 def _serve_and_open(code, tmp_path):
     import signal
     import time
@@ -62,7 +82,8 @@ def _serve_and_open(code, tmp_path):
     browser.chmod(0o755)
     env = _env()
     env["BROWSER"] = str(browser)
-    p = subprocess.Popen(["bash", "-euo", "pipefail", "-c", code], cwd=tmp_path, env=env,
+    p = subprocess.Popen(["bash", "-euo", "pipefail", "-c", _as_a_user_runs(code)],
+                         cwd=tmp_path, env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          start_new_session=True)
     try:
@@ -90,7 +111,7 @@ def test_readme_example_runs_as_written(lang, code, tmp_path):
     if lang == "python":
         cmd = [sys.executable, "-c", code]
     else:
-        cmd = ["bash", "-euo", "pipefail", "-c", code]
+        cmd = ["bash", "-euo", "pipefail", "-c", _as_a_user_runs(code)]
     r = subprocess.run(cmd, cwd=tmp_path, env=_env(), capture_output=True, text=True,
                        timeout=900)
     assert r.returncode == 0, f"exit {r.returncode}\n--- stdout\n{r.stdout}\n--- stderr\n" \
