@@ -58,8 +58,8 @@ def test_the_same_file_and_seed_give_the_same_variants_corners_first(tmp_path):
         np.testing.assert_array_equal(a[k], b[k])
     assert spec.n_variants == 12 + 2 ** 4
     corners = np.column_stack([a[k][:16] for k in spec.names])
-    lo = np.array([0.4, 1.5 * 0.8, 0.0, 0.0])      # m2 relative to the real plant's 1.5 kg
-    hi = np.array([0.5, 1.5 * 1.2, 2.0, 10.0])
+    lo = np.array([0.4, 1.2, 0.0, 0.0])      # m2 relative to the real plant's 1.5 kg, in
+    hi = np.array([0.5, 1.8, 2.0, 10.0])     # decimal: 1.2, not 1.5 * 0.8 = 1.2000000000000002
     assert {tuple(bool(x) for x in np.isclose(c, hi)) for c in corners} == \
         {tuple(b == "1" for b in np.binary_repr(i, 4)) for i in range(16)}
     assert np.all((corners == lo) | np.isclose(corners, hi))

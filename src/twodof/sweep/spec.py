@@ -42,6 +42,7 @@ import math
 import tomllib
 import warnings
 from dataclasses import dataclass, replace
+from decimal import Decimal
 from pathlib import Path
 
 import numpy as np
@@ -84,7 +85,8 @@ class Parameter:
     def quantile(self, u: np.ndarray) -> np.ndarray:
         """The values at unit-interval points u (the distribution's quantile function)."""
         if self.dist == "uniform":
-            return self.lo + u * (self.hi - self.lo)
+            # u = 1 is the upper corner itself (lo + (hi − lo) may miss it by an ulp)
+            return np.where(u >= 1.0, self.hi, self.lo + u * (self.hi - self.lo))
         if self.dist == "values":
             v = np.asarray(self.values, float)
             return v[np.minimum((u * v.size).astype(int), v.size - 1)]
@@ -211,7 +213,9 @@ def _parameter(name, table, origin, base) -> Parameter:
             if base is None:
                 raise SweepError(f"{origin}: [parameters.{name}] relative needs a scalar "
                                  "value in the scenario to be relative to")
-            lo, hi = base * (1 + lo), base * (1 + hi)
+            # in decimal: 19.5 and +10 % give the 21.45 the file means, not 21.450000000000003
+            lo, hi = (float(Decimal(repr(float(base))) * (1 + Decimal(repr(float(x)))))
+                      for x in (lo, hi))
             lo, hi = min(lo, hi), max(lo, hi)
         if not lo < hi:
             raise SweepError(f"{origin}: [parameters.{name}] {how}: an empty range "
