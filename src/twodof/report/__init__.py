@@ -16,6 +16,8 @@ import time
 from pathlib import Path
 
 from .._io import atomic_write_text
+from . import criteria
+from . import digital as D
 from . import experiments as X
 from . import robustness as R
 from . import sections as S
@@ -26,6 +28,7 @@ __all__ = ["build", "render", "SECTIONS"]
 
 #: the report, in the dissertation's order
 SECTIONS = [S.linear_models, S.table_3_1, S.table_4_3, S.table_4_6, S.table_4_7,
+            D.table_b_1, D.table_4_8, S.rounding,
             X.ch3_example, X.planar_rigid, X.scara_regulation, X.scara_sine, X.scara_bench,
             S.chapter_5_design, X.planar_flexible, R.robustness]
 
@@ -34,7 +37,16 @@ _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's
           "transmissões flexíveis utilizando controladores na estrutura de dois graus de "
           "liberdade</i>, UFSC 1999) and shown beside the printed value. Where they differ, "
           "the section says exactly what differs and why; the method is never bent to hit a "
-          "printed number.</p>")
+          "printed number.</p>"
+          f"<p>Two rules hold throughout. A number of magnitude below {criteria.ZERO:g} (rad, "
+          "m, N m, s or a ratio, all of order one here) is printed as 0: at that size it is "
+          "the rounding of double-precision arithmetic, not a value; relative differences "
+          "are printed as computed. A behaviour claim compares two numbers (a time, a torque, "
+          "an error against another controller's or against a band) and is decided only when "
+          f"they differ by more than {100 * criteria.MARGIN:g} % of the larger; within that "
+          "margin it is <i>inconclusive</i>. A run that has not settled by its end is said so "
+          "in words; ∞ appears only as a gain margin (no gain increase destabilizes the loop) "
+          "or as the time of a run that never settles inside a comparison.</p>")
 
 
 def stamp() -> str:
@@ -62,7 +74,8 @@ def stamp() -> str:
 
 def build(out="report", progress=None, sections=None) -> Path:
     """Compute every section and write ``out/index.html``; returns its path.
-    `progress(i, n, title, elapsed_s)` is called before each section."""
+    `progress(i, n, title, elapsed_s)` is called before each section, and again at each
+    sub-step of a long one with title "<section title>: <sub-step>"."""
     return render(out, progress, sections)[0]
 
 
@@ -75,9 +88,13 @@ def render(out="report", progress=None, sections=None):
     todo = sections or SECTIONS
     t0 = time.monotonic()
     for i, fn in enumerate(todo, 1):
+        title = fn.__doc__.splitlines()[0].rstrip(".") if fn.__doc__ else fn.__name__
         if progress:
-            title = fn.__doc__.splitlines()[0] if fn.__doc__ else fn.__name__
             progress(i, len(todo), title, time.monotonic() - t0)
+
+            def step(text, i=i, title=title):
+                progress(i, len(todo), f"{title}: {text}", time.monotonic() - t0)
+            ctx.step = step
         done.append(fn(ctx))
     path = out / "index.html"
     atomic_write_text(path, page("twodof — reproduction of the dissertation", _INTRO, done,

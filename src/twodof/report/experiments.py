@@ -10,10 +10,13 @@ before any result, and are the same for every controller:
 - "keeps an error": that largest |e| is above TOL;
 - "settles faster / slower": the time from a phase's start (the end of the move,
   an event) until |e| stays within TOL, over the dissertation's own duration
-  (the scenario's); a run that has not settled by the end has an infinite time.
+  (the scenario's); a run that has not settled by the end never settles (∞ in a
+  comparison, "not settled" in the tables).
 
-A claim that needs a longer run (the PIDs' slow integral action) says so in its
-row, and is checked beside the one over the text's duration.
+Every comparison, against TOL or between two controllers, is decided with the one
+margin of :mod:`twodof.report.criteria`: numbers within MARGIN of each other leave
+the claim inconclusive. A claim that needs a longer run (the PIDs' slow integral
+action) says so in its row, and is checked beside the one over the text's duration.
 """
 
 from __future__ import annotations
@@ -28,26 +31,45 @@ from .. import plots
 from ..design import lqr_2dof
 from ..sim.scenario import (DesignContext, build_plant, load_scenario, simulate,
                             with_controller, with_design)
-from .html import Section, esc, fmt, num, table
+from . import criteria as K
+from .html import DECIDED, Section, esc, fmt, num, table
 
 TOL = 1e-4   #: "zero" steady-state error, rad or m: the settling band of the metrics
 
 
+def _settle(t: float) -> str:
+    return "not settled by the end" if math.isinf(t) else num(t, ".3g")
+
+
 def _metrics_rows(results):
+    """One row per controller, joint and phase (its start, each event, the end): the
+    steady |e| before it and the time to settle after it; the run's max |e|, IAE and
+    peak |u| once per joint."""
+    head = ("<thead><tr><th>controller</th><th>joint</th><th>max |e|</th><th>IAE</th>"
+            '<th>peak |u|</th><th class="text">phase</th><th>steady |e| before it</th>'
+            f"<th>time to settle within {TOL:g} after it (s)</th></tr></thead>")
     rows = []
     for cname, res in results.items():
         label = res.meta.get("label", cname)
         for jn, m in zip(res.joint_names, res.metrics()):
-            ssb = "; ".join(f"{k}: {num(v, '.2e')}" for k, v in m.ss_before.items()) or "—"
-            st = "; ".join(f"{k}: {num(v, '.3g')}" for k, v in m.settling.items()) or "—"
-            rows.append([esc(label), esc(jn), num(m.max_abs_e, ".3e"), esc(ssb),
-                         num(m.ss_end, ".2e"), esc(st), num(m.iae, ".3e"), num(m.peak_u)])
-    return table(["controller", "joint", "max |e|", "steady |e| before", "steady |e| end",
-                  f"settling to {TOL:g} after (s)", "IAE", "peak |u|"], rows)
+            phases = list(dict.fromkeys([*m.settling, *m.ss_before]))
+            lines = [(ph, num(m.ss_before[ph], ".2e") if ph in m.ss_before else "—",
+                      _settle(m.settling[ph]) if ph in m.settling else "—") for ph in phases]
+            lines.append(("end of the run", num(m.ss_end, ".2e"), "—"))
+            n = len(lines)
+            first = (f'<td rowspan="{n}">{esc(label)}</td><td rowspan="{n}">{esc(jn)}</td>'
+                     f'<td rowspan="{n}">{num(m.max_abs_e, ".3e")}</td>'
+                     f'<td rowspan="{n}">{num(m.iae, ".3e")}</td>'
+                     f'<td rowspan="{n}">{num(m.peak_u)}</td>')
+            for k, (ph, ssb, st) in enumerate(lines):
+                rows.append("<tr>" + (first if k == 0 else "") + f'<td class="text">{esc(ph)}</td>'
+                            f"<td>{ssb}</td><td>{st}</td></tr>")
+    return f'<table class="metrics">{head}<tbody>{"".join(rows)}</tbody></table>'
 
 
 def _run(ctx, s: Section, name: str, fig_name: str):
     scn = load_scenario(name)
+    ctx.progress(f"simulating {name}: {', '.join(scn.controllers)}")
     results = simulate(scn, "all", on_diverge="mark")
     s.p(f"Scenario <code>{esc(name)}</code> (<code>twodof simulate {esc(name)} --plot</code>): "
         f"{esc(scn.title)}, {scn.duration:g} s. Steady-state values are the largest |e| over "
@@ -80,23 +102,27 @@ def _worst_steady(m) -> float:
     return max(dict(m.ss_before, end=m.ss_end).values())
 
 
+def _e(v) -> str:
+    """An error or torque in a claim's numbers (0 below criteria.ZERO)."""
+    return num(v, ".1e")
+
+
 def _zero_error_2dof(s, res, fig, cls="sanity", why="the internal-model principle: a stable "
                                                      "loop with the step modes in k nulls it"):
     for jn, m in zip(res.joint_names, res.metrics()):
         worst = _worst_steady(m)
         s.claim(f"2DOF: zero steady-state error on {jn} before each event and at the end "
-                f"(fig. {fig})", worst < TOL, cls, f"largest {worst:.1e} (band {TOL:g}); {why}")
+                f"(fig. {fig})", K.less(worst, TOL, "largest steady |e|", "the band")
+                if cls in DECIDED else worst < TOL, cls,
+                f"largest {_e(worst)} (band {TOL:g}); {why}")
 
 
-def _settles(s, a, b, joint, phase, label_a, label_b, reshaped=""):
+def _settles(s, a, b, joint, phase, label_a, label_b, reshaped="", cls="behaviour"):
     """Claim: controller a settles after `phase` faster than b, both by the same band."""
     ta, tb = a.settling[phase], b.settling[phase]
-
-    def secs(t):
-        return "not settled within the run" if math.isinf(t) else f"{num(t, '.3g')} s"
-    s.claim(f"{label_a} settles faster than {label_b} on {joint} after {phase}", ta < tb,
-            "behaviour", f"time to the {TOL:g} band: {label_a} {secs(ta)}, {label_b} "
-            f"{secs(tb)}; largest |e| over the run {label_a} {num(a.max_abs_e, '.2e')}, "
+    s.claim(f"{label_a} settles faster than {label_b} on {joint} after {phase}",
+            K.less(ta, tb, f"time to the {TOL:g} band: {label_a}", label_b, "s"), cls,
+            f"largest |e| over the run {label_a} {num(a.max_abs_e, '.2e')}, "
             f"{label_b} {num(b.max_abs_e, '.2e')}", reshaped)
 
 
@@ -111,26 +137,28 @@ def ch3_example(ctx) -> Section:
     ev = "disturbance@5s"
     peaks = (pd.peak_u, pid.peak_u, tdof.peak_u)
     s.claim("peak |u| of PD, PID and 2DOF within the design limit 4 and alike (sec. 3.7.2)",
-            max(peaks) <= 4.0 and max(peaks) / min(peaks) < 1.25, "behaviour",
-            f"PD {pd.peak_u:.2f}, PID {pid.peak_u:.2f}, 2DOF {tdof.peak_u:.2f} N m; alike: the "
-            "largest within 25 % of the smallest")
+            K.every(K.less(max(peaks), 4.0, "largest peak |u|", "the limit", "N m"),
+                    K.less(max(peaks) / min(peaks), 1.25, "largest/smallest peak", "")),
+            "behaviour", f"PD {pd.peak_u:.2f}, PID {pid.peak_u:.2f}, 2DOF {tdof.peak_u:.2f} N m; "
+            "alike: the largest within 25 % of the smallest")
     s.claim("PD: an error at the final position, growing after the disturbance (fig. 3.10)",
             pd.ss_before[ev] > TOL and pd.ss_end > pd.ss_before[ev], "sanity",
-            f"{pd.ss_before[ev]:.1e} before, {pd.ss_end:.1e} at the end: a PD holds a torque "
+            f"{_e(pd.ss_before[ev])} before, {_e(pd.ss_end)} at the end: a PD holds a torque "
             "only with an error")
     # the criterion of every steady-state claim: max |e| in the final window, against TOL;
     # the PID's error oscillates with the plant, so the margin is narrow and stated, with
     # the largest |e| after the disturbance transient beside it
     late = _max_abs_e(res["pid"], 6.0, scn.duration)[0]
+    ctx.progress("PID over 60 s")
     long_pid = simulate(scn, "pid", duration=60.0).metrics()[0]
     s.claim("PID: no zero error in steady state despite its integral action, the plant "
-            "varying too fast (fig. 3.11)", pid.ss_end > TOL, "behaviour",
-            f"|e| in the final window {pid.ss_end:.2e}, {pid.ss_end / TOL:.2f}× the band "
-            f"{TOL:g}: a narrow margin (the largest |e| over 6..{scn.duration:g} s, after the "
-            f"disturbance transient, is {late:.1e}); 2DOF {tdof.ss_end:.1e}")
-    s.claim("the PID's error persists: it is not a slow transient", long_pid.ss_end > TOL,
-            "behaviour", f"|e| in the final window of a 60 s run {long_pid.ss_end:.2e} "
-            f"({long_pid.ss_end / TOL:.2f}× the band)",
+            "varying too fast (fig. 3.11)",
+            K.greater(pid.ss_end, TOL, "|e| in the final window", "the band"), "behaviour",
+            f"{pid.ss_end / TOL:.2f}× the band (the largest |e| over 6..{scn.duration:g} s, "
+            f"after the disturbance transient, is {_e(late)}); 2DOF {_e(tdof.ss_end)}")
+    s.claim("the PID's error persists: it is not a slow transient",
+            K.greater(long_pid.ss_end, TOL, "|e| in the final window of a 60 s run",
+                      "the band"), "behaviour", f"{long_pid.ss_end / TOL:.2f}× the band",
             reshaped=f"run extended from {scn.duration:g} s to 60 s")
     _zero_error_2dof(s, res["2dof"], "3.12", "behaviour", "the plant is time-varying, so the "
                      "internal-model principle does not guarantee it")
@@ -138,19 +166,20 @@ def ch3_example(ctx) -> Section:
     return s
 
 
-def _pid_slower(s, scn, res, tdof, ev, note="", assumed=""):
+def _pid_slower(ctx, s, scn, res, tdof, ev, note="", assumed=""):
     """The PID 'nulls the error but settles slower': over the text's duration, and with
     the run extended to 60 s (reshaped, stated). `assumed`: why the PID's gains are the
     report's, not the text's (a reshaping, stated in each row)."""
+    ctx.progress("PID over 60 s")
     long = simulate(scn, "pid", duration=60.0)
     for jn, mp, m2, ml in zip(res["pid"].joint_names, res["pid"].metrics(), tdof.metrics(),
                               long.metrics()):
         _settles(s, m2, mp, jn, ev, "2DOF", "PID" + note, assumed)
         s.claim(f"PID{note} nulls the error on {jn} within the text's {scn.duration:g} s",
-                mp.ss_end < TOL, "behaviour", f"|e| {mp.ss_end:.1e} at {scn.duration:g} s "
-                f"(band {TOL:g})", assumed)
+                K.less(mp.ss_end, TOL, f"|e| at {scn.duration:g} s", "the band"), "behaviour",
+                "", assumed)
         s.claim(f"PID{note} nulls the error on {jn} eventually", ml.ss_end < TOL, "sanity",
-                f"|e| {ml.ss_end:.1e} at 60 s, settled {fmt(ml.settling[ev], 3)} s after "
+                f"|e| {_e(ml.ss_end)} at 60 s, settled {fmt(ml.settling[ev], 3)} s after "
                 f"{ev}: a stable loop with integral action nulls a constant disturbance",
                 "; ".join(x for x in (f"run extended from {scn.duration:g} s to 60 s",
                                       assumed) if x))
@@ -165,16 +194,17 @@ def planar_rigid(ctx) -> Section:
         s.claim(f"PD keeps a steady-state error on {jn} under gravity, growing with the load and "
                 "the disturbance (fig. 4.5)",
                 m.ss_before["load@4s"] > TOL and m.ss_end > m.ss_before["load@4s"], "sanity",
-                f"{m.ss_before['load@4s']:.1e} → {m.ss_end:.1e}: a PD holds a torque only with "
+                f"{_e(m.ss_before['load@4s'])} → {_e(m.ss_end)}: a PD holds a torque only with "
                 "an error")
-    _pid_slower(s, scn, res, res["2dof"], "disturbance@6s")
+    _pid_slower(ctx, s, scn, res, res["2dof"], "disturbance@6s")
     # the designs printed in Table 4.3 (nominal model with the load)
+    ctx.progress("2DOF with the Table 4.3 (loaded-model) designs")
     loaded = simulate(with_design(scn, load=(0.6, 3.0)), "2dof")
     worst = max(_worst_steady(m) for m in loaded.metrics())
     s.p("With the Table 4.3 designs (nominal model with the load) instead of the unloaded ones, "
-        f"the largest steady-state |e| is {worst:.1e}: both designs give zero error.")
+        f"the largest steady-state |e| is {_e(worst)}: both designs give zero error.")
     s.claim("the Table 4.3 (loaded-model) designs give zero steady-state error too", worst < TOL,
-            "sanity", f"largest {worst:.1e}; the internal-model principle")
+            "sanity", f"largest {_e(worst)}; the internal-model principle")
     return s
 
 
@@ -188,16 +218,16 @@ def scara_regulation(ctx) -> Section:
     peak = np.abs(r2.e[win]).max(axis=0)
     others = np.delete(peak, 2)
     s.claim("only joint 3 (d3, the one with gravity) is disturbed by the load (sec. 4.4.3)",
-            peak[2] > 100 * others.max(), "behaviour",
-            f"max |e| between the load and the disturbance: d3 {peak[2]:.1e}, others ≤ "
-            f"{others.max():.1e} (criterion: 100 times larger)")
+            K.greater(peak[2], 100 * others.max(), "max |e| of d3", "100 × the others'"),
+            "behaviour", f"max |e| between the load and the disturbance: d3 {_e(peak[2])}, "
+            f"others ≤ {_e(others.max())} (criterion: 100 times larger)")
     assumed = " (assumed gains)"
     pd = res["pd"].metrics()
     for jn, m in zip(res["pd"].joint_names, pd):
         s.claim(f"PD{assumed} leaves a steady-state error on {jn} after the disturbance",
-                m.ss_end > TOL, "sanity", f"{m.ss_end:.1e}: a PD holds a torque only with an "
+                m.ss_end > TOL, "sanity", f"{_e(m.ss_end)}: a PD holds a torque only with an "
                 "error", "PD gains assumed: the dissertation gives none for this run")
-    _pid_slower(s, scn, res, r2, "disturbance@6s", assumed,
+    _pid_slower(ctx, s, scn, res, r2, "disturbance@6s", assumed,
                 "PID gains assumed: the dissertation gives none for this run")
     return s
 
@@ -224,13 +254,13 @@ def scara_sine(ctx) -> Section:
         e0 = abs(A.error_response(lp, [w0])[0])
         s.claim(f"the linear loop's error response is zero at ω0 = {w0} rad/s, joint {j + 1} "
                 "(fig. 4.10)", e0 < 1e-9, "sanity",
-                f"|e/r(jω0)| = {e0:.1e}: s² + ω0² divides k and h − q")
+                f"|e/r(jω0)| = {_e(e0)}: s² + ω0² divides k and h − q")
         A_j = float(scn.reference.amplitude[j])
         late = r2.t >= 20.0
         err = float(np.abs(r2.e[late, j]).max())
         s.claim(f"the nonlinear robot tracks within 1 % of the amplitude on joint {j + 1} after "
-                "the transients (t ≥ 20 s, fig. 4.11)", err < 0.01 * A_j, "behaviour",
-                f"max |e| {err:.1e} vs {0.01 * A_j:.1e}")
+                "the transients (t ≥ 20 s, fig. 4.11)",
+                K.less(err, 0.01 * A_j, "max |e|", "1 % of the amplitude", "rad"), "behaviour")
     return s
 
 
@@ -249,30 +279,36 @@ def scara_bench(ctx) -> Section:
         f"through the gear ratios: Coulomb {fr.coulomb[0]:g} and {fr.coulomb[1]:g} N m, "
         f"viscous {fr.viscous[0]:g} and {fr.viscous[1]:g} N m s/rad on θ1, θ2. Harmonic-drive "
         "flexibility is not modelled here (chapter 5 treats it).")
+    s.p("Figures 4.12–4.14 are <b>measurements</b> on the bench. What follows is a "
+        "simulation standing in for them, with friction the text does not give; its claims "
+        "are classed <i>simulated stand-in</i>: they say what the model does under the text's "
+        "description, not what the bench did.")
     m2, mp, mpd = (res[c].metrics() for c in ("2dof", "pid", "pd"))
     longer = 12.0
+    ctx.progress(f"bench over {longer:g} s: 2DOF, PID, PD")
     m2l, mpl = (simulate(scn, c, duration=longer).metrics() for c in ("2dof", "pid"))
     mpd_l = simulate(scn, "pd", duration=longer).metrics()
+    cls = "simulated stand-in"
     for j in (0, 1):
         jn = res["2dof"].joint_names[j]
         s.claim(f"the PD keeps a steady-state error on {jn} from friction (fig. 4.12)",
-                mpd[j].ss_end > TOL and mpd_l[j].ss_end > TOL, "behaviour",
-                f"|e| at {scn.duration:g} s {mpd[j].ss_end:.1e}, at {longer:g} s "
-                f"{mpd_l[j].ss_end:.1e}: the joint sticks where Kp e falls below the Coulomb "
-                "level")
+                K.every(K.greater(mpd[j].ss_end, TOL, f"|e| at {scn.duration:g} s", "the band"),
+                        K.greater(mpd_l[j].ss_end, TOL, f"at {longer:g} s", "the band")), cls,
+                "the joint sticks where Kp e falls below the Coulomb level")
         s.claim(f"2DOF (Tustin, Table 4.7) reaches zero error on {jn} within the figure's "
-                f"{scn.duration:g} s (fig. 4.14)", m2[j].ss_end < TOL, "behaviour",
-                f"|e| at {scn.duration:g} s {m2[j].ss_end:.1e} (band {TOL:g})")
-        s.claim(f"2DOF reaches zero error on {jn} despite friction", m2l[j].ss_end < TOL,
-                "behaviour", f"|e| at {longer:g} s {m2l[j].ss_end:.1e}, settled "
-                f"{fmt(m2l[j].settling['move'], 3)} s after the move",
+                f"{scn.duration:g} s (fig. 4.14)",
+                K.less(m2[j].ss_end, TOL, f"|e| at {scn.duration:g} s", "the band"), cls)
+        s.claim(f"2DOF reaches zero error on {jn} despite friction",
+                K.less(m2l[j].ss_end, TOL, f"|e| at {longer:g} s", "the band"), cls,
+                f"settled {fmt(m2l[j].settling['move'], 3)} s after the move",
                 reshaped=f"run extended from {scn.duration:g} s to {longer:g} s")
-        _settles(s, m2[j], mp[j], jn, "move", "2DOF", "PID")
+        _settles(s, m2[j], mp[j], jn, "move", "2DOF", "PID", cls=cls)
         s.claim(f"the PID's residual error on {jn} 4 s after the move is larger than the 2DOF's "
-                "(fig. 4.13)", mp[j].ss_end > m2[j].ss_end, "behaviour",
-                f"PID {mp[j].ss_end:.1e}, 2DOF {m2[j].ss_end:.1e}; at {longer:g} s PID "
-                f"{mpl[j].ss_end:.1e}, 2DOF {m2l[j].ss_end:.1e}: the PID's integral mode "
-                "(Kp/Ki = 5 s) takes long to break the joint free")
+                "(fig. 4.13)", K.greater(mp[j].ss_end, m2[j].ss_end, "|e| at the end PID",
+                                         "2DOF"), cls,
+                f"at {longer:g} s PID {_e(mpl[j].ss_end)}, 2DOF {_e(m2l[j].ss_end)}: the PID's "
+                "integral mode (Kp/Ki = 5 s) takes long to break the joint free")
+    ctx.progress("bench friction sweep: 21 Coulomb levels × 3 controllers")
     s.figure(ctx.save(_friction_sweep(scn), "fig_bench_friction_sweep.png"),
              "Bench, final |e| of θ1 against the Coulomb level (a batch of runs, the "
              "shipped values times 0 to 2, 12 s each): where each controller keeps an error.")
@@ -331,7 +367,7 @@ def planar_flexible(ctx) -> Section:
         s.claim(f"the PD cascade does not reach zero error on {jn}: it grows with the load and "
                 "the disturbance (fig. 5.4)", _worst_steady(m) > TOL and
                 m.ss_end > m.ss_before["load@4s"], "sanity",
-                f"{m.ss_before['load@4s']:.1e} before the load, {m.ss_end:.1e} at the end")
+                f"{_e(m.ss_before['load@4s'])} before the load, {_e(m.ss_end)} at the end")
     r2, rp = res["2dof"], res["pd"]
     mv = (r2.t >= scn.reference.t0) & (r2.t <= scn.reference.tf)
     for j, jn in enumerate(r2.joint_names):
@@ -340,10 +376,12 @@ def planar_flexible(ctx) -> Section:
         at = float(r2.t[int(np.nanargmax(np.abs(r2.u[:, j])))])
         where = _phase_at(r2, at)
         s.claim(f"during the polynomial move the 2DOF cascade's peak |u| on {jn} is below the "
-                "PD's (sec. 5.3.4)", a < b, "behaviour",
-                f"{a:.2f} vs {b:.2f} N m during the move ({100 * (b - a) / b:.1f} % lower); over "
-                f"the whole run the 2DOF's peak is higher, {ta:.1f} vs {tb:.1f} N m, at "
-                f"t = {at:.3f} s ({where})")
+                "PD's (sec. 5.3.4)", K.less(a, b, "peak |u| during the move: 2DOF", "PD", "N m"),
+                "behaviour",
+                f"the move is the text's window ('na trajetória polinomial', "
+                f"{scn.reference.t0:g}..{scn.reference.tf:g} s); over the whole run the 2DOF's "
+                f"peak is {ta / tb:.1f}× the PD's, {ta:.1f} vs {tb:.1f} N m, at t = {at:.3f} s "
+                f"({where})")
     rig = res["rigid-2dof"]
     # the divergence checked against linear theory: the rigid design on each joint's
     # linearized flexible model (2.17)-(2.19) about the rest pose, q/u =
@@ -354,13 +392,15 @@ def planar_flexible(ctx) -> Section:
     flex = robots.load("planar2-flexible", "real")
     growth = []
     for j, (c, m) in enumerate(zip(rigid, A_joint_models(flex.rigid))):
-        K, J = float(flex.K[j]), float(flex.J[j])
-        a = poly.sub(poly.mul([m.H_bar, 0.0, m.G_bar + K], [J, 0.0, K]), [K * K])
-        lp = A.loop(c, plant=([K], a))
+        Kj, Jj = float(flex.K[j]), float(flex.J[j])
+        a = poly.sub(poly.mul([m.H_bar, 0.0, m.G_bar + Kj], [Jj, 0.0, Kj]), [Kj * Kj])
+        lp = A.loop(c, plant=([Kj], a))
         growth.append(float(np.max(lp.poles.real)))
     s.claim("a rigid-robot 2DOF design applied directly to the flexible robot loses stability: "
-            "the cascade is needed (sec. 5.2)", "diverged_at" in rig.meta and
-            min(growth) > 0, "behaviour",
+            "the cascade is needed (sec. 5.2)", K.event(
+                "diverged_at" in rig.meta and min(growth) > 0, "the simulation diverges (the "
+                "engine's divergence test) and every linearized loop has a right-half-plane "
+                "pole"), "behaviour",
             f"the simulation diverged at t = {rig.meta.get('diverged_at', [float('nan')])[0]:.2f}"
             " s; the linearized loops (rigid design on q/u = K/((H̄s² + Ḡ + K)(Js² + K) − K²)) "
             "have right-half-plane poles, largest real parts "
@@ -369,23 +409,33 @@ def planar_flexible(ctx) -> Section:
     # "whatever the gains" cannot be simulated: a grid over three decades of Kp and two of
     # the damping ratio Kd/Kp stands for it, and the claim says so
     KP, KD_RATIO = (50.0, 500.0, 5000.0, 50000.0), (0.01, 0.1, 1.0)
-    fails, kept = [], []
+    fails, kept, ds = [], [], []
+    ctx.progress(f"PD on the links: {len(KP) * len(KD_RATIO)} gain pairs")
     for kp in KP:
         for ratio in KD_RATIO:
             r = simulate_system(real, [PD(kp, kp * ratio)] * 2, Hold([0.0, 0.0]), duration=10.0,
                                 dt=1e-4, record_every=100, on_diverge="mark")
             worst = float(np.nanmax(np.abs(r.e)))
-            fell = bool(r.status[0]) or worst > 1.0
+            d = K.event(True, f"Kp {kp:g}, Kd {kp * ratio:g}: diverges") if r.status[0] else \
+                K.greater(worst, 1.0, f"Kp {kp:g}, Kd {kp * ratio:g}: largest |e|", "", "rad")
+            ds.append(d)
+            fell = d.holds
             fails.append(fell)
             if not fell:
                 kept.append(f"Kp {kp:g}, Kd {kp * ratio:g} stays stable, largest |e| "
                             f"{worst:.2f} rad")
-    s.claim("PD on link position and speed fails whatever the gains (sec. 5.2)", all(fails),
+    held = [d for d in ds if not d.holds]
+    verdict = K.every(*ds)
+    s.claim("PD on link position and speed fails whatever the gains (sec. 5.2)",
+            K.Decision(verdict.result, f"every pair diverges or lets the arm fall by more than "
+                       f"1 rad; the pairs that do not: {'; '.join(d.criterion for d in held)}"
+                       if held else "every pair diverges or lets the arm fall by more than 1 rad"),
             "behaviour", f"{sum(fails)} of the {len(fails)} pairs of a grid (Kp "
             f"{', '.join(f'{k:g}' for k in KP)}; Kd/Kp {', '.join(f'{k:g}' for k in KD_RATIO)})"
             " diverge or let the arm fall by more than 1 rad in 10 s"
             + (f"; held: {'; '.join(kept)}" if kept else ""),
             reshaped="'whatever the gains' checked on a grid of 12 gain pairs")
+    ctx.progress("the cascade with (3.55) in both stages")
     e = simulate(with_controller(scn, "2dof", poles="extended"), "2dof", on_diverge="mark")
     s.p("The pole variant decides: with the (3.55) factorization in both stages (rotor poles at "
         "~68 rad/s, no faster than the link loop) the cascade "
@@ -393,7 +443,9 @@ def planar_flexible(ctx) -> Section:
            else "stays stable.")
         + " With (3.56) and δ_r = s + 10 (rotor poles at ~560 rad/s) it meets every claim above.")
     s.claim("with (3.55) in both stages the cascade loses stability, with (3.56) it does not",
-            "diverged_at" in e.meta and "diverged_at" not in res["2dof"].meta, "behaviour",
+            K.event("diverged_at" in e.meta and "diverged_at" not in res["2dof"].meta,
+                    "the engine's divergence test: the (3.55) run diverges, the (3.56) run "
+                    "does not"), "behaviour",
             f"(3.55): diverged at {e.meta.get('diverged_at', [math.nan])[0]:.2f} s; (3.56): "
             "stable over 10 s")
     return s

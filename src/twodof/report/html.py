@@ -3,20 +3,27 @@ classes a claim's evidence falls in.
 
 Every claim the report checks has a class, fixed when the claim is written:
 
-- **reproduced**: printed digits of the dissertation come out of the method;
+- **reproduced**: printed digits of the dissertation come out of the method, and
+  they are outputs: no compared value is one of the claim's inputs, and entries
+  exact by construction (a monic 1, k(0) = 0) are counted apart;
 - **quantitative**: a number compared with the text or with an independent
   computation, with its tolerance and the tolerance's reason;
 - **behaviour**: a qualitative statement of the text, turned into a criterion fixed
-  before looking at the result and the same for every controller (e.g. the time to
-  the same settling band over the dissertation's own duration);
+  before looking at the result and the same for every controller, decided with the
+  margin of :mod:`twodof.report.criteria` (within it: inconclusive);
+- **simulated stand-in**: the same for a statement the text makes about a bench
+  *measurement* (figs. 4.12–4.14), checked on a simulation with assumed friction:
+  it says what the model does, not what the bench did;
+- **consistency**: two computations of twodof agree (a linear test against the
+  nonlinear simulation): shown, never counted as evidence;
 - **sanity**: what theory or physics guarantees for any design (a PD's steady error
   under a constant load, the internal-model principle, the bounds (3.18)): shown,
   never counted as evidence;
 - **not reproduced**: a printed value or a claim the method does not give, stated
   as such with why.
 
-The headline counts claims per class; a claim that holds only with a reshaped run
-(a longer duration, assumed gains) says so in its row.
+The headline counts claims per class and result; a claim that holds only with a
+reshaped run (a longer duration, assumed gains) says so in its row.
 """
 
 from __future__ import annotations
@@ -25,17 +32,31 @@ import html
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["Claim", "Section", "CLASSES", "table", "page", "esc", "fmt", "num"]
+from .criteria import MARGIN, ZERO, Decision
+
+__all__ = ["Claim", "Section", "CLASSES", "DECIDED", "table", "page", "esc", "fmt", "num",
+           "overlap"]
 
 CLASSES = {
-    "reproduced": "printed digits of the dissertation agree",
+    "reproduced": "printed digits of the dissertation come out of the method; the values "
+                  "compared are outputs, never inputs, and entries exact by construction are "
+                  "counted apart",
     "quantitative": "a number against the text or an independent computation, tolerance "
                     "stated",
     "behaviour": "a statement of the text as a criterion fixed beforehand, the same for every "
-                 "controller",
+                 f"controller; two numbers within {100 * MARGIN:g} % of each other leave it "
+                 "inconclusive",
+    "simulated stand-in": "a statement about a bench measurement (figs. 4.12–4.14), checked "
+                          "on a simulation with assumed friction, as for behaviour: evidence "
+                          "of the model, not of the bench",
+    "consistency": "two computations of twodof agree: shown, not counted as evidence",
     "sanity": "guaranteed by theory or physics: shown, not counted as evidence",
-    "not reproduced": "what the method does not give, and why",
+    "not reproduced": "printed values or statements the method does not give; each row says "
+                      "why",
 }
+
+#: classes whose claims must be decided by a stated margin criterion (a Decision)
+DECIDED = ("behaviour", "simulated stand-in")
 
 
 def esc(x) -> str:
@@ -43,43 +64,88 @@ def esc(x) -> str:
 
 
 def fmt(v, digits: int = 10) -> str:
-    """A float with `digits` significant digits (∞ for infinities); complex as a ± bj."""
+    """A float with `digits` significant digits (∞ for infinities, 0 below ZERO);
+    complex as a ± bj."""
     if isinstance(v, complex):
         if abs(v.imag) < 1e-12 * max(abs(v), 1.0):
             return fmt(v.real, digits)
-        return f"{v.real:.{digits}g} {'+' if v.imag >= 0 else '−'} {abs(v.imag):.{digits}g}j"
+        return f"{fmt(v.real, digits)} {'+' if v.imag >= 0 else '−'} {fmt(abs(v.imag), digits)}j"
     if isinstance(v, float):
         if math.isinf(v):
             return "∞" if v > 0 else "−∞"
+        if abs(v) < ZERO:
+            return "0"
         return f"{v:.{digits}g}"
     return str(v)
 
 
 def num(v, spec: str = ".4g") -> str:
-    """A number in format `spec`, ∞ for infinities and — for NaN (a diverged run)."""
+    """A number in format `spec`, ∞ for infinities, — for NaN (a diverged run) and 0 for
+    a magnitude below ZERO (rounding noise, said once in the report's introduction)."""
     v = float(v)
     if math.isnan(v):
         return "—"
     if math.isinf(v):
         return "∞" if v > 0 else "−∞"
+    if abs(v) < ZERO:
+        return "0"
     return format(v, spec)
+
+
+def _values(d) -> list:
+    """(name, float) of a claim's inputs or compared values, lists flattened."""
+    out = []
+    for k, v in (d or {}).items():
+        vs = v if isinstance(v, (list, tuple)) else [v]
+        for i, x in enumerate(vs):
+            if isinstance(x, complex):
+                out += [(f"{k}[{i}].re", x.real), (f"{k}[{i}].im", x.imag)]
+            else:
+                out.append((k if len(vs) == 1 else f"{k}[{i}]", float(x)))
+    return out
 
 
 @dataclass
 class Claim:
-    """A statement of the dissertation checked by the report, with its evidence class."""
+    """A statement of the dissertation checked by the report, with its evidence class.
+
+    `holds` is a bool or a :class:`~twodof.report.criteria.Decision` (required for the
+    DECIDED classes: their result may be "inconclusive"). `inputs` are the numbers the
+    claim's computation starts from (weights, a chosen pole, parameters), `compared` the
+    outputs set against the text: a compared value equal to an input is no evidence."""
 
     text: str
-    holds: bool
+    holds: object
     cls: str
     detail: str = ""
     reshaped: str = ""          #: how the run differs from the text's, if it does
+    inputs: dict = field(default_factory=dict)
+    compared: dict = field(default_factory=dict)
+    result: str = ""            #: holds / does not hold / inconclusive
+    criterion: str = ""         #: the stated margin criterion and its numbers
 
     def __post_init__(self):
         if self.cls not in CLASSES:
             raise ValueError(f"claim {self.text!r}: class must be one of "
                              f"{', '.join(CLASSES)}, got {self.cls!r}")
-        self.holds = bool(self.holds)
+        if isinstance(self.holds, Decision):
+            self.result, self.criterion = self.holds.result, self.holds.criterion
+            self.holds = self.holds.holds
+        elif self.cls in DECIDED:
+            raise ValueError(f"claim {self.text!r}: a {self.cls} claim is decided by a stated "
+                             "margin criterion (a criteria.Decision), not a bare bool")
+        else:
+            self.holds = bool(self.holds)
+            self.result = "holds" if self.holds else "does not hold"
+
+
+def overlap(claim: Claim, rel: float = 1e-9) -> list:
+    """(compared, input) name pairs whose values are equal in magnitude (to `rel`): a
+    compared value that is one of the claim's inputs. Zeros are left out: a zero input
+    is an absence (no load, no offset), not a number a result could copy."""
+    ins = [(k, v) for k, v in _values(claim.inputs) if v != 0]
+    return [(kc, ki) for kc, c in _values(claim.compared) if c != 0 for ki, v in ins
+            if abs(abs(c) - abs(v)) <= rel * max(abs(c), abs(v))]
 
 
 @dataclass
@@ -101,14 +167,20 @@ class Section:
         self.body.append(f'<figure><img src="{esc(src)}" alt="{esc(caption)}">'
                          f"<figcaption>{esc(caption)}</figcaption></figure>")
 
-    def claim(self, text: str, holds: bool, cls: str, detail: str = "", reshaped: str = ""):
-        self.claims.append(Claim(text, holds, cls, detail, reshaped))
+    def claim(self, text: str, holds, cls: str, detail: str = "", reshaped: str = "",
+              inputs: dict | None = None, compared: dict | None = None):
+        self.claims.append(Claim(text, holds, cls, detail, reshaped, dict(inputs or {}),
+                                 dict(compared or {})))
 
 
-def table(headers, rows, cls: str = "") -> str:
-    """An HTML table; cells are pre-escaped HTML strings."""
-    head = "".join(f"<th>{h}</th>" for h in headers)
-    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
+def table(headers, rows, cls: str = "", text=()) -> str:
+    """An HTML table; cells are pre-escaped HTML strings. Columns whose index is in
+    `text` hold prose: left-aligned and wrapped."""
+    def c(k):
+        return ' class="text"' if k in text else ""
+    head = "".join(f"<th{c(k)}>{h}</th>" for k, h in enumerate(headers))
+    body = "".join("<tr>" + "".join(f"<td{c(k)}>{x}</td>" for k, x in enumerate(r)) + "</tr>"
+                   for r in rows)
     return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
 
 
@@ -116,16 +188,23 @@ _CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1150px;margin:2em auto;
 padding:0 1em;color:#222;line-height:1.45}
 h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
-table{border-collapse:collapse;margin:.8em 0;font-size:.9em}
+table{border-collapse:collapse;margin:.8em 0;font-size:.9em;max-width:100%}
 th,td{border:1px solid #ccc;padding:.25em .6em;text-align:right;font-variant-numeric:tabular-nums;
 white-space:nowrap}
+th{white-space:normal;vertical-align:bottom}
 td.text,th.text{white-space:normal;text-align:left}
 th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}
 .ok{color:#0a6d0a;font-weight:600}.bad{color:#b00020;font-weight:600}.na{color:#666}
+.maybe{color:#8a5a00;font-weight:600}
 figure{margin:1em 0}img{max-width:100%;border:1px solid #eee}
-figcaption{font-size:.85em;color:#555}code{background:#f6f6f6;padding:0 .2em}
-nav ol{columns:2}.stamp{font-size:.85em;color:#555}
+figcaption{font-size:.85em;color:#555}code{background:#f6f6f6;padding:0 .2em;
+overflow-wrap:anywhere}
+nav ol{columns:2;column-gap:3em;list-style-position:inside;padding-left:0}
+nav li{break-inside:avoid;padding-left:2em;text-indent:-2em}
+.stamp{font-size:.85em;color:#555}
 """
+
+_RESULT_CSS = {"holds": "ok", "does not hold": "bad", "inconclusive": "maybe"}
 
 
 def _mark(c: Claim) -> str:
@@ -134,33 +213,45 @@ def _mark(c: Claim) -> str:
     if c.cls == "not reproduced":
         return '<span class="na">not reproduced</span>' if not c.holds else \
             '<span class="bad">reproduced after all: reclassify</span>'
-    return '<span class="ok">holds</span>' if c.holds else '<span class="bad">does not hold</span>'
+    return f'<span class="{_RESULT_CSS[c.result]}">{esc(c.result)}</span>'
+
+
+def _numbers(c: Claim) -> str:
+    parts = []
+    if c.criterion:
+        parts.append(f"<b>criterion:</b> {esc(c.criterion)}")
+    if c.detail:
+        parts.append(esc(c.detail))
+    if c.reshaped:
+        parts.append(f"<i>(run reshaped: {esc(c.reshaped)})</i>")
+    return "<br>".join(parts)
 
 
 def _claims_table(claims) -> str:
-    rows = [[esc(c.cls), f'<span class="text">{esc(c.text)}</span>', _mark(c),
-             esc(c.detail) + (f" <i>(run reshaped: {esc(c.reshaped)})</i>" if c.reshaped else "")]
-            for c in claims]
-    body = "".join("<tr>" + "".join(
-        f'<td class="{"text" if k in (1, 3) else ""}">{cell}</td>' for k, cell in enumerate(r))
-        + "</tr>" for r in rows)
-    return ('<table class="claims"><thead><tr><th>class</th><th class="text">claim</th>'
-            '<th>result</th><th class="text">numbers</th></tr></thead>'
-            f"<tbody>{body}</tbody></table>")
+    rows = [[esc(c.cls), esc(c.text), _mark(c), _numbers(c)] for c in claims]
+    return table(["class", "claim", "result", "numbers"], rows, "claims", text=(1, 3))
+
+
+def _count(cs, cls) -> str:
+    """The result cell of one class in the headline."""
+    if cls == "not reproduced":
+        given = sum(c.holds for c in cs)
+        return (f"{len(cs) - given} not given by the method"
+                + (f"; {given} reproduced after all" if given else ""))
+    by = {r: sum(c.result == r for c in cs) for r in ("holds", "does not hold", "inconclusive")}
+    text = f"{by['holds']} hold, {by['does not hold']} do not hold"
+    if cls in DECIDED or by["inconclusive"]:
+        text += f", {by['inconclusive']} inconclusive"
+    return text + (" (not evidence)" if cls in ("sanity", "consistency") else "")
 
 
 def headline(sections) -> str:
-    """Counts of claims per class (and how many hold), never one 'N of N'."""
+    """Counts of claims per class and result, never one 'N of N'."""
     rows = []
     for cls, what in CLASSES.items():
         cs = [c for s in sections for c in s.claims if c.cls == cls]
-        held = sum(c.holds for c in cs)
-        result = (f"{len(cs) - held} of {len(cs)}: the method does not give them" if cls ==
-                  "not reproduced" else
-                  f"{held} of {len(cs)} hold" if cls != "sanity" else
-                  f"{held} of {len(cs)} hold (not evidence)")
-        rows.append([esc(cls), f"{len(cs)}", result, f'<span class="text">{esc(what)}</span>'])
-    return table(["class", "claims", "result", "what counts"], rows)
+        rows.append([esc(cls), f"{len(cs)}", esc(_count(cs, cls)), esc(what)])
+    return table(["class", "claims", "result", "what counts"], rows, "headline", text=(2, 3))
 
 
 def page(title: str, intro: str, sections: list, stamp: str = "") -> str:

@@ -22,6 +22,7 @@ from ..sim.scenario import build_controllers, build_plant, load_scenario
 from ..sweep import load_sweep, run_chunk
 from ..sweep import summary as S
 from ..sweep.spec import variant_scenario
+from . import criteria as K
 from .html import Section, esc, table
 from .sections import OMEGA_CHECK
 
@@ -36,9 +37,10 @@ _GRID = f"{OMEGA_CHECK[0]:g}..{OMEGA_CHECK[1]:g} rad/s, {OMEGA_CHECK[2]} points"
 LINEAR_SUBSET = 64
 
 
-def _linear_robust(scn, ctrls, values, amplitude) -> bool:
-    """The nominal design on one variant's loaded joint models: stable, ||S||inf <= 2 and
-    |S W_s| < 1 on every joint."""
+def _linear_robust(scn, ctrls, values, amplitude) -> str:
+    """The nominal design on one variant's loaded joint models: "" if it is stable with
+    ||S||inf <= 2 and |S W_s| < 1 on every joint, else the first condition that fails
+    ("unstable", "S_inf" or "(3.28)")."""
     scn_v, robot = variant_scenario(scn, values)
     plant = build_plant(scn_v).with_params(**robot) if robot else build_plant(scn_v)
     load = next((e for e in scn_v.events if e.kind == "load"), None)
@@ -49,17 +51,24 @@ def _linear_robust(scn, ctrls, values, amplitude) -> bool:
         if c is None:
             continue
         lp = A.loop(c, plant=(num, den))
-        if not lp.stable or lp.S_inf > 2.0:
-            return False
+        if not lp.stable:
+            return "unstable"
+        if lp.S_inf > 2.0:
+            return "S_inf"
         W_s = A.disturbance_weight(num, den, amplitude)
         if not A.check_disturbance(lp, W_s, _OMEGA, exact=True).holds:
-            return False
-    return True
+            return "(3.28)"
+    return ""
 
 
 def _one(ctx, s: Section, name: str):
     spec = load_sweep(name)
-    chunks = [run_chunk(spec, k) for k in range(spec.n_chunks)]
+    chunks = []
+    for k in range(spec.n_chunks):
+        lo_k, hi_k = k * spec.chunk, min((k + 1) * spec.chunk, spec.n_variants)
+        ctx.progress(f"sweep {name}: chunk {k + 1} of {spec.n_chunks} (variants "
+                     f"{lo_k}..{hi_k - 1} of {spec.n_variants})")
+        chunks.append(run_chunk(spec, k))
     summ = S.summarize(spec, chunks)
     body = S.page_sections(summ, ctx.out, Section, table, esc)
     # the figures of two sweeps must not overwrite each other
@@ -72,11 +81,14 @@ def _one(ctx, s: Section, name: str):
     s.body.extend(body.body)
     cs = summ.controllers
     t = cs["2dof"]
+    band = float(spec.requirements.get("ss_end", 1e-4))
     s.claim(f"{name}: the 2DOF design keeps zero steady-state error on every plant of the "
-            "set (sec. 3.5)", t.meets == t.variants, "behaviour",
-            f"{t.meets} of {t.variants} variants within the 1e-4 band at the end, all "
-            f"stable; worst final |e| {t.worst['ss_end'][0]:.2e} (variant "
-            f"{t.worst['ss_end'][1]})",
+            "set (sec. 3.5)", K.every(K.less(t.worst["ss_end"][0], band, "worst final |e|",
+                                             "the band"),
+                                      K.event(t.stable == t.variants, "all variants stable")),
+            "behaviour",
+            f"{t.meets} of {t.variants} variants within the {band:g} band at the end; "
+            f"{t.stable} stable; the worst is variant {t.worst['ss_end'][1]}",
             reshaped="the text's one real plant extended to the box of the sweep file")
     assumed = "; PD and PID gains assumed (the text gives none for this run)" \
         if name.startswith("scara") else ""
@@ -90,9 +102,8 @@ def _one(ctx, s: Section, name: str):
     if "pid" in cs:
         o = cs["pid"]
         s.claim(f"{name}: PID nulls the error within the text's 10 s on every plant of the set",
-                o.meets == o.variants, "behaviour", f"{o.meets} of {o.variants} variants "
-                f"within the band at 10 s; worst final |e| {o.worst['ss_end'][0]:.2e}",
-                reshaped=box)
+                K.less(o.worst["ss_end"][0], band, "worst final |e|", "the band"), "behaviour",
+                f"{o.meets} of {o.variants} variants within the band at 10 s", reshaped=box)
     # the linear test against the simulation, on a subset
     scn = load_scenario(spec.scenario)
     ctrls = build_controllers(scn, "2dof")
@@ -104,22 +115,36 @@ def _one(ctx, s: Section, name: str):
     sim = {int(v): bool(m) for c in chunks for v, m, cc in
            zip(c["variant"], c["meets"], c["controller"]) if cc == "2dof"}
     counts = {(a, b): 0 for a in (True, False) for b in (True, False)}
+    why = {"unstable": 0, "S_inf": 0, "(3.28)": 0}
+    ctx.progress(f"sweep {name}: the linear test on {hi - lo} variants")
     for i in range(hi - lo):
-        lin = _linear_robust(scn, ctrls, {k: float(v[i]) for k, v in vals.items()}, amp)
-        counts[(lin, sim[lo + i])] += 1
+        fail = _linear_robust(scn, ctrls, {k: float(v[i]) for k, v in vals.items()}, amp)
+        if fail:
+            why[fail] += 1
+        counts[(not fail, sim[lo + i])] += 1
     s.add(table(["2DOF, variants " + f"{lo}..{hi - 1}", "simulation: zero error",
                  "simulation: error above the band"],
                 [["linear test (3.19), (3.28): robust", f"{counts[(True, True)]}",
                   f"{counts[(True, False)]}"],
                  ["linear test: not shown robust", f"{counts[(False, True)]}",
                   f"{counts[(False, False)]}"]]))
+    passed, n = counts[(True, True)] + counts[(True, False)], hi - lo
+    all_zero = counts[(True, False)] + counts[(False, False)] == 0
+    reasons = ", ".join(f"{v} by {k if k != 'S_inf' else '‖S‖∞ > 2'}" for k, v in why.items()
+                        if v) or "none"
     s.claim(f"{name}: where the linear test (stable, ||S||∞ ≤ 2 (3.19), |S W_s| < 1 (3.28) on "
             "the variant's loaded joint models) says robust, the nonlinear simulation agrees",
-            counts[(True, False)] == 0 and counts[(True, True)] > 0, "quantitative",
-            f"(3.28) on {_GRID}; "
-            f"{counts[(True, True)]} of {hi - lo} variants pass the linear test, and every one "
-            f"of them has zero error in simulation; {counts[(False, True)]} fail the linear "
-            "test yet have zero error (the test is sufficient, not necessary)")
+            counts[(True, False)] == 0 and counts[(True, True)] > 0, "consistency",
+            f"twodof's linear analysis against twodof's simulation, no printed value: "
+            f"{passed} of {n} variants pass the linear test and every one has zero error in "
+            "simulation"
+            + (f"; this cannot fail here, since all {n} have zero error in simulation"
+               if all_zero else "")
+            + f". {n - passed} of {n} fail the linear test ({reasons}), and "
+            f"{counts[(False, True)]} of those have zero error all the same (the test is "
+            "sufficient, not necessary)"
+            + (": on this set it says little about the nonlinear robot"
+               if counts[(False, True)] > n / 2 else "") + f"; (3.28) on {_GRID}")
 
 
 def robustness(ctx) -> Section:
