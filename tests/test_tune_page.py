@@ -429,3 +429,48 @@ def test_a_nul_byte_in_a_file_name_is_a_message(page):
     set_text(page, "save_path", "a\x00b.toml")
     page.locator(".tune-save button").click()
     page.get_by_text("cannot hold a NUL character").wait_for(timeout=30_000)
+
+
+def set_model(pg, name, attr, value):
+    """Set a model's property in the browser as a script there could (BokehJS sends it to
+    the server as the widget's change): any value, not only the choices offered."""
+    pg.evaluate("([name, attr, value]) => { Bokeh.documents[0].get_model_by_name(name)[attr] "
+                "= value; }", [name, attr, value])
+
+
+@pytest.mark.slow
+def test_a_scenario_or_robot_the_page_did_not_offer_is_refused(page, server, tmp_path):
+    from test_robots_chain import planar2_urdf
+
+    from twodof import robots
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    shutil.copy(resources.files("twodof.scenarios").joinpath("scara-regulation.toml"),
+                elsewhere / "x.toml")
+    (elsewhere / "arm.urdf").write_text(planar2_urdf(robots.load("planar2", "nominal").params))
+    select(page, "source", "robot joint")
+    set_model(page, "scenario", "value", str(elsewhere / "x.toml"))
+    page.locator(".tune-simulate button").click()
+    page.locator("#sim_refused").wait_for(timeout=30_000)
+    assert "not one of the choices this page offered" in shown(page, "sim_refused")
+    # a URDF outside the folder, given as the robot choice rather than as the URDF file
+    before = shown(page, "S_inf")
+    changed(page, lambda: set_model(page, "robot", "value", str(elsewhere / "arm.urdf")))
+    assert "not one of the choices this page offered" in shown(page, "error_text")
+    assert shown(page, "S_inf") == before and "arm.urdf" not in shown(page, "plant_label")
+    with urllib.request.urlopen(server[0], timeout=10) as r:
+        assert r.status == 200
+
+
+@pytest.mark.slow
+def test_the_bad_input_message_is_right_above_the_readout(page):
+    set_text(page, "rho", "-1")
+    msg = page.locator("#error_text").bounding_box()
+    # the readout's first line: "evaluation N failed"
+    out = page.locator("#evaluation").evaluate(
+        "e => { const r = e.parentElement.getBoundingClientRect(); "
+        "return {x: r.x, y: r.y, width: r.width, height: r.height}; }")
+    # the same column, the message's last line right above the readout's first
+    assert abs(msg["x"] - out["x"]) < 10, (msg, out)
+    assert 0 <= out["y"] - (msg["y"] + msg["height"]) < 20, (msg, out)
+    set_text(page, "rho", "1e11")

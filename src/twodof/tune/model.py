@@ -53,14 +53,20 @@ def parse_one(text: str, what: str) -> float:
 
 def parse_roots(text: str, what: str) -> tuple:
     """'-30, -40+5j, -40-5j' (or -40+5i) -> complex roots (empty text: none)."""
+    from .._text import MAX_COEFFICIENTS
     t = str(text).strip().strip("[]()").replace(",", " ")
+    toks = t.split()
+    if len(toks) > MAX_COEFFICIENTS:
+        raise TuneInputError(f"{what}: {len(toks)} roots, more than the {MAX_COEFFICIENTS} "
+                             "accepted")
     out = []
-    for tok in t.split():
+    for tok in toks:
         z = tok[:-1] + "j" if tok.endswith("i") and not tok.lower().endswith("inf") else tok
         try:
             v = complex(z)
         except ValueError:
-            raise TuneInputError(f"{what}: {tok!r} is not a number (complex as -3+4j)") from None
+            raise TuneInputError(f"{what}: {tok[:20]!r} is not a number (complex as -3+4j)") \
+                from None
         if not (math.isfinite(v.real) and math.isfinite(v.imag)):
             raise TuneInputError(f"{what}: {tok!r} is not finite")
         out.append(v)

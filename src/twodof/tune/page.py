@@ -3,6 +3,14 @@
 Every control calls :meth:`Page.request`, which coalesces a burst of changes (a
 dragged slider) into one evaluation on the next tick of the server's loop; an
 evaluation that fails shows its message and leaves the last good design drawn.
+
+Every value the browser sends is untrusted: the browser can set any property of any
+model (a Select's value and its options too). So the page keeps its own record of the
+choices it offered and reads a choice only if it is one of them (:meth:`Page._choice`),
+reads typed text only up to a length and without NUL characters (:meth:`Page._text`), and
+turns every file name into a path only through :meth:`Page._target`; whatever else goes
+wrong in a callback is a message on the page (:func:`_guarded`), never an exception in the
+server's loop.
 Numbers the tests read carry element ids (``S_inf``, ``poles``, ``coef-h`` ...);
 coefficients are printed with repr(), all 17 significant digits, so what the page
 shows is what :func:`twodof.design.lqr_2dof` returned.
@@ -12,11 +20,12 @@ from __future__ import annotations
 
 import functools
 import html
+import logging
 import math
+import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from functools import partial
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import numpy as np
 
@@ -28,6 +37,28 @@ from . import model as M
 RIGID = ("scara4", "planar2", "ur3", "ur5", "ur10", "panda")
 URDF_CHOICE = "URDF file…"
 DIGITAL_METHODS = ("tustin", "zoh", "backward", "forward", "matched", "impulse")
+NO_SCENARIO = "(no shipped scenario on this robot)"
+#: the longest text a field is read with (a file name may be 4096 bytes on Linux)
+MAX_TEXT = 4096
+SIM_NEEDS_JOINT = ("Simulate runs a robot joint's design in a shipped scenario (the "
+                   "nonlinear robot): choose Plant: robot joint to use it")
+log = logging.getLogger(__name__)
+
+
+def _guarded(method):
+    """A callback of the page that cannot raise into Bokeh's loop (Bokeh would log a
+    traceback and the browser would get an error reply): an exception no check of the page
+    caught is shown on the page as an internal error, to be reported."""
+    @functools.wraps(method)
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except Exception as e:     # noqa: BLE001 - the page must stay up whatever failed
+            log.warning("design page: %s in %s: %s", type(e).__name__, method.__name__, e)
+            self._show_error(f"<b>Internal error ({type(e).__name__} in {method.__name__}, a "
+                             "check twodof lacks; please report it):</b> "
+                             f"{html.escape(str(e)[:300])}")
+    return call
 
 
 def _fmt(v, digits=6) -> str:
@@ -36,11 +67,12 @@ def _fmt(v, digits=6) -> str:
     return f"{v:.{digits}g}"
 
 
-#: the page's roots: the controls and the readout side by side, the plots below
+#: the page's roots: the controls and the readout (the message of a bad input right above
+#: it) side by side, the plots below
 TEMPLATE = """{% block contents %}
 <div style="display: flex; align-items: flex-start">
 {{ embed(roots.tune_controls) }}
-<div style="margin-top: 60px">{{ embed(roots.tune_readout) }}</div>
+<div>{{ embed(roots.tune_readout) }}</div>
 </div>
 {{ embed(roots.tune_plots) }}
 {% endblock %}"""
@@ -93,9 +125,10 @@ class Page:
 
         self.doc, self.workdir = doc, Path(workdir).resolve()
         self.view = None
-        self._pending = False
+        self._failed = False         # the page shows a failed evaluation (not the Div's text:
+        self._pending = False        # the browser can set that)
         self._syncing = False
-        self._pool = ThreadPoolExecutor(max_workers=1)
+        self._sim_thread = None      # the simulation running, if any (one at a time)
         self.last_update_ms = math.nan
         self.count = 0               # evaluations so far, shown (tests wait on it)
         self._label = ""
@@ -142,9 +175,15 @@ class Page:
                                name="simulate")
         for key, widget in w.items():
             widget.css_classes = [f"tune-{key}"]
-        # fixed sizes, so that the page does not jump as their text changes
-        self.error = Div(text="", name="error", styles={"color": "#b00020"}, width=300,
-                         height=90)
+        #: what the server offered each choice widget: a value from the browser is read only
+        #: if it is one of these (the browser can change a widget's options as well)
+        self._offered = {key: tuple(w[key].options) for key in w
+                         if isinstance(w[key], Select)}
+        self._offered["digital"] = tuple(range(len(w["digital"].labels)))
+        # fixed sizes, so that the page does not jump as their text changes; the message of
+        # a bad input sits right above the readout, where the user looks after a change
+        self.error = Div(text="", name="error", styles={"color": "#b00020"}, width=600,
+                         height=75)
         self.plant_label = Div(text="", name="plant_label", width=300, height=40)
         # one Div for the status line, the numbers and the coefficients: each changed Div
         # costs the browser a re-render (~14 ms each in a Chrome trace of this page)
@@ -170,6 +209,7 @@ class Page:
                    color="#1f77b4", legend_label="δ̄F")
         pz.scatter("x", "y", source=self.src_obs, marker="circle", size=9, fill_alpha=0,
                    line_width=2, color="#d62728", legend_label="q̂")
+        base_lines = []      # the baseline's lines: their legend entries only with a baseline
         pz.scatter("x", "y", source=self.src_zero, marker="square", size=8, fill_alpha=0,
                    color="#2ca02c", legend_label="c")
         pz.xaxis.axis_label, pz.yaxis.axis_label = "Re (1/s)", "Im (rad/s)"
@@ -191,6 +231,8 @@ class Page:
                            color=color, line_dash=dash, line_width=2, legend_label=label)
             if key in ("S", "T", "U", "L", "bS", "bL"):
                 loop_lines.append(gl)
+            if key[0] == "b":
+                base_lines.append(gl)
         bode.y_range.renderers = loop_lines
         bode.xaxis.axis_label = "ω (rad/s)"
         bode.legend.click_policy = "hide"
@@ -200,8 +242,8 @@ class Page:
         resp.line("t", "r", source=self.src_t, color="#7f7f7f", line_dash="dashed",
                   legend_label="r")
         resp.line("t", "y", source=self.src_t, color="#1f77b4", line_width=2, legend_label="2DOF")
-        resp.line("t", "by", source=self.src_bt, color="#ff7f0e", line_dash="dotted",
-                  line_width=2, legend_label="baseline")
+        base_lines.append(resp.line("t", "by", source=self.src_bt, color="#ff7f0e",
+                                    line_dash="dotted", line_width=2, legend_label="baseline"))
         effort = figure(title="Control effort u for the reference", width=420, height=260,
                         x_range=resp.x_range, name="effort")
         effort.line("t", "u", source=self.src_t, color="#1f77b4", line_width=2)
@@ -210,10 +252,14 @@ class Page:
         dist = figure(title="Output y for an input-disturbance step", width=420, height=260,
                       name="dist_fig")
         dist.line("t", "yd", source=self.src_t, color="#1f77b4", line_width=2, legend_label="y")
-        dist.line("t", "byd", source=self.src_bt, color="#ff7f0e", line_dash="dotted",
-                  line_width=2, legend_label="y baseline")
+        base_lines.append(dist.line("t", "byd", source=self.src_bt, color="#ff7f0e",
+                                    line_dash="dotted", line_width=2, legend_label="y baseline"))
         for f in (resp, effort, dist):
             f.xaxis.axis_label = "t (s)"
+        self._base_items = [it for f in (bode, resp, dist) for it in f.legend.items
+                            if any(r in base_lines for r in it.renderers)]
+        for it in self._base_items:
+            it.visible = False
         self.sim_err = figure(title="Nonlinear simulation: tracking error per joint (rad or m)",
                               width=620, height=260, name="sim_err")
         self.sim_tau = figure(title="Nonlinear simulation: torque per joint (N m or N)",
@@ -221,9 +267,9 @@ class Page:
                               name="sim_tau")
         self._sim_lines = [f.line([], []) for f in (self.sim_err, self.sim_tau)]
 
-        for key in ("source", "robot", "joint", "reference", "poles", "a_bar", "baseline"):
+        for key in ("source", "joint", "reference", "poles", "a_bar", "baseline"):
             w[key].on_change("value", self._on_any)
-        w["urdf"].on_change("value", lambda attr, old, new: self._on_robot(attr, None, URDF_CHOICE))
+        w["urdf"].on_change("value", self._on_robot)
         for key in ("num", "den", "w0", "delta_r", "observer", "dist"):
             w[key].on_change("value", self._on_any)
         w["log_rho"].on_change("value", partial(self._on_slider, "rho"))
@@ -239,7 +285,7 @@ class Page:
                            self.plant_label, w["reference"], w["w0"], w["poles"],
                            w["delta_r"], w["a_bar"], width=300)
         knobs = column(w["log_rho"], w["rho"], w["log_sigma"], w["sigma"], w["observer"],
-                       w["dist"], w["baseline"], self.error, width=300)
+                       w["dist"], w["baseline"], width=300)
         files = column(w["save_path"], w["digital"], w["T"], w["method"], w["save"],
                        self.save_msg, w["load_path"], w["load"], width=300)
         sim = column(w["scenario"], w["simulate"], self.sim_msg, width=300)
@@ -253,68 +299,142 @@ class Page:
         plots = column(row(pz, bode), row(resp, effort, dist),
                        row(column(files), sim, column(self.sim_err, self.sim_tau)),
                        name="tune_plots")
-        for root in (controls, column(self.readout, name="tune_readout"), plots):
+        for root in (controls, column(self.error, self.readout, name="tune_readout"), plots):
             doc.add_root(root)
         doc.template = TEMPLATE
         doc.title = "twodof tune"
-        self._on_robot(None, None, "scara4")
+        # every change the browser sends arrives as a patch of this document: one Bokeh
+        # refuses (a value of the wrong type, a model it does not hold) is a message on the
+        # page, not an exception in Bokeh's message handler (a traceback in the log)
+        apply = doc.apply_json_patch
+
+        def from_browser(patch, setter=None):
+            try:
+                apply(patch, setter=setter)
+            except Exception as e:   # noqa: BLE001 - anything the browser sent that Bokeh refused
+                text = str(e).splitlines()[0] if str(e).strip() else type(e).__name__
+                log.warning("design page: refused a change from the browser: %s", text[:300])
+                self._show_error(f"<b>Refused a value from the browser:</b> "
+                                 f"{html.escape(text[:300])}.{self._kept()}")
+        doc.apply_json_patch = from_browser
+        self._on_robot(None, None, None)
         self.update()
+
+    # ------------------------------------------------------------------ reading the browser
+
+    def _title(self, key) -> str:
+        return getattr(self.w[key], "title", None) or key
+
+    def _offer(self, key, options, value):
+        """Offer `options` in the Select `key` (and show `value`), and remember them."""
+        self._offered[key] = tuple(options)
+        self.w[key].options = list(options)
+        self.w[key].value = value
+
+    def _choice(self, key) -> str:
+        """The value of a choice widget, if it is one the page offered: the browser can send
+        any value (a Select's is Bokeh's AnyRef: a path, a number, a list), and change the
+        options it shows as well."""
+        v = self.w[key].value
+        if not (isinstance(v, str) and v in self._offered[key]):
+            raise M.TuneInputError(f"{self._title(key)}: {repr(v)[:80]} is not one of the "
+                                   "choices this page offered")
+        return v
+
+    def _active(self, key) -> list:
+        """The checked boxes of a CheckboxGroup, if they are boxes the page offered."""
+        act = list(self.w[key].active)
+        bad = [i for i in act if i not in self._offered[key]]
+        if bad:
+            raise M.TuneInputError(f"{self._title(key)}: box {bad[0]!r} is not one this page "
+                                   "offered")
+        return act
+
+    def _text(self, key) -> str:
+        """A text field's value: at most MAX_TEXT characters and no NUL character."""
+        t = self.w[key].value
+        if len(t) > MAX_TEXT:
+            raise M.TuneInputError(f"{self._title(key)}: {len(t)} characters, more than the "
+                                   f"{MAX_TEXT} a field takes")
+        if "\x00" in t:
+            raise M.TuneInputError(f"{self._title(key)}: cannot hold a NUL character")
+        return t
 
     # ------------------------------------------------------------------ events
 
+    @_guarded
     def _on_any(self, attr, old, new):
         self.request()
 
     def _robot_name(self) -> str:
-        r = self.w["robot"].value
+        r = self._choice("robot")
         if r != URDF_CHOICE:
             return r
-        t = self.w["urdf"].value.strip()
+        t = self._text("urdf").strip()
         if not t:
             return ""
         if not t.lower().endswith(".urdf"):
             raise M.TuneInputError(f"URDF file {t!r}: its name must end in .urdf")
         return str(self._target(t))
 
+    @_guarded
     def _on_robot(self, attr, old, new):
+        """Offer the scenarios and the joints of the robot chosen. A choice the page did not
+        offer changes neither, a URDF that cannot be read leaves the joints as they are
+        (the evaluation that follows says why)."""
         try:
-            name = self._robot_name()
-            n = M.robot_joints(name) if name else len(self.w["joint"].options)
-        except (TwoDOFError, OSError) as e:
-            # the joints offered stay those of the design shown
-            self.error.text = f"<span id='error_text'><b>Robot:</b> {html.escape(str(e))}</span>"
-            n = len(self.w["joint"].options)
-        self.w["joint"].options = [str(i + 1) for i in range(n)]
-        if int(self.w["joint"].value) > n:
-            self.w["joint"].value = "1"
-        opts = _scenarios_for(new)
-        self.w["scenario"].options = list(opts) or ["(no shipped scenario on this robot)"]
-        self.w["scenario"].value = self.w["scenario"].options[0]
+            robot = self._choice("robot")
+        except TwoDOFError:
+            robot = None
+        if robot is not None:
+            opts = list(_scenarios_for(robot)) if robot != URDF_CHOICE else []
+            self._offer("scenario", opts or [NO_SCENARIO], (opts or [NO_SCENARIO])[0])
+            try:
+                name = self._robot_name()
+                n = M.robot_joints(name) if name else None
+            except (TwoDOFError, OSError):
+                n = None
+            if n is not None:
+                joints = [str(i + 1) for i in range(n)]
+                value = self.w["joint"].value
+                self._offer("joint", joints, value if value in joints else "1")
         if attr is not None:
             self.request()
 
+    @_guarded
     def _on_slider(self, which, attr, old, new):
         if self._syncing:
             return
+        # a slider's value from the browser can be any number, not only one of its range
+        if not (isinstance(new, (int, float)) and math.isfinite(new) and abs(new) <= 300):
+            self._show_error(f"<b>Cannot design:</b> {html.escape(self._title('log_' + which))} "
+                             f"= {html.escape(repr(new)[:40])} is not a value the slider "
+                             f"gives (log10 of a number, within ±300).{self._kept()}")
+            return
         self._syncing = True
-        self.w[which].value = f"{10.0 ** new:.6g}"
-        self._syncing = False
+        try:
+            self.w[which].value = f"{10.0 ** new:.6g}"
+        finally:
+            self._syncing = False
         self.request()
 
+    @_guarded
     def _on_text(self, which, attr, old, new):
         if self._syncing:
             return
         try:
-            v = float(new)
+            v = float(new) if len(new) <= MAX_TEXT else None
         except ValueError:
             v = None
         if v is not None and v > 0 and math.isfinite(v):
             sl = self.w["log_" + which]
             lv = math.log10(v)
             self._syncing = True
-            sl.start, sl.end = min(sl.start, math.floor(lv)), max(sl.end, math.ceil(lv))
-            sl.value = lv
-            self._syncing = False
+            try:
+                sl.start, sl.end = min(sl.start, math.floor(lv)), max(sl.end, math.ceil(lv))
+                sl.value = lv
+            finally:
+                self._syncing = False
         self.request()
 
     def request(self):
@@ -326,60 +446,91 @@ class Page:
     # ------------------------------------------------------------------ reading the page
 
     def _weight(self, which) -> float:
-        t = self.w[which].value.strip()
+        t = self._text(which).strip()
         try:
             v = float(t)
         except ValueError:
-            raise M.TuneInputError(f"{which} = {t!r} is not a number") from None
+            raise M.TuneInputError(f"{which} = {t[:40]!r} is not a number") from None
         return v        # lqr_2dof names rho <= 0, nan, inf itself
 
     def plant(self) -> tuple:
-        if self.w["source"].value == "robot joint":
+        if self._choice("source") == "robot joint":
             name = self._robot_name()
             if not name:
                 raise M.TuneInputError("give the URDF file's name")
-            num, den, label = M.robot_plant(name, int(self.w["joint"].value) - 1)
+            num, den, label = M.robot_plant(name, int(self._choice("joint")) - 1)
             return num, den, label.replace(str(self.workdir) + "/", "")
-        num = M.parse_polynomial(self.w["num"].value, "c(s)")
-        den = M.parse_polynomial(self.w["den"].value, "a(s)")
+        num = M.parse_polynomial(self._text("num"), "c(s)")
+        den = M.parse_polynomial(self._text("den"), "a(s)")
         return num, den, ""
 
     def inputs(self) -> M.Inputs:
+        # every choice is checked, the ones this plant does not use too: a value the page did
+        # not offer is a message until it is put right, whatever the plant
+        for key in ("source", "robot", "joint", "reference", "poles", "a_bar", "baseline"):
+            self._choice(key)
         num, den, label = self.plant()
         self._label = label
-        ref = self.w["reference"].value
-        w0 = M.parse_one(self.w["w0"].value, "ω0") if ref == "sine" else None
-        poles = self.w["poles"].value
-        dr = M.parse_polynomial(self.w["delta_r"].value, "δ_r") if poles == "separate" \
+        ref = self._choice("reference")
+        w0 = M.parse_one(self._text("w0"), "ω0") if ref == "sine" else None
+        poles = self._choice("poles")
+        dr = M.parse_polynomial(self._text("delta_r"), "δ_r") if poles == "separate" \
             else None
-        obs = M.parse_roots(self.w["observer"].value, "observer roots") or None
-        dist = M.parse_numbers(self.w["dist"].value, "disturbance", allow_empty=True)
+        obs = M.parse_roots(self._text("observer"), "observer roots") or None
+        dist = M.parse_numbers(self._text("dist"), "disturbance", allow_empty=True)
         if len(dist) > 1:
             raise M.TuneInputError("disturbance: give one number (N m), or none")
         return M.Inputs(num=num, den=den, rho=self._weight("rho"), sigma=self._weight("sigma"),
-                        reference=ref, w0=w0, poles=poles, delta_r=dr, a_bar=self.w["a_bar"].value,
-                        observer_roots=obs, disturbance=float(dist[0]) if dist else 0.0,
-                        baseline=self.w["baseline"].value)
+                        reference=ref, w0=w0, poles=poles, delta_r=dr,
+                        a_bar=self._choice("a_bar"), observer_roots=obs,
+                        disturbance=float(dist[0]) if dist else 0.0,
+                        baseline=self._choice("baseline"))
 
     # ------------------------------------------------------------------ drawing
 
+    def _kept(self) -> str:
+        return " The last good design stays shown." if self.view is not None else ""
+
+    def _show_error(self, text_html):
+        """A failed evaluation (or a value the page refused): its message above the
+        readout; the last good design stays drawn, and Save saves nothing until a good one."""
+        self._failed = True
+        # the message's last line just above the readout's first (the Div's height is fixed)
+        # (a longer one scrolls: margin-top auto, not justify-content, keeps its top in reach)
+        self.error.text = ("<div style='height: 71px; display: flex; flex-direction: column; "
+                           "overflow-y: auto'><span id='error_text' style='margin-top: auto'>"
+                           f"{text_html}</span></div>")
+        self.readout.text = (f"<div>evaluation <span id='evaluation'>{self.count}</span> "
+                             f"failed</div>{self._readout_html}")
+
+    def _sim_ready(self):
+        """Simulate only for a robot joint (it runs a shipped scenario of that robot), and
+        one run at a time; the reason is shown under the button."""
+        joint = self.w["source"].value == "robot joint"
+        self.w["simulate"].disabled = not joint or self._sim_thread is not None
+        if not joint:
+            self.sim_msg.text = f"<span id='sim_why'>{SIM_NEEDS_JOINT}</span>"
+        elif "id='sim_why'" in self.sim_msg.text:
+            self.sim_msg.text = ""
+
+    @_guarded
     def update(self):
         self._pending = False
         self.count += 1
+        self._sim_ready()
         t0 = time.perf_counter()
         try:
             view = M.evaluate(self.inputs())
         except Exception as e:     # noqa: BLE001 - the page must stay up whatever failed
-            kept = " The last good design stays shown." if self.view is not None else ""
             known = isinstance(e, (TwoDOFError, ArithmeticError, np.linalg.LinAlgError))
             what = "Cannot design:" if known else f"Internal error ({type(e).__name__}, " \
                 "a check twodof lacks; please report it):"
-            self.error.text = (f"<span id='error_text'><b>{what}</b> "
-                               f"{html.escape(str(e))}.{kept}</span>")
-            self.readout.text = (f"<div>evaluation <span id='evaluation'>{self.count}</span> "
-                                 f"failed</div>{self._readout_html}")
+            if not known:
+                log.warning("design page: %s in an evaluation: %s", type(e).__name__, e)
+            self._show_error(f"<b>{what}</b> {html.escape(str(e)[:600])}.{self._kept()}")
             return
         self.view = view
+        self._failed = False
         # one patch message for the whole redraw, not one per changed property
         self.doc.hold("combine")
         try:
@@ -422,6 +573,8 @@ class Page:
             self.src_bf.data = dict(w=[], bS=[], bL=[])
             self.src_bt.data = dict(t=[], by=[], bu=[], byd=[])
             self._baseline_shown = False
+        for it in self._base_items:          # no legend entry for a curve not drawn
+            it.visible = self._baseline_shown
         rows = [("‖S‖∞ (3.17)", "S_inf", repr(float(mg.S_inf)), f"at ω = {_fmt(mg.w_S)} rad/s"),
                 ("gain margin", "gm", _fmt(mg.gm), f"≥ {_fmt(mg.gm_bound)} by (3.18)"),
                 ("lower gain margin", "gm_lower", _fmt(mg.gm_lower),
@@ -453,40 +606,50 @@ class Page:
     # ------------------------------------------------------------------ files
 
     def _target(self, text: str) -> Path:
-        """A path inside the working folder the server was started in: the page writes
-        nowhere else (anyone who can reach the port can press Save)."""
+        """The path of a file inside the working folder the server was started in: the page
+        reads and writes nowhere else (anyone who can reach the port can press Save). The
+        name must name a file: not empty, not the folder itself or another folder ('.',
+        '..', 'sub/', an existing directory), not leaving the folder once resolved (an
+        absolute path, '..', a symbolic link pointing out), no NUL character."""
         t = text.strip()
         if not t:
             raise M.TuneInputError("give a file name")
-        if "\x00" in t or len(t) > 4096:
+        if "\x00" in t or len(t) > MAX_TEXT:
             raise M.TuneInputError("a file name cannot hold a NUL character or be that long")
+        if t.endswith("/") or t.rsplit("/", 1)[-1] in (".", ".."):
+            raise M.TuneInputError(f"{t}: names a folder, not a file")
         p = self.workdir / t
         try:
             real = p.resolve()
         except (OSError, RuntimeError) as e:
             raise M.TuneInputError(f"{t}: {e}") from None
-        if real != self.workdir and self.workdir not in real.parents:
+        if self.workdir not in real.parents:
             raise M.TuneInputError(f"{t}: outside the working folder {self.workdir}")
+        if real.is_dir():
+            raise M.TuneInputError(f"{t}: names a folder, not a file")
         # the path as named (not resolved): the writer refuses a symbolic link there
         return p
 
+    @_guarded
     def save(self):
         from ..ctrlfile import save_controller
         from ..discrete import discretize
-        if self.view is None or self.error.text:
+        if self.view is None or self._failed:
             self._save_text("not saved: the page shows an error, so its inputs are not the "
                             "design drawn; fix them first", bad=True)
             return
         done = []
         try:
-            path = self._target(self.w["save_path"].value)
+            name = self._text("save_path").strip()
+            path = self._target(name)
             ctrl = self.view.ctrl
             dc = dpath = None
-            if 0 in self.w["digital"].active:
-                T = M.parse_one(self.w["T"].value, "T")
-                dc = discretize(ctrl, T, self.w["method"].value)
-                dpath = path.with_name(path.stem + "-digital" + path.suffix)
-                self._target(str(dpath.relative_to(self.workdir)))
+            if 0 in self._active("digital"):
+                T = M.parse_one(self._text("T"), "T")
+                dc = discretize(ctrl, T, self._choice("method"))
+                # the digital file's name from the name given, through the same check
+                stem = PurePosixPath(name)
+                dpath = self._target(str(stem.with_name(stem.stem + "-digital" + stem.suffix)))
             done.append(save_controller(ctrl, path, user_path=True))
             if dc is not None:
                 done.append(save_controller(dc, dpath, user_path=True))
@@ -499,12 +662,13 @@ class Page:
 
     def _save_text(self, text, bad=False):
         style = " style='color:#b00020'" if bad else ""
-        self.save_msg.text = f"<span id='file_msg'{style}>{html.escape(text)}</span>"
+        self.save_msg.text = f"<span id='file_msg'{style}>{html.escape(text[:600])}</span>"
 
+    @_guarded
     def load(self):
         from ..ctrlfile import load_controller
         try:
-            ctrl = load_controller(self._target(self.w["load_path"].value))
+            ctrl = load_controller(self._target(self._text("load_path")))
         except (TwoDOFError, OSError) as e:
             self._save_text(f"not loaded: {e}", bad=True)
             return
@@ -551,7 +715,7 @@ class Page:
         self._pending = False
         self.update()
         v = self.view
-        same = v is not None and not self.error.text and all(
+        same = v is not None and not self._failed and all(
             np.allclose(getattr(v.ctrl, n), getattr(ctrl, n), rtol=1e-9, atol=0)
             for n in ("h", "q", "k"))
         self._save_text("loaded the design: the page shows it, designed again from its "
@@ -561,31 +725,39 @@ class Page:
 
     # ------------------------------------------------------------------ simulation
 
+    @_guarded
     def simulate(self):
         """Run the chosen shipped scenario with this design's ρ, σ on the chosen joint (the
-        other joints as the scenario has them), in a worker thread; the compiled engine
-        releases nothing the page needs."""
-        if self.w["source"].value != "robot joint":
-            self.sim_msg.text = "choose Plant: robot joint to simulate a robot"
-            return
-        name = self.w["scenario"].value
-        if not name or name.startswith("("):
-            self.sim_msg.text = "no shipped scenario uses this robot"
+        other joints as the scenario has them), in a thread of its own (a daemon: SIGTERM
+        does not wait for it; a simulation writes nothing), one at a time: the button is
+        disabled meanwhile, and a click the browser sends anyway is refused here."""
+        if self._sim_thread is not None:
             return
         try:
+            if self._choice("source") != "robot joint":
+                self.sim_msg.text = SIM_NEEDS_JOINT
+                return
+            name = self._choice("scenario")
+            if name == NO_SCENARIO:
+                self.sim_msg.text = "no shipped scenario uses this robot"
+                return
             inp = self.inputs()
+            j = int(self._choice("joint")) - 1
+            baseline = self._choice("baseline")
         except TwoDOFError as e:
-            self.sim_msg.text = html.escape(str(e))
+            self.sim_msg.text = (f"<span id='sim_refused' style='color:#b00020'>not simulated: "
+                                 f"{html.escape(str(e)[:300])}</span>")
             return
         if inp.observer_roots is not None:
             self.sim_msg.text = ("a scenario's 2DOF entry takes ρ and σ, not observer roots: "
                                  "clear the observer roots to simulate")
             return
-        j = int(self.w["joint"].value) - 1
-        self.w["simulate"].disabled = True           # one run at a time
         self.sim_msg.text = (f"simulating {html.escape(name)} … (ρ, σ and the reference on "
                              f"joint {j + 1}; the pole variant, δ_r and ā on every joint)")
-        self._pool.submit(self._simulate, name, j, inp, self.w["baseline"].value)
+        self._sim_thread = threading.Thread(target=self._simulate, args=(name, j, inp, baseline),
+                                            name="twodof-tune-simulate", daemon=True)
+        self._sim_ready()
+        self._sim_thread.start()
 
     def _simulate(self, name, j, inp, baseline):
         from ..sim import scenario as S
@@ -602,19 +774,28 @@ class Page:
                                     np.asarray(inp.delta_r, float))
             which = ["2dof"] + ([baseline] if baseline in scn.controllers else [])
             results = {c: S.simulate(scn, c, on_diverge="mark") for c in which}
-        except (TwoDOFError, ArithmeticError) as e:
-            msg = f"<span style='color:#b00020'>simulation failed: {html.escape(str(e))}</span>"
+        except Exception as e:   # noqa: BLE001 - the button must come back whatever failed
+            known = isinstance(e, (TwoDOFError, ArithmeticError))
+            if not known:
+                log.warning("design page: %s in a simulation: %s", type(e).__name__, e)
+            what = "simulation failed" if known else \
+                f"simulation failed (internal error {type(e).__name__}; please report it)"
+            msg = (f"<span style='color:#b00020'>{what}: "
+                   f"{html.escape(str(e)[:300])}</span>")
             self.doc.add_next_tick_callback(partial(self._sim_text, msg))
             return
         self.doc.add_next_tick_callback(partial(self._sim_show, name, j, results))
 
     def _sim_text(self, msg):
+        self._sim_thread = None
+        self._sim_ready()
         self.sim_msg.text = msg
-        self.w["simulate"].disabled = False
 
+    @_guarded
     def _sim_show(self, name, j, results):
         from bokeh.models import ColumnDataSource
-        self.w["simulate"].disabled = False
+        self._sim_thread = None
+        self._sim_ready()
         for r in self._sim_lines:
             r.visible = False
         colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
@@ -641,9 +822,41 @@ class Page:
                              f"on joint {j + 1}: " + "; ".join(parts) + "</span>")
 
 
-def build(doc, workdir: Path):
-    """Bokeh application entry: one :class:`Page` per browser session."""
+BUSY = ("twodof tune is busy: it serves {limit} pages at a time, and that many are open. "
+        "Close a tab of this page (a closed one is let go within about ten seconds) and "
+        "reload.")
+
+
+class Sessions:
+    """The pages alive on one server, bounded: each holds a design, its plots and a thread,
+    and its build runs on the server's one loop (a burst of clients would stall every page
+    already served). The server answers a page request past the bound with "busy" (HTTP
+    503, :mod:`.server`); a session made another way (a WebSocket with an old token) gets
+    the busy text as its page."""
+
+    def __init__(self, limit: int):
+        self.limit, self.live = int(limit), 0
+
+    @property
+    def full(self) -> bool:
+        return self.live >= self.limit
+
+
+def build(doc, workdir: Path, sessions: Sessions | None = None):
+    """Bokeh application entry: one :class:`Page` per browser session (within the bound
+    of `sessions`; past it, a page that says busy)."""
+    if sessions is not None and sessions.full:
+        from bokeh.models import Div
+        doc.add_root(Div(text=f"<p id='busy'>{html.escape(BUSY.format(limit=sessions.limit))}"
+                              "</p>", width=600))
+        doc.title = "twodof tune: busy"
+        return None
     page = Page(doc, workdir)
-    doc.on_session_destroyed(lambda ctx: page._pool.shutdown(wait=False))
+    if sessions is not None:
+        sessions.live += 1
+
+        def gone(ctx):
+            sessions.live -= 1
+        doc.on_session_destroyed(gone)
     return page
 
