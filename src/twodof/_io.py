@@ -117,14 +117,16 @@ def atomic_write_text(path, text: str, *, user_path: bool = False) -> Path:
                         user_path=user_path)
 
 
-def open_regular(path, error):
+def open_regular(path, error, *, follow_symlinks: bool = True):
     """`path` opened for binary reading if it is a regular file, else `error` naming it.
 
     Opened with O_NONBLOCK first: a plain open() of a FIFO waits for a writer forever,
-    so the check has to come from fstat on a descriptor that did not block.
+    so the check has to come from fstat on a descriptor that did not block. Without
+    `follow_symlinks`, a symbolic link at `path` is an OSError (ELOOP), not followed.
     """
     path = Path(path)
-    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    flags = os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC
+    fd = os.open(path, flags if follow_symlinks else flags | os.O_NOFOLLOW)
     try:
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             raise error(f"{path}: not a regular file")

@@ -6,10 +6,20 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["parse_numbers", "parse_coefficients", "MAX_COEFFICIENTS"]
+__all__ = ["parse_numbers", "parse_coefficients", "within_limits", "MAX_COEFFICIENTS",
+           "LIMITS", "LIMITS_TEXT"]
 
 #: a polynomial of degree 20 at most from typed text
 MAX_COEFFICIENTS = 21
+#: the magnitude of a typed number other than 0: products and squares of two of them stay
+#: finite and normal in double precision
+LIMITS = (1e-150, 1e150)
+LIMITS_TEXT = "1e-150..1e150"
+
+
+def within_limits(v: float) -> bool:
+    """Whether v is 0 or within LIMITS in magnitude (so also finite)."""
+    return v == 0 or LIMITS[0] < abs(v) < LIMITS[1]
 
 
 def _tokens(text) -> list[str]:
@@ -49,8 +59,8 @@ def parse_coefficients(text: str, name: str, error) -> list[float]:
     raises `error` (a TwoDOFError class) with a message naming `name`."""
     out = parse_numbers(text, name, error, what="coefficients")
     for t, v in zip(_tokens(text), out):
-        if v != 0 and not 1e-150 < abs(v) < 1e150:
-            raise error(f"{name}: coefficient {t!r} is outside 1e-150..1e150")
+        if not within_limits(v):
+            raise error(f"{name}: coefficient {t!r} is outside {LIMITS_TEXT}")
     if all(v == 0 for v in out):
         raise error(f"{name}: the zero polynomial is not allowed")
     return out

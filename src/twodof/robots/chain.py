@@ -37,7 +37,7 @@ from numba import njit
 from .base import RigidRobot, RobotError
 from .registry import robot_kind
 
-__all__ = ["ChainRobot", "chain_parameters", "NP", "NG"]
+__all__ = ["ChainRobot", "chain_parameters", "inertia_problem", "NP", "NG"]
 
 NP = 26     #: parameters per joint
 NG = 6      #: global parameters: mL, JL, pLx, pLy, pLz, g
@@ -58,6 +58,25 @@ def chain_parameters(n: int) -> tuple:
         out += [f"m{i}", f"c{i}x", f"c{i}y", f"c{i}z"] + [f"I{i}{k}" for k in
                                                            ("xx", "xy", "xz", "yy", "yz", "zz")]
     return tuple(out + ["mL", "JL", "pLx", "pLy", "pLz", "g"])
+
+
+def inertia_problem(I) -> str | None:
+    """Why I (kg m², about the centre of mass, (3, 3) or a batch (..., 3, 3)) is not the
+    rotational inertia of a rigid body with mass, or None: it must be positive definite,
+    and each principal moment at most the sum of the other two (the triangle inequality:
+    I_xx = ∫ y² + z² dm, and so on). For a batch, the first member that fails."""
+    ev = np.linalg.eigvalsh(np.asarray(I, float).reshape(-1, 3, 3))
+    bad = ~(ev[:, 0] > 0)
+    if bad.any():
+        e = ev[int(np.argmax(bad))]
+        return (f"inertia is not positive definite (eigenvalues "
+                f"{', '.join(f'{x:.3g}' for x in e)} kg m^2)")
+    bad = ev[:, 0] + ev[:, 1] < ev[:, 2] * (1 - 1e-9)
+    if bad.any():
+        e = ev[int(np.argmax(bad))]
+        return (f"inertia violates the triangle inequality (principal moments "
+                f"{', '.join(f'{x:.3g}' for x in e)}): no rigid body has it")
+    return None
 
 
 def const_size(n: int) -> int:
@@ -403,6 +422,21 @@ class ChainRobot(RigidRobot):
             if np.any(np.asarray(self.params[f"j{i}_type"]) != want):
                 raise RobotError(f"{self.name}: j{i}_type must be {want:g} for a "
                                  f"{'revolute' if t == 'R' else 'prismatic'} joint")
+        # every link a rigid body, as from_urdf loads them (merged links stay ones): a
+        # variant of a sweep or a with_params gets the URDF's checks too
+        p = self.params
+        for i in range(1, self.n + 1):
+            m = np.asarray(p[f"m{i}"])
+            if not np.all(m > 0):
+                raise RobotError(f"{self.name}: link {i}: mass m{i} must be > 0, got "
+                                 f"{float(m.flat[int(np.argmax(~(m > 0)))]):g} kg")
+            c = [np.asarray(p[f"I{i}{k}"]) for k in ("xx", "xy", "xz", "yy", "yz", "zz")]
+            c = np.broadcast_arrays(*c)
+            why = inertia_problem(np.stack([np.stack([c[0], c[1], c[2]], -1),
+                                            np.stack([c[1], c[3], c[4]], -1),
+                                            np.stack([c[2], c[4], c[5]], -1)], -2))
+            if why:
+                raise RobotError(f"{self.name}: link {i} (I{i}xx..I{i}zz): {why}")
         object.__setattr__(self, "link_names", tuple(self.link_names))
         object.__setattr__(self, "effort_limits", tuple(float(v) for v in self.effort_limits))
 

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .base import RobotError
-from .chain import ChainRobot, chain_parameters
+from .chain import ChainRobot, chain_parameters, inertia_problem
 
 __all__ = ["from_urdf", "SHIPPED", "shipped_path", "mujoco_model"]
 
@@ -141,14 +141,9 @@ def _check_xml(text: str, where: str, locked) -> ET.Element:
             if np.any(I != 0):
                 raise RobotError(f"{where}: link {name}: zero mass with a nonzero inertia")
             continue
-        ev = np.linalg.eigvalsh(I)
-        if not ev[0] > 0:
-            raise RobotError(f"{where}: link {name}: inertia is not positive definite "
-                             f"(eigenvalues {', '.join(f'{e:.3g}' for e in ev)} kg m^2)")
-        if ev[0] + ev[1] < ev[2] * (1 - 1e-9):
-            raise RobotError(f"{where}: link {name}: inertia violates the triangle inequality "
-                             f"(principal moments {', '.join(f'{e:.3g}' for e in ev)}): no "
-                             "rigid body has it")
+        why = inertia_problem(I)
+        if why:
+            raise RobotError(f"{where}: link {name}: {why}")
     if not any_inertial:
         raise RobotError(f"{where}: no link has an <inertial>: twodof needs masses and "
                          "inertias, not only geometry (a mesh-only description)")
