@@ -215,6 +215,14 @@ def one_line(argv, capsys, words):
     (("chunk = 8", "chunk = 0.5"), "chunk must be a whole number >= 1"),
     (("seed = 7", "seed = 1.5"), "seed must be a whole number"),
     (("controllers = [\"2dof\", \"pd\"]", "controllers = [\"pd\", \"pd\"]"), "at most once"),
+    # the command line's number limits (a mass up to 1e308 ran, with an overflow warning)
+    (("uniform = [0.4, 0.5]", "uniform = [0.4, 1e308]"), "1e+308 is outside 1e-150..1e150"),
+    (("values = [0.0, 0.6, 2.0]", "values = [0.0, 1e-200]"), "outside 1e-150..1e150"),
+    (("relative = [-0.2, 0.2]", "normal = [1e200, 0.1]\ntruncate = [0.0, 2.0]"),
+     "outside 1e-150..1e150"),
+    (("relative = [-0.2, 0.2]", "normal = [1.3, 0.1]\ntruncate = [0.0, 1e151]"),
+     "outside 1e-150..1e150"),
+    (("ss_end = 1e-4", "ss_end = 1e-300"), "outside 1e-150..1e150"),
 ])
 def test_a_bad_sweep_file_is_one_line_and_writes_nothing(tmp_path, capsys, edit, words):
     f = sweep_file(tmp_path, text=SWEEP.format(samples=12, sampling="sobol",
@@ -300,3 +308,380 @@ def test_load_sweep_raises_sweep_error(tmp_path):
     with pytest.raises(SweepError, match="needs exactly one of"):
         load_sweep(sweep_file(tmp_path, text=SWEEP.format(samples=1, sampling="lhs", chunk=1)
                               .replace("uniform = [0.4, 0.5]", "")))
+
+
+# ------------------------------------------------------------------ the store: provenance
+
+SMALL = """
+scenario = "planar-rigid"
+controllers = ["pd"]
+samples = 4
+seed = {seed}
+chunk = 4
+[parameters.m1]
+uniform = [0.4, 0.5]
+[parameters.m2]
+relative = [-0.2, 0.2]
+[requirements]
+ss_end = 1e-4
+"""
+
+
+def small(tmp_path, name="a", seed=7, run=True):
+    """A finished sweep of 8 variants in 2 chunks (4 corners, 4 Sobol samples), PD only:
+    (sweep file, out dir)."""
+    f = sweep_file(tmp_path, f"{name}.toml", text=SMALL.format(seed=seed))
+    out = tmp_path / name
+    if run:
+        run_sweep(load_sweep(f), out, progress=False).close()
+    return f, out
+
+
+def manifest(out):
+    return json.loads((out / "manifest.json").read_text())
+
+
+def set_manifest(out, m):
+    (out / "manifest.json").write_text(json.dumps(m))
+
+
+def record(out, k):
+    """Record chunk k's present content as committed (a forger who also edits the
+    manifest): the checks behind the hash must then refuse it."""
+    import hashlib
+    m = manifest(out)
+    m["sha256"][str(k)] = hashlib.sha256((out / "chunks" / f"chunk-{k:06d}.parquet")
+                                         .read_bytes()).hexdigest()
+    set_manifest(out, m)
+
+
+def rewrite_chunk(out, k, edit):
+    """Chunk k read, `edit(table) -> table` applied, written back (its metadata kept)."""
+    p = out / "chunks" / f"chunk-{k:06d}.parquet"
+    t = pq.read_table(p)
+    pq.write_table(edit(t).replace_schema_metadata(t.schema.metadata), p)
+
+
+def assert_same_rows(a, b):
+    assert list(a) == list(b)
+    for c in a:
+        np.testing.assert_array_equal(np.asarray(a[c]), np.asarray(b[c]), err_msg=c)
+
+
+def test_a_chunk_copied_from_another_sweep_is_refused_naming_it(tmp_path, capsys):
+    """store.done() checked only a row count: chunk 0 of a seed-8 sweep, copied into the
+    seed-7 sweep's folder, was summarized as the seed-7 sweep's own variants."""
+    f, out = small(tmp_path)
+    _, other = small(tmp_path, "b", seed=8)
+    (out / "chunks" / "chunk-000000.parquet").write_bytes(
+        (other / "chunks" / "chunk-000000.parquet").read_bytes())
+    line = one_line(["sweep", str(f), "--out", str(out)], capsys, "chunk-000000.parquet")
+    assert "SHA-256" in line
+    # also when the manifest is made to agree: the chunk's own metadata says whose it is
+    record(out, 0)
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "another sweep")
+
+
+def test_an_edited_or_truncated_chunk_is_refused_naming_it(tmp_path, capsys):
+    f, out = small(tmp_path)
+    p = out / "chunks" / "chunk-000001.parquet"
+    whole = p.read_bytes()
+    rewrite_chunk(out, 1, lambda t: t.set_column(t.column_names.index("ss_end.q1"),
+                                                 "ss_end.q1", pa.array([0.0] * t.num_rows)))
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "chunk-000001.parquet")
+    p.write_bytes(whole[:len(whole) // 2])
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "chunk-000001.parquet")
+    p.write_bytes(whole)
+    assert main(["sweep", str(f), "--out", str(out)]) == 0
+
+
+def test_a_chunk_the_manifest_never_recorded_is_refused(tmp_path, capsys):
+    """A chunk file is in place only after its hash is in the manifest: one without a
+    record was not written by this sweep."""
+    f, out = small(tmp_path)
+    m = manifest(out)
+    del m["sha256"]["1"]
+    m["chunks_done"] = [0]
+    set_manifest(out, m)
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "chunk-000001.parquet")
+
+
+def test_forged_chunk_contents_are_refused_even_with_a_matching_hash(tmp_path, capsys):
+    """Edited parameters, a renamed column, a chunk moved to another index: each with
+    the manifest's hash recomputed, so that only the chunk's own checks can see it."""
+    f, out = small(tmp_path)
+    whole = {k: (out / "chunks" / f"chunk-{k:06d}.parquet").read_bytes() for k in (0, 1)}
+    edits = [
+        (lambda t: t.set_column(t.column_names.index("p.m1"), "p.m1",
+                                pa.array([9.0] * t.num_rows)), "p.m1"),
+        (lambda t: t.rename_columns([c.replace("ss_end", "ss_fin") for c in t.column_names]),
+         "ss_end.q1"),
+        (lambda t: t.drop_columns(["meets"]), "meets"),
+        (lambda t: t.set_column(t.column_names.index("meets"), "meets",
+                                pa.array([not v for v in t.column("meets").to_pylist()])),
+         "meets"),
+    ]
+    for edit, words in edits:
+        rewrite_chunk(out, 1, edit)
+        record(out, 1)
+        line = one_line(["sweep", str(f), "--out", str(out)], capsys, "chunk-000001.parquet")
+        assert words in line, line
+        (out / "chunks" / "chunk-000001.parquet").write_bytes(whole[1])
+        record(out, 1)
+    (out / "chunks" / "chunk-000001.parquet").write_bytes(whole[0])     # chunk 0 as chunk 1
+    record(out, 1)
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "chunk-000001.parquet")
+    # a column name that is not UTF-8 (found by the fuzzer: pyarrow's UnicodeDecodeError)
+    (out / "chunks" / "chunk-000001.parquet").write_bytes(
+        whole[1].replace(b"ss_end.q1", b"ss_end.q\xe2"))
+    record(out, 1)
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "chunk-000001.parquet")
+
+
+def test_a_chunk_file_is_put_in_place_only_after_its_hash_is_recorded(tmp_path,
+                                                                      monkeypatch):
+    """The commit order, seen at each rename of a chunk file into place: the manifest
+    on disk already holds that file's SHA-256 (so a kill at any point leaves no chunk
+    file without its record)."""
+    import hashlib
+    f, out = small(tmp_path, run=False)
+    real, seen = os.replace, []
+
+    def replace(src, dst):
+        if str(dst).endswith(".parquet"):
+            k = int(os.path.basename(dst)[6:12])
+            assert manifest(out)["sha256"][str(k)] == hashlib.sha256(
+                open(src, "rb").read()).hexdigest()
+            assert not os.path.exists(dst)
+            seen.append(k)
+        return real(src, dst)
+    monkeypatch.setattr(os, "replace", replace)
+    run_sweep(load_sweep(f), out, progress=False).close()
+    assert seen == [0, 1]
+
+
+def test_a_kill_between_the_hash_record_and_the_rename_resumes(tmp_path):
+    """The commit order: chunk bytes to a temporary file, their hash into the manifest,
+    then the rename. Killed after the record (the chunk file not yet in place, its
+    temporary file left behind), or after the rename (the manifest's chunks_done not yet
+    updated): both resume, and the result equals an unbroken run."""
+    f, out = small(tmp_path)
+    spec = load_sweep(f)
+    before = rows(out)
+    p1 = out / "chunks" / "chunk-000001.parquet"
+    stale = out / "chunks" / ".chunk-000001.parquet.x1y2.tmp"
+    p1.rename(stale)                             # recorded, not renamed
+    m = manifest(out)
+    m["chunks_done"] = [0]
+    set_manifest(out, m)
+    stamp0 = (out / "chunks" / "chunk-000000.parquet").stat().st_mtime_ns
+    store = run_sweep(spec, out, progress=False)
+    store.close()
+    assert not stale.exists()
+    assert_same_rows(rows(out), before)
+    assert (out / "chunks" / "chunk-000000.parquet").stat().st_mtime_ns == stamp0
+    m = manifest(out)
+    m["chunks_done"] = [0]                       # renamed, chunks_done not yet updated
+    set_manifest(out, m)
+    stamp1 = p1.stat().st_mtime_ns
+    run_sweep(spec, out, progress=False).close()
+    assert p1.stat().st_mtime_ns == stamp1 and manifest(out)["chunks_done"] == [0, 1]
+
+
+# ------------------------------------------------------------------ the store: special files
+
+def test_a_fifo_as_a_chunk_is_refused_not_a_hang(tmp_path):
+    """pq.read_metadata opened a FIFO blocking: `twodof sweep` hung, deaf to SIGTERM."""
+    f, out = small(tmp_path)
+    p = out / "chunks" / "chunk-000001.parquet"
+    p.unlink()
+    os.mkfifo(p)
+    r = subprocess.run([sys.executable, "-m", "twodof.cli", "sweep", str(f), "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    assert "chunk-000001.parquet" in lines[0] and "FIFO" in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("what", ["symlink", "directory"])
+def test_a_chunk_that_is_a_symlink_or_a_directory_is_refused(tmp_path, capsys, what):
+    f, out = small(tmp_path)
+    p = out / "chunks" / "chunk-000001.parquet"
+    elsewhere = tmp_path / "elsewhere.parquet"
+    p.rename(elsewhere)
+    if what == "symlink":
+        p.symlink_to(elsewhere)
+    else:
+        p.mkdir()
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "chunk-000001.parquet")
+
+
+def test_a_chunks_symlink_out_of_the_folder_is_refused(tmp_path, capsys):
+    """chunks/ -> elsewhere: the resumed sweep wrote its chunk files outside --out."""
+    f, out = small(tmp_path)
+    (out / "chunks" / "chunk-000001.parquet").unlink()
+    m = manifest(out)
+    del m["sha256"]["1"]
+    m["chunks_done"] = [0]
+    set_manifest(out, m)
+    elsewhere = tmp_path / "elsewhere"
+    (out / "chunks").rename(elsewhere)
+    (out / "chunks").symlink_to(elsewhere)
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "symbolic link")
+    assert sorted(p.name for p in elsewhere.iterdir()) == ["chunk-000000.parquet"]
+
+
+@pytest.mark.parametrize("text", ["[]", "null", "5", '"sweep"', "{", "\x00\xff", "[" * 100000])
+def test_a_manifest_that_is_not_a_json_object_is_one_line(tmp_path, capsys, text):
+    """json.loads("[]") and then m.get(...): an internal error, exit 1."""
+    f, out = small(tmp_path)
+    (out / "manifest.json").write_text(text, errors="surrogateescape")
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "manifest.json")
+
+
+@pytest.mark.parametrize("key, value", [
+    ("version", "2"), ("version", True), ("version", 1), ("digest", 5), ("chunks", "2"),
+    ("chunks", 3), ("variants", 9), ("chunk", 4.0), ("chunks_done", {"0": 1}),
+    ("chunks_done", [0, 0]), ("chunks_done", [7]), ("chunks_done", ["0"]), ("sha256", []),
+    ("sha256", {"x": "0" * 64}), ("sha256", {"0": 5}), ("sha256", {"0": "zz"}),
+    ("sha256", {"00": "0" * 64}), ("controllers", "pd"), ("controllers", ["pid"]),
+    ("parameters", [1]), ("seed", None), ("sampling", ["sobol"]), ("spec", 0),
+    ("origin", []), ("twodof", {}), ("scenario", 1.5), ("extra", 1), ("columns", []),
+    ("columns", ["variant"]), ("columns", "variant"), ("columns", [1])])
+def test_a_manifest_with_a_wrong_type_or_value_is_one_line(tmp_path, capsys, key, value):
+    f, out = small(tmp_path)
+    m = manifest(out)
+    m[key] = value
+    set_manifest(out, m)
+    line = one_line(["sweep", str(f), "--out", str(out)], capsys, "manifest.json")
+    assert key in line, line
+
+
+@pytest.mark.parametrize("key", ["format", "version", "digest", "sha256", "chunks_done",
+                                 "variants", "columns", "spec"])
+def test_a_manifest_without_a_key_is_one_line(tmp_path, capsys, key):
+    f, out = small(tmp_path)
+    m = manifest(out)
+    del m[key]
+    set_manifest(out, m)
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "manifest.json")
+
+
+# ------------------------------------------------------------------ the store: the lock
+
+def test_a_sweep_into_a_folder_another_sweep_holds_is_refused(tmp_path, capsys):
+    """Two sweeps started at once into one new folder both passed the empty-folder
+    check. The lock is held from the test: no race to win or lose."""
+    import fcntl
+
+    from twodof.sweep.store import LOCK
+    f, out = small(tmp_path, run=False)
+    out.mkdir()
+    with open(out / LOCK, "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        line = one_line(["sweep", str(f), "--out", str(out)], capsys, "another sweep is "
+                        f"writing into {out}")
+        assert "Traceback" not in line
+    assert sorted(p.name for p in out.iterdir()) == [LOCK]
+    assert main(["sweep", str(f), "--out", str(out)]) == 0          # released: it runs
+
+
+def test_a_second_sweep_started_while_the_first_runs_is_refused(tmp_path, capsys):
+    """The second sweep starts from the first one's chunk hook: the first holds the
+    folder then, whatever the machine's speed."""
+    f, out = small(tmp_path, run=False)
+    codes = []
+
+    def second(k):
+        if not codes:
+            codes.append(main(["sweep", str(f), "--out", str(out)]))
+            codes.append(capsys.readouterr().err)
+    run_sweep(load_sweep(f), out, progress=False, on_chunk=second).close()
+    assert codes[0] == 2 and f"another sweep is writing into {out}" in codes[1], codes
+    assert len(codes[1].strip().splitlines()) == 1
+    assert manifest(out)["chunks_done"] == [0, 1]
+
+
+def test_out_empty_is_refused_not_the_current_folder(tmp_path, capsys, monkeypatch):
+    """--out "" was the current folder: an empty one took the sweep's files."""
+    f, _ = small(tmp_path, run=False)
+    (tmp_path / "empty").mkdir()
+    monkeypatch.chdir(tmp_path / "empty")
+    one_line(["sweep", str(f), "--out", ""], capsys, "--out")
+    assert not any((tmp_path / "empty").iterdir())
+
+
+# ------------------------------------------------------------------ physical plants
+
+def test_a_box_corner_without_inertia_is_refused(tmp_path, capsys):
+    """Every parameter alone may reach 0 (a massless link is allowed), but the corner
+    where all four do is a planar arm with H(q0) = 0: it ran, exit 0."""
+    text = SMALL.format(seed=7).replace("[parameters.m1]\nuniform = [0.4, 0.5]\n"
+                                        "[parameters.m2]\nrelative = [-0.2, 0.2]\n", "")
+    for name in ("m1", "m2", "J1", "J2"):
+        text += f"[parameters.{name}]\nuniform = [0.0, 1.0]\n"
+    f = sweep_file(tmp_path, text=text)
+    line = one_line(["sweep", str(f), "--out", str(tmp_path / "o")], capsys,
+                    "the corner m1=0, m2=0, J1=0, J2=0 of the box")
+    assert "mass matrix" in line and "positive definite" in line, line
+    assert not (tmp_path / "o").exists()
+
+
+UR5 = """
+scenario = "ur5-pick"
+controllers = ["pd"]
+samples = 2
+[parameters.I1xx]
+relative = [{lo}, 0.0]
+[parameters.I1zz]
+relative = [{lo}, 0.0]
+"""
+
+
+def test_a_chain_links_inertia_must_be_a_rigid_bodys_at_every_corner(tmp_path, capsys):
+    """The UR5's link 1 (Ixx = Iyy = 0.0108, Izz = 0.0070 kg m^2) with Ixx and Izz each
+    down to half: each end alone is a rigid body, the corner where both are low breaks
+    Iyy <= Ixx + Izz. Down to a fifth, Ixx alone already breaks it."""
+    f = sweep_file(tmp_path, text=UR5.format(lo=-0.5))
+    line = one_line(["sweep", str(f), "--out", str(tmp_path / "o")], capsys, "corner")
+    assert "triangle inequality" in line and "I1xx=" in line, line
+    f = sweep_file(tmp_path, text=UR5.format(lo=-0.8))
+    line = one_line(["sweep", str(f), "--out", str(tmp_path / "o")], capsys,
+                    "[parameters.I1xx] reaches")
+    assert "triangle inequality" in line, line
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_negative_mass_is_refused_at_either_end(tmp_path, capsys):
+    f = sweep_file(tmp_path, text=SMALL.format(seed=7).replace("uniform = [0.4, 0.5]",
+                                                               "uniform = [-0.1, 0.5]"))
+    one_line(["sweep", str(f), "--out", str(tmp_path / "o")], capsys, "m1 must be >= 0")
+
+
+# ------------------------------------------------------------------ what a variant number is
+
+def test_the_reports_variant_range_says_what_the_variants_are():
+    """The report's "variants 1024..1087" was unexplained: they are the first 64 points
+    of the sweep's scrambled Sobol sequence (seed 1999), after the 2^10 corners."""
+    from scipy.stats import qmc
+
+    from twodof.sweep import summary as S
+    spec = load_sweep("planar-rigid")
+    assert S.variant_range(spec, 1024, 1088) == (
+        "variants 1024–1087 (the first 64 of the 1024 Sobol samples, after the 1024 "
+        "corners of the box)")
+    u = spec.unit_points(0, 1088)
+    assert set(np.unique(u[:1024])) == {0.0, 1.0} and len({tuple(r) for r in u[:1024]}) == 1024
+    np.testing.assert_array_equal(u[1024:], qmc.Sobol(10, scramble=True, seed=1999).random(64))
+    assert S.variant_range(spec, 0, 1024) == "variants 0–1023 (the 1024 corners of the box)"
+    assert S.variant_range(spec, 1030, 1040) == (
+        "variants 1030–1039 (Sobol samples 7–16 of 1024, after the 1024 corners of the box)")
+
+
+def test_the_sweep_summary_says_how_variants_are_numbered(tmp_path, capsys):
+    f, out = small(tmp_path, run=False)
+    assert main(["sweep", str(f), "--out", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[:2] == ["8 variants of planar-rigid over m1, m2",
+                         "variants 0..3 are the 4 corners of the box, 4..7 are 4 Sobol "
+                         "samples (seed 7)"]

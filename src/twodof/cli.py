@@ -566,11 +566,15 @@ def cmd_sweep(args):
         import pyarrow  # noqa: F401
     except ImportError:
         raise CLIError("twodof sweep needs pyarrow: pip install 'twodof[sweep]'") from None
+    if not args.out.strip():
+        raise CLIError("--out: an empty path (it would be the current folder): name the "
+                       "sweep's directory")
     out = Path(args.out)
-    store = run_sweep(spec, out, dask=args.dask, scheduler=args.scheduler, workers=args.workers)
-    summ = S.summarize(spec, store.tables())
-    print(S.text(summ))
-    print(f"page       {S.write_page(summ, out)}")
+    with run_sweep(spec, out, dask=args.dask, scheduler=args.scheduler,
+                   workers=args.workers) as store:        # its lock held to the end
+        summ = S.summarize(spec, store.tables())
+        print(S.text(summ))
+        print(f"page       {S.write_page(summ, out)}")
     print(f"results    {out}/chunks/ ({spec.n_chunks} Parquet files), {out}/manifest.json")
     return 0
 

@@ -107,7 +107,7 @@ def _one(ctx, s: Section, name: str):
     for i in range(hi - lo):
         lin = _linear_robust(scn, ctrls, {k: float(v[i]) for k, v in vals.items()}, amp)
         counts[(lin, sim[lo + i])] += 1
-    s.add(table(["2DOF, variants " + f"{lo}..{hi - 1}", "simulation: zero error",
+    s.add(table([f"2DOF, {esc(S.variant_range(spec, lo, hi))}", "simulation: zero error",
                  "simulation: error above the band"],
                 [["linear test (3.19), (3.28): robust", f"{counts[(True, True)]}",
                   f"{counts[(True, False)]}"],

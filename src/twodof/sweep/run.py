@@ -140,7 +140,8 @@ def _client(scheduler, workers):
 def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None = None,
               workers: int = 2, progress: bool = True, on_chunk=None) -> SweepStore:
     """Run every chunk not yet in `out` (resuming a sweep killed before); returns the
-    store. `on_chunk(k)` is called after chunk k is stored (tests kill from there)."""
+    store, still holding the folder's lock: read it (`tables()`), then `close()` it.
+    `on_chunk(k)` is called after chunk k is stored (tests kill from there)."""
     # the cluster first: a scheduler that cannot be reached leaves no directory behind
     client = _client(scheduler, workers) if (dask or scheduler) else None
     try:
@@ -157,7 +158,6 @@ def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None
     def stored(k, cols):
         store.write_chunk(k, _table(cols))
         done.add(k)
-        store.write_manifest(done)
         if bar is not None:
             bar.update(store.rows_expected(k) // len(spec.controllers))
         if on_chunk is not None:
@@ -168,6 +168,10 @@ def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None
                 stored(k, run_chunk(spec, k))
         else:
             _run_dask(spec, todo, stored, client[0])
+        store.write_manifest()          # chunks_done: the last chunk's rename too
+    except BaseException:
+        store.close()
+        raise
     finally:
         if bar is not None:
             bar.close()

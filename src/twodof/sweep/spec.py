@@ -48,6 +48,7 @@ import numpy as np
 
 from .._io import read_limited
 from .._tables import TableReader
+from .._text import LIMITS_TEXT, within_limits
 from ..errors import TwoDOFError
 
 __all__ = ["SweepError", "Parameter", "SweepSpec", "load_sweep", "variant_scenario",
@@ -60,6 +61,11 @@ REQUIREMENTS = {"max_abs_e": "largest |e| over the run", "ss_end": "|e| in the f
                 "peak_u": "peak |u|"}
 #: more variants than this in one sweep are refused (the manifest and summary are in memory)
 MAX_VARIANTS = 10_000_000
+#: more chunks than this are refused: the manifest records each chunk's hash and is
+#: rewritten once per chunk
+MAX_CHUNKS = 10_000
+#: variants whose plants are checked at once (bounded memory for any sweep size)
+CHECK_BLOCK = 4096
 
 
 class SweepError(TwoDOFError, ValueError):
@@ -114,6 +120,7 @@ class SweepSpec:
     requirements: dict             #: name -> bound (rad, m, N m)
     text: str                      #: the file as read (kept in the manifest)
     scenario_text: str = ""        #: the scenario file as read (part of the digest)
+    joints: tuple = ()             #: the plant's joint names (the metric columns')
 
     @property
     def names(self) -> tuple:
@@ -205,31 +212,38 @@ def _parameter(name, table, origin, base) -> Parameter:
                          f"relative, normal, values (got {', '.join(given) or 'none'})")
     how = given[0]
     points = _whole(r, "points", 5, 1)
+
+    def limited(key, values):
+        for v in np.atleast_1d(values).tolist():
+            if not within_limits(v):
+                raise SweepError(f"{origin}: [parameters.{name}] {key}: {v:g} is outside "
+                                 f"{LIMITS_TEXT} (the command line's limits for numbers)")
+        return values
     if how in ("uniform", "relative"):
-        lo, hi = r.numbers(how, 2, scalar=False)
+        lo, hi = limited(how, r.numbers(how, 2, scalar=False))
         if how == "relative":
             if base is None:
                 raise SweepError(f"{origin}: [parameters.{name}] relative needs a scalar "
                                  "value in the scenario to be relative to")
             lo, hi = base * (1 + lo), base * (1 + hi)
-            lo, hi = min(lo, hi), max(lo, hi)
+            lo, hi = limited(how, (min(lo, hi), max(lo, hi)))
         if not lo < hi:
             raise SweepError(f"{origin}: [parameters.{name}] {how}: an empty range "
                              f"[{lo:g}, {hi:g}]")
         p = Parameter(name, "uniform", float(lo), float(hi), points=points)
     elif how == "normal":
-        mean, std = r.numbers("normal", 2, scalar=False)
+        mean, std = limited("normal", r.numbers("normal", 2, scalar=False))
         if std <= 0:
             raise SweepError(f"{origin}: [parameters.{name}] normal: the standard deviation "
                              f"must be > 0, got {std:g}")
-        lo, hi = r.numbers("truncate", 2, scalar=False) if r.has("truncate") else \
-            (-math.inf, math.inf)
+        lo, hi = limited("truncate", r.numbers("truncate", 2, scalar=False)) \
+            if r.has("truncate") else (-math.inf, math.inf)
         if not lo < hi:
             raise SweepError(f"{origin}: [parameters.{name}] truncate: an empty range")
         p = Parameter(name, "normal", float(lo), float(hi), float(mean), float(std),
                       points=points)
     else:
-        v = r.numbers("values", scalar=False)
+        v = limited("values", r.numbers("values", scalar=False))
         if v.size < 1:
             raise SweepError(f"{origin}: [parameters.{name}] values: none given")
         p = Parameter(name, "values", float(v.min()), float(v.max()), values=tuple(v.tolist()))
@@ -335,6 +349,81 @@ def _check_support(scn, params, origin):
                         from None
 
 
+def scn_joints(scn) -> tuple:
+    """The joint names of a scenario's plant (those of the metric columns)."""
+    from ..sim.scenario import build_plant
+    return tuple(build_plant(scn).joint_names)
+
+
+def _check_physical(spec, scn, origin):
+    """Every corner of the robot parameters' box and every variant of the sweep is a
+    physical plant: the robot's own validation (no negative mass or length; a chain's
+    links of positive mass with an inertia positive definite and within the triangle
+    inequality) on the whole combination, and its mass matrix H(q0) at the scenario's
+    initial configuration positive definite. Checked CHECK_BLOCK plants at a time.
+
+    The corners catch what the ends alone do not (two inertias each fine, too small
+    together); the variants are checked too, since not every condition is convex in the
+    parameters (H depends on the lengths)."""
+    from ..sim.scenario import build_plant
+    robot = [(i, p) for i, p in enumerate(spec.parameters) if not p.name.startswith("event")]
+    if not robot:
+        return
+    plant = build_plant(scn)
+    rigid = getattr(plant, "rigid", plant)
+    q0 = np.zeros(rigid.n) if scn.q0 is None else np.asarray(scn.q0, float)
+    # the corners: an unbounded end (a normal without truncate, on a signed parameter)
+    # is taken at the mean; the variants below still have their sampled values
+    ends = [(p.lo, p.hi) if math.isfinite(p.lo) and math.isfinite(p.hi) else
+            (p.mean, p.mean) for _, p in robot]
+    d = len(robot)
+    for b0 in range(0, 2 ** d, CHECK_BLOCK):
+        k = np.arange(b0, min(b0 + CHECK_BLOCK, 2 ** d))
+        bits = (k[:, None] >> np.arange(d - 1, -1, -1)) & 1
+        vals = {p.name: np.where(bits[:, j] == 1, ends[j][1], ends[j][0])
+                for j, (_, p) in enumerate(robot)}
+        _check_plants(rigid, q0, vals, lambda m: f"{origin}: the corner "
+                      f"{_named(vals, m)} of the box")
+    for b0 in range(0, spec.n_variants, CHECK_BLOCK):
+        b1 = min(b0 + CHECK_BLOCK, spec.n_variants)
+        u = spec.unit_points(b0, b1)
+        vals = {p.name: p.quantile(u[:, i]) for i, p in robot}
+        _check_plants(rigid, q0, vals, lambda m: f"{origin}: variant {b0 + m} "
+                      f"({_named(vals, m)})")
+
+
+def _named(vals, m) -> str:
+    return ", ".join(f"{k}={float(v[m]):.6g}" for k, v in vals.items())
+
+
+def _check_plants(rigid, q0, vals, where):
+    """The robots `rigid` with the batch `vals`, each a physical plant, or a SweepError
+    naming the first that is not (`where(member)` says which)."""
+    from ..errors import TwoDOFError
+    n = len(next(iter(vals.values())))
+    try:
+        batch = rigid.with_params(**vals)
+    except TwoDOFError:
+        for m in range(n):             # which member: one at a time, on the error path only
+            try:
+                rigid.with_params(**{k: float(v[m]) for k, v in vals.items()})
+            except TwoDOFError as e:
+                raise SweepError(f"{where(m)} is not a physical plant: "
+                                 f"{str(e).splitlines()[0]}") from None
+        raise
+    H = np.broadcast_to(batch.mass_matrix(q0), (n, rigid.n, rigid.n))
+    with np.errstate(all="ignore"):
+        ev = np.linalg.eigvalsh(H)
+    # positive definite to working precision: the least eigenvalue above 1e-12 of the
+    # largest (a link without inertia gives an exact 0)
+    bad = ~(ev[:, 0] > 1e-12 * np.maximum(np.abs(ev[:, -1]), np.finfo(float).tiny))
+    if bad.any():
+        m = int(np.argmax(bad))
+        raise SweepError(f"{where(m)} is not a physical plant: its mass matrix H(q0) is not "
+                         f"positive definite (eigenvalues "
+                         f"{', '.join(f'{e:.3g}' for e in ev[m])})")
+
+
 def shipped() -> list:
     """Names of the shipped sweep files (over the dissertation's scenarios)."""
     from importlib import resources
@@ -399,15 +488,23 @@ def load_sweep(path) -> SweepSpec:
         raise SweepError(f"{origin}: {len(params)} parameters; at most 20 (2^d corners)")
     rq = TableReader(r.get("requirements", {}), "[requirements]", origin, SweepError)
     req = {k: rq.number(k, positive=True) for k in REQUIREMENTS if rq.has(k)}
+    for k, v in req.items():
+        if not within_limits(v):
+            raise SweepError(f"{origin}: [requirements] {k}: {v:g} is outside {LIMITS_TEXT} "
+                             "(the command line's limits for numbers)")
     rq.done()
     r.done()
     spec = SweepSpec(origin=origin, scenario=scen_ref, controllers=tuple(ctrls),
                      parameters=tuple(params), samples=int(samples), sampling=sampling,
                      seed=int(seed), chunk=int(chunk), corners=corners, requirements=req,
-                     text=text, scenario_text=scen_text)
+                     text=text, scenario_text=scen_text, joints=tuple(scn_joints(scn)))
     if spec.n_variants < 1:
         raise SweepError(f"{origin}: no variant to run (samples = 0 and no corners)")
     if spec.n_variants > MAX_VARIANTS:
         raise SweepError(f"{origin}: {spec.n_variants} variants, more than {MAX_VARIANTS}")
+    if spec.n_chunks > MAX_CHUNKS:
+        raise SweepError(f"{origin}: {spec.n_variants} variants in chunks of {spec.chunk} are "
+                         f"{spec.n_chunks} chunks, more than {MAX_CHUNKS}: give a larger chunk")
     _check_support(scn, params, origin)
+    _check_physical(spec, scn, origin)
     return spec

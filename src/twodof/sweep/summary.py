@@ -16,7 +16,8 @@ import numpy as np
 
 from .spec import SweepSpec
 
-__all__ = ["Summary", "summarize", "write_page", "rerun_command"]
+__all__ = ["Summary", "summarize", "write_page", "rerun_command", "variant_range",
+           "numbering"]
 
 METRICS = ("max_abs_e", "ss_end", "peak_u", "iae")
 UNITS = {"max_abs_e": "rad", "ss_end": "rad", "peak_u": "N m", "iae": "rad s"}
@@ -103,11 +104,49 @@ def rerun_command(spec: SweepSpec, controller: str, params: dict) -> str:
                        "--params", p])
 
 
+#: what the variants after the corners are, per sampling
+SAMPLES = {"sobol": "Sobol samples", "lhs": "Latin-hypercube samples",
+           "random": "random samples", "grid": "grid points"}
+
+
+def variant_range(spec: SweepSpec, lo: int, hi: int, dash: str = "–") -> str:
+    """What variants lo..hi-1 are, for a reader: the numbering puts the 2^d corners of
+    the box first (if the sweep has them), then the samples (spec.unit_points), e.g.
+    "variants 1024–1087 (the first 64 of the 1024 Sobol samples, after the 1024 corners
+    of the box)"."""
+    nc = spec._corners()
+    nb = spec.n_variants - nc
+    parts = []
+    if lo < nc:
+        b = min(hi, nc)
+        parts.append(f"the {nc} corners of the box" if (lo, b) == (0, nc) else
+                     f"corners {lo + 1}{dash}{b} of the box's {nc}")
+    if hi > nc:
+        a, b = max(lo, nc) - nc, hi - nc
+        what = SAMPLES[spec.sampling]
+        body = (f"the {nb} {what}" if (a, b) == (0, nb) else
+                f"the first {b} of the {nb} {what}" if a == 0 else
+                f"{what} {a + 1}{dash}{b} of {nb}")
+        parts.append(body + (f", after the {nc} corners of the box" if lo >= nc and nc
+                             else ""))
+    return f"variants {lo}{dash}{hi - 1} ({'; '.join(parts)})"
+
+
+def numbering(spec: SweepSpec, dash: str = "..") -> str:
+    """How a sweep's variants are numbered: corners first, then the samples."""
+    nc, n = spec._corners(), spec.n_variants
+    seed = "" if spec.sampling == "grid" else f" (seed {spec.seed})"
+    parts = [f"{0}{dash}{nc - 1} are the {nc} corners of the box"] if nc else []
+    if n > nc:
+        parts.append(f"{nc}{dash}{n - 1} are {n - nc} {SAMPLES[spec.sampling]}{seed}")
+    return "variants " + ", ".join(parts)
+
+
 def text(summary: Summary) -> str:
     """The summary a terminal shows at the end of `twodof sweep`."""
     s = summary.spec
-    lines = [f"{s.n_variants} variants of {s.scenario} ({', '.join(s.names)}; {s.sampling}, "
-             f"seed {s.seed}{', corners included' if s.corners else ''})"]
+    lines = [f"{s.n_variants} variants of {s.scenario} over {', '.join(s.names)}",
+             numbering(s)]
     req = ", ".join(f"{k} <= {v:g}" for k, v in s.requirements.items()) or "none given"
     lines.append(f"requirements: {req} (every joint)")
     for c, cs in summary.controllers.items():
