@@ -569,6 +569,14 @@ def test_a_manifest_without_a_key_is_one_line(tmp_path, capsys, key):
 
 # ------------------------------------------------------------------ the store: the lock
 
+def test_a_folder_of_other_files_is_refused_and_left_as_it_was(tmp_path, capsys):
+    f, out = small(tmp_path, run=False)
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    one_line(["sweep", str(f), "--out", str(out)], capsys, "not empty")
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
 def test_a_sweep_into_a_folder_another_sweep_holds_is_refused(tmp_path, capsys):
     """Two sweeps started at once into one new folder both passed the empty-folder
     check. The lock is held from the test: no race to win or lose."""

@@ -86,6 +86,7 @@ class SweepStore:
         self.columns = []        #: every chunk's column names, in order (from the first one)
         self.found = []
         self._lock = None
+        self._made_lock = False      #: the lock file is this store's (removed if refused)
         self._opened = False
 
     # ------------------------------------------------------------------ open / close
@@ -122,9 +123,13 @@ class SweepStore:
     def _take_lock(self):
         import fcntl
         p = self.dir / LOCK
+        flags = os.O_RDWR | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC
         try:
-            fd = os.open(p, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK |
-                         os.O_CLOEXEC, 0o666)
+            try:
+                fd = os.open(p, flags | os.O_CREAT | os.O_EXCL, 0o666)
+                self._made_lock = True
+            except FileExistsError:
+                fd = os.open(p, flags)
         except OSError as e:
             raise SweepError(f"{p}: cannot open the sweep's lock file "
                              f"({'a symbolic link' if os.path.islink(p) else e.strerror})") \
@@ -155,6 +160,8 @@ class SweepStore:
             others = [e.name for e in os.scandir(self.dir)
                       if e.name != LOCK and not _TMP.fullmatch(e.name)]
             if others:
+                if self._made_lock:              # not a sweep's folder: leave it as it was
+                    (self.dir / LOCK).unlink(missing_ok=True)
                 raise SweepError(f"{self.dir} is not empty and holds no sweep manifest: give "
                                  "another --out")
             for e in os.scandir(self.dir):       # a first manifest write killed midway
