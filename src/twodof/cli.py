@@ -529,6 +529,15 @@ def cmd_simulate(args):
     robot = None
     if args.params is not None:
         scn, robot, tag = _variant(scn, args.params)
+    arm = None
+    if args.animate:                  # refused before the runs: no drawing, no viewer
+        from .sim.scenario import build_plant
+        from .viz import arm_of
+        from .viz.html import viewer_js
+        plant = build_plant(scn)
+        arm = plant.with_params(**robot) if robot else plant
+        arm_of(arm)
+        viewer_js()
     out = results_dir(args.out, scn)
     if args.params is not None:
         out = out / f"params-{tag}"
@@ -558,6 +567,11 @@ def cmd_simulate(args):
                                                                if scn.figures else ""))
         path = plots.save(fig, out / f"{safe_name(scn.stem)}.png")
         print(f"figure     {path}")
+    if arm is not None:
+        from .viz import write_animation
+        path = write_animation(out / "animation.html", results, arm, scn.events,
+                               title=scn.title)
+        print(f"animation  {path}")
     print(f"results    {out}/")
     if surprises:
         print(f"twodof: error: {'; '.join(surprises)} (results in {out}/)", file=sys.stderr)
@@ -923,6 +937,9 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--out", default="results",
                     help="results go to OUT/<scenario file name>/")
     sm.add_argument("--plot", action="store_true", help="write the error/effort figure")
+    sm.add_argument("--animate", action="store_true",
+                    help="write animation.html: the arm moving in 3D, every controller, the "
+                         "reference and the events (opens from disk; the viz extra)")
     sm.add_argument("--params", default=None, metavar="NAME=VALUE,...",
                     help="plant parameters and event values of one variant, as a sweep names "
                          "them (e.g. m1=0.45,event2.torque=7.5); results go to "
