@@ -216,7 +216,7 @@ def _(robot: Planar2) -> Arm:
                    tuple(Joint(j.index, j.body, np.array([0.0, -1.5 * w, 0.0]), axis, "R")
                          for j in joints), (1, np.array([l2, -1.5 * w, 0.0])),
                    [np.array([l1, -1.5 * w, 0.0])], 0.009 * s),
-               scale=s, view=(0.25, -1.0, 0.3), grid=grid,
+               scale=s, view=(0.18, -1.0, 0.15), grid=grid,
                joint_names=robot.joint_names, joint_types=robot.joint_types)
 
 
