@@ -133,3 +133,29 @@ def test_results_that_cannot_be_animated_are_refused_by_name():
         frames_of({"x": np.zeros(3)}, ARM)
     with pytest.raises(VizError, match="fps"):
         frames_of(run(), ARM, fps=0)
+
+
+def test_runs_on_robots_of_other_lengths_are_each_drawn_with_their_own_arm():
+    """A sweep's variant beside the nominal: each run's poses come from its own robot's
+    (4.1); one reference ghost per arm."""
+    longer = robots.load("planar2", {"l1": 1.3, "l2": 0.6})
+    arms = {"nominal": ARM, "variant": arm_of(longer)}
+    fr = frames_of({"nominal": run(), "variant": run(name="v")}, arms)
+    assert [(tr.role, tr.arm) for tr in fr.tracks] == [("robot", 0), ("robot", 1),
+                                                       ("reference", 0), ("reference", 1)]
+    assert fr.arms[1] is arms["variant"]
+    tr = fr.tracks[1]
+    q = tr.q[100].astype(float)
+    x, y = longer.forward_kinematics(q)
+    T = arms["variant"].fk(q)[1]
+    np.testing.assert_allclose(tr.poses[100, 1, :3], T[:3, 3], atol=1e-6)
+    np.testing.assert_allclose(arms["variant"].flange_points(q), [x, 0, y], atol=1e-12)
+    with pytest.raises(VizError, match="missing"):
+        frames_of({"nominal": run(), "variant": run()}, {"nominal": ARM})
+
+
+def test_two_runs_of_one_controller_are_told_apart_in_label_and_colour():
+    fr = frames_of({"nominal": run(meta={"label": "PD", "kind": "pd"}),
+                    "variant": run(meta={"label": "PD", "kind": "pd"})}, ARM)
+    a, b = fr.tracks[:2]
+    assert (a.label, b.label) == ("PD (nominal)", "PD (variant)") and a.color != b.color

@@ -228,6 +228,23 @@ def test_the_ur5_with_its_meshes_is_drawn_where_pinocchio_puts_it_at_0_1_and_2_s
     op.close()
 
 
+def test_a_variant_of_other_lengths_is_drawn_with_its_own_lengths(browser, tmp_path):
+    """A sweep's worst variant beside the nominal: the variant's flange where its own
+    (4.1) puts it, the nominal's where the nominal's does, in one file."""
+    scn = load_scenario("planar-rigid")
+    runs = {"nominal": simulate(scn, "pd"),
+            "variant": simulate(scn, "pd", params={"l1": 1.3, "l2": 0.6})}
+    rob = {"nominal": scn.robot.load("real"),
+           "variant": scn.robot.load("real").with_params(l1=1.3, l2=0.6)}
+    path = write_animation(tmp_path / "pair.html", runs, rob, scn.events)
+    op = Opened(browser, path)
+    at_time(op, 1.0)
+    for i, name in enumerate(runs):
+        want = op.project(planar_points(rob[name], sample(runs[name], 1.0))["flange"])
+        assert np.hypot(*(op.dot(i, "flange") - want)) <= PX, name
+    op.close()
+
+
 def test_the_planar_file_is_under_2_mb_with_60_frames_per_second(made):
     path, scn, runs, _ = made("planar")
     assert path.stat().st_size <= 2_000_000

@@ -37,9 +37,9 @@ def animation_html(results, robot, events=(), *, title: str = "", fps: float = F
     ----------
     results : SimResult or dict name -> SimResult
         Runs with trajectories (``simulate(scn, "all")``), one arm each.
-    robot : robot model
-        The simulated robot (``scn.robot.load("real")``): planar2, scara4, their flexible
-        sets, or a URDF arm.
+    robot : robot model, or dict name -> robot model
+        The simulated robot (``build_plant(scn)``): planar2, scara4, their flexible sets,
+        or a URDF arm; or one per run when they differ in their lengths (a variant).
     events : sequence of sim.Event
         The scenario's events (``scn.events``).
     title : str
@@ -47,9 +47,15 @@ def animation_html(results, robot, events=(), *, title: str = "", fps: float = F
     fps : float
         Display rate, frames/s.
     """
+    from collections.abc import Mapping
+
     from .html import page
-    arm = arm_of(robot)
-    return page(frames_of(results, arm, events, fps), arm, title)
+    if isinstance(robot, Mapping):
+        made = {}
+        arm = {k: made.setdefault(id(r), arm_of(r)) for k, r in robot.items()}
+    else:
+        arm = arm_of(robot)
+    return page(frames_of(results, arm, events, fps), title)
 
 
 def write_animation(path, results, robot, events=(), *, title: str = "",

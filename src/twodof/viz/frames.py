@@ -36,7 +36,8 @@ class Track:
     """One arm along the frames: ``poses`` (frames, bodies, 7) = position (m) and unit
     quaternion (x, y, z, w) of every body; ``q`` (frames, n) the joint values shown;
     ``role`` "robot", "reference" or "rotor"; ``of`` the robot track a rotor arm belongs
-    to; ``until`` (s) the last time with data (inf: the whole run); ``payload`` the
+    to; ``arm`` the index of its drawing in :attr:`Frames.arms`; ``until`` (s) the last
+    time with data (inf: the whole run); ``payload`` the
     (t, mL kg, JL kg m²) of each load event, ``disturbance`` the (t, Td per joint)."""
 
     label: str
@@ -48,18 +49,21 @@ class Track:
     of: int = -1
     payload: tuple = ()
     disturbance: tuple = ()
+    arm: int = 0
 
 
 @dataclass(frozen=True, eq=False)
 class Frames:
-    """Frame times ``t`` (s), the rate ``fps``, the tracks, the events (t, kind, text) and
-    the box (lo, hi) every drawn joint and flange visits (m)."""
+    """Frame times ``t`` (s), the rate ``fps``, the tracks, the events (t, kind, text),
+    the box (lo, hi) every drawn joint and flange visits (m), and the arms the tracks are
+    drawn with (one, or one per run whose robot differs: a sweep's variant)."""
 
     t: np.ndarray
     fps: float
     tracks: tuple
     events: tuple
     bounds: tuple
+    arms: tuple = ()
 
 
 def _colors(results: Mapping) -> dict:
@@ -79,15 +83,30 @@ def _colors(results: Mapping) -> dict:
             c = f"C{(i + 5) % 10}"
         used.add(c)
         out[name] = (label, to_hex(c))
+    labels = [lab for lab, _ in out.values()]
+    for name, (label, c) in out.items():          # two runs of one entry: say which is which
+        if labels.count(label) > 1:
+            out[name] = (f"{label} ({name})", c)
     return out
 
 
-def _check(results, arm: Arm) -> dict:
+def _check(results, arm):
+    """(results as a dict, the arm of each run)."""
     if isinstance(results, SimResult):
         results = {results.controller or "run": results}
     if not isinstance(results, Mapping) or not results:
         raise VizError("give a SimResult or a dict name -> SimResult with at least one run")
+    if isinstance(arm, Mapping):
+        missing = [k for k in results if k not in arm]
+        if missing or not all(isinstance(a, Arm) for a in arm.values()):
+            raise VizError(f"arms: give an Arm for every run (missing: {missing})")
+        arms = {k: arm[k] for k in results}
+    elif isinstance(arm, Arm):
+        arms = {k: arm for k in results}
+    else:
+        raise VizError(f"arm must be an Arm or a dict run -> Arm, got {type(arm).__name__}")
     for name, res in results.items():
+        arm = arms[name]
         if not isinstance(res, SimResult):
             raise VizError(f"run {name!r}: not a SimResult ({type(res).__name__})")
         if res.batch:
@@ -102,7 +121,9 @@ def _check(results, arm: Arm) -> dict:
                            f"{res.q.shape} and {res.r.shape}")
         if not np.all(np.isfinite(res.t)) or np.any(np.diff(res.t) <= 0):
             raise VizError(f"run {name!r}: its times must be finite and increasing")
-    return dict(results)
+    if len({a.n for a in arms.values()}) != 1:
+        raise VizError("the arms of one animation must have the same joints")
+    return dict(results), arms
 
 
 def _nearest(t: np.ndarray, tk: np.ndarray) -> np.ndarray:
@@ -162,30 +183,34 @@ def _events(events, results: dict, n: int):
     return tuple(payload), tuple(dist), tuple(marks)
 
 
-def frames_of(results, arm: Arm, events=(), fps: float = FPS) -> Frames:
+def frames_of(results, arm, events=(), fps: float = FPS) -> Frames:
     """The frames of one or several runs of a scenario on `arm`.
 
     Parameters
     ----------
     results : SimResult or dict name -> SimResult
         Runs with trajectories (one variant each), e.g. ``simulate(scn, "all")``.
-    arm : Arm
-        The drawing of the simulated robot (:func:`twodof.viz.geometry.arm_of`).
+    arm : Arm, or dict name -> Arm
+        The drawing of the simulated robot (:func:`twodof.viz.geometry.arm_of`), or one
+        per run (runs on robots of different lengths, e.g. a sweep's variant).
     events : sequence of sim.Event
         The scenario's events (``Scenario.events``); each must be in every run's phases.
     fps : float
         Display rate, frames/s (lowered for runs longer than MAX_FRAMES frames).
     """
-    results = _check(results, arm)
+    results, arms = _check(results, arm)
+    drawn = list({id(a): a for a in arms.values()}.values())        # each Arm once
+    index = {name: next(i for i, a in enumerate(drawn) if a is arms[name]) for name in arms}
+    n = drawn[0].n
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 1 <= fps <= 1000):
         raise VizError(f"fps must be a number in 1..1000, got {fps!r}")
     t_end = max(float(res.t[-1]) for res in results.values())
     fps = min(float(fps), (MAX_FRAMES - 1) / t_end) if t_end > 0 else float(fps)
     tk = np.arange(int(math.floor(t_end * fps + 1e-9)) + 1) / fps
-    payload, dist, marks = _events(events, results, arm.n)
+    payload, dist, marks = _events(events, results, n)
     tracks, refs = [], []
     for name, (label, color) in _colors(results).items():
-        res = results[name]
+        res, arm, ai = results[name], arms[name], index[name]
         k = _nearest(res.t, tk)
         q = res.q[k]
         bad = ~np.all(np.isfinite(q), axis=1)
@@ -198,26 +223,28 @@ def frames_of(results, arm: Arm, events=(), fps: float = FPS) -> Frames:
             until = min(until, float(tk[int(np.argmax(bad))]))
         q = _hold(q)
         tracks.append(Track(label, color, "robot", _poses(arm, q), q.astype(np.float32),
-                            until=until, payload=payload, disturbance=dist))
+                            until=until, payload=payload, disturbance=dist, arm=ai))
         r = _hold(res.r[k])
-        if not any(r.shape == x.shape and np.allclose(r, x, atol=1e-12) for x in refs):
-            refs.append(r)
+        if not any(ai == j and np.allclose(r, x, atol=1e-12) for x, j in refs):
+            refs.append((r, ai))
         qM = res.extra.get("qM")
         if qM is not None and np.shape(qM) == res.q.shape:
             m = _hold(np.asarray(qM, float)[k])
             tracks.append(Track(f"{label} rotor (qM)", color, "rotor", _poses(arm, m),
-                                m.astype(np.float32), until=until, of=len(tracks) - 1))
-    for i, r in enumerate(refs):
+                                m.astype(np.float32), until=until, of=len(tracks) - 1,
+                                arm=ai))
+    for i, (r, ai) in enumerate(refs):
         tracks.append(Track("reference r" + (f" {i + 1}" if len(refs) > 1 else ""),
-                            _REFERENCE, "reference", _poses(arm, r), r.astype(np.float32)))
+                            _REFERENCE, "reference", _poses(drawn[ai], r),
+                            r.astype(np.float32), arm=ai))
     pts = []          # the camera frames what the runs that did not diverge visit
     kept = [tr for tr in tracks if math.isinf(tr.until)] or tracks
     for tr in kept:
         pts.append(tr.poses[..., :3].reshape(-1, 3))
-        pts.append(arm.flange_points(tr.q.astype(float)))
-        pts.append(arm.joint_points(tr.q.astype(float)).reshape(-1, 3))
+        pts.append(drawn[tr.arm].flange_points(tr.q.astype(float)))
+        pts.append(drawn[tr.arm].joint_points(tr.q.astype(float)).reshape(-1, 3))
     P = np.concatenate(pts)
     P = P[np.all(np.isfinite(P), axis=1)]
     P = np.vstack([P, np.zeros((1, 3))])
     return Frames(t=tk, fps=fps, tracks=tuple(tracks), events=marks,
-                  bounds=(P.min(0), P.max(0)))
+                  bounds=(P.min(0), P.max(0)), arms=tuple(drawn))

@@ -94,16 +94,30 @@ def _grid_step(scale: float) -> float:
     return 10.0
 
 
-def data(frames: Frames, arm: Arm, title: str) -> dict:
-    """The JSON the player reads."""
+def _arm(arm: Arm) -> dict:
     meshes = []
     for V, Fc in arm.meshes:
         u16 = V.shape[0] <= 65535
         meshes.append({"v": _b64(np.asarray(V, np.float32)),
                        "i": _b64(np.asarray(Fc, np.uint16 if u16 else np.uint32)), "u16": u16})
+    return {"bodies": arm.bodies, "scale": arm.scale,
+            "flange": [int(arm.flange[0]), [float(x) for x in arm.flange[1]]],
+            "shapes": [_shape(b, s) for b, s in arm.shapes],
+            "skeleton": [_shape(b, s) for b, s in arm.skeleton],
+            "joints": [{"index": j.index, "body": j.body, "type": j.type,
+                        "origin": [float(x) for x in j.origin],
+                        "axis": [float(x) for x in j.axis]} for j in arm.joints],
+            "joint_names": list(arm.joint_names), "joint_types": list(arm.joint_types),
+            "meshes": meshes, "grid": _row_major(arm.grid)}
+
+
+def data(frames: Frames, title: str) -> dict:
+    """The JSON the player reads."""
+    arm = frames.arms[0]
     tracks = []
     for tr in frames.tracks:
         tracks.append({"label": tr.label, "color": tr.color, "role": tr.role, "of": tr.of,
+                       "arm": tr.arm,
                        "poses": _b64(tr.poses.astype(np.float32)),
                        "q": _b64(tr.q.astype(np.float32)),
                        "until": None if not math.isfinite(tr.until) else tr.until,
@@ -113,19 +127,11 @@ def data(frames: Frames, arm: Arm, title: str) -> dict:
         "title": title, "fps": frames.fps, "t": [round(float(t), 6) for t in frames.t],
         "grid_step": _grid_step(arm.scale),
         "depth_bias": DEPTH_BIAS,
-        "arm": {"bodies": arm.bodies, "scale": arm.scale,
-                "flange": [int(arm.flange[0]), [float(x) for x in arm.flange[1]]],
-                "shapes": [_shape(b, s) for b, s in arm.shapes],
-                "skeleton": [_shape(b, s) for b, s in arm.skeleton],
-                "joints": [{"index": j.index, "body": j.body, "type": j.type,
-                            "origin": [float(x) for x in j.origin],
-                            "axis": [float(x) for x in j.axis]} for j in arm.joints],
-                "joint_names": list(arm.joint_names), "joint_types": list(arm.joint_types),
-                "meshes": meshes, "grid": _row_major(arm.grid)},
+        "arms": [_arm(a) for a in frames.arms],
         "view": _view(arm, frames),
         "tracks": tracks,
         "events": [{"t": t, "kind": k, "text": txt} for t, k, txt in frames.events],
-        "notes": list(arm.notes),
+        "notes": list(dict.fromkeys(n for a in frames.arms for n in a.notes)),
     }
 
 
@@ -178,11 +184,11 @@ def _script_safe(text: str) -> str:
     return text.replace("</", "<\\/").replace("<!--", "<\\!--")
 
 
-def page(frames: Frames, arm: Arm, title: str = "") -> str:
+def page(frames: Frames, title: str = "") -> str:
     """The HTML text of the animation."""
     from .. import __version__
     player = resources.files(__package__).joinpath("player.js").read_text(encoding="utf-8")
-    blob = _script_safe(json.dumps(data(frames, arm, title), separators=(",", ":"),
+    blob = _script_safe(json.dumps(data(frames, title), separators=(",", ":"),
                                    allow_nan=False))
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
             f"<meta name=\"generator\" content=\"twodof {html.escape(__version__)}\">\n"

@@ -13,7 +13,9 @@
   renderer.shadowMap.enabled = false;
   pane.appendChild(renderer.domElement);
   const viewer = new MeshCat.Viewer(pane, true, renderer);
-  const F = D.t.length, A = D.arm, B = A.bodies;
+  // A: the first arm (the scene's size, the grid, the joint names); a sweep's variant of
+  // other lengths is a second arm, each track names its own
+  const F = D.t.length, A = D.arms[0];
 
   function bytes(s) {
     const bin = atob(s), u8 = new Uint8Array(bin.length);
@@ -37,15 +39,15 @@
   viewer.set_object(["Grid"], grid);
 
   // ------------------------------------------------------------------ geometry
-  const meshGeo = A.meshes.map((m) => {
+  const meshGeo = D.arms.map((arm) => arm.meshes.map((m) => {
     const g = new THREE.BufferGeometry();
     g.setAttribute("position", new THREE.BufferAttribute(f32(m.v), 3));
     const buf = bytes(m.i);
     g.setIndex(new THREE.BufferAttribute(m.u16 ? new Uint16Array(buf) : new Uint32Array(buf), 1));
     g.computeVertexNormals();
     return g;
-  });
-  function geometry(s) {
+  }));
+  function geometry(s, ai) {
     if (s.kind === "box") return new THREE.BoxGeometry(s.size[0], s.size[1], s.size[2]);
     if (s.kind === "sphere") return new THREE.SphereGeometry(s.size[0], 20, 14);
     if (s.kind === "cylinder") {
@@ -53,7 +55,7 @@
       g.rotateX(Math.PI / 2);          // three.js cylinders run along y, ours along z
       return g;
     }
-    return meshGeo[s.mesh];
+    return meshGeo[ai][s.mesh];
   }
   // arms that nearly coincide would fight for the same pixels (a mottle of colours): each
   // arm's depth is biased towards the camera by its place in the list, so the first arm
@@ -71,18 +73,20 @@
                                           polygonOffsetFactor: -1.0 * order,
                                           polygonOffsetUnits: -D.depth_bias * order});
   }
-  function solid(s, mat) {
-    const m = new THREE.Mesh(geometry(s), mat);
+  function solid(s, mat, ai) {
+    const m = new THREE.Mesh(geometry(s, ai), mat);
     m.matrixAutoUpdate = false;
     m.matrix.copy(matrix(s.pose));
     return m;
   }
-  // the fixed base, drawn once
+  // the fixed base, drawn once (per arm)
   const base = new THREE.Group();
-  for (const s of A.shapes) if (s.body < 0) {
-    const c = new THREE.Color(...(s.color || [0.5, 0.5, 0.55]));
-    base.add(solid(s, new THREE.MeshLambertMaterial({color: c})));
-  }
+  D.arms.forEach((arm, ai) => {
+    for (const s of arm.shapes) if (s.body < 0) {
+      const c = new THREE.Color(...(s.color || [0.5, 0.5, 0.55]));
+      base.add(solid(s, new THREE.MeshLambertMaterial({color: c}), ai));
+    }
+  });
   viewer.set_object(["twodof", "base"], base);
 
   // ------------------------------------------------------------------ the arms
@@ -119,30 +123,30 @@
     const root = new THREE.Group();
     root.name = "arm" + ti;
     const mat = material(tr.role, color, D.tracks.length - ti);
-    const bodies = [];
-    for (let b = 0; b < B; b++) {
+    const TA = D.arms[tr.arm], bodies = [];
+    for (let b = 0; b < TA.bodies; b++) {
       const g = new THREE.Group();
       g.name = "body" + b;
       root.add(g);
       bodies.push(g);
     }
-    const shapes = tr.role === "rotor" ? A.skeleton : A.shapes;
-    for (const s of shapes) if (s.body >= 0) bodies[s.body].add(solid(s, mat));
-    const T = {tr: tr, root: root, bodies: bodies, poses: f32(tr.poses), q: f32(tr.q),
+    const shapes = tr.role === "rotor" ? TA.skeleton : TA.shapes;
+    for (const s of shapes) if (s.body >= 0) bodies[s.body].add(solid(s, mat, tr.arm));
+    const T = {tr: tr, arm: TA, root: root, bodies: bodies, poses: f32(tr.poses), q: f32(tr.q),
                payload: null, arrows: [], segments: tr.payload, dsegments: tr.disturbance};
     if (tr.payload.length) {
       const p = new THREE.Mesh(new THREE.SphereGeometry(1, 24, 16),
                                new THREE.MeshLambertMaterial({color: 0x333333}));
-      p.position.set(...A.flange[1]);
+      p.position.set(...TA.flange[1]);
       p.visible = false;
-      bodies[A.flange[0]].add(p);
+      bodies[TA.flange[0]].add(p);
       T.payload = p;
     }
     if (tr.disturbance.length) {
       const dm = new THREE.MeshLambertMaterial({color: DIST, emissive: DIST,
                                                 emissiveIntensity: 0.3});
-      for (const j of A.joints) {
-        const g = j.type === "R" ? arcArrow(0.07 * A.scale, dm) : lineArrow(0.15 * A.scale, dm);
+      for (const j of TA.joints) {
+        const g = j.type === "R" ? arcArrow(0.07 * TA.scale, dm) : lineArrow(0.15 * TA.scale, dm);
         const holder = new THREE.Group();
         holder.position.set(...j.origin);
         holder.quaternion.copy(zTo(j.axis));
@@ -152,7 +156,9 @@
         T.arrows.push({holder: holder, arrow: g, joint: j});
       }
     }
-    viewer.set_object(["twodof", (tr.role === "robot" ? "" : tr.role + " ") + tr.label], root);
+    // the scene tree's path names it in meshcat's controls, and must be unique
+    viewer.set_object(["twodof", ti + " " + (tr.role === "robot" ? "" : tr.role + " ") +
+                       tr.label], root);
     return T;
   });
 
@@ -264,7 +270,7 @@
   function apply(k) {
     const t = D.t[k];
     for (const T of tracks) {
-      const P = T.poses, o = k * B * 7;
+      const B = T.arm.bodies, P = T.poses, o = k * B * 7;
       for (let b = 0; b < B; b++) {
         const i = o + 7 * b, g = T.bodies[b];
         g.position.set(P[i], P[i + 1], P[i + 2]);
@@ -399,8 +405,8 @@
       const dot = new THREE.Mesh(new THREE.SphereGeometry(0.012 * A.scale, 16, 12),
                                  new THREE.MeshBasicMaterial({color: 0xff0000, depthTest: false}));
       let body, p;
-      if (point === "flange") { body = A.flange[0]; p = A.flange[1]; }
-      else { body = A.joints[point].body; p = A.joints[point].origin; }
+      if (point === "flange") { body = T.arm.flange[0]; p = T.arm.flange[1]; }
+      else { body = T.arm.joints[point].body; p = T.arm.joints[point].origin; }
       dot.position.set(...p);
       T.bodies[body].add(dot);
       T.root.visible = true;
