@@ -10,7 +10,10 @@ file, in Debian's headless Chromium (Playwright, software WebGL: SwiftShader, no
   the readout updated, the scene rendered and gl.finish() waited for) and the interval
   between frames (the display's 60 Hz when the work fits);
 * baseline, the same session and page: the scene rendered each frame without moving
-  anything (three.js's render of this scene alone), the cost the player adds to.
+  anything (three.js's render of this scene alone), the cost the player adds to;
+* and the UR5 file with the URDF's visual meshes as Pinocchio loads them (9.9e4
+  triangles an arm, what meshcat's MeshcatVisualizer sends), not simplified: what the
+  simplification (twodof.viz.mesh) buys.
 
     python bench/animation.py [--seconds S] [--rounds N]
 """
@@ -18,6 +21,7 @@ file, in Debian's headless Chromium (Playwright, software WebGL: SwiftShader, no
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 import tempfile
@@ -26,7 +30,8 @@ from pathlib import Path
 import numpy as np
 from _timing import timed
 
-from twodof.sim.scenario import load_scenario, simulate
+from twodof.sim.scenario import build_plant, load_scenario, simulate
+from twodof.viz import geometry as G
 from twodof.viz import write_animation
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -36,14 +41,22 @@ VIEW = {"width": 1280, "height": 720}
 
 def files(out: Path, rounds: int):
     made = []
-    for name in ("planar-rigid", "ur5-pick"):
+    for name, cell in (("planar-rigid", None), ("ur5-pick", None), ("ur5-pick", 0.0)):
         scn = load_scenario(name)
         runs = simulate(scn, "all")
-        robot = scn.robot.load("real")
-        path = out / f"{name}.html"
-        lo, med, _ = timed(lambda: write_animation(path, runs, robot, scn.events,
-                                                   title=scn.title), rounds)
-        made.append((name, path, lo, med))
+        robot = build_plant(scn)
+        label = name if cell is None else f"{name}, full meshes (as Pinocchio loads them)"
+        path = out / f"{name}{'' if cell is None else '-full'}.html"
+        keep = G.MESH_CELL
+        G.MESH_CELL = G.MESH_CELL if cell is None else cell
+        G._load_visuals.cache_clear()
+        try:
+            lo, med, _ = timed(lambda: write_animation(path, runs, robot, scn.events,
+                                                       title=scn.title), rounds)
+        finally:
+            G.MESH_CELL = keep
+            G._load_visuals.cache_clear()
+        made.append((label, path, lo, med))
     return made
 
 
@@ -86,7 +99,8 @@ def main():
     a = ap.parse_args()
     out = Path(tempfile.mkdtemp())
     print(f"headless Chromium {VIEW['width']}x{VIEW['height']}, software WebGL; "
-          f"{a.rounds} rounds, {a.seconds:g} s played each; ms, min / median")
+          f"{a.rounds} rounds, {a.seconds:g} s played each; ms, min / median; load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     for name, path, lo, med in files(out, a.rounds):
         opened, work, interval, base = browse(path, a.seconds, a.rounds)
         print(f"{name}: {path.stat().st_size / 1e6:.2f} MB, written in {1e3 * lo:.0f} / "
