@@ -11,8 +11,8 @@ file, in Debian's headless Chromium (Playwright, software WebGL: SwiftShader, no
   between frames (the display's 60 Hz when the work fits);
 * baseline, the same session and page: the scene rendered each frame without moving
   anything (three.js's render of this scene alone), the cost the player adds to;
-* and the UR5 file with the URDF's visual meshes as Pinocchio loads them (9.9e4
-  triangles an arm, what meshcat's MeshcatVisualizer sends), not simplified: what the
+* and the UR5 file with the URDF's visual meshes as Pinocchio loads them (95,672
+  triangles, what meshcat's MeshcatVisualizer sends), not simplified: what the
   simplification (twodof.viz.mesh) buys.
 
     python bench/animation.py [--seconds S] [--rounds N]

@@ -35,8 +35,8 @@ from .mesh import cluster
 
 __all__ = ["VizError", "Shape", "Joint", "Arm", "arm_of", "MESH_CELL"]
 
-#: meshes are simplified on a grid of this cell, relative to the arm's reach (5 mm on a
-#: 1 m arm: the UR5's 9.9e4 triangles become ~2e4), see :mod:`twodof.viz.mesh`
+#: meshes are simplified on a grid of this cell, relative to the arm's reach (1.24 cm on
+#: the UR5: its 95,672 visual triangles become 7,205), see :mod:`twodof.viz.mesh`
 MESH_CELL = 0.01
 
 
