@@ -28,6 +28,7 @@ from .. import plots
 from ..design import lqr_2dof
 from ..sim.scenario import (DesignContext, build_plant, load_scenario, simulate,
                             with_controller, with_design)
+from ..viz.embed import frame_file
 from .html import Section, esc, fmt, num, table
 
 TOL = 1e-4   #: "zero" steady-state error, rad or m: the settling band of the metrics
@@ -59,6 +60,8 @@ def _run(ctx, s: Section, name: str, fig_name: str):
                                  f"joint (joints held or at zero throughout are left out)."
                                  f"{events}")
     s.add(_metrics_rows(results))
+    s.add(frame_file(ctx.out / f"animation_{name}.html", results, build_plant(scn), scn.events,
+                     title=scn.title))
     return scn, results
 
 
