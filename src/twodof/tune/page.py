@@ -152,6 +152,8 @@ class Page:
         self._readout_html = ""
         self.save_msg = Div(text="", name="save_msg", width=300, height=80)
         self.sim_msg = Div(text="", name="sim_msg", width=300, height=160)
+        self.sim_anim = Div(text="", name="sim_anim", width=620, height=560,    # 3D, twodof.viz
+                            disable_math=True)        # the page text has $ signs
 
         self.src_cl = ColumnDataSource(dict(x=[], y=[]))
         self.src_obs = ColumnDataSource(dict(x=[], y=[]))
@@ -251,7 +253,8 @@ class Page:
                      "ch. 3)</h2>"),
             row(plant_box, knobs), name="tune_controls")
         plots = column(row(pz, bode), row(resp, effort, dist),
-                       row(column(files), sim, column(self.sim_err, self.sim_tau)),
+                       row(column(files), sim, column(self.sim_err, self.sim_tau),
+                           self.sim_anim),
                        name="tune_plots")
         for root in (controls, column(self.readout, name="tune_readout"), plots):
             doc.add_root(root)
@@ -602,19 +605,23 @@ class Page:
                                     np.asarray(inp.delta_r, float))
             which = ["2dof"] + ([baseline] if baseline in scn.controllers else [])
             results = {c: S.simulate(scn, c, on_diverge="mark") for c in which}
+            from ..viz.embed import frame_inline
+            anim = frame_inline(results, S.build_plant(scn), scn.events, height=520, width=610,
+                                title=f"{name}, joint {j + 1} with this page's ρ, σ")
         except (TwoDOFError, ArithmeticError) as e:
             msg = f"<span style='color:#b00020'>simulation failed: {html.escape(str(e))}</span>"
             self.doc.add_next_tick_callback(partial(self._sim_text, msg))
             return
-        self.doc.add_next_tick_callback(partial(self._sim_show, name, j, results))
+        self.doc.add_next_tick_callback(partial(self._sim_show, name, j, results, anim))
 
     def _sim_text(self, msg):
         self.sim_msg.text = msg
         self.w["simulate"].disabled = False
 
-    def _sim_show(self, name, j, results):
+    def _sim_show(self, name, j, results, anim=""):
         from bokeh.models import ColumnDataSource
         self.w["simulate"].disabled = False
+        self.sim_anim.text = anim
         for r in self._sim_lines:
             r.visible = False
         colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2")
