@@ -206,6 +206,8 @@ def page_sections(summary: Summary, out, Section, table, esc):
                         f"{esc(rerun_command(s, c, params))}</code></li>")
     sec.p("The worst variant of each controller by max |e|, run alone:")
     sec.add(f"<ul>{''.join(cmds)}</ul>")
+    from .animate import worst_animation
+    sec.add(worst_animation(summary, out))
     for name in _figures(summary, out):
         sec.figure(name, "Worst-joint metrics of every variant (histograms)" if "hist" in name
                    else "Worst-joint max |e| against each parameter (up to "
