@@ -44,6 +44,41 @@ def test_mass_matrix_bias_gravity_and_forward_dynamics_equal_pinocchios(name):
         np.testing.assert_allclose(A[k], ap, rtol=0, atol=1e-10 * max(1.0, np.abs(ap).max()))
 
 
+def pin_q(model, q):
+    """Pinocchio's configuration of joint angles q: (cos q, sin q) for a continuous joint."""
+    out = []
+    for jm, qi in zip(list(model.joints)[1:], q):
+        out += [np.cos(qi), np.sin(qi)] if jm.nq == 2 else [qi]
+    return np.array(out)
+
+
+def test_oblique_continuous_revolute_and_prismatic_joints_give_pinocchios_dynamics():
+    """A generated 12-joint arm (robots.urdf.random_chain_urdf: continuous, revolute and
+    prismatic joints about oblique axes as well as +-x, +-y, +-z, so Pinocchio builds its
+    RevoluteUnboundedUnaligned, RevoluteUnaligned and PrismaticUnaligned joints) loads,
+    and its H, C q' + G equal Pinocchio's crba and rnea (q'' = 0) on 100 random states to
+    1e-12 of their largest entry."""
+    from twodof.robots.urdf import random_chain_urdf
+    text = random_chain_urdf(12, seed=5)
+    r = robots.from_urdf(text)
+    m = pin.buildModelFromXML(text)
+    d = m.createData()
+    shorts = {jm.shortname() for jm in list(m.joints)[1:]}
+    assert {"JointModelRevoluteUnboundedUnaligned", "JointModelRevoluteUnaligned",
+            "JointModelPrismaticUnaligned"} <= shorts, shorts
+    rng = np.random.default_rng(2)
+    Q = rng.uniform(r.joint_limits[:, 0], r.joint_limits[:, 1], (100, r.n))
+    QD = rng.uniform(-2, 2, (100, r.n))
+    H, b = r.terms(Q, QD)
+    for k in range(100):
+        qp = pin_q(m, Q[k])
+        Hp = pin.crba(m, d, qp).copy()
+        Hp = np.triu(Hp) + np.triu(Hp, 1).T
+        np.testing.assert_allclose(H[k], Hp, rtol=0, atol=1e-12 * np.abs(Hp).max())
+        bp = pin.rnea(m, d, qp, QD[k], np.zeros(r.n))
+        np.testing.assert_allclose(b[k], bp, rtol=0, atol=1e-12 * np.abs(bp).max())
+
+
 # ------------------------------------------------------------------ the dissertation's robots
 
 def _link(name, m, com, J):

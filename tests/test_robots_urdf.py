@@ -53,6 +53,20 @@ def test_continuous_joints_are_bounded_over_one_turn():
     np.testing.assert_allclose(r.joint_limits[0], [-np.pi, np.pi])
 
 
+@pytest.mark.parametrize("typ", ["continuous", "revolute", "prismatic"])
+@pytest.mark.parametrize("axis", ["0 0.6 0.8", "0 -1 0", "0 0 -2", "1 1 0"])
+def test_a_joint_about_any_axis_loads_with_its_unit_axis(typ, axis):
+    """Oblique and negative axes (Pinocchio's *Unaligned joint classes, which for a
+    continuous joint expose no axis) load; the kernel gets the URDF's axis normalized."""
+    r = robots.from_urdf(arm(joints=[JOINT.format(n="j1", t=typ, p="base", c="a").replace(
+        '<axis xyz="0 1 0"/>', f'<axis xyz="{axis}"/>'),
+        JOINT.format(n="j2", t="revolute", p="a", c="b")]))
+    a = np.array([float(v) for v in axis.split()])
+    got = [r.params[k] for k in ("j1_ax", "j1_ay", "j1_az")]
+    np.testing.assert_allclose(got, a / np.linalg.norm(a), rtol=0, atol=1e-15)
+    assert r.joint_types[0] == ("P" if typ == "prismatic" else "R")
+
+
 def test_locking_a_joint_merges_its_link():
     free = robots.from_urdf(arm())
     held = robots.from_urdf(arm(), lock={"j2": 0.0})

@@ -27,7 +27,7 @@ import numpy as np
 from .base import RobotError
 from .chain import ChainRobot, chain_parameters
 
-__all__ = ["from_urdf", "SHIPPED", "shipped_path", "mujoco_model"]
+__all__ = ["from_urdf", "SHIPPED", "shipped_path", "mujoco_model", "random_chain_urdf"]
 
 #: arms of example-robot-data loadable by name: (file, fixed joints held, at what)
 SHIPPED = {
@@ -41,7 +41,6 @@ SHIPPED = {
 MAX_BYTES = 20_000_000   #: a URDF larger than this is refused (meshes are not read)
 
 _SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
-_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
 
 def _need_pin():
@@ -234,23 +233,11 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
                              f"{model.names[i - 1]}: the robot is a tree, not a chain; lock= "
                              "the joints of the other branches")
     params, types, names, lims, links, effort = {}, [], [], [], [], []
+    q_neutral = pin.neutral(model)
     for i in range(1, n + 1):
         jm = model.joints[i]
         nm = model.names[i]
-        short = jm.shortname().replace("JointModel", "")
-        if short[:2] in ("RX", "RY", "RZ") or short[:3] == "RUB" and short[3:] in _AXES:
-            kind, axis = "R", _AXES[short[-1]]
-        elif short in ("RevoluteUnaligned", "RevoluteUnboundedUnaligned"):
-            kind, axis = "R", tuple(jm.extract().axis)
-        elif short in ("PX", "PY", "PZ"):
-            kind, axis = "P", _AXES[short[-1]]
-        elif short == "PrismaticUnaligned":
-            kind, axis = "P", tuple(jm.extract().axis)
-        else:
-            raise RobotError(f"{where}: joint {nm}: Pinocchio joint {short} is not a revolute "
-                             "or prismatic joint")
-        a = np.asarray(axis, float)
-        a = a / np.linalg.norm(a)
+        kind, a = _axis(jm, q_neutral, where, nm)
         M = model.jointPlacements[i]
         R, p = np.asarray(M.rotation), np.asarray(M.translation)
         inert = model.inertias[i]
@@ -290,6 +277,27 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
                       joint_limits=lims, name=robot_name, source=where, link_names=tuple(links),
                       effort_limits=tuple(e if e > 0 else math.inf for e in effort),
                       flange=fl_name)
+
+
+def _axis(jm, q, where, name):
+    """("R" or "P", the unit axis in the joint's frame) from the joint's motion subspace
+    S = (v, ω) (Pinocchio's order): any revolute, continuous or prismatic joint, about
+    any axis (Pinocchio's joint classes for x, y, z, unaligned and unbounded ones alike
+    have S, only some expose an ``axis``)."""
+    if jm.nv != 1:
+        raise RobotError(f"{where}: joint {name}: Pinocchio joint {jm.shortname()} has "
+                         f"{jm.nv} degrees of freedom, not one")
+    jd = jm.createData()
+    jm.calc(jd, q)                        # S is constant for these joints: any q does
+    S = np.asarray(jd.S, float).reshape(6)
+    v, w = S[:3], S[3:]
+    nv, nw = float(np.linalg.norm(v)), float(np.linalg.norm(w))
+    if nw > 0 and nv <= 1e-12 * nw:
+        return "R", w / nw
+    if nv > 0 and nw <= 1e-12 * nv:
+        return "P", v / nv
+    raise RobotError(f"{where}: joint {name}: Pinocchio joint {jm.shortname()} is not a "
+                     "revolute or prismatic joint")
 
 
 def _limits(urdf, names, given, where):
@@ -376,3 +384,58 @@ def mujoco_model(name: str, dt: float = 1e-3, g: float = 9.81):
     spec.option.timestep = dt
     spec.option.gravity = [0.0, 0.0, -g]
     return spec.compile()
+
+
+def random_chain_urdf(n: int, seed: int = 0, name: str | None = None) -> str:
+    """The URDF text of a synthetic serial arm of `n` joints (for tests and benchmarks):
+    every fifth joint (the 3rd, 8th, ...) continuous, every fourth (the 4th, 8th, ...)
+    prismatic with 0.1-0.3 m of travel, the others revolute with limits of 0.5-3 rad
+    either side; every third joint's axis along +-x, +-y or +-z, the others oblique
+    (random unit vectors: Pinocchio's unaligned joint classes; from 8 joints on every
+    joint type has both), placements 0.05-0.3 m away with
+    random rpy; links of 0.2-3 kg with their centre of mass off the joint and a full
+    inertia tensor (random principal moments that satisfy the triangle inequality,
+    randomly rotated). The same (n, seed) gives the same text."""
+    if not (isinstance(n, int) and 1 <= n <= 1000):
+        raise RobotError(f"random_chain_urdf: n must be an integer in 1..1000, got {n!r}")
+    rng = np.random.default_rng(seed)
+    aligned = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1)]
+
+    def vec(v):
+        return " ".join(repr(float(x)) for x in v)
+
+    parts = [f'<robot name="{name or f"chain{n}-seed{seed}"}"><link name="base"/>']
+    for i in range(1, n + 1):
+        m = float(rng.uniform(0.2, 3.0))
+        pm = np.sort(rng.uniform(0.002, 0.05, 3))
+        pm[2] = min(pm[2], 0.98 * (pm[0] + pm[1]))           # a rigid body's moments
+        Qr, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        Ic = (Qr @ np.diag(pm) @ Qr.T).tolist()
+        com = rng.uniform(-0.1, 0.1, 3)
+        parts.append(f'<link name="link{i}"><inertial><origin xyz="{vec(com)}"/>'
+                     f'<mass value="{m!r}"/><inertia ixx="{Ic[0][0]!r}" ixy="{Ic[0][1]!r}" '
+                     f'ixz="{Ic[0][2]!r}" iyy="{Ic[1][1]!r}" iyz="{Ic[1][2]!r}" '
+                     f'izz="{Ic[2][2]!r}"/></inertial></link>')
+        if i % 4 == 0:
+            typ, travel = "prismatic", float(rng.uniform(0.1, 0.3))
+            lim = f'<limit lower="{-travel!r}" upper="{travel!r}" effort="100" velocity="1"/>'
+        elif i % 5 == 3:
+            typ, lim = "continuous", ""
+        else:
+            typ = "revolute"
+            lo, hi = -float(rng.uniform(0.5, 3.0)), float(rng.uniform(0.5, 3.0))
+            lim = f'<limit lower="{lo!r}" upper="{hi!r}" effort="100" velocity="2"/>'
+        if i % 3 == 0:
+            axis = aligned[int(rng.integers(6))]
+        else:
+            a = rng.normal(size=3)
+            axis = a / np.linalg.norm(a)
+        xyz = rng.normal(size=3)
+        xyz *= rng.uniform(0.05, 0.3) / np.linalg.norm(xyz)
+        rpy = rng.uniform(-np.pi, np.pi, 3)
+        parts.append(f'<joint name="joint{i}" type="{typ}"><parent link="'
+                     f'{"base" if i == 1 else f"link{i - 1}"}"/><child link="link{i}"/>'
+                     f'<origin xyz="{vec(xyz)}" rpy="{vec(rpy)}"/><axis xyz="{vec(axis)}"/>'
+                     f'{lim}</joint>')
+    parts.append("</robot>")
+    return "".join(parts)
