@@ -89,6 +89,22 @@ def test_design_robot_refuses_bad_input_in_one_line_and_writes_nothing(argv, wor
     assert not out.exists()
 
 
+def test_a_prismatic_joint_without_limit_is_one_line_naming_it(tmp_path, capfd):
+    """Issue 23: exit 2 with Pinocchio's parser's lines on stderr around "The XML stream
+    does not contain a valid URDF model"; now one line (the process's stderr, fd 2)."""
+    urdf = tmp_path / "arm.urdf"
+    text = planar2_urdf(robots.load("planar2", "nominal").params)
+    head, tail = text.split('<joint name="q2"', 1)
+    tail = tail.replace('type="revolute"', 'type="prismatic"', 1)
+    tail = tail[:tail.index("<limit")] + tail[tail.index("</joint>"):]
+    urdf.write_text(head + '<joint name="q2"' + tail)
+    assert main(["design-robot", str(urdf), "--rho", "1e11", "--sigma", "1e4", "--out",
+                 str(tmp_path / "out")]) == 2
+    err = capfd.readouterr().err
+    assert err.startswith("twodof: error: ") and len(err.strip().splitlines()) == 1, err
+    assert "joint q2: a prismatic joint needs <limit" in err
+
+
 def test_a_non_empty_folder_that_is_not_a_design_is_refused(tmp_path, capsys):
     (tmp_path / "notes.txt").write_text("mine")
     assert main(["design-robot", "ur5", "--rho", "1e11", "--sigma", "1e4", "--out",

@@ -109,12 +109,85 @@ BAD = [
 ]
 
 
+def _j1(typ="revolute", limit='<limit lower="-1" upper="1" effort="10" velocity="1"/>',
+        axis="0 1 0", origin='xyz="0 0 0.5"', extra=""):
+    """arm() with its first joint rewritten."""
+    return arm(joints=[f'<joint name="j1" type="{typ}"><parent link="base"/><child link="a"/>'
+                       f'<origin {origin}/><axis xyz="{axis}"/>{limit}{extra}</joint>',
+                       JOINT.format(n="j2", t="revolute", p="a", c="b")])
+
+
+#: what Pinocchio's parser (urdfdom) refuses with lines of its own on stderr around an
+#: unhelpful one ("The XML stream does not contain a valid URDF model"), or lets through
+#: as an absurd number: each one line naming the joint or link and what it needs (issue 23)
+BAD += [
+    (_j1("prismatic", limit=""), "joint j1: a prismatic joint needs <limit lower= upper= "
+                                 "effort= velocity=>: its range (m)"),
+    (_j1("revolute", limit=""), "joint j1: a revolute joint needs <limit"),
+    (_j1("prismatic", limit='<limit lower="nan" upper="1" effort="1" velocity="1"/>'),
+     "joint j1: <limit> lower='nan' is not a finite number"),
+    (_j1(limit='<limit lower="-inf" upper="1" effort="1" velocity="1"/>'),
+     "joint j1: <limit> lower='-inf' is not a finite number"),
+    (_j1(limit='<limit lower="-1" upper="1" velocity="1"/>'),
+     "joint j1: <limit> needs effort= (N m)"),
+    (_j1("prismatic", limit='<limit lower="-1" upper="1" effort="1"/>'),
+     "joint j1: <limit> needs velocity= (m/s)"),
+    (_j1(limit='<limit lower="-1" upper="1" effort="-5" velocity="1"/>'),
+     "joint j1: <limit> effort=-5 must be >= 0"),
+    (_j1(limit='<limit lower="1" upper="-1" effort="1" velocity="1"/>'),
+     "joint j1: limits 1..-1 rad are not a range"),
+    (_j1(limit='<limit effort="1" velocity="1"/>'), "joint j1: limits 0..0 rad are not a range"),
+    (_j1("prismatic", limit='<limit lower="-1e200" upper="1" effort="1" velocity="1"/>'),
+     "joint j1: <limit> lower=-1e+200 is beyond +-1000 m"),
+    (_j1(axis="0 0 0"), "joint j1: axis xyz '0 0 0' has no direction"),
+    (_j1(extra='<dynamics damping="x"/>'), "joint j1: <dynamics> damping='x' is not a finite"),
+    (_j1(origin='xyz="0 0 1e300"'), "joint j1: origin xyz '0 0 1e300' is more than 1000 m"),
+    (arm(links=[LINK.format(n="a", m=1e300, i=0.1), LINK.format(n="b", m=1.0, i=0.1)]),
+     "link a: mass 1e+300 kg is more than 1e+06 kg"),
+    (arm(links=[LINK.format(n="a", m=1.0, i=0.1).replace('<mass', '<origin xyz="0 nan 0"/>'
+                                                          '<mass'),
+                LINK.format(n="b", m=1.0, i=0.1)]),
+     "link a inertial origin xyz: '0 nan 0' is not 3 finite numbers"),
+    (arm(LINK.format(n="b", m=1.0, i=0.1)), "two links are named 'b'"),
+    (arm(joints=[JOINT.format(n="j1", t="revolute", p="base", c="a"),
+                 JOINT.format(n="j2", t="revolute", p="a", c="zz")]),
+     "joint j2: child link 'zz' is not a <link>"),
+    (arm(joints=[JOINT.format(n="j1", t="revolute", p="base", c="a"),
+                 JOINT.format(n="j2", t="revolute", p="a", c="b"),
+                 JOINT.format(n="j3", t="revolute", p="b", c="a")]),
+     "link a is the child of two joints, j1 and j3"),
+]
+
+
 @pytest.mark.parametrize("text, words", BAD, ids=[w[:30] for _, w in BAD])
-def test_a_bad_description_is_one_line_naming_the_link_or_joint(text, words):
+def test_a_bad_description_is_one_line_naming_the_link_or_joint(text, words, capfd):
+    """... and nothing else reaches the process's stderr (Pinocchio's parser writes there
+    itself, past Python)."""
     with pytest.raises(RobotError) as e:
         robots.from_urdf(text)
     msg = str(e.value)
     assert words in msg and "\n" not in msg
+    assert capfd.readouterr().err == ""
+
+
+def test_a_locked_joint_needs_what_the_parser_needs_too():
+    with pytest.raises(RobotError, match="joint j2: a revolute joint needs <limit"):
+        robots.from_urdf(arm(joints=[JOINT.format(n="j1", t="revolute", p="base", c="a"),
+                                     JOINT.format(n="j2", t="revolute", p="a", c="b").replace(
+                                         '<limit lower="-1" upper="1" effort="10" '
+                                         'velocity="1"/>', "")]), lock=["j2"])
+
+
+def test_what_the_parser_skips_is_one_warning_and_stderr_stays_clean(capfd):
+    """A <visual> urdfdom cannot read: it goes on without it; twodof says so in one
+    warning instead of urdfdom's lines on stderr."""
+    text = arm(links=['<link name="a"><visual><origin xyz="0 nan 0"/><geometry><box size="1 1 '
+                      '1"/></geometry></visual><inertial><mass value="1"/><inertia ixx="0.1" '
+                      'ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>',
+                      LINK.format(n="b", m=1.0, i=0.1)])
+    with pytest.warns(UserWarning, match="Could not parse visual element for Link \\[a\\]"):
+        assert robots.from_urdf(text).n == 2
+    assert capfd.readouterr().err == ""
 
 
 def test_bad_arguments_are_named(tmp_path):

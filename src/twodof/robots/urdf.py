@@ -10,14 +10,25 @@ The description is checked before Pinocchio sees it, so that a bad one is refuse
 with one line naming the link or joint: malformed XML, an unsupported or mimic
 joint, a negative mass, an inertia that is not positive definite or not physical,
 a description with no inertial at all (meshes only), a moving link without mass,
-a tree that is not a chain (lock the joints of the other branches).
+a tree that is not a chain (lock the joints of the other branches); and what
+Pinocchio's parser (urdfdom) would refuse with lines of its own on stderr: a
+revolute or prismatic joint without ``<limit>``, a limit, effort or velocity that
+is not a finite number (or negative), a missing parent or child, names given
+twice, a link with two parents; and numbers past :data:`MAX_MASS`,
+:data:`MAX_INERTIA`, :data:`MAX_LENGTH`, :data:`MAX_LIMIT`. What the parser still
+writes to stderr (an unreadable ``<visual>``, which it skips) becomes one warning.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
+import re
+import sys
+import tempfile
+import warnings
 import xml.etree.ElementTree as ET
 from importlib import metadata
 from pathlib import Path
@@ -39,6 +50,11 @@ SHIPPED = {
 }
 
 MAX_BYTES = 20_000_000   #: a URDF larger than this is refused (meshes are not read)
+#: the largest numbers a description may hold: beyond them it is a typo, not an arm
+MAX_MASS = 1e6           #: kg, per link
+MAX_INERTIA = 1e6        #: kg m^2, per inertia component
+MAX_LENGTH = 1e3         #: m: joint origins and centres of mass
+MAX_LIMIT = 1e3          #: rad or m: revolute and prismatic joint limits
 
 _SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
 
@@ -106,6 +122,88 @@ def _floats(text, n, where):
     return v
 
 
+def _number(el, key, where, what, required=False, lo=-math.inf, unit=""):
+    """The attribute `key` of `el` as a finite number (None if absent and not required)."""
+    text = el.get(key)
+    if text is None:
+        if required:
+            raise RobotError(f"{where}: {what} needs {key}=" + (f" ({unit})" if unit else ""))
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v):
+        raise RobotError(f"{where}: {what} {key}={text!r} is not a finite number")
+    if v < lo:
+        raise RobotError(f"{where}: {what} {key}={text} must be >= {lo:g}")
+    return v
+
+
+def _check_joint(j, where, locked, links):
+    """One <joint>: what urdfdom (Pinocchio's parser) would refuse with lines of its own on
+    stderr, and what twodof cannot model, each one line naming the joint."""
+    name, typ = j.get("name"), j.get("type", "?")
+    if not name:
+        raise RobotError(f"{where}: a <joint> has no name")
+    at = f"{where}: joint {name}"
+    for tag in ("parent", "child"):
+        el = j.find(tag)
+        if el is None or not el.get("link"):
+            raise RobotError(f"{at}: needs <{tag} link=\"...\"/>")
+        if el.get("link") not in links:
+            raise RobotError(f"{at}: {tag} link {el.get('link')!r} is not a <link> of the "
+                             "description")
+    if name not in locked:
+        if typ not in _SUPPORTED:
+            raise RobotError(f"{at}: type {typ!r} is not supported (a serial chain of "
+                             "revolute, continuous and prismatic joints; lock= it to hold it "
+                             "fixed)")
+        if j.find("mimic") is not None:
+            raise RobotError(f"{at}: mimic joints are not supported (lock= it)")
+    for tag in ("origin", "axis"):
+        el = j.find(tag)
+        if el is not None:
+            for k in ("xyz", "rpy"):
+                if el.get(k) is not None:
+                    v = _floats(el.get(k), 3, f"{at} {tag} {k}")
+                    if tag == "origin" and k == "xyz" and max(map(abs, v)) > MAX_LENGTH:
+                        raise RobotError(f"{at}: origin xyz {el.get(k)!r} is more than "
+                                         f"{MAX_LENGTH:g} m away")
+            if tag == "axis" and typ in ("revolute", "continuous", "prismatic") and \
+                    el.get("xyz") is not None and \
+                    math.hypot(*_floats(el.get("xyz"), 3, at)) < 1e-9:
+                raise RobotError(f"{at}: axis xyz {el.get('xyz')!r} has no direction "
+                                 "(its length is below 1e-9)")
+    unit = {"prismatic": ("m", "N", "m/s")}.get(typ, ("rad", "N m", "rad/s"))
+    lim = j.find("limit")
+    if lim is None:
+        if typ in ("revolute", "prismatic"):
+            raise RobotError(f"{at}: a {typ} joint needs <limit lower= upper= effort= "
+                             f"velocity=>: its range ({unit[0]}), which the joint models are "
+                             f"bounded over, and its effort ({unit[1]}) and velocity "
+                             f"({unit[2]}) limits")
+    else:
+        what = "<limit>"
+        lo = _number(lim, "lower", at, what)
+        hi = _number(lim, "upper", at, what)
+        _number(lim, "effort", at, what, required=True, lo=0.0, unit=unit[1])
+        _number(lim, "velocity", at, what, required=True, lo=0.0, unit=unit[2])
+        for k, v in (("lower", lo), ("upper", hi)):
+            if v is not None and abs(v) > MAX_LIMIT and typ in ("revolute", "prismatic"):
+                raise RobotError(f"{at}: <limit> {k}={v:g} is beyond +-{MAX_LIMIT:g} "
+                                 f"{unit[0]}: give a finite range (or joint_limits=)")
+    for tag, keys in (("dynamics", ("damping", "friction")),
+                      ("safety_controller", ("soft_lower_limit", "soft_upper_limit",
+                                             "k_position", "k_velocity")),
+                      ("calibration", ("rising", "falling")),
+                      ("mimic", ("multiplier", "offset"))):
+        el = j.find(tag)
+        if el is not None:
+            for k in keys:
+                _number(el, k, at, f"<{tag}>")
+
+
 def _check_xml(text: str, where: str, locked) -> ET.Element:
     """The checks of the module docstring that the XML alone decides."""
     if "<!ENTITY" in text or "<!DOCTYPE" in text:
@@ -119,9 +217,17 @@ def _check_xml(text: str, where: str, locked) -> ET.Element:
     links = root.findall("link")
     if not links:
         raise RobotError(f"{where}: no <link> elements")
+    names = set()
+    for link in links:
+        name = link.get("name")
+        if not name:
+            raise RobotError(f"{where}: a <link> has no name")
+        if name in names:
+            raise RobotError(f"{where}: two links are named {name!r}")
+        names.add(name)
     any_inertial = False
     for link in links:
-        name = link.get("name", "?")
+        name = link.get("name")
         ine = link.find("inertial")
         if ine is None:
             continue
@@ -129,11 +235,25 @@ def _check_xml(text: str, where: str, locked) -> ET.Element:
         m_el, i_el = ine.find("mass"), ine.find("inertia")
         if m_el is None or i_el is None:
             raise RobotError(f"{where}: link {name}: <inertial> needs <mass> and <inertia>")
+        o_el = ine.find("origin")
+        if o_el is not None:
+            for k in ("xyz", "rpy"):
+                if o_el.get(k) is not None:
+                    v = _floats(o_el.get(k), 3, f"{where}: link {name} inertial origin {k}")
+                    if k == "xyz" and max(map(abs, v)) > MAX_LENGTH:
+                        raise RobotError(f"{where}: link {name}: centre of mass "
+                                         f"{o_el.get(k)!r} is more than {MAX_LENGTH:g} m away")
         mass = _floats(m_el.get("value"), 1, f"{where}: link {name} mass")[0]
         comps = [_floats(i_el.get(k, "0"), 1, f"{where}: link {name} inertia {k}")[0]
                  for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")]
         if mass < 0:
             raise RobotError(f"{where}: link {name}: mass must be >= 0, got {mass:g} kg")
+        if mass > MAX_MASS:
+            raise RobotError(f"{where}: link {name}: mass {mass:g} kg is more than "
+                             f"{MAX_MASS:g} kg")
+        if max(map(abs, comps)) > MAX_INERTIA:
+            raise RobotError(f"{where}: link {name}: an inertia component is more than "
+                             f"{MAX_INERTIA:g} kg m^2")
         I = np.array([[comps[0], comps[1], comps[2]], [comps[1], comps[3], comps[4]],
                       [comps[2], comps[4], comps[5]]])
         if mass == 0:
@@ -151,23 +271,77 @@ def _check_xml(text: str, where: str, locked) -> ET.Element:
     if not any_inertial:
         raise RobotError(f"{where}: no link has an <inertial>: twodof needs masses and "
                          "inertias, not only geometry (a mesh-only description)")
+    joint_names, parent_of = set(), {}
     for j in root.findall("joint"):
-        name, typ = j.get("name", "?"), j.get("type", "?")
-        if name in locked:
-            continue
-        if typ not in _SUPPORTED:
-            raise RobotError(f"{where}: joint {name}: type {typ!r} is not supported (a serial "
-                             "chain of revolute, continuous and prismatic joints; lock= it to "
-                             "hold it fixed)")
-        if j.find("mimic") is not None:
-            raise RobotError(f"{where}: joint {name}: mimic joints are not supported (lock= it)")
-        for tag in ("origin", "axis"):
-            el = j.find(tag)
-            if el is not None:
-                for k in ("xyz", "rpy"):
-                    if el.get(k) is not None:
-                        _floats(el.get(k), 3, f"{where}: joint {name} {tag} {k}")
+        _check_joint(j, where, locked, names)
+        name = j.get("name")
+        if name in joint_names:
+            raise RobotError(f"{where}: two joints are named {name!r}")
+        joint_names.add(name)
+        child = j.find("child").get("link")
+        if child in parent_of:
+            raise RobotError(f"{where}: link {child} is the child of two joints, "
+                             f"{parent_of[child]} and {name}")
+        parent_of[child] = name
+    roots = [nm for nm in names if nm not in parent_of]
+    if len(roots) != 1:
+        raise RobotError(f"{where}: the links form a loop or more than one tree (links "
+                         f"without a parent joint: {', '.join(sorted(roots)) or 'none'})")
     return root
+
+
+_PARSER_LINE = re.compile(r"^(Error|Warning|Info|Debug):\s+(.*)$|^\s+at line \d+ in ")
+
+
+@contextlib.contextmanager
+def _fd2_captured():
+    """Descriptor 2 into a temporary file while Pinocchio's URDF parser (urdfdom) runs: it
+    writes its complaints there itself, several lines each, past Python. Yields a list
+    that holds the captured text afterwards."""
+    out = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):           # no descriptor 2 (an embedded interpreter)
+        yield out
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield out
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            out.append(tmp.read().decode("utf-8", "replace"))
+
+
+def _build(pin, text, where):
+    """Pinocchio's model of the description. The parser's own lines on stderr become one
+    line: the error's message if it fails, a warning if it went on (a <visual> it could
+    not read, say); anything else written to stderr meanwhile is passed on unchanged."""
+    err = None
+    with _fd2_captured() as captured:
+        try:
+            model = pin.buildModelFromXML(text)
+        except Exception as e:      # noqa: BLE001 - Pinocchio raises RuntimeError, ValueError
+            err = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+    said, other = [], []
+    for line in "".join(captured).splitlines():
+        m = _PARSER_LINE.match(line)
+        if m is None:
+            other.append(line)
+        elif m.group(1) in ("Error", "Warning"):
+            said.append(m.group(2).strip())
+    if other:
+        sys.stderr.write("\n".join(other) + "\n")
+    if err is not None:
+        raise RobotError(f"{where}: Pinocchio cannot build it: "
+                         f"{'; '.join(said[:2]) if said else err}")
+    if said:
+        warnings.warn(f"{where}: Pinocchio's URDF parser skipped what it could not read: "
+                      f"{'; '.join(said[:2])}", stacklevel=3)
+    return model
 
 
 def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
@@ -199,12 +373,7 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
     root = _check_xml(text, where, locked)
     child_of = {j.get("name"): (j.find("child").get("link", "?") if j.find("child") is not None
                                 else "?") for j in root.findall("joint")}
-    try:
-        model = pin.buildModelFromXML(text)
-    except Exception as e:          # noqa: BLE001 - Pinocchio raises RuntimeError, ValueError
-        raise RobotError(f"{where}: Pinocchio cannot build it: "
-                         f"{str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__}"
-                         ) from None
+    model = _build(pin, text, where)
     unknown = [k for k in locked if k not in child_of]
     if unknown:
         raise RobotError(f"{where}: lock: no joint {unknown[0]!r}")
@@ -266,7 +435,7 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
         lims.append((float(lo), float(hi)))
         links.append(link)
         effort.append(float(model.effortLimit[jm.idx_v]) if model.effortLimit.size else math.inf)
-    lims = _limits(lims, names, joint_limits, where)
+    lims = _limits(lims, names, types, joint_limits, where)
     fl_name, pL = _flange(model, n, flange, where)
     mL, JL = (0.0, 0.0) if payload is None else _payload(payload, where)
     params.update(mL=mL, JL=JL, pLx=float(pL[0]), pLy=float(pL[1]), pLz=float(pL[2]),
@@ -300,7 +469,7 @@ def _axis(jm, q, where, name):
                      "revolute or prismatic joint")
 
 
-def _limits(urdf, names, given, where):
+def _limits(urdf, names, types, given, where):
     lims = np.array(urdf, float)
     if given is not None:
         if isinstance(given, dict):
@@ -315,10 +484,11 @@ def _limits(urdf, names, given, where):
                                  f"{arr.shape}")
             lims = np.array([_pair(r, f"{where}: joint_limits row {i + 1}")
                              for i, r in enumerate(arr)])
-    for nm, (lo, hi) in zip(names, lims):
+    for nm, t, (lo, hi) in zip(names, types, lims):
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise RobotError(f"{where}: joint {nm}: limits {lo:g}..{hi:g} are not a finite "
-                             "range; give joint_limits")
+            raise RobotError(f"{where}: joint {nm}: limits {lo:g}..{hi:g} "
+                             f"{'m' if t == 'P' else 'rad'} are not a range (finite, lower < "
+                             "upper): fix its <limit lower= upper=> or give joint_limits")
     return lims
 
 
