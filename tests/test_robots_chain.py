@@ -79,6 +79,31 @@ def test_oblique_continuous_revolute_and_prismatic_joints_give_pinocchios_dynami
         np.testing.assert_allclose(b[k], bp, rtol=0, atol=1e-12 * np.abs(bp).max())
 
 
+@pytest.mark.parametrize("which", ["panda", "chain12"])
+def test_the_diagonal_and_gravity_kernel_equals_pinocchio(which):
+    """ChainRobot.diag_and_gravity (O(n) per configuration, what joint_models bounds):
+    the diagonal of crba and rnea(q, 0, 0) on 200 random configurations, to 1e-12 of the
+    largest; and the diagonal is that of terms() bit for bit (the same composites)."""
+    from twodof.robots.urdf import random_chain_urdf
+    if which == "panda":
+        r, m = robots.load("panda"), _pin_model("panda")
+    else:
+        text = random_chain_urdf(12, seed=6)
+        r, m = robots.from_urdf(text), pin.buildModelFromXML(text)
+    d = m.createData()
+    rng = np.random.default_rng(4)
+    Q = rng.uniform(r.joint_limits[:, 0], r.joint_limits[:, 1], (200, r.n))
+    D = r.diag_and_gravity(Q)
+    H, _ = r.terms(Q)
+    np.testing.assert_array_equal(D[:, :r.n], np.diagonal(H, axis1=1, axis2=2))
+    for k in range(200):
+        qp = pin_q(m, Q[k])
+        Hp = np.diag(pin.crba(m, d, qp))
+        Gp = pin.rnea(m, d, qp, np.zeros(r.n), np.zeros(r.n))
+        np.testing.assert_allclose(D[k, :r.n], Hp, rtol=0, atol=1e-12 * np.abs(Hp).max())
+        np.testing.assert_allclose(D[k, r.n:], Gp, rtol=0, atol=1e-12 * np.abs(Gp).max())
+
+
 # ------------------------------------------------------------------ the dissertation's robots
 
 def _link(name, m, com, J):

@@ -365,6 +365,102 @@ def chain_dynamics(c, t, x, H, b):
             H[j - 1, i] = hij
 
 
+@njit(cache=True)
+def chain_diag_gravity(c, Q, out):
+    """H_ii(q) and G_i(q) of every joint for the rows q of Q (M, n): out[m, :n] the
+    diagonal of H, out[m, n:] G. O(n) per configuration, not the O(n²) of all of H:
+    with q' = 0 and q'' = 0 the links i..n move as one rigid body, so
+    G_i = S_iᵀ Ic_i a_i, a_i = (0, g_i) with g_i the base's upward acceleration
+    (0, 0, g) in frame i, and H_ii = S_iᵀ Ic_i S_i, with Ic_i the composite inertia of
+    links i..n (the same composites, in the same order of operations, as
+    :func:`chain_dynamics`). Both depend on q only through the placements of the joints
+    after i, and G_i also through the orientation of frame i."""
+    n = Q.shape[1]
+    w0 = _G + n * NC
+    gv = np.empty((n, 3))
+    x = np.zeros(2 * n)
+    for row in range(Q.shape[0]):
+        for i in range(n):
+            x[i] = Q[row, i]
+        _transforms(c, x, n, w0)
+        p0, p1, p2 = c[0], c[1], c[2]
+        for i in range(n):                       # g_i = Rᵀ g_{i-1}
+            w = w0 + i * NW
+            u0 = c[w] * p0 + c[w + 3] * p1 + c[w + 6] * p2
+            u1 = c[w + 1] * p0 + c[w + 4] * p1 + c[w + 7] * p2
+            u2 = c[w + 2] * p0 + c[w + 5] * p1 + c[w + 8] * p2
+            gv[i, 0], gv[i, 1], gv[i, 2] = u0, u1, u2
+            p0, p1, p2 = u0, u1, u2
+            k = _G + i * NC
+            for e in range(13):
+                c[w + 30 + e] = c[k + 16 + e]
+        for i in range(n - 1, -1, -1):
+            k = _G + i * NC
+            w = w0 + i * NW
+            ax, ay, az = c[k + 1], c[k + 2], c[k + 3]
+            m = c[w + 30]
+            h0, h1, h2 = c[w + 31], c[w + 32], c[w + 33]
+            g0, g1, g2 = gv[i, 0], gv[i, 1], gv[i, 2]
+            if c[k] == 0.0:
+                n0 = c[w + 34] * ax + c[w + 35] * ay + c[w + 36] * az
+                n1 = c[w + 37] * ax + c[w + 38] * ay + c[w + 39] * az
+                n2 = c[w + 40] * ax + c[w + 41] * ay + c[w + 42] * az
+                out[row, i] = ax * n0 + ay * n1 + az * n2
+                out[row, n + i] = (ax * (h1 * g2 - h2 * g1) + ay * (h2 * g0 - h0 * g2)
+                                   + az * (h0 * g1 - h1 * g0))
+            else:
+                out[row, i] = ax * (m * ax) + ay * (m * ay) + az * (m * az)
+                out[row, n + i] = m * (ax * g0 + ay * g1 + az * g2)
+            if i == 0:
+                break
+            p = w - NW
+            R00, R01, R02 = c[w], c[w + 1], c[w + 2]
+            R10, R11, R12 = c[w + 3], c[w + 4], c[w + 5]
+            R20, R21, R22 = c[w + 6], c[w + 7], c[w + 8]
+            r0, r1, r2 = c[w + 9], c[w + 10], c[w + 11]
+            e0 = R00 * h0 + R01 * h1 + R02 * h2
+            e1 = R10 * h0 + R11 * h1 + R12 * h2
+            e2 = R20 * h0 + R21 * h1 + R22 * h2
+            I00, I01, I02 = c[w + 34], c[w + 35], c[w + 36]
+            I11, I12, I22 = c[w + 38], c[w + 39], c[w + 42]
+            T00 = R00 * I00 + R01 * I01 + R02 * I02
+            T01 = R00 * I01 + R01 * I11 + R02 * I12
+            T02 = R00 * I02 + R01 * I12 + R02 * I22
+            T10 = R10 * I00 + R11 * I01 + R12 * I02
+            T11 = R10 * I01 + R11 * I11 + R12 * I12
+            T12 = R10 * I02 + R11 * I12 + R12 * I22
+            T20 = R20 * I00 + R21 * I01 + R22 * I02
+            T21 = R20 * I01 + R21 * I11 + R22 * I12
+            T22 = R20 * I02 + R21 * I12 + R22 * I22
+            P00 = T00 * R00 + T01 * R01 + T02 * R02
+            P01 = T00 * R10 + T01 * R11 + T02 * R12
+            P02 = T00 * R20 + T01 * R21 + T02 * R22
+            P11 = T10 * R10 + T11 * R11 + T12 * R12
+            P12 = T10 * R20 + T11 * R21 + T12 * R22
+            P22 = T20 * R20 + T21 * R21 + T22 * R22
+            rr = r0 * r0 + r1 * r1 + r2 * r2
+            rh = r0 * e0 + r1 * e1 + r2 * e2
+            P00 += m * (rr - r0 * r0) + 2.0 * rh - 2.0 * r0 * e0
+            P11 += m * (rr - r1 * r1) + 2.0 * rh - 2.0 * r1 * e1
+            P22 += m * (rr - r2 * r2) + 2.0 * rh - 2.0 * r2 * e2
+            P01 += -m * r0 * r1 - r0 * e1 - e0 * r1
+            P02 += -m * r0 * r2 - r0 * e2 - e0 * r2
+            P12 += -m * r1 * r2 - r1 * e2 - e1 * r2
+            c[p + 30] += m
+            c[p + 31] += m * r0 + e0
+            c[p + 32] += m * r1 + e1
+            c[p + 33] += m * r2 + e2
+            c[p + 34] += P00
+            c[p + 35] += P01
+            c[p + 36] += P02
+            c[p + 37] += P01
+            c[p + 38] += P11
+            c[p + 39] += P12
+            c[p + 40] += P02
+            c[p + 41] += P12
+            c[p + 42] += P22
+
+
 @robot_kind("chain", prepare=chain_prepare, dynamics=chain_dynamics, nconst=0)
 @dataclass(frozen=True, eq=False, repr=False)
 class ChainRobot(RigidRobot):
@@ -435,6 +531,33 @@ class ChainRobot(RigidRobot):
                 key = f"m{i}" if k == "m" else f"I{i}{k[1:]}"
                 ch[key] = np.asarray(self.params[key]) * f
         return self.with_params(**ch)
+
+    def diag_and_gravity(self, q) -> np.ndarray:
+        """(H_11 .. H_nn, G_1 .. G_n) at q, shape (..., 2n), by :func:`chain_diag_gravity`
+        (O(n) per configuration): what the joint models (2.3) bound. One robot only."""
+        q = np.asarray(q, float)
+        if q.shape[-1:] != (self.n,):
+            raise RobotError(f"{self.name}: q needs a last axis of length {self.n}, got "
+                             f"{q.shape}")
+        return self.diag_gravity_evaluator()(q.reshape(-1, self.n)).reshape(
+            q.shape[:-1] + (2 * self.n,))
+
+    def diag_gravity_evaluator(self):
+        """The function Q (M, n) -> (M, 2n) of :meth:`diag_and_gravity` with the
+        constants prepared once (a search calls it many times)."""
+        if self.batch_shape:
+            raise RobotError(f"{self.name}: diag_and_gravity needs a single robot, not a "
+                             "batch of variants")
+        c = np.empty(const_size(self.n))
+        chain_prepare(np.ascontiguousarray(self.param_matrix(())), c)
+        n = self.n
+
+        def evaluate(Q):
+            Q = np.ascontiguousarray(Q, dtype=float)
+            out = np.empty((Q.shape[0], 2 * n))
+            chain_diag_gravity(c, Q, out)
+            return out
+        return evaluate
 
     def potential_energy(self, q):
         """V(q) = −Σ m_i gᵀ x_ci (the payload with the last link), J."""
