@@ -177,3 +177,108 @@ def test_the_ur5_pick_scenario_2dof_nulls_the_error_after_payload_and_disturbanc
         assert max(dict(m.ss_before, end=m.ss_end).values()) < 1e-4
     for m in res["pd"].metrics():
         assert m.ss_end > 1e-4
+
+
+# ------------------------------------------------------------------ what design-robot prints
+
+def _long_names_urdf(p):
+    """planar2 as a URDF with joint names of 40 and 37 characters."""
+    return (planar2_urdf(p).replace('name="q1"', 'name="shoulder_pitch_joint_of_the_left_arm"')
+            .replace('name="q2"', 'name="elbow_pitch_joint_of_the_left_arm"'))
+
+
+def test_design_robot_prints_the_pid_gains_it_promises_and_says_what_w_c_is(tmp_path, capsys):
+    """Issue 23: the README promises "baseline gains" and the table showed no PID gains;
+    `w_c` was unexplained. Each row's Kp, Kd, Ki are the PD and PID files' gains (to the 4
+    digits printed), and the table's legend and --help say what w_c is with its
+    equations."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(planar2_urdf(robots.load("planar2", "nominal").params))
+    assert main(["design-robot", str(urdf), "--rho", "1e11", "--sigma", "1e4", "--out",
+                 str(tmp_path / "ctrl")]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    head = next(ln for ln in lines if ln.startswith("joint "))
+    cols = head.split()
+    assert ["Kp", "Kd", "Ki"] == [cols[7], cols[8], cols[9]] and "(PID)" in head
+    for name in ("q1", "q2"):
+        row = next(ln for ln in lines if ln.startswith(name + " ")).split()
+        pid = load_controller(tmp_path / "ctrl" / f"{name}-pid.toml")
+        pd = load_controller(tmp_path / "ctrl" / f"{name}-pd.toml")
+        assert [float(v) for v in row[7:10]] == [float(f"{g:.4g}") for g in
+                                                 (pid.Kp, pid.Kd, pid.Ki)]
+        assert (pd.Kp, pd.Kd) == (pid.Kp, pid.Kd)
+    assert "w_c        rad/s: the magnitude of the slowest closed-loop pole" in out
+    assert "Kd = 2 H_bar w_c, Kp = H_bar w_c^2 - G_bar" in out and "Ki = Kp w_c / 10" in out
+    with pytest.raises(SystemExit):
+        main(["design-robot", "--help"])
+    helptext = " ".join(capsys.readouterr().out.split())
+    assert "the magnitude of the slowest closed-loop pole of the joint's 2DOF design" in helptext
+
+
+@pytest.mark.parametrize("robot, g, why", [
+    ("planar2", "9.8", "the dissertation's: its printed models imply 9.8"),
+    ("URDF", "9.81", "an arm from a URDF: 9.81, the standard gravity Pinocchio and ROS use")])
+def test_design_robot_says_which_g_the_model_has_and_why(robot, g, why, tmp_path, capsys):
+    """planar2 and scara4 have the dissertation's g = 9.8 (its Table 4.4's d3 model
+    3.5 s^2 + 34.3 is 3.5 kg times 9.8); an arm from a URDF has 9.81."""
+    if robot == "URDF":
+        robot = str(tmp_path / "arm.urdf")
+        (tmp_path / "arm.urdf").write_text(planar2_urdf(robots.load("planar2", "nominal").params))
+    assert main(["design-robot", robot, "--rho", "1e11", "--sigma", "1e4", "--out",
+                 str(tmp_path / "ctrl")]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("gravity"))
+    assert f"g = {g} m/s^2 along -z of the base ({why}" in line
+    assert json.loads((tmp_path / "ctrl" / "summary.json").read_text())["g"] == float(g)
+
+
+def test_long_joint_names_keep_design_robots_table_aligned(tmp_path, capsys):
+    """Issue 23: names past 22 characters were cut and pushed the columns out of line;
+    every column now ends at the same place in every row, the names whole."""
+    import re
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(_long_names_urdf(robots.load("planar2", "nominal").params))
+    assert main(["design-robot", str(urdf), "--rho", "1e11", "--sigma", "1e4", "--out",
+                 str(tmp_path / "ctrl")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("joint "))
+    table = lines[i:i + 3]
+    assert table[1].startswith("shoulder_pitch_joint_of_the_left_arm ")
+    assert table[2].startswith("elbow_pitch_joint_of_the_left_arm ")
+    ends = [[m.end() for m in re.finditer(r"\S+(?= {2}|$)", ln)] for ln in table]
+    ends[0] = [m.end() for m in re.finditer(r"(\(PID\)|PID \|\|S\|\|inf|\S+)(?= {2}|$)",
+                                            table[0])]
+    # the names left-aligned, every other column right-aligned: its end is the same
+    assert len(ends[0]) == 11 and ends[1][1:] == ends[0][1:] and ends[2][1:] == ends[0][1:], \
+        table
+
+
+def test_design_robot_past_the_joint_limit_is_one_line_and_writes_nothing(tmp_path, capsys):
+    from twodof.linearize import MAX_JOINTS
+    from twodof.robots.urdf import random_chain_urdf
+    urdf = tmp_path / "long.urdf"
+    urdf.write_text(random_chain_urdf(MAX_JOINTS + 1, 0))
+    out = tmp_path / "ctrl"
+    assert main(["design-robot", str(urdf), "--rho", "1e11", "--sigma", "1e4", "--out",
+                 str(out)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    assert f"{MAX_JOINTS + 1} joints; design-robot bounds the joint models of at most " \
+           f"{MAX_JOINTS}" in err and "--lock" in err
+    assert not out.exists()
+
+
+def test_design_robot_tells_its_progress(tmp_path, capsys, monkeypatch):
+    """The joint models' search reports to the CLI's progress lines (twodof.cli.Progress:
+    the elapsed time on any stream), from the samples to the end."""
+    import twodof.cli as cli
+    seen = []
+
+    class Recording(cli.Progress):
+        def __call__(self, frac):
+            seen.append(frac)
+            super().__call__(frac)
+    monkeypatch.setattr(cli, "Progress", Recording)
+    assert main(["design-robot", "ur5", "--rho", "1e11", "--sigma", "1e4", "--out",
+                 str(tmp_path / "ctrl")]) == 0
+    assert seen and seen[-1] == 1.0 and seen == sorted(seen) and len(set(seen)) == len(seen)

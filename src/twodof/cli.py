@@ -317,7 +317,13 @@ def cmd_design_robot(args):
     if args.reference == "sine" and w0 is None:
         raise CLIError("--reference sine needs --w0 (rad/s), one or one per joint")
     from .ctrlfile import dumps
-    design = design_robot(robot, rho, sigma, reference=args.reference, w0=w0)
+    from .linearize import MAX_JOINTS
+    if n > MAX_JOINTS:
+        raise CLIError(f"{args.robot}: {n} joints; design-robot bounds the joint models of at "
+                       f"most {MAX_JOINTS} (the search grows as n^3, ~30 s at 60 joints): "
+                       "--lock joints to hold them fixed")
+    design = design_robot(robot, rho, sigma, reference=args.reference, w0=w0,
+                          progress=Progress("joint models"))
     d, mark = design_dir(args.out, robot.name)
     # every file's text is made before the first is written
     texts = {}
@@ -328,6 +334,7 @@ def cmd_design_robot(args):
     if len(texts) != 3 * len(design.joints):
         raise CLIError("two joints' names give the same file name; rename one in the URDF")
     summary = _finite(design.as_dict())
+    summary["g"] = float(robot.params["g"])
     summary["files"] = [str(f) for f in texts]
     summary_text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
     d.mkdir(parents=True, exist_ok=True)
@@ -341,20 +348,61 @@ def cmd_design_robot(args):
         return 0 if design.all_stable else EXIT_USAGE
     print(f"robot      {robot.name}: {n} joints, {len(design.joints)} designed"
           f"{' (' + str(len(design.locked)) + ' locked)' if design.locked else ''}")
-    print(f"{'joint':<22} {'H_bar':>9} {'G_bar':>9} {'w_c':>8} {'||S||inf':>9} {'GM':>7} "
-          f"{'PM':>6}  {'PD Kp, Kd':>17}  {'PID ||S||inf':>12}")
-    for j in design.joints:
-        t = j.loops["2dof"]
-        gm = "inf" if t["gm"] == float("inf") else f"{t['gm']:.3g}"
-        print(f"{j.name[:22]:<22} {j.model.H_bar:9.4g} {j.model.G_bar:9.4g} {j.omega_c:8.3g} "
-              f"{t['S_inf']:9.4f} {gm:>7} {t['pm']:6.1f}  {j.pd.Kp:8.4g} {j.pd.Kd:8.4g}  "
-              f"{j.loops['pid']['S_inf']:12.4f}")
+    print(f"gravity    g = {robot.params['g']:g} m/s^2 along -z of the base ({_gravity_source(robot)})")
+    print(design_robot_table(design))
+    print(DESIGN_ROBOT_LEGEND)
     print(f"files      {len(files)} controller files and summary.json in {d}")
     if not design.all_stable:
         bad = [f"{j.name} {c}" for j in design.joints for c in j.loops
                if not j.loops[c]["stable"]]
         raise CLIError(f"unstable nominal loops: {', '.join(bad)}")
     return 0
+
+
+#: what design-robot's table shows, printed under it and in its --help
+DESIGN_ROBOT_LEGEND = """\
+model      joint i alone: (H_bar s^2 + G_bar) q_i = u_i - Td_i (2.8), H_bar = max H_ii(q),
+           G_bar = max |G_i(q)| over the joint limits (2.3) (kg m^2 and N m; kg and N for
+           a prismatic joint); G_bar below 1e-12 of the arm's largest is shown as 0
+w_c        rad/s: the magnitude of the slowest closed-loop pole of the joint's 2DOF design;
+           the baselines aim at it: the PD puts both roots of H_bar s^2 + Kd s + Kp + G_bar
+           at -w_c, Kd = 2 H_bar w_c, Kp = H_bar w_c^2 - G_bar (at least 0.1 H_bar w_c^2);
+           the PID adds Ki = Kp w_c / 10 (its integral zero a decade below w_c)
+loops      ||S||inf, gain margin GM and phase margin PM (deg) of the nominal 2DOF loop, and
+           ||S||inf of the PID's; Kp N m/rad, Kd N m s/rad, Ki N m/(rad s) (N/m ... for a
+           prismatic joint)"""
+
+
+def design_robot_table(design) -> str:
+    """design-robot's table: one row per designed joint, every column as wide as its
+    widest entry (joint names of any length)."""
+    gmax = max([j.model.G_bar for j in design.joints] + [0.0])
+    rows = []
+    for j in design.joints:
+        t = j.loops["2dof"]
+        gb = j.model.G_bar if abs(j.model.G_bar) > 1e-12 * gmax else 0.0
+        rows.append([j.name, f"{j.model.H_bar:.4g}", f"{gb:.4g}", f"{j.omega_c:.3g}",
+                     f"{t['S_inf']:.4f}", "inf" if t["gm"] == float("inf") else f"{t['gm']:.3g}",
+                     f"{t['pm']:.1f}", f"{j.pid.Kp:.4g}", f"{j.pid.Kd:.4g}", f"{j.pid.Ki:.4g}",
+                     f"{j.loops['pid']['S_inf']:.4f}"])
+    head = ["joint", "H_bar", "G_bar", "w_c", "||S||inf", "GM", "PM", "Kp", "Kd", "Ki (PID)",
+            "PID ||S||inf"]
+    widths = [max(len(r[c]) for r in rows + [head]) for c in range(len(head))]
+    fmt = lambda r: "  ".join(v.ljust(widths[0]) if c == 0 else v.rjust(widths[c])  # noqa
+                              for c, v in enumerate(r)).rstrip()
+    return "\n".join(fmt(r) for r in [head] + rows)
+
+
+def _gravity_source(robot) -> str:
+    """Why a robot has its g: the dissertation's robots the 9.8 its printed models imply,
+    an arm from a URDF the 9.81 of Pinocchio and ROS."""
+    from .robots import ChainRobot
+    g = robot.params["g"]
+    if isinstance(robot, ChainRobot):
+        return ("an arm from a URDF: 9.81, the standard gravity Pinocchio and ROS use"
+                if g == 9.81 else "an arm from a URDF, its g set")
+    return ("the dissertation's: its printed models imply 9.8, e.g. d3's 3.5 s^2 + 34.3 in "
+            "Table 4.4" if g == 9.8 else "set for this robot")
 
 
 def _finite(o):
@@ -755,7 +803,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     dr = sub.add_parser("design-robot", formatter_class=_Help,
                         help="design every joint of an arm (a URDF or a shipped robot): "
-                             "2DOF, PD and PID controller files and a summary")
+                             "2DOF, PD and PID controller files and a summary",
+                        description="Design every joint of an arm: its linear model (2.8), "
+                                    "a 2DOF controller (3.52)-(3.61) and a PD and a PID "
+                                    "baseline, written as controller files; prints one row "
+                                    "per joint:\n\n" + DESIGN_ROBOT_LEGEND)
     dr.add_argument("robot", help="a URDF file, or a shipped robot (planar2, scara4, ur5, "
                                   "panda, ...)")
     dr.add_argument("--rho", required=True, help='output-error weight, one or one per joint, '

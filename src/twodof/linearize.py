@@ -318,6 +318,14 @@ def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 4096,
     F = 2 * n
     types = tuple(robot.joint_types)
     f = _evaluator(robot)
+    if progress is not None:
+        told = progress
+        last = [-1.0]
+
+        def progress(frac):                              # each fraction once
+            if frac > last[0]:
+                last[0] = frac
+                told(frac)
     Q = _samples(lim, n_grid, n_random, seed)
     V = np.abs(np.asarray(f(Q), float))
     # each function's size; one below 1e-6 of its kind's largest (H or G) is measured
@@ -414,7 +422,7 @@ def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 4096,
         left = max_sweeps - sweep - 1
         active &= ~(SV + np.maximum(gain, 0.0) * left < rec[:, None] - atol[:, None])
         if progress is not None:
-            progress(0.05 + 0.95 * (1 - active.sum() / total))
+            progress(0.05 + 0.95 * float(1 - active.sum() / total))
     Y = np.abs(np.asarray(f(S.reshape(-1, n)), float)).reshape(F, k, F)
     own = Y[own_cols, :, own_cols]                       # (F, k)
     j = np.argmax(own, axis=1)

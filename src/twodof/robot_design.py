@@ -88,10 +88,12 @@ def _loop_figures(lp) -> dict:
 
 
 def design_robot(robot, rho, sigma, *, reference: str = "step", w0=None, locked=(),
-                 models=None) -> RobotDesign:
+                 models=None, progress=None) -> RobotDesign:
     """Design every joint of `robot` (the nominal model) with weights `rho`, `sigma`
     (one number or one per joint). Returns a :class:`RobotDesign`; the designs are
-    pure data, to save with :func:`twodof.ctrlfile.save_controller`."""
+    pure data, to save with :func:`twodof.ctrlfile.save_controller`. `progress`
+    (callable(fraction)) is told how the joint models' search goes
+    (:func:`twodof.linearize.joint_models`)."""
     n = robot.n
     rho = _per_joint(rho, n, "rho")
     sigma = _per_joint(sigma, n, "sigma")
@@ -102,7 +104,7 @@ def design_robot(robot, rho, sigma, *, reference: str = "step", w0=None, locked=
             raise DesignError("a sine reference needs w0 (rad/s), one or one per joint")
         w0 = _per_joint(w0, n, "w0")
     locked = tuple(sorted(set(int(j) for j in locked)))
-    models = joint_models(robot) if models is None else models
+    models = joint_models(robot, progress=progress) if models is None else models
     out = []
     for j in range(n):
         if j in locked:
