@@ -91,7 +91,8 @@ def scipy_search(f, lim, starts=4, seed=0):
     from scipy.optimize import minimize
     from scipy.stats import qmc
     n = lim.shape[0]
-    S = lim[:, 0] + (lim[:, 1] - lim[:, 0]) * qmc.Sobol(n, scramble=True, seed=seed).random_base2(12)
+    u = qmc.Sobol(n, scramble=True, seed=seed).random_base2(12)
+    S = lim[:, 0] + (lim[:, 1] - lim[:, 0]) * u
     V = f(S)
     best = V.max(axis=0)
     for k in range(2 * n):

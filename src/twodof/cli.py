@@ -320,7 +320,7 @@ def cmd_design_robot(args):
     from .linearize import MAX_JOINTS
     if n > MAX_JOINTS:
         raise CLIError(f"{args.robot}: {n} joints; design-robot bounds the joint models of at "
-                       f"most {MAX_JOINTS} (the search grows as n^3, ~30 s at 60 joints): "
+                       f"most {MAX_JOINTS} (the search grows as n^3, ~30 s at 50 joints): "
                        "--lock joints to hold them fixed")
     design = design_robot(robot, rho, sigma, reference=args.reference, w0=w0,
                           progress=Progress("joint models"))
@@ -348,7 +348,8 @@ def cmd_design_robot(args):
         return 0 if design.all_stable else EXIT_USAGE
     print(f"robot      {robot.name}: {n} joints, {len(design.joints)} designed"
           f"{' (' + str(len(design.locked)) + ' locked)' if design.locked else ''}")
-    print(f"gravity    g = {robot.params['g']:g} m/s^2 along -z of the base ({_gravity_source(robot)})")
+    print(f"gravity    g = {robot.params['g']:g} m/s^2 along -z of the base "
+          f"({_gravity_source(robot)})")
     print(design_robot_table(design))
     print(DESIGN_ROBOT_LEGEND)
     print(f"files      {len(files)} controller files and summary.json in {d}")

@@ -134,9 +134,10 @@ def bound(f, robot, n_grid: int = 9, refine: int = 16) -> float:
 
 #: the most joints :func:`joint_models` bounds by default (its `max_joints`): the search of
 #: :func:`bound_terms` grows about as n³ (n batches per sweep of 2n bounds' starts, O(n)
-#: per configuration): 3 s at 30 joints, 9 s at 40, 34 s at 60 on the 2-core machine of
-#: bench/joint_models.py; beyond this it is refused rather than left running for minutes
-MAX_JOINTS = 60
+#: per configuration): 3.7 s at 30 joints, 17 s at 40, 54 s at 60 (wall time; CPU 3.6,
+#: 12.5, 45 s) on the 2-core machine of bench/joint_models.py; beyond 50 (~30 s) it is
+#: refused rather than left running for minutes
+MAX_JOINTS = 50
 #: the most joints of the "sinusoid" mode: its H̄ij and h̄ijk are n² + n³ bounds of
 #: :func:`maximize` (3 s for 2 joints, 6 s for 4, more than 5 minutes for 5)
 MAX_SINUSOID_JOINTS = 4
@@ -287,12 +288,13 @@ def _quad_max(y, xc, d, lo, hi):
     return cand[r, j], val[r, j]
 
 
-def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 4096,
-                refine: int = 16, seed: int = 0, rtol: float = 1e-13,
+def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 16384,
+                refine: int = 32, seed: int = 0, rtol: float = 1e-13,
                 max_sweeps: int = 200):
     """H̄_jj = max |H_jj(q)| and Ḡ_j = max |G_j(q)| over the joint box (2.3), every j.
 
-    The search: the samples of :func:`maximize` (one vectorized evaluation of all 2n
+    The search: samples as :func:`maximize` takes them (`n_random` Sobol points, or a
+    grid of `n_grid` per joint for few joints; one vectorized evaluation of all 2n
     functions), then from the `refine` best samples of each function a coordinate
     ascent in which each step maximizes the function exactly along one joint: the
     function is a trigonometric polynomial of degree 2 in a revolute angle and a
@@ -307,6 +309,12 @@ def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 4096,
     counts, so each bound is attained at the configuration returned with it. A
     dependence weaker than 1e-9 of a function's size is not searched (a bound may be low
     by that much).
+
+    The search is local from its samples: a bound is the maximum it found, never more
+    than the true one. On generated 12-joint arms (12 seeds) a search of 4 times the
+    samples and 8 times the starts found no bound higher; on 30-joint arms (3 seeds) one
+    of 8 times the samples and 4 times the starts found 0, 2 and 16 of the 60 higher,
+    by up to 3 % (bench/joint_models.py and the tests hold the shipped arms).
 
     progress : callable(fraction), optional
         Called after the samples and after every sweep with the fraction of starts done.
@@ -471,7 +479,7 @@ def joint_models(robot, mode: str = "regulation", amplitudes=None, frequencies=N
         raise LinearizeError("joint_models needs a single robot, not a batch of variants")
     if max_joints is not None and n > max_joints:
         raise LinearizeError(f"{robot.name}: {n} joints, more than the {max_joints} the joint "
-                             f"models are bounded for (the search grows as n^3: ~30 s at 60 "
+                             f"models are bounded for (the search grows as n^3: ~30 s at 50 "
                              "joints); lock joints to hold them fixed")
     if mode not in ("regulation", "sinusoid"):
         raise LinearizeError(f"mode must be 'regulation' or 'sinusoid', got {mode!r}")

@@ -300,7 +300,8 @@ def _fd2_captured():
     that holds the captured text afterwards."""
     out = []
     try:
-        sys.stderr.flush()
+        if sys.stderr is not None:
+            sys.stderr.flush()
         saved = os.dup(2)
     except (OSError, ValueError):           # no descriptor 2 (an embedded interpreter)
         yield out
@@ -333,7 +334,7 @@ def _build(pin, text, where):
             other.append(line)
         elif m.group(1) in ("Error", "Warning"):
             said.append(m.group(2).strip())
-    if other:
+    if other and sys.stderr is not None:
         sys.stderr.write("\n".join(other) + "\n")
     if err is not None:
         raise RobotError(f"{where}: Pinocchio cannot build it: "
