@@ -876,9 +876,9 @@ _ABOUT = {
         'the same plant, and a figure of |L|, |S|, |C| and |W_s|.'),
     "design-robot": (
         'Design every joint of an arm: the linear joint models (2.8) bounded over the '
-        'joint box, then per joint the 2DOF controller (rho, sigma), a PD and a PID '
-        'baseline (the same tuning rule as the design page); writes one controller file '
-        'per joint and controller and summary.json into --out.'),
+        'joint box, then per joint the 2DOF controller (3.52)-(3.61) with rho and sigma, '
+        'a PD and a PID baseline (the same tuning rule as the design page); writes one '
+        'controller file per joint and controller and summary.json into --out.'),
     "robots": (
         "List the robots twodof ships (the dissertation's planar and SCARA arms, and "
         "arms from example-robot-data's URDFs), or print a shipped arm's URDF path to "
@@ -926,10 +926,11 @@ _ABOUT = {
 }
 
 
-def _command(sub, name, **kw):
-    """A command's parser: its help line, its description (_ABOUT), the help format."""
-    return sub.add_parser(name, formatter_class=_Help,
-                          description=textwrap.fill(_ABOUT[name], 79), **kw)
+def _command(sub, name, legend: str = "", **kw):
+    """A command's parser: its help line, its description (_ABOUT, then `legend` as it is
+    laid out), the help format."""
+    text = textwrap.fill(_ABOUT[name], 79) + (f"\n\n{legend}" if legend else "")
+    return sub.add_parser(name, formatter_class=_Help, description=text, **kw)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -966,10 +967,7 @@ def build_parser() -> argparse.ArgumentParser:
     dr = _command(sub, "design-robot",
                         help="design every joint of an arm (a URDF or a shipped robot): "
                              "2DOF, PD and PID controller files and a summary",
-                        description="Design every joint of an arm: its linear model (2.8), "
-                                    "a 2DOF controller (3.52)-(3.61) and a PD and a PID "
-                                    "baseline, written as controller files; prints one row "
-                                    "per joint:\n\n" + DESIGN_ROBOT_LEGEND)
+                        legend="It prints one row per joint:\n\n" + DESIGN_ROBOT_LEGEND)
     dr.add_argument("robot", help="a URDF file, or a shipped robot (planar2, scara4, ur5, "
                                   "panda, ...)")
     dr.add_argument("--rho", required=True, help='output-error weight, one or one per joint, '
