@@ -144,3 +144,20 @@ def test_bad_robot_and_parameters_are_named():
         robots.load("planar2").with_load(-1.0, 0.0)
     with pytest.raises(RobotError, match="params"):
         robots.load("planar2", "measured")
+
+
+def test_a_robot_evaluates_its_dynamics_without_the_simulator():
+    """Issue 21: robots/base.py's terms imported sim.specialize's engine inside a function;
+    a robot owns its compiled evaluator (robots/terms.py), so importing and evaluating
+    every shipped kind loads no twodof.sim module."""
+    import subprocess
+    import sys
+    code = ("import sys, twodof.robots as R\n"
+            "for name in ('planar2', 'scara4', 'ch3-plant', 'planar2-flexible'):\n"
+            "    r = getattr(R.load(name), 'rigid', R.load(name))   # a flexible one's links\n"
+            "    r.terms([0.1] * r.n, [0.2] * r.n)\n"
+            "print(sorted(m for m in sys.modules if m.startswith('twodof.sim')))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"

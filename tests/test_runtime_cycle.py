@@ -97,7 +97,7 @@ def _block_args(loop, N, B):
     """The compiled loop's arguments as ControlLoop.run makes them, for N cycles in log
     blocks of B rows."""
     from twodof.runtime.safety import SafetyPolicy
-    from twodof.sim import core as C
+    from twodof.runtime import rt_layout as C
     n = loop.n
     ba = pack(loop.controllers, loop.T).arrays()
     t = np.arange(N) * loop.T
@@ -123,7 +123,7 @@ def test_the_compiled_loop_allocates_nothing_per_cycle(which):
     from numba.core.runtime import _nrt_python as nrt
     from numba.core.runtime import rtsys
     from twodof.runtime.realtime import now
-    from twodof.sim import core as C
+    from twodof.runtime import rt_layout as C
     loop, _ = prepare_run("scara-bench", 1000, which)
     loop.run(0.05, realtime=False)                     # compiled and warm
     fast = loop.hw.compiled_cycle()
@@ -180,7 +180,7 @@ def test_work_arrays_kept_between_periods_give_fresh_ones_results_to_the_bit():
                       0.02 * np.sin(7 * t)]) - 2.0 * hw.qd
         hw.write_command(u)
         p = hw._p                                  # this period's plant, events applied
-        assert hw._engine.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+        assert hw._rt.hold_step((p.P, p.K, p.J, p.TD), p.free, p.nconst,
                                     (x, uh, status), u, (t, 0.5e-3, 2), p.FR)
         np.testing.assert_array_equal(hw._x, x)
         stuck += int(np.any(hw.qd == 0.0))

@@ -6,7 +6,8 @@ import time
 import pytest
 
 from twodof import robots
-from twodof.sim import specialize
+from twodof import specialize
+from twodof.sim.specialize import engine_for
 
 
 def test_a_cache_directory_others_can_write_is_not_used(tmp_path, monkeypatch):
@@ -30,17 +31,18 @@ def test_a_private_cache_directory_is_used(tmp_path, monkeypatch):
 
 def test_the_generated_engine_names_its_kind_and_imports_its_functions():
     kind = robots.load("planar2").kind
-    mod = specialize.engine_for(kind, flexible=False)
+    mod = engine_for(kind, flexible=False)
     text = open(mod.__file__).read()
     assert "from twodof.robots.planar2 import planar2_dynamics as _dynamics" in text
     assert "FLEXIBLE = False  # generated" in text
-    assert specialize.engine_for(kind, flexible=True) is not mod
-    assert specialize.engine_for(kind, flexible=False) is mod
+    assert engine_for(kind, flexible=True) is not mod
+    assert engine_for(kind, flexible=False) is mod
 
 
 @pytest.mark.parametrize("flexible", [False, True])
 def test_the_template_has_the_lines_specialization_replaces(flexible):
-    text = specialize._TEMPLATE.read_text()
+    from twodof.sim.specialize import _TEMPLATE
+    text = _TEMPLATE.read_text()
     assert text.count("# SPECIALIZE") == 4
 
 
@@ -51,15 +53,18 @@ def test_a_first_compile_is_announced_once_and_a_cached_engine_is_not(tmp_path, 
     monkeypatch.setattr(specialize, "_LOADED", {})
     said = []
     monkeypatch.setattr(specialize, "on_compile", said.append)
-    kind = robots.load("ch3-plant").kind
-    specialize.engine_for(kind, flexible=False)          # eval_terms only: compiled lazily
+    robot = robots.load("ch3-plant")
+    kind = robot.kind
+    robot.gravity([0.0])                       # the robot's own evaluator (robots/terms.py)
     assert len(said) == 1 and "ch3-plant" in said[0] and "first run only" in said[0]
-    mod = specialize.engine_for(kind, flexible=False, n=1)
-    assert len(said) == 2 and "1 rigid joint)" in said[1]
+    assert "the robot's dynamics" in said[0]
+    mod = engine_for(kind, flexible=False, n=1)
+    assert len(said) == 2 and "1 rigid joint)" in said[1] and "simulation engine" in said[1]
     import twodof
     twodof.simulate("ch3-example", "pd", duration=6.0)   # compiles and caches it
     monkeypatch.setattr(specialize, "_LOADED", {})
-    specialize.engine_for(kind, flexible=False, n=1)
+    engine_for(kind, flexible=False, n=1)
+    robot.gravity([0.0])
     assert len(said) == 2, "a cached engine is announced again"
     assert mod.__file__
 
@@ -79,7 +84,7 @@ def test_engines_of_an_earlier_source_are_pruned_from_the_cache(tmp_path, monkey
         f.write_text("# old")
         if f is not recent:
             os.utime(f, (old, old))
-    mod = specialize.engine_for(kind, flexible=False, n=1)
+    mod = engine_for(kind, flexible=False, n=1)
     assert not stale.exists() and not stale_nbi.exists()
     assert other.exists() and os.path.exists(mod.__file__)
     # another version's engine used within PRUNE_AGE is kept: two environments (or a CI

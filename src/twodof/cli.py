@@ -1164,7 +1164,7 @@ def _notice_compiles():
 
     Only on a terminal: a script or CI reading stderr gets errors alone, one line each.
     """
-    from .sim import specialize
+    from . import specialize
     if not sys.stderr.isatty():
         return
     said = []

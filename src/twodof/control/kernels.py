@@ -167,7 +167,7 @@ def log_row(log, y, yd, u, r, codes, faulted):
         LC[i, j] = SAFE if faulted else codes[j]
 
 
-# The loop's clock inside compiled code (the run-time loop's compiled block, sim/core.py
+# The loop's clock inside compiled code (the run-time loop's compiled block, runtime/rt_core.py
 # rt_block), as runtime/realtime.py's `now` and `wait_until` do from Python: libc's
 # clock_gettime and clock_nanosleep, declared by name (numba resolves them in the
 # process, so the functions stay cacheable); timespec pointers are passed as addresses

@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 from importlib import resources
+from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
@@ -22,7 +23,22 @@ import numpy as np
 from ..errors import TwoDOFError
 from . import registry
 
-__all__ = ["RigidRobot", "RobotError", "read_parameter_file"]
+__all__ = ["RigidRobot", "RobotError", "read_parameter_file", "terms_for"]
+
+_TERMS = Path(__file__).with_name("terms.py")
+
+#: from this many states on, RigidRobot.terms spreads them over numba's threads; fewer
+#: run serially: waking the sleeping worker threads costs 8-18 ms inside a simulation
+#: (issue 24), more than evaluating hundreds of states
+PARALLEL_TERMS = 512
+
+
+def terms_for(kind):
+    """The compiled evaluator of H and C q' + G of a robot kind (robots/terms.py
+    specialized for it)."""
+    from ..specialize import specialized
+    return specialized(_TERMS, kind, role="terms", entry="eval_terms",
+                       what="the robot's dynamics")
 
 
 class RobotError(TwoDOFError, ValueError):
@@ -159,10 +175,9 @@ class RigidRobot:
         X = np.ascontiguousarray(np.concatenate([Q, QD], axis=1))
         H = np.empty((M, n, n))
         b = np.empty((M, n))
-        from ..sim.specialize import engine_for
-        engine_for(registry.kind_of(self)).eval_terms(np.ascontiguousarray(P),
-                                                      np.ascontiguousarray(T), X, H, b,
-                                                      self.nconst)
+        ev = terms_for(registry.kind_of(self))
+        f = ev.eval_terms_parallel if M >= PARALLEL_TERMS else ev.eval_terms
+        f(np.ascontiguousarray(P), np.ascontiguousarray(T), X, H, b, self.nconst)
         return H.reshape(shape + (n, n)), b.reshape(shape + (n,))
 
     def mass_matrix(self, q, t=0.0) -> np.ndarray:

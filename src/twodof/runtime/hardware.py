@@ -13,14 +13,16 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from ..errors import TwoDOFError
 from ..sim import layout
-from ..sim.core import RT_PERIOD, RT_TEV, RT_THW
 from ..sim.specialize import engine_for
+from ..specialize import specialized
+from .rt_layout import RT_PERIOD, RT_TEV, RT_THW
 
 __all__ = ["JointState", "HardwareInterface", "SimulatedRobot", "HardwareError"]
 
@@ -116,7 +118,7 @@ class SimulatedRobot:
             self._yprev, self._line, self._uprev, self._k = None, [], np.zeros(n), 0
         self._uhold = np.zeros((1, n))
         self._status = np.zeros((1, 3), np.int64)
-        self._engine = engine_for(robot.kind, bool(robot.FLEXIBLE), n)
+        self._rt = rt_for(robot.kind, bool(robot.FLEXIBLE), n)
         self._u0 = np.zeros(n)
         # compile (or load) the core now, not in the first cycle of a real-time loop
         self._hold()
@@ -149,10 +151,10 @@ class SimulatedRobot:
         their types."""
         if self._work is None:
             p = self._p
-            self._work = self._engine.hold_work((p.P, p.K, p.J, p.TD), p.free, p.nconst,
+            self._work = self._rt.hold_work((p.P, p.K, p.J, p.TD), p.free, p.nconst,
                                                 (self._x, self._uhold, self._status),
                                                 self._span(0.0), p.FR)
-            self._hold_into = entry(self._engine.hold_into,
+            self._hold_into = entry(self._rt.hold_into,
                                     (self._work, self._u0, self._span(0.0)))
         return self._work
 
@@ -212,7 +214,7 @@ class SimulatedRobot:
 
     def compiled_cycle(self):
         """The loop's cycles in one compiled call, waits included (read, controllers, log
-        row, one period of the plant: the engine's rt_block), or None where it does not apply:
+        row, one period of the plant: rt_core.rt_block), or None where it does not apply:
         simulated sensors (their reading is done here, in Python), or a subclass that
         reads or writes differently (a test injecting a fault)."""
         if self._sens is not None or type(self).read_state is not SimulatedRobot.read_state \
@@ -235,6 +237,20 @@ class SimulatedRobot:
             raise HardwareError(f"the simulated robot diverged at t = {self.t:.4f} s")
 
 
+_RT_TEMPLATE = Path(__file__).with_name("rt_core.py")
+
+
+def rt_for(kind, flexible: bool, n: int):
+    """The run-time loop's compiled module (hold_work, hold_into, rt_block) of a robot
+    kind: runtime/rt_core.py specialized on the engine compiled for the same kind."""
+    from ..control import kernels
+    engine = engine_for(kind, flexible, n)
+    return specialized(_RT_TEMPLATE, kind, role="rt", entry="hold_into", flexible=flexible,
+                       n=n, depends=[kernels.__file__],
+                       modules={"twodof.sim.core": engine.__name__},
+                       what="the run-time loop")
+
+
 def entry(f, args):
     """The compiled entry point of numba dispatcher `f` for the types of `args`
     (compiled, or loaded from the cache, if needed). Called directly it skips numba's
@@ -248,7 +264,7 @@ def entry(f, args):
 
 
 class _CompiledCycle:
-    """SimulatedRobot's side of the compiled loop (the engine's rt_block): events (loads,
+    """SimulatedRobot's side of the compiled loop (rt_core.rt_block): events (loads,
     disturbances) are applied here between two blocks, as write_command applies them."""
 
     def __init__(self, hw: SimulatedRobot):
@@ -268,7 +284,7 @@ class _CompiledCycle:
         hw = self.hw
         work = hw._hold()
         if work is not self._for:          # the run's own arrays keep their types
-            self.rt_block = entry(hw._engine.rt_block, (work, bank, io, ist, fst))
+            self.rt_block = entry(hw._rt.rt_block, (work, bank, io, ist, fst))
             self._for = work
         return work
 

@@ -11,7 +11,7 @@ skipped (every sample is computed, the plant of a simulated robot advances
 once per cycle), they run at once until the loop is back on time.
 
 Against :class:`~twodof.runtime.SimulatedRobot` the waits and cycles run in one
-compiled call without the interpreter lock (the engine's ``rt_block``), which
+compiled call without the interpreter lock (``rt_block`` of runtime/rt_core.py), which
 returns to Python only for a requested change, a due event, a safety fault, a
 full log block, or every RETURN_EVERY s; other hardware runs the compiled
 controller bank between its own ``read_state`` and ``write_command`` in Python.
@@ -37,9 +37,9 @@ from pathlib import Path
 import numpy as np
 
 from ..control import kernels as KN
-from ..sim import core as C
 from ..errors import TwoDOFError
 from . import realtime as realtime_mod
+from . import rt_layout as C
 from .cycle import load_row, pack, store_row, unpack
 from .hardware import HardwareError
 from .log import StreamLog
@@ -364,10 +364,10 @@ class ControlLoop:
                     LR[:m], LQ[:m], LQD[:m], LU[:m]
                 keep["controller"][sl] = LC[:m]
 
-        # the compiled loop's arguments (rt_block, sim/core.py), made once
+        # the compiled loop's arguments (rt_block, runtime/rt_core.py), made once
         ts = np.zeros(2, np.int64)
-        ist = np.zeros(11, np.int64)
-        fst = np.zeros(8)
+        ist = np.zeros(C.NI, np.int64)
+        fst = np.zeros(C.NF)
         bio = None
         if fast is not None:
             bio = (pre, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC), codes, t_loop, cyc, late,
