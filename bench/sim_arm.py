@@ -147,7 +147,7 @@ def _add_payload(mujoco, m, body, mL, JL, pL):
 
 def mujoco_closed_loop():
     import mujoco
-    from twodof.control.digital import from_digital
+    from twodof.control.digitize import from_digital
     m, d = mujoco_model()
     n = m.nv
     digital = [from_digital(c, form="direct") for c in build_controllers(DIG, "2dof")]

@@ -164,7 +164,7 @@ def mujoco_closed_loop(m, d):
     """The 2DOF controllers as their Tustin difference equations at 1 ms around mj_step;
     the load at 4 s is added to link 2's inertial, the disturbance as qfrc_applied."""
     import mujoco
-    from twodof.control.digital import from_digital
+    from twodof.control.digitize import from_digital
     digital = [from_digital(twodof.discretize(c, SCN.dt, "tustin"), form="direct")
                for c in CTRLS]
     mujoco.mj_resetData(m, d)

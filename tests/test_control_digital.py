@@ -10,9 +10,8 @@ from scipy import signal
 
 import twodof
 from twodof import robots
-from twodof.control.digital import (Coefficients, Digital2DOF, DigitalPD, DigitalPID, RampFilter,
-                                    from_digital)
-from twodof.discrete import DigitalController, digital_pid, discretize
+from twodof.control.digital import Coefficients, Digital2DOF, DigitalPD, DigitalPID, RampFilter
+from twodof.control.digitize import DigitalController, digital_pid, discretize, from_digital
 from twodof.errors import DesignError
 from twodof.linearize import joint_models
 
@@ -225,7 +224,7 @@ def test_ramp_filter_limits_the_set_point_rate():
 def test_from_digital_builds_the_right_kind(table_4_7):
     assert isinstance(from_digital(table_4_7[0]), Digital2DOF)
     assert isinstance(from_digital(digital_pid(4000, 800, 60, 3, T)), DigitalPID)
-    pd = from_digital(twodof.discrete.digital_pd(4000, 100, T))
+    pd = from_digital(twodof.control.digitize.digital_pd(4000, 100, T))
     assert isinstance(pd, DigitalPD) and np.isclose(pd.Kp, 4000) and np.isclose(pd.Kd, 100)
 
 

@@ -19,7 +19,7 @@ from twodof.control import kinds
 from twodof.control.digital import Coefficients, Digital2DOF
 from twodof.ctrlfile import load_controller, save_controller
 from twodof.design import PolynomialController
-from twodof.discrete import DigitalController
+from twodof.control.digitize import DigitalController
 from twodof.export import export_c
 from twodof.robots.base import RigidRobot, RobotError
 from twodof.robots.registry import RobotKindError, robot_kind

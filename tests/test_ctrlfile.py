@@ -11,7 +11,7 @@ import twodof
 from twodof.cli import main
 from twodof.ctrlfile import (ControllerFileError, accept_edit, dumps, load_controller, loads,
                              save_controller)
-from twodof.discrete import digital_pd, digital_pid, discretize
+from twodof.control.digitize import digital_pd, digital_pid, discretize
 
 
 def _same(a, b, fields):

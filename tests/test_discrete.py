@@ -10,7 +10,8 @@ from scipy import signal
 
 import twodof
 from twodof import poly, robots
-from twodof.discrete import c2d, digital_pd, digital_pid, discretize
+from twodof.discrete import c2d
+from twodof.control.digitize import digital_pd, digital_pid, discretize
 from twodof.errors import DesignError
 from twodof.linearize import joint_models
 from twodof.report.compare import compare, load_printed

@@ -17,7 +17,8 @@ import pytest
 
 import twodof
 from twodof import robots
-from twodof.control.digital import DigitalPD, DigitalPID, from_digital
+from twodof.control.digital import DigitalPD, DigitalPID
+from twodof.control.digitize import from_digital
 from twodof.export import export_c
 from twodof.runtime import ControlLoop, SimulatedRobot
 from twodof.sim.engine import simulate_system

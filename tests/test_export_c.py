@@ -8,8 +8,8 @@ import pytest
 
 import twodof
 from twodof import robots
-from twodof.control.digital import DigitalPD, DigitalPID, from_digital
-from twodof.discrete import digital_pd, digital_pid, discretize
+from twodof.control.digital import DigitalPD, DigitalPID
+from twodof.control.digitize import digital_pd, digital_pid, discretize, from_digital
 from twodof.export import export_c
 from twodof.linearize import joint_models
 

@@ -20,7 +20,7 @@ import pytest
 import twodof
 from twodof.cli import main
 from twodof.ctrlfile import dumps
-from twodof.discrete import digital_pd, digital_pid, discretize
+from twodof.control.digitize import digital_pd, digital_pid, discretize
 from twodof.sim import scenario as scenario_module
 
 N = int(os.environ.get("TWODOF_FUZZ", "300"))

@@ -10,7 +10,8 @@ import pytest
 
 from twodof import robots
 from twodof.design import lqr_2dof
-from twodof.discrete import METHODS, discretize
+from twodof.discrete import METHODS
+from twodof.control.digitize import discretize
 from twodof.linearize import joint_models
 from twodof.report import digital as D
 from twodof.report.html import overlap

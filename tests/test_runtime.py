@@ -10,7 +10,8 @@ import scipy.io
 
 from twodof import robots
 from twodof.cli import main
-from twodof.control.digital import Coefficients, Digital2DOF, from_digital
+from twodof.control.digital import Coefficients, Digital2DOF
+from twodof.control.digitize import from_digital
 from twodof.runtime import ControlLoop, SimulatedRobot
 from twodof.runtime.run import run_scenario
 from twodof.runtime.safety import SafetyPolicy

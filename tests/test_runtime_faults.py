@@ -15,9 +15,9 @@ import scipy.io
 
 import twodof
 from twodof import robots
-from twodof.control.digital import Coefficients, DigitalPD, DigitalPID, from_digital
+from twodof.control.digital import Coefficients, DigitalPD, DigitalPID
+from twodof.control.digitize import digital_pd, digital_pid, discretize, from_digital
 from twodof.control.kinds import get
-from twodof.discrete import digital_pd, digital_pid, discretize
 from twodof.errors import DesignError
 from twodof.runtime import ControlLoop, SimulatedRobot
 from twodof.runtime.log import read_stream

@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 import twodof
 from twodof import robots
 from twodof.control.linear import joint_ss
-from twodof.discrete import discretize
+from twodof.control.digitize import discretize
 from twodof.linearize import joint_models
 from twodof.sim.engine import Event, SimulationDiverged, SimulationError, simulate_system
 from twodof.sim.references import LSPB, Hold, Poly9

@@ -10,7 +10,7 @@ import pytest
 
 from twodof import robots
 from twodof.cli import main
-from twodof.control.digital import from_digital
+from twodof.control.digitize import from_digital
 from twodof.runtime import ControlLoop, SimulatedRobot
 from twodof.runtime.hardware import HardwareError
 from twodof.sim.engine import RunPlan, SimulationError, run

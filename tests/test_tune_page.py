@@ -23,7 +23,7 @@ import pytest
 from twodof import analysis as A
 from twodof.ctrlfile import load_controller
 from twodof.design import lqr_2dof
-from twodof.discrete import discretize
+from twodof.control.digitize import discretize
 from twodof.report.compare import compare
 from twodof.tune import model as M
 

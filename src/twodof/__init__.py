@@ -31,7 +31,7 @@ _LAZY = {
     "loop": "analysis", "margins": "analysis",
     "joint_models": "linearize", "JointModel": "linearize",
     "TransferFunction": "tf",
-    "simulate": "sim", "discretize": "discrete", "DigitalController": "discrete",
+    "simulate": "sim", "discretize": "control.digitize", "DigitalController": "control.digitize",
     "TwoDOFError": "errors", "PolynomialError": "errors", "PlantError": "errors",
     "WeightError": "errors", "DesignError": "errors", "AccuracyWarning": "errors",
 }

@@ -10,7 +10,8 @@ for every command:
   naming the field or argument, and exit status 2; warnings raised on the
   way are folded into that line, or printed one line each on success;
 - Ctrl-C is one line and status 130, SIGTERM one line and 143: both are held
-  from the program's first line (twodof._start) until the imports are done;
+  from the program's first line (twodof._start, twodof._signals) until the
+  imports are done;
 - a bug (an exception no input should cause) is one line and status 1
   (``TWODOF_DEBUG=1`` shows its traceback).
 
@@ -19,10 +20,10 @@ Only the standard library is imported at module level.
 
 from __future__ import annotations
 
-from . import _start
+from . import _signals
 
 if __name__ == "__main__":      # `python -m twodof.cli`: hold signals before the imports
-    _start.hold()
+    _signals.hold()
 
 import argparse
 import json
@@ -713,7 +714,8 @@ def cmd_discretize(args):
     from pathlib import Path
 
     from .ctrlfile import ControllerFileError, load_controller, save_controller
-    from .discrete import DigitalController, discretize
+    from .control.digitize import discretize
+    from .control.kinds import DigitalController
     ctrl = load_controller(args.file)
     if isinstance(ctrl, DigitalController):
         raise ControllerFileError(f"{args.file}: already digital (domain z)")
@@ -1189,14 +1191,14 @@ def main(argv=None) -> int:
     try:
         return _main(argv, True)
     finally:
-        _start.hold()
+        _signals.hold()
         for s, h in old.items():
             signal.signal(s, signal.SIG_DFL if h is None else h)
 
 
 def _main(argv, main_thread: bool) -> int:
     if main_thread:                 # already held by the console script (twodof._start)
-        _start.hold()
+        _signals.hold()
     caught = []
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -1208,7 +1210,7 @@ def _main(argv, main_thread: bool) -> int:
                     _import_heavy()
                     _notice_compiles()
             finally:
-                held = _start.release(_on_sigterm) if main_thread else None
+                held = _signals.release(_on_sigterm) if main_thread else None
             if args.command is None:
                 parser.print_help()
                 return 0

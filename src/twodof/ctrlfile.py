@@ -38,7 +38,8 @@ import numpy as np
 from ._io import atomic_write_text, read_limited
 from ._tables import TableReader
 from .control import kinds
-from .discrete import DIGITAL_METHODS, DigitalController
+from .discrete import DIGITAL_METHODS
+from .control.kinds import DigitalController
 from .errors import TwoDOFError
 
 __all__ = ["ControllerFileError", "save_controller", "load_controller", "dumps", "loads",
@@ -344,7 +345,7 @@ def _check_claims(ctrl, origin):
     are, through the method and T.
     """
     from .design import Controller2DOF
-    from .discrete import METHODS, DigitalController, c2d
+    from .discrete import METHODS, c2d
     from .errors import TwoDOFError
     where = None
     try:

@@ -32,9 +32,8 @@ from .design import check_positive
 from .errors import DesignError
 from .tf import TransferFunction
 
-__all__ = ["METHODS", "DIGITAL_METHODS", "c2d", "DiscreteTF", "DigitalController",
-           "discretize", "digital_pd", "digital_pid", "polynomial_digital", "provenance",
-           "loop_is_stable"]
+__all__ = ["METHODS", "DIGITAL_METHODS", "c2d", "DiscreteTF", "discretize_tf", "pd_b4",
+           "pid_b6", "polynomial_digital", "provenance", "loop_is_stable", "check_T"]
 
 METHODS = ("impulse", "zoh", "forward", "backward", "tustin", "matched")
 _ALIASES = {"step": "zoh", "step-invariant": "zoh", "impulse-invariant": "impulse",
@@ -55,7 +54,8 @@ def _method(method: str) -> str:
 T_MAX = 1e6
 
 
-def _check_T(T) -> float:
+def check_T(T) -> float:
+    """A sampling period T (s): finite, > 0, at most T_MAX."""
     T = check_positive(T, "sampling period T", DesignError, " (s)")
     if T > T_MAX:
         raise DesignError(f"sampling period T = {T:g} s is longer than {T_MAX:g} s")
@@ -114,7 +114,7 @@ def c2d(num, den, T, method: str = "tustin", prewarp: float | None = None):
     The substitution methods accept an improper C(s) of relative degree −1
     (a PD); the others need a proper one. `prewarp` (rad/s) applies to Tustin.
     """
-    T = _check_T(T)
+    T = check_T(T)
     method = _method(method)
     num, den = poly.trim(np.asarray(num, float)), poly.as_poly(den, "denominator")
     if prewarp is not None and method != "tustin":
@@ -162,47 +162,6 @@ class DiscreteTF:
 DIGITAL_METHODS = METHODS + ("B.6",)
 
 
-@dataclass(frozen=True, eq=False)
-class DigitalController:
-    """A digital controller (B.2)–(B.3): k(z) u = q(z) r − h(z) y, period T (s).
-
-    `kind` names its controller kind (:mod:`twodof.control.kinds`), which checks
-    the coefficient layout its difference equation needs: any proper h, q, k
-    for "2dof" and "polynomial"; (B.4) for "pd" and (B.6) for "pid", whose
-    coefficients are stored normalized (k monic). Arrays read-only.
-    """
-
-    h: np.ndarray
-    q: np.ndarray
-    k: np.ndarray
-    T: float
-    method: str = ""
-    name: str = "2DOF"
-    kind: str = "2dof"
-    source: dict = None    #: provenance: the analog polynomials, plant and weights
-    umax: float | None = None   #: torque limit |u| <= umax (N m or N), None: none
-
-    def __post_init__(self):
-        from .control import kinds
-        if self.umax is not None:
-            object.__setattr__(self, "umax", check_positive(self.umax, "umax", DesignError,
-                                                            " (N m)"))
-        kind = kinds.get(self.kind)
-        if not kind.per_joint:
-            raise DesignError(f"controller kind {self.kind!r} has no digital form")
-        if self.method not in DIGITAL_METHODS + ("",):
-            raise DesignError(f"unknown digital method {self.method!r}; expected one of "
-                              f"{', '.join(DIGITAL_METHODS)}")
-        polys = [np.array(poly.as_poly(getattr(self, f), f)) for f in ("h", "q", "k")]
-        object.__setattr__(self, "T", _check_T(self.T))
-        if max(polys[0].size, polys[1].size) > polys[2].size:
-            raise DesignError("improper digital controller: deg h, deg q must be <= deg k")
-        for f, a in zip(("h", "q", "k"), kind.check_digital(*polys)):
-            a = np.array(a, float)
-            a.setflags(write=False)
-            object.__setattr__(self, f, a)
-
-
 def _check_resolution(obj, T):
     """Refuse a T so short against the controller's dynamics that the digital
     coefficients keep fewer than ~8 significant digits of them: the z-domain roots
@@ -228,7 +187,7 @@ def polynomial_digital(obj, T, method, prewarp=None):
     """(h(z), q(z), k(z)) of a controller's polynomials by a method of Table B.1, one
     common denominator k(z), in the unnormalized form of (B.2) for the substitution
     methods."""
-    T = _check_T(T)
+    T = check_T(T)
     m_ = _method(method)
     if prewarp is not None and m_ != "tustin":
         raise DesignError("prewarp applies to the tustin method only")
@@ -264,22 +223,12 @@ def provenance(obj, prewarp=None) -> dict:
     return {k: v for k, v in source.items() if v is not None}
 
 
-def discretize(obj, T, method: str = "tustin", prewarp: float | None = None):
-    """Digital equivalent of a controller or transfer function (Table B.1).
-
-    A controller (2DOF, PD, PID, polynomial) gives the :class:`DigitalController` its
-    kind defines (:mod:`twodof.control.kinds`): h(z), q(z), k(z) of (B.2) with one
-    common denominator. A PD by backward differences is (B.4), kind "pd"; by any
-    other method its digital form is not (B.4) and it is kind "polynomial" (run by
-    the general difference equation), as is a PID by any method of Table B.1 (its
-    (B.6) form is method "B.6"). A TransferFunction or a (num, den) pair gives a
-    :class:`DiscreteTF`.
-    """
+def discretize_tf(obj, T, method: str = "tustin", prewarp: float | None = None) -> "DiscreteTF":
+    """Digital equivalent of a transfer function (a TransferFunction or a (num, den) pair)
+    by a method of Table B.1. A controller is made digital by its kind:
+    :func:`twodof.control.digitize.discretize`."""
     if obj is None:
         raise DesignError("discretize needs a controller or a transfer function, got None")
-    if hasattr(obj, "h") and hasattr(obj, "k"):
-        from .control import kinds
-        return kinds.of(obj).discretize(obj, T, method, prewarp)
     if isinstance(obj, TransferFunction):
         num, den = obj.num, obj.den
     else:
@@ -288,28 +237,27 @@ def discretize(obj, T, method: str = "tustin", prewarp: float | None = None):
         except (TypeError, ValueError):
             raise DesignError(f"discretize needs a controller, a TransferFunction or a "
                               f"(num, den) pair, got {type(obj).__name__}") from None
-    T = _check_T(T)
+    T = check_T(T)
     nz, dz = c2d(num, den, T, _method(method), prewarp)
     return DiscreteTF(num=nz, den=dz, T=T)
 
 
-def digital_pd(Kp: float, Kd: float, T: float, name: str = "PD") -> DigitalController:
-    """u(k) = Kp e(k) + Kd (e(k) − e(k−1))/T, (B.4): backward difference of Kp + Kd s."""
-    T = _check_T(T)
-    a = [Kp + Kd / T, -Kd / T]
-    return DigitalController(h=a, q=a, k=[1.0, 0.0], T=T, method="backward", name=name,
-                             kind="pd")
+def pd_b4(Kp: float, Kd: float, T: float):
+    """(h, q, k) of u(k) = Kp e(k) + Kd (e(k) − e(k−1))/T, (B.4): the backward
+    difference of Kp + Kd s. Kp in N m/rad, Kd in N m s/rad, T in s."""
+    T = check_T(T)
+    a = np.array([Kp + Kd / T, -Kd / T])
+    return a, a.copy(), np.array([1.0, 0.0])
 
 
-def digital_pid(Kp: float, Ki: float, Kd: float, N: float, T: float,
-                name: str = "PID") -> DigitalController:
-    """PID with filtered derivative (B.5), forward difference on the integral and
-    backward on the derivative, (B.6)–(B.8):
+def pid_b6(Kp: float, Ki: float, Kd: float, N: float, T: float):
+    """(h, q, k) of the PID with filtered derivative (B.5), forward difference on the
+    integral and backward on the derivative, (B.6)–(B.8):
 
     u(k) = −α4 u(k−1) − α5 u(k−2) + α1 e(k) + α2 e(k−1) + α3 e(k−2),
-    β = Td/(Td + N T), γ = N β, Td = Kd/Kp.
+    β = Td/(Td + N T), γ = N β, Td = Kd/Kp; h = q = [α1, α2, α3], k = [1, α4, α5].
     """
-    T = _check_T(T)
+    T = check_T(T)
     if not (Kp > 0 and N > 0):
         raise DesignError(f"digital PID needs Kp > 0 and N > 0, got Kp = {Kp}, N = {N}")
     Td = Kd / Kp
@@ -319,5 +267,5 @@ def digital_pid(Kp: float, Ki: float, Kd: float, N: float, T: float,
     a2 = T * Ki - (1 + beta) * Kp - 2 * Kp * gamma
     a3 = Kp * beta - T * Ki * beta + Kp * gamma
     a4, a5 = -(1 + beta), beta
-    return DigitalController(h=[a1, a2, a3], q=[a1, a2, a3], k=[1.0, a4, a5], T=T,
-                             method="B.6", name=name, kind="pid")
+    a = np.array([a1, a2, a3])
+    return a, a.copy(), np.array([1.0, a4, a5])

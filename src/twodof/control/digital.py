@@ -28,11 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..discrete import DigitalController, digital_pd, digital_pid
+from ..discrete import pd_b4, pid_b6
 from ..errors import DesignError
 
-__all__ = ["Coefficients", "Digital2DOF", "DigitalPD", "DigitalPID", "RampFilter",
-           "from_digital"]
+__all__ = ["Coefficients", "Digital2DOF", "DigitalPD", "DigitalPID", "RampFilter"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -249,8 +248,7 @@ class DigitalPD(_Base):
             raise DesignError("derivative must be 'difference' (B.4) or 'measured'")
         if not bumpless_tau > 0:
             raise DesignError("bumpless_tau must be > 0 (s)")
-        d = digital_pd(Kp, Kd, T)
-        super().__init__(Coefficients.of(d.h, d.q, d.k, T), umax, name)
+        super().__init__(Coefficients.of(*pd_b4(Kp, Kd, T), T), umax, name)
         self.derivative = derivative
         self.bias = 0.0
         self._decay = math.exp(-T / bumpless_tau)
@@ -271,8 +269,7 @@ class DigitalPD(_Base):
         check_b4(coeffs)
 
     def set_gains(self, Kp, Kd):
-        d = digital_pd(Kp, Kd, self.T)
-        self.set_coefficients(Coefficients.of(d.h, d.q, d.k, self.T))
+        self.set_coefficients(Coefficients.of(*pd_b4(Kp, Kd, self.T), self.T))
 
     def step(self, r, y, r_dot=None, y_dot=None) -> float:
         c = self._c                                     # one read: never a torn update
@@ -309,8 +306,7 @@ class DigitalPID(_Base):
     kind = "pid"
 
     def __init__(self, Kp, Ki, Kd, N, T, umax=math.inf, name="PID"):
-        d = digital_pid(Kp, Ki, Kd, N, T)
-        super().__init__(Coefficients.of(d.h, d.q, d.k, T), umax, name)
+        super().__init__(Coefficients.of(*pid_b6(Kp, Ki, Kd, N, T), T), umax, name)
 
     @classmethod
     def from_coefficients(cls, coeffs: Coefficients, umax=math.inf, name="PID") -> DigitalPID:
@@ -332,8 +328,7 @@ class DigitalPID(_Base):
 
     def set_gains(self, Kp, Ki, Kd, N=None):
         N = self.gains[3] if N is None else N
-        d = digital_pid(Kp, Ki, Kd, N, self.T)
-        self.set_coefficients(Coefficients.of(d.h, d.q, d.k, self.T))
+        self.set_coefficients(Coefficients.of(*pid_b6(Kp, Ki, Kd, N, self.T), self.T))
 
     def step(self, r, y, r_dot=None, y_dot=None) -> float:
         c = self._c
@@ -376,13 +371,3 @@ class RampFilter:
         d = self.rate * self.T
         self.value += min(max(target - self.value, -d), d)
         return self.value
-
-
-def from_digital(dc: DigitalController, umax: float | None = None, form: str = "B.3"):
-    """The running controller for a digital controller, as its kind defines it:
-    Digital2DOF for 2dof and polynomial (form (B.3) or "direct"), DigitalPD (B.4),
-    DigitalPID (B.6). `umax` (N m) defaults to the controller's own limit, if any."""
-    from .kinds import get
-    if umax is None:
-        umax = math.inf if dc.umax is None else dc.umax
-    return get(dc.kind).runner(dc, umax, form)

@@ -18,7 +18,8 @@ from pathlib import Path
 
 from .._io import atomic_write_text, check_user_target
 from ..control import kinds
-from ..discrete import DIGITAL_METHODS, DigitalController
+from ..control.kinds import DigitalController
+from ..discrete import DIGITAL_METHODS
 from ..errors import TwoDOFError
 
 __all__ = ["export_c", "ExportError"]

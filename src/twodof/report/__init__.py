@@ -9,12 +9,10 @@ To add a section, write a function ``(Context) -> Section`` (in
 
 from __future__ import annotations
 
-import datetime
-import platform
-import subprocess
 import time
 from pathlib import Path
 
+from .._html import stamp
 from .._io import atomic_write_text
 from . import criteria
 from . import digital as D
@@ -47,29 +45,6 @@ _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's
           "margin it is <i>inconclusive</i>. A run that has not settled by its end is said so "
           "in words; ∞ appears only as a gain margin (no gain increase destabilizes the loop) "
           "or as the time of a run that never settles inside a comparison.</p>")
-
-
-def stamp() -> str:
-    """What made this report: twodof's version (and git commit when run from a checkout),
-    the date, Python and the numeric libraries' versions."""
-    import numba
-    import numpy
-    import scipy
-
-    from .. import __version__
-    where = Path(__file__).resolve().parents[3]
-    commit = ""
-    if (where / ".git").exists():
-        try:
-            r = subprocess.run(["git", "-C", str(where), "describe", "--always", "--dirty"],
-                               capture_output=True, text=True, timeout=10)
-            commit = r.stdout.strip() if r.returncode == 0 else ""
-        except (OSError, subprocess.SubprocessError):
-            commit = ""
-    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    return (f"twodof {__version__}{f' (commit {commit})' if commit else ''}, {now}; "
-            f"Python {platform.python_version()}, numpy {numpy.__version__}, "
-            f"scipy {scipy.__version__}, numba {numba.__version__}")
 
 
 def build(out="report", progress=None, sections=None) -> Path:

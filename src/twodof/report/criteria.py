@@ -44,8 +44,20 @@ class Decision:
         return self.result == "holds"
 
 
+def num(v, spec: str = ".4g") -> str:
+    """A number in format `spec`, ∞ for infinities, — for NaN (a diverged run) and 0 for
+    a magnitude below ZERO (rounding noise, said once in the report's introduction)."""
+    v = float(v)
+    if math.isnan(v):
+        return "—"
+    if math.isinf(v):
+        return "∞" if v > 0 else "−∞"
+    if abs(v) < ZERO:
+        return "0"
+    return format(v, spec)
+
+
 def _n(v: float, unit: str) -> str:
-    from .html import num
     if math.isinf(v):
         return "never (∞)"
     return f"{num(v, '.4g')}{' ' + unit if unit else ''}"

@@ -17,7 +17,8 @@ from scipy import integrate, signal
 
 from .. import robots
 from ..design import lqr_2dof
-from ..discrete import METHODS, discretize, loop_is_stable
+from ..discrete import METHODS, loop_is_stable
+from ..control.digitize import discretize
 from ..linearize import joint_models
 from ..sim.scenario import build_controllers, load_scenario
 from .html import Section, esc, fmt, table

@@ -33,7 +33,7 @@ from ..sim.scenario import (DesignContext, build_plant, load_scenario, simulate,
                             with_controller, with_design)
 from ..viz.embed import frame_file
 from . import criteria as K
-from .html import DECIDED, Section, esc, fmt, num, table
+from .html import DECIDED, Section, esc, fmt, num
 
 TOL = 1e-4   #: "zero" steady-state error, rad or m: the settling band of the metrics
 

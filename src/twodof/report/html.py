@@ -28,11 +28,12 @@ reshaped run (a longer duration, assumed gains) says so in its row.
 
 from __future__ import annotations
 
-import html
 import math
 from dataclasses import dataclass, field
 
-from .criteria import MARGIN, ZERO, Decision
+from .._html import CSS, esc, table
+from .._html import Section as _Section
+from .criteria import MARGIN, ZERO, Decision, num
 
 __all__ = ["Claim", "Section", "CLASSES", "DECIDED", "table", "page", "esc", "fmt", "num",
            "overlap"]
@@ -59,10 +60,6 @@ CLASSES = {
 DECIDED = ("behaviour", "simulated stand-in")
 
 
-def esc(x) -> str:
-    return html.escape(str(x))
-
-
 def fmt(v, digits: int = 10) -> str:
     """A float with `digits` significant digits (∞ for infinities, 0 below ZERO);
     complex as a ± bj."""
@@ -77,19 +74,6 @@ def fmt(v, digits: int = 10) -> str:
             return "0"
         return f"{v:.{digits}g}"
     return str(v)
-
-
-def num(v, spec: str = ".4g") -> str:
-    """A number in format `spec`, ∞ for infinities, — for NaN (a diverged run) and 0 for
-    a magnitude below ZERO (rounding noise, said once in the report's introduction)."""
-    v = float(v)
-    if math.isnan(v):
-        return "—"
-    if math.isinf(v):
-        return "∞" if v > 0 else "−∞"
-    if abs(v) < ZERO:
-        return "0"
-    return format(v, spec)
 
 
 def _values(d) -> list:
@@ -149,23 +133,11 @@ def overlap(claim: Claim, rel: float = 1e-9) -> list:
 
 
 @dataclass
-class Section:
-    """One part of the report: a table or figure group of the dissertation."""
+class Section(_Section):
+    """One part of the report: a table or figure group of the dissertation, and the
+    claims it checks."""
 
-    id: str
-    title: str
-    body: list = field(default_factory=list)    #: HTML fragments in order
     claims: list = field(default_factory=list)
-
-    def p(self, text_html: str):
-        self.body.append(f"<p>{text_html}</p>")
-
-    def add(self, fragment: str):
-        self.body.append(fragment)
-
-    def figure(self, src: str, caption: str):
-        self.body.append(f'<figure><img src="{esc(src)}" alt="{esc(caption)}">'
-                         f"<figcaption>{esc(caption)}</figcaption></figure>")
 
     def claim(self, text: str, holds, cls: str, detail: str = "", reshaped: str = "",
               inputs: dict | None = None, compared: dict | None = None):
@@ -173,36 +145,7 @@ class Section:
                                  dict(compared or {})))
 
 
-def table(headers, rows, cls: str = "", text=()) -> str:
-    """An HTML table; cells are pre-escaped HTML strings. Columns whose index is in
-    `text` hold prose: left-aligned and wrapped."""
-    def c(k):
-        return ' class="text"' if k in text else ""
-    head = "".join(f"<th{c(k)}>{h}</th>" for k, h in enumerate(headers))
-    body = "".join("<tr>" + "".join(f"<td{c(k)}>{x}</td>" for k, x in enumerate(r)) + "</tr>"
-                   for r in rows)
-    return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
-
-
-_CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1150px;margin:2em auto;
-padding:0 1em;color:#222;line-height:1.45}
-h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
-table{border-collapse:collapse;margin:.8em 0;font-size:.9em;max-width:100%}
-th,td{border:1px solid #ccc;padding:.25em .6em;text-align:right;font-variant-numeric:tabular-nums;
-white-space:nowrap}
-th{white-space:normal;vertical-align:bottom}
-td.text,th.text{white-space:normal;text-align:left}
-th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}
-.ok{color:#0a6d0a;font-weight:600}.bad{color:#b00020;font-weight:600}.na{color:#666}
-.maybe{color:#8a5a00;font-weight:600}
-figure{margin:1em 0}img{max-width:100%;border:1px solid #eee}
-figcaption{font-size:.85em;color:#555}code{background:#f6f6f6;padding:0 .2em;
-overflow-wrap:anywhere}
-nav ol{columns:2;column-gap:3em;list-style-position:inside;padding-left:0}
-nav li{break-inside:avoid;padding-left:2em;text-indent:-2em}
-.stamp{font-size:.85em;color:#555}
-"""
+_CSS = CSS
 
 _RESULT_CSS = {"holds": "ok", "does not hold": "bad", "inconclusive": "maybe"}
 

@@ -622,7 +622,7 @@ def chapter_5_design(ctx: Context) -> Section:
 
 def table_4_7(ctx: Context) -> Section:
     """Table 4.7 and appendix C: the digital SCARA controllers (Tustin, T = 1 ms)."""
-    from ..discrete import discretize
+    from ..control.digitize import discretize
     s = Section("table-4-7", "Table 4.7 and appendix C — digital 2DOF controllers, Tustin at 1 ms")
     models = joint_models(robots.load("scara4", "nominal"))
     analog = [lqr_2dof(*models[j], RHO, SIGMA) for j in (0, 1)]

@@ -183,6 +183,14 @@ def _csv_text(d) -> str:
     return head + "\n" + "\n".join(lines) + ("\n" if lines else "")
 
 
+def controller_codes() -> dict:
+    """Codes of the active controller in the log: 0 none, each kind's own, and 127 on the
+    rows where the safety policy's action ran."""
+    from ..control import kinds
+    from ..control.kernels import SAFE
+    return {"none": 0, **{k: kinds.get(k).code for k in kinds.names()}, "safe action": SAFE}
+
+
 def convert(stream_path, codes: dict | None = None) -> tuple:
     """Write ``<log>.csv`` and ``<log>.mat`` from a ``<log>.stream``; returns their paths."""
     d = read_stream(stream_path)
@@ -192,7 +200,6 @@ def convert(stream_path, codes: dict | None = None) -> tuple:
         if os.path.lexists(p):
             raise LogError(f"{p} exists; converting would overwrite it (move it away first)")
     if codes is None:
-        from .loop import controller_codes
         codes = controller_codes()
     text = _csv_text(d)
     atomic_write(csv, lambda tmp: Path(tmp).write_text(text))

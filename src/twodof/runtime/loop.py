@@ -42,7 +42,7 @@ from . import realtime as realtime_mod
 from . import rt_layout as C
 from .cycle import load_row, pack, store_row, unpack
 from .hardware import HardwareError
-from .log import StreamLog
+from .log import StreamLog, controller_codes
 from .safety import REASONS, Fault, SafetyPolicy
 
 __all__ = ["ControlLoop", "LoopReport", "LoopError", "controller_codes"]
@@ -54,14 +54,6 @@ RETURN_EVERY = 0.1
 
 class LoopError(TwoDOFError, ValueError):
     """A bad loop set-up or request."""
-
-
-def controller_codes() -> dict:
-    """Codes of the active controller in the log: 0 none, each kind's own, and 127 on the
-    rows where the safety policy's action ran."""
-    from ..control import kinds
-    return {"none": 0, **{k: kinds.get(k).code for k in kinds.names()},
-            "safe action": KN.SAFE}
 
 
 def _code(c) -> int:

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ..control import kinds
-from ..control.digital import from_digital
+from ..control.digitize import from_digital
 from ..sim.scenario import ScenarioError, build_controllers, build_plant, entry_of, load_scenario
 from .hardware import SimulatedRobot
 from .loop import ControlLoop

@@ -45,7 +45,7 @@ from numba import njit, prange
 from twodof.robots.registry import template_dynamics as _dynamics  # SPECIALIZE
 from twodof.robots.registry import template_prepare as _prepare  # SPECIALIZE
 from twodof.sim.layout import (IAE, MAXE, PEAKU, PREVE, PREVT, QMAX, R, RD, RDD, SAT, UFF,
-                               Control, Drive, Met, Plant, Rec, State, Work)
+                               Work)
 
 FLEXIBLE = False  # SPECIALIZE: True in the copy for Spong's flexible-joint model
 NJ = 0  # SPECIALIZE: the number of joints in the copy compiled for one (a constant, so that

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from .spec import SweepError, SweepSpec, variant_scenario
+from .spec import SweepError, SweepSpec, meets, variant_scenario
 from .store import SweepStore
 
 __all__ = ["run_chunk", "run_sweep", "metric_columns"]
@@ -67,15 +67,6 @@ def run_chunk(spec: SweepSpec, k: int) -> dict:
         cols["meets"] = meets(cols, res.joint_names, spec.requirements)
         out.append(cols)
     return {key: np.concatenate([o[key] for o in out]) for key in out[0]}
-
-
-def meets(cols, joints, requirements) -> np.ndarray:
-    ok = cols["stable"].copy()
-    for req, bound in requirements.items():
-        for jn in joints:
-            v = cols[f"{req}.{jn}"]
-            ok &= np.nan_to_num(v, nan=math.inf) <= bound
-    return ok
 
 
 def _table(cols):

@@ -52,7 +52,7 @@ from .._tables import TableReader
 from .._text import LIMITS_TEXT, within_limits
 from ..errors import TwoDOFError
 
-__all__ = ["SweepError", "Parameter", "SweepSpec", "load_sweep", "variant_scenario",
+__all__ = ["SweepError", "Parameter", "SweepSpec", "load_sweep", "variant_scenario", "meets",
            "REQUIREMENTS", "SAMPLINGS"]
 
 MAX_BYTES = 1_000_000
@@ -512,3 +512,14 @@ def load_sweep(path) -> SweepSpec:
     _check_support(scn, params, origin)
     _check_physical(spec, scn, origin)
     return spec
+
+
+def meets(cols, joints, requirements) -> np.ndarray:
+    """Per row of a results table: stable and every joint's metric within the sweep's
+    requirements (a NaN metric, a diverged run, meets none)."""
+    ok = cols["stable"].copy()
+    for req, bound in requirements.items():
+        for jn in joints:
+            v = cols[f"{req}.{jn}"]
+            ok &= np.nan_to_num(v, nan=math.inf) <= bound
+    return ok

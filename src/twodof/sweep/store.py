@@ -41,7 +41,7 @@ import numpy as np
 
 from .._io import atomic_write_text, open_regular, read_limited, target_mode
 from ..errors import OutputError
-from .spec import SweepError, SweepSpec
+from .spec import SweepError, SweepSpec, meets
 
 __all__ = ["SweepStore", "FORMAT", "VERSION", "LOCK", "META_KEY"]
 
@@ -425,7 +425,6 @@ class SweepStore:
             if not np.array_equal(cols[f"p.{name}"], np.tile(values[name], len(ctrls))):
                 raise SweepError(f"{bad} column 'p.{name}' differs from the sweep's variants "
                                  f"{lo}..{hi - 1}")
-        from .run import meets
         if not np.array_equal(cols["meets"], meets(cols, self.spec.joints,
                                                    self.spec.requirements)):
             raise SweepError(f"{bad} column 'meets' disagrees with its stable and metric "

@@ -256,13 +256,11 @@ def page_sections(summary: Summary, out, Section, table, esc):
 
 def write_page(summary: Summary, out) -> str:
     """DIR/summary.html; returns its path."""
+    from .._html import CSS, Section, esc, stamp, table
     from .._io import atomic_write_text
-    from ..report import stamp
-    from ..report.html import Section, esc, table
     sec = page_sections(summary, out, Section, table, esc)
-    from ..report.html import _CSS
     html = (f"<!doctype html><html><head><meta charset='utf-8'><title>twodof sweep</title>"
-            f"<style>{_CSS}</style></head><body><h1>twodof sweep: {esc(summary.spec.origin)}"
+            f"<style>{CSS}</style></head><body><h1>twodof sweep: {esc(summary.spec.origin)}"
             f"</h1><p class='stamp'>{esc(stamp())}</p>"
             f"<pre>{esc(text(summary))}</pre>" + "".join(sec.body) + "</body></html>")
     path = out / "summary.html"

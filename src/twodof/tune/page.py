@@ -636,7 +636,7 @@ class Page:
     @_guarded
     def save(self):
         from ..ctrlfile import save_controller
-        from ..discrete import discretize
+        from ..control.digitize import discretize
         if self.view is None or self._failed:
             self._save_text("not saved: the page shows an error, so its inputs are not the "
                             "design drawn; fix them first", bad=True)

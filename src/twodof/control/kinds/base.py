@@ -22,10 +22,17 @@ new kind is one module that subclasses :class:`ControllerKind` and calls
 
 from __future__ import annotations
 
-from ...errors import TwoDOFError
+from dataclasses import dataclass
+
+import numpy as np
+
+from ... import poly
+from ...design import check_positive
+from ...discrete import DIGITAL_METHODS, check_T
+from ...errors import DesignError, TwoDOFError
 
 __all__ = ["ControllerKind", "ControllerKindError", "register", "get", "names", "of",
-           "per_joint_names", "per_joint"]
+           "per_joint_names", "per_joint", "DigitalController"]
 
 
 class ControllerKindError(TwoDOFError, ValueError):
@@ -157,3 +164,43 @@ def get(name) -> ControllerKind:
 def of(ctrl) -> ControllerKind:
     """The kind of a controller object (by its ``kind`` attribute)."""
     return get(getattr(ctrl, "kind", None))
+
+
+@dataclass(frozen=True, eq=False)
+class DigitalController:
+    """A digital controller (B.2)–(B.3): k(z) u = q(z) r − h(z) y, period T (s).
+
+    `kind` names its controller kind (this registry), which checks
+    the coefficient layout its difference equation needs: any proper h, q, k
+    for "2dof" and "polynomial"; (B.4) for "pd" and (B.6) for "pid", whose
+    coefficients are stored normalized (k monic). Arrays read-only.
+    """
+
+    h: np.ndarray
+    q: np.ndarray
+    k: np.ndarray
+    T: float
+    method: str = ""
+    name: str = "2DOF"
+    kind: str = "2dof"
+    source: dict = None    #: provenance: the analog polynomials, plant and weights
+    umax: float | None = None   #: torque limit |u| <= umax (N m or N), None: none
+
+    def __post_init__(self):
+        if self.umax is not None:
+            object.__setattr__(self, "umax", check_positive(self.umax, "umax", DesignError,
+                                                            " (N m)"))
+        kind = get(self.kind)
+        if not kind.per_joint:
+            raise DesignError(f"controller kind {self.kind!r} has no digital form")
+        if self.method not in DIGITAL_METHODS + ("",):
+            raise DesignError(f"unknown digital method {self.method!r}; expected one of "
+                              f"{', '.join(DIGITAL_METHODS)}")
+        polys = [np.array(poly.as_poly(getattr(self, f), f)) for f in ("h", "q", "k")]
+        object.__setattr__(self, "T", check_T(self.T))
+        if max(polys[0].size, polys[1].size) > polys[2].size:
+            raise DesignError("improper digital controller: deg h, deg q must be <= deg k")
+        for f, a in zip(("h", "q", "k"), kind.check_digital(*polys)):
+            a = np.array(a, float)
+            a.setflags(write=False)
+            object.__setattr__(self, f, a)

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...discrete import DigitalController, digital_pd, polynomial_digital, provenance
+from ...discrete import pd_b4, polynomial_digital, provenance
 from ...errors import DesignError
 from ...pid import PD
 from ..digital import DigitalPD
-from .base import ControllerKind, per_joint, register
+from .base import ControllerKind, DigitalController, per_joint, register
 from .polynomial import _canonical
 
 __all__ = ["PDKind", "PDSpec"]
@@ -67,8 +67,8 @@ class PDKind(ControllerKind):
 
     def sampled(self, ctrl, T, method):
         """(B.4), whatever the scenario's method."""
-        d = digital_pd(ctrl.Kp, ctrl.Kd, T, name=ctrl.name)
-        return DigitalController(h=d.h, q=d.q, k=d.k, T=d.T, method=d.method, name=d.name,
+        h, q, k = pd_b4(ctrl.Kp, ctrl.Kd, T)
+        return DigitalController(h=h, q=q, k=k, T=T, method="backward", name=ctrl.name,
                                  kind="pd", source=provenance(ctrl))
 
     def check_digital(self, h, q, k):

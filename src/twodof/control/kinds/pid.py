@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...discrete import DigitalController, digital_pid, polynomial_digital, provenance
+from ...discrete import pid_b6, polynomial_digital, provenance
 from ...pid import PID
 from ..digital import Coefficients, DigitalPID
-from .base import ControllerKind, per_joint, register
+from .base import ControllerKind, DigitalController, per_joint, register
 from .pd import _normalized, _same_polynomials
 from .polynomial import _canonical
 
@@ -64,8 +64,8 @@ class PIDKind(ControllerKind):
     def sampled(self, ctrl, T, method):
         """(B.6), whatever the scenario's method (N = 3 when the PID has none)."""
         N = N_DEFAULT if ctrl.N is None else ctrl.N
-        d = digital_pid(ctrl.Kp, ctrl.Ki, ctrl.Kd, N, T, name=ctrl.name)
-        return DigitalController(h=d.h, q=d.q, k=d.k, T=d.T, method="B.6", name=d.name,
+        h, q, k = pid_b6(ctrl.Kp, ctrl.Ki, ctrl.Kd, N, T)
+        return DigitalController(h=h, q=q, k=k, T=T, method="B.6", name=ctrl.name,
                                  kind="pid", source=provenance(ctrl))
 
     def check_digital(self, h, q, k):

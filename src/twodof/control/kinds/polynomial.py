@@ -11,9 +11,9 @@ from __future__ import annotations
 
 
 from ...design import PolynomialController
-from ...discrete import DigitalController, polynomial_digital, provenance
+from ...discrete import polynomial_digital, provenance
 from ..digital import Coefficients, Digital2DOF
-from .base import ControllerKind, ControllerKindError, per_joint, register
+from .base import ControllerKind, ControllerKindError, DigitalController, per_joint, register
 
 __all__ = ["PolynomialKind"]
 

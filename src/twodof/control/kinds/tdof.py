@@ -19,9 +19,9 @@ import numpy as np
 
 from ... import poly
 from ...design import Controller2DOF, DesignData, lqr_2dof
-from ...discrete import DigitalController, loop_is_stable, polynomial_digital, provenance
+from ...discrete import loop_is_stable, polynomial_digital, provenance
 from ...errors import DesignError
-from .base import per_joint, register
+from .base import DigitalController, per_joint, register
 from .polynomial import PolynomialKind, _canonical
 
 __all__ = ["TwoDOFKind", "TwoDOFSpec"]

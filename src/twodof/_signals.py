@@ -1,0 +1,36 @@
+"""SIGINT and SIGTERM held while the command line starts (see twodof._start): Python
+turns SIGINT into a KeyboardInterrupt at any bytecode, inside an import too, and an
+import of a compiled extension cut half-way can crash the interpreter at exit. Held
+signals are honoured by :func:`twodof.cli.main` once its imports are done.
+
+Standard library only.
+"""
+
+from __future__ import annotations
+
+import signal
+
+__all__ = ["hold", "release", "held"]
+
+#: the signals that arrived while held, in order
+held: list[int] = []
+
+
+def _hold(signum, frame):
+    held.append(signum)
+
+
+def hold() -> None:
+    """Hold SIGINT and SIGTERM (record them in :data:`held`) until :func:`release`."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, _hold)
+
+
+def release(on_sigterm) -> int | None:
+    """SIGINT back to KeyboardInterrupt, SIGTERM to `on_sigterm`; returns the first signal
+    held meanwhile (and forgets them)."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, on_sigterm)
+    first = held[0] if held else None
+    held.clear()
+    return first
