@@ -65,6 +65,7 @@ class Regressor:
     link: tuple              #: per name of π: the 1-based link it belongs to
     _Y: object               #: (q, qd, qdd) -> (N, n, len(inertial))
     _pi: object              #: robot -> π
+    axis: tuple = ()         #: per link: its joint's axis as 0, 1, 2 (x, y, z of its frame)
 
     @property
     def n(self) -> int:
@@ -334,7 +335,9 @@ def _chain(robot) -> Regressor:
             out += [m, *h, IO[0, 0], IO[0, 1], IO[0, 2], IO[1, 1], IO[1, 2], IO[2, 2]]
         return out
     link = tuple(j for j in range(1, n + 1) for _ in CHAIN_LINK)
-    return Regressor(robot, names, meaning, link, Y, pi)
+    axis = tuple(int(np.argmax(np.abs(a))) if np.isclose(np.abs(a).max(), 1.0) else 2
+                 for _, _, _, a in joints)
+    return Regressor(robot, names, meaning, link, Y, pi, axis)
 
 
 _KINDS = {"planar2": _planar2, "scara4": _scara4, "chain": _chain}
