@@ -58,3 +58,49 @@ def test_per_joint_and_hold_and_step():
 def test_inconsistent_references_are_named(bad):
     with pytest.raises(TrajectoryError):
         bad()
+
+
+def _fourier():
+    from twodof.sim.references import Fourier
+    return Fourier(omega=2 * np.pi / 5, offset=[0.2, -0.4],
+                   a=[[0.3, -0.1, 0.05], [0.0, 0.4, -0.2]],
+                   b=[[0.1, 0.2, -0.15], [-0.3, 0.0, 0.1]])
+
+
+def test_fourier_derivatives_are_those_of_the_position_and_it_repeats_every_period():
+    """Swevers' series (3): r' and r'' against finite differences of r (independent of the
+    closed forms), and r(t + 2π/ω_f) = r(t)."""
+    ref = _fourier()
+    t = np.linspace(0, 10, 100001)
+    r, rd, rdd = ref.evaluate(t)
+    np.testing.assert_allclose(np.gradient(r, t, axis=0)[5:-5], rd[5:-5], atol=1e-7)
+    np.testing.assert_allclose(np.gradient(rd, t, axis=0)[5:-5], rdd[5:-5], atol=1e-6)
+    r2 = ref.evaluate(t + ref.period)
+    for x, y in zip(r2, (r, rd, rdd)):
+        np.testing.assert_allclose(x, y, atol=1e-12)
+    assert ref.end_time() == np.inf and ref.n == 2
+
+
+def test_fourier_speed_amplitudes_are_the_coefficients():
+    """r' = Σ a_l cos(l ω t) + b_l sin(l ω t): at t = 0 it is Σ a_l, a quarter period of
+    the first harmonic alone later Σ b_l sin(l π / 2)."""
+    from twodof.sim.references import Fourier
+    ref = _fourier()
+    _, rd0, _ = ref.evaluate([0.0])
+    np.testing.assert_allclose(rd0[0], ref.a.sum(axis=1), atol=1e-15)
+    one = Fourier(omega=1.0, offset=[0.0], a=[[0.0]], b=[[2.0]])
+    _, rd, _ = one.evaluate([np.pi / 2])
+    assert rd[0, 0] == pytest.approx(2.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(omega=0.0), "omega"), (dict(omega=float("nan")), "omega"),
+    (dict(a=[[0.1, 0.2]]), "one row"), (dict(b=[[0.1], [0.2]]), "same number"),
+    (dict(a=[[0.1, float("inf")], [0, 0]]), "finite")])
+def test_inconsistent_fourier_references_are_named(kw, words):
+    from twodof.sim.references import Fourier
+    args = dict(omega=1.0, offset=[0.0, 0.0], a=[[0.1, 0.2], [0.0, 0.1]],
+                b=[[0.0, 0.1], [0.2, 0.0]])
+    args.update(kw)
+    with pytest.raises(TrajectoryError, match=words):
+        Fourier(**args)

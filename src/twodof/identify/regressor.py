@@ -307,14 +307,13 @@ def _chain(robot) -> Regressor:
             F = blocks[i]
             for j in range(i, -1, -1):
                 rev, a = joints[j][0], joints[j][3]
-                out[:, j, 10 * i:10 * i + 10] = np.einsum("a,nak->nk", a,
-                                                          F[:, 0:3] if rev else F[:, 3:6])
+                out[:, j, 10 * i:10 * i + 10] = a @ (F[:, 0:3] if rev else F[:, 3:6])
                 if j:
+                    # to the parent's frame: (R n + r × R f, R f) for all ten columns
                     R, r = frames[j]
-                    f = np.einsum("nab,nbk->nak", R, F[:, 3:6])
-                    nn = np.einsum("nab,nbk->nak", R, F[:, 0:3]) + np.cross(
-                        r[:, :, None], f, axisa=1, axisb=1, axisc=1)
-                    F = np.concatenate([nn, f], axis=1)
+                    RF = R @ np.concatenate([F[:, 0:3], F[:, 3:6]], axis=2)
+                    nn, f = RF[:, :, :10], RF[:, :, 10:]
+                    F = np.concatenate([nn + _skew(r) @ f, f], axis=1)
         return out
 
     def pi(rob):

@@ -13,8 +13,8 @@ import numpy as np
 
 from ..errors import TwoDOFError
 
-__all__ = ["TrajectoryError", "Reference", "Hold", "Step", "LSPB", "Poly9", "Sine", "PerJoint",
-           "POLY9"]
+__all__ = ["TrajectoryError", "Reference", "Hold", "Step", "LSPB", "Poly9", "Sine", "Fourier",
+           "PerJoint", "POLY9"]
 
 
 class TrajectoryError(TwoDOFError, ValueError):
@@ -199,6 +199,68 @@ class Sine(Reference):
         ph = self.omega * t + self.phase
         A, w = self.amplitude, self.omega
         return (self.offset + A * np.sin(ph), A * w * np.cos(ph), -A * w * w * np.sin(ph))
+
+
+@dataclass(frozen=True)
+class Fourier(Reference):
+    """The periodic excitation of Swevers et al. [SGDV97, (3)]: per joint i, with base
+    frequency ω_f (rad/s, period 2π/ω_f) and N harmonics,
+
+        r_i(t) = offset_i + Σ_l a_il/(l ω_f) sin(l ω_f t) − b_il/(l ω_f) cos(l ω_f t)
+
+    so that r_i' = Σ_l a_il cos(l ω_f t) + b_il sin(l ω_f t): `a`, `b` are (n, N) speed
+    amplitudes (rad/s or m/s).
+
+    [SGDV97] J. Swevers, C. Ganseman, D. B. Tükel, J. De Schutter, H. Van Brussel,
+    Optimal robot excitation and identification, IEEE Trans. Robot. Autom. 13(5),
+    730-740, 1997."""
+
+    omega: float
+    offset: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+
+    def __post_init__(self):
+        w = self.omega
+        if isinstance(w, bool) or not isinstance(w, (int, float, np.floating)) or \
+                not math.isfinite(w) or w <= 0:
+            raise TrajectoryError(f"fourier omega must be a finite number > 0 (rad/s), got {w!r}")
+        off = _vec(self.offset, "offset")
+        arrs = []
+        for f in ("a", "b"):
+            v = np.atleast_2d(np.asarray(getattr(self, f), dtype=float))
+            if v.ndim != 2 or v.shape[0] != off.size or v.shape[1] < 1 or \
+                    not np.all(np.isfinite(v)):
+                raise TrajectoryError(f"fourier {f} must be finite, one row of harmonics per "
+                                      f"joint ({off.size}), got shape {v.shape}")
+            arrs.append(v)
+        if arrs[0].shape != arrs[1].shape:
+            raise TrajectoryError("fourier a and b need the same number of harmonics")
+        object.__setattr__(self, "omega", float(w))
+        object.__setattr__(self, "offset", off)
+        object.__setattr__(self, "a", arrs[0])
+        object.__setattr__(self, "b", arrs[1])
+
+    @property
+    def n(self):
+        return self.offset.size
+
+    @property
+    def period(self) -> float:
+        return 2.0 * math.pi / self.omega
+
+    def end_time(self):
+        return math.inf if np.any(self.a != 0) or np.any(self.b != 0) else 0.0
+
+    def evaluate(self, t):
+        t = np.atleast_1d(np.asarray(t, float))
+        lw = self.omega * np.arange(1, self.a.shape[1] + 1)          # (N,)
+        ph = t[:, None] * lw                                          # (T, N)
+        s, c = np.sin(ph), np.cos(ph)
+        r = self.offset + s @ (self.a / lw).T - c @ (self.b / lw).T
+        rd = c @ self.a.T + s @ self.b.T
+        rdd = -s @ (self.a * lw).T + c @ (self.b * lw).T
+        return r, rd, rdd
 
 
 @dataclass(frozen=True)

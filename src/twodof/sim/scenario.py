@@ -34,7 +34,7 @@ from ..errors import TwoDOFError
 from ..linearize import joint_models
 from .engine import RunPlan, run
 from .events import Event, EventError
-from .references import LSPB, Hold, Poly9, Sine, Step, TrajectoryError
+from .references import LSPB, Fourier, Hold, Poly9, Sine, Step, TrajectoryError
 
 __all__ = ["ScenarioError", "Scenario", "RobotSpec", "DesignSpec", "SimulationSpec",
            "ControllerEntry", "DesignContext", "available", "load_scenario", "build_plant",
@@ -317,7 +317,7 @@ def _simulation(r: TableReader, n: int) -> SimulationSpec:
 
 
 def _reference(r: TableReader, n: int):
-    kind = r.string("kind", choices=("poly9", "lspb", "step", "sine", "hold"))
+    kind = r.string("kind", choices=("poly9", "lspb", "step", "sine", "hold", "fourier"))
     try:
         if kind in ("poly9", "lspb"):
             args = dict(start=r.numbers("start", n), goal=r.numbers("goal", n),
@@ -332,12 +332,28 @@ def _reference(r: TableReader, n: int):
                        omega=r.numbers("omega", n, nonneg=True),
                        phase=r.numbers("phase", n, default=np.zeros(n)),
                        offset=r.numbers("offset", n, default=np.zeros(n)))
+        elif kind == "fourier":
+            ref = _fourier(r, n)
         else:
             ref = Hold(value=r.numbers("value", n))
     except TrajectoryError as e:
         raise ScenarioError(f"{r.origin}: [reference] {e}") from None
     r.done()
     return ref
+
+
+def _fourier(r: TableReader, n: int):
+    """kind = "fourier": omega (rad/s), offset (n), a and b (n lists of N harmonics each)."""
+    rows = {}
+    for key in ("a", "b"):
+        v = r.get(key)
+        if not (isinstance(v, list) and len(v) == n and all(isinstance(x, list) for x in v)):
+            raise r._err(key, f"must be {n} lists (one per joint) of harmonic amplitudes")
+        rows[key] = [r.numbers_value(key, x) for x in v]
+        if len({x.size for x in rows[key]}) != 1:
+            raise r._err(key, "every joint needs the same number of harmonics")
+    return Fourier(omega=r.number("omega", positive=True), offset=r.numbers("offset", n),
+                   a=np.array(rows["a"]), b=np.array(rows["b"]))
 
 
 def _events(top: TableReader, n: int, duration: float, origin: str) -> tuple:

@@ -1,0 +1,263 @@
+"""A physically consistent robot nearest to the identified base parameters.
+
+The base parameters β̂ fix some combinations of the standard parameters and leave the
+others free; they may also, by noise, be no rigid body's at all (a negative mass, an
+inertia violating the triangle inequalities). The robot that design and simulation take
+is a full parameter set p that is a rigid body for every link and whose base parameters
+are nearest to the estimate in its own metric [SC14, WKS17]:
+
+    min_p  ‖L⁻¹ (β(p) − β̂)‖² + ε² ‖(p − p₀) / s‖²,   L Lᵀ = cov(β̂)
+
+The second term, small (ε = 1e-3), only picks among the sets with the same base
+parameters the one closest to the description the user gave (the nominal robot p₀:
+the URDF's CAD values, the parameter file's): a run says nothing about the
+combinations outside β.
+
+Physical consistency holds by construction, so the fit is an unconstrained (or
+bound-constrained) nonlinear least-squares problem, solved by scipy.optimize
+.least_squares (trust-region reflective):
+
+- for an arm from a URDF, each link is parameterized by the log-Cholesky factor of its
+  pseudo-inertia J = [[Σ, h], [hᵀ, m]] ⪰ 0, Σ = ½ tr(I_O) 1 − I_O [RW22]: J = U Uᵀ with
+  U upper triangular, exp on its diagonal; every U is a rigid body (positive mass,
+  inertia about the centre of mass positive definite and within the triangle
+  inequalities: J ≻ 0 is exactly that [WKS17]) and every rigid body has one U;
+- for planar2 and scara4 the parameters are the kind's own (m, lc, J per link, m and J
+  for the SCARA's links 3, 4), a rigid body of that model when each is ≥ 0: bounds.
+
+This is why scipy and not an SDP solver (cvxpy with SCS or MOSEK): the LMI J ⪰ 0 never
+needs to be stated, the problem is small (10 unknowns per link), and no further
+dependency is needed. Friction is fitted with it (viscous and Coulomb ≥ 0, the offset
+free).
+
+[SC14] C. D. Sousa, R. Cortesão, Physical feasibility of robot base inertial parameter
+identification: a linear matrix inequality approach, Int. J. Robot. Res. 33(6), 931-944,
+2014. [WKS17] P. M. Wensing, S. Kim, J.-J. E. Slotine, Linear matrix inequalities for
+physically consistent inertial parameter identification: a statistical perspective on
+the mass distribution, IEEE Robot. Autom. Lett. 3(1), 60-67, 2017. [RW22] C. Rucker,
+P. M. Wensing, Smooth parameterization of rigid-body inertia, IEEE Robot. Autom. Lett.
+7(2), 2771-2778, 2022.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+
+from .base import BaseParameters
+from .regressor import IdentifyError, Regressor
+
+__all__ = ["Consistent", "consistent", "EPSILON", "kind_parameters", "pseudo_inertia_ok"]
+
+#: weight of the pull towards the nominal description (see the module docstring)
+EPSILON = 1e-3
+#: a standard deviation is floored at this fraction of its estimate in the fit (a
+#: noise-free log gives ~1e-12: the metric stays well scaled)
+SIGMA_FLOOR = 1e-10
+
+_LINK = {"planar2": (("m1", "lc1", "J1"), ("m2", "lc2", "J2")),
+         "scara4": (("m1", "lc1", "J1"), ("m2", "lc2", "J2"), ("m3", "J3"), ("m4", "J4"))}
+
+
+def kind_parameters(robot) -> tuple:
+    """The parameters of a robot that identification fits (its inertial ones)."""
+    kind = robot.kind.name
+    if kind in _LINK:
+        return tuple(k for link in _LINK[kind] for k in link)
+    out = []
+    for j in range(1, robot.n + 1):
+        out += [f"m{j}", f"c{j}x", f"c{j}y", f"c{j}z"] + [
+            f"I{j}{a}" for a in ("xx", "xy", "xz", "yy", "yz", "zz")]
+    return tuple(out)
+
+
+# ------------------------------------------------------------------ log-Cholesky
+
+def _pseudo(pi10):
+    """J (4, 4) of a link's ten standard parameters (M, MX, MY, MZ, XX, XY, XZ, YY, YZ, ZZ)."""
+    m, hx, hy, hz, xx, xy, xz, yy, yz, zz = pi10
+    IO = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    S = 0.5 * np.trace(IO) * np.eye(3) - IO
+    J = np.zeros((4, 4))
+    J[:3, :3], J[:3, 3], J[3, :3], J[3, 3] = S, (hx, hy, hz), (hx, hy, hz), m
+    return J
+
+
+def pseudo_inertia_ok(pi10, tol=0.0) -> bool:
+    """Whether ten standard parameters are a rigid body's (J ⪰ −tol)."""
+    return bool(np.linalg.eigvalsh(_pseudo(pi10))[0] >= -tol)
+
+
+def _from_U(x):
+    """The ten standard parameters of log-Cholesky coordinates x (10,) [RW22]."""
+    a, d1, d2, d3, s12, s23, s13, t1, t2, t3 = x
+    U = np.exp(a) * np.array([[np.exp(d1), s12, s13, t1], [0.0, np.exp(d2), s23, t2],
+                              [0.0, 0.0, np.exp(d3), t3], [0.0, 0.0, 0.0, 1.0]])
+    J = U @ U.T
+    S, h, m = J[:3, :3], J[:3, 3], J[3, 3]
+    IO = np.trace(S) * np.eye(3) - S
+    return np.array([m, *h, IO[0, 0], IO[0, 1], IO[0, 2], IO[1, 1], IO[1, 2], IO[2, 2]])
+
+
+def _to_U(pi10):
+    """log-Cholesky coordinates of a rigid body's ten parameters (a nearly degenerate
+    one, a point mass, is nudged to J ≻ 0)."""
+    J = _pseudo(pi10)
+    scale = max(abs(J[3, 3]), 1e-12)
+    w = np.linalg.eigvalsh(J)[0]
+    if w <= 1e-12 * scale * max(1.0, np.abs(J).max()):
+        J = J + (abs(w) + 1e-9 * scale * max(1.0, np.abs(J[:3, :3]).max())) * np.eye(4)
+    P = np.eye(4)[::-1]
+    L = np.linalg.cholesky(P @ J @ P)
+    U = P @ L @ P
+    ea = U[3, 3]
+    return np.array([np.log(ea), np.log(U[0, 0] / ea), np.log(U[1, 1] / ea),
+                     np.log(U[2, 2] / ea), U[0, 1] / ea, U[1, 2] / ea, U[0, 2] / ea,
+                     U[0, 3] / ea, U[1, 3] / ea, U[2, 3] / ea])
+
+
+# ------------------------------------------------------------------ families
+
+class _Family:
+    """How a kind's robot is built from the fit's unknowns x."""
+
+    def __init__(self, reg: Regressor, nominal):
+        self.reg, self.nominal = reg, nominal
+        self.kind = nominal.kind.name
+        if self.kind in _LINK:
+            self.names = kind_parameters(nominal)
+            self.x0 = np.array([float(nominal.params[k]) for k in self.names])
+            self.lower = np.zeros_like(self.x0)
+            mag = np.abs(self.x0)
+            self.scale = np.maximum(mag, 1e-6 + 0.01 * mag.max())
+        else:
+            pi0 = reg.pi(nominal.with_params(mL=0.0, JL=0.0))
+            self.x0 = np.concatenate([_to_U(pi0[10 * i:10 * i + 10]) for i in range(reg.n)])
+            self.lower = np.full_like(self.x0, -np.inf)
+            self.scale = np.tile([1.0, 1.0, 1.0, 1.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05], reg.n)
+
+    def pi(self, x):
+        if self.kind in _LINK:
+            return self.reg.pi(self.robot_params(x, as_robot=True))
+        return np.concatenate([_from_U(x[10 * i:10 * i + 10]) for i in range(self.reg.n)])
+
+    def robot_params(self, x, as_robot=False):
+        """The kind's parameters of x (a dict), or the robot."""
+        if self.kind in _LINK:
+            vals = {k: float(v) for k, v in zip(self.names, x)}
+            vals.update(mL=0.0, JL=0.0)
+        else:
+            pi = self.pi(x)
+            vals = {"mL": 0.0, "JL": 0.0}
+            for j in range(1, self.reg.n + 1):
+                m, hx, hy, hz, xx, xy, xz, yy, yz, zz = pi[10 * (j - 1):10 * j]
+                c = np.array([hx, hy, hz]) / m
+                IO = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+                Ic = IO - m * (c @ c * np.eye(3) - np.outer(c, c))
+                vals.update({f"m{j}": m, f"c{j}x": c[0], f"c{j}y": c[1], f"c{j}z": c[2],
+                             f"I{j}xx": Ic[0, 0], f"I{j}xy": Ic[0, 1], f"I{j}xz": Ic[0, 2],
+                             f"I{j}yy": Ic[1, 1], f"I{j}yz": Ic[1, 2], f"I{j}zz": Ic[2, 2]})
+            vals = {k: float(v) for k, v in vals.items()}
+        return self.nominal.with_params(**vals) if as_robot else vals
+
+
+@dataclass(frozen=True, eq=False)
+class Consistent:
+    """The identified robot: a rigid body per link, its friction, and how well its base
+    parameters meet the estimate."""
+
+    robot: object            #: the identified robot (the nominal's kind, no payload)
+    params: dict             #: its fitted parameters (kind_parameters)
+    theta: np.ndarray        #: its θ (π and friction)
+    beta: np.ndarray         #: its base parameters K θ
+    misfit: np.ndarray       #: (β − β̂) / σ per base parameter
+    viscous: np.ndarray      #: (n,) N m s/rad
+    coulomb: np.ndarray      #: (n,) N m
+    offset: np.ndarray       #: (n,) N m
+    sigma_params: dict       #: per fitted parameter: its std with the others held (nan:
+                             #: it does not enter the base parameters)
+
+
+def consistent(beta_hat, cov, B: BaseParameters, nominal, epsilon: float = EPSILON
+               ) -> Consistent:
+    """The nearest physically consistent robot (module docstring) to base parameters
+    `beta_hat` with covariance `cov`, starting from and pulled towards `nominal`."""
+    reg = B.reg
+    n, ni = reg.n, reg.n_inertial
+    fam = _Family(reg, nominal)
+    beta_hat = np.asarray(beta_hat, float)
+    cov = np.asarray(cov, float)
+    sd = np.sqrt(np.diag(cov))
+    floor = SIGMA_FLOOR * np.maximum(np.abs(beta_hat), np.abs(beta_hat).max() * 1e-6)
+    adj = np.maximum(sd, floor)
+    C = cov / np.outer(np.maximum(sd, 1e-300), np.maximum(sd, 1e-300)) * np.outer(adj, adj)
+    np.fill_diagonal(C, adj ** 2)
+    try:
+        L = np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:
+        L = np.diag(adj)
+    Kin, Kfr = B.K[:, :ni], B.K[:, ni:]
+    # friction unknowns: every joint's (FV, FC, OFF); held joints' stay at 0
+    phi0 = np.zeros(3 * n)
+    for k, col in enumerate(B.base):
+        if col >= ni:
+            phi0[col - ni] = beta_hat[k]
+    lo_phi = np.tile([0.0, 0.0, -np.inf], n)
+    phi0 = np.maximum(phi0, lo_phi)
+    nx = fam.x0.size
+
+    def resid(z):
+        x, phi = z[:nx], z[nx:]
+        beta = Kin @ fam.pi(x) + Kfr @ phi
+        data = np.linalg.solve(L, beta - beta_hat)
+        return np.concatenate([data, epsilon * (x - fam.x0) / fam.scale])
+
+    z0 = np.concatenate([np.maximum(fam.x0, fam.lower), phi0])
+    lower = np.concatenate([fam.lower, lo_phi])
+    at = np.isfinite(lower) & (z0 <= lower)
+    z0[at] = lower[at] + 1e-12 * (1 + np.abs(lower[at]))
+    sol = scipy.optimize.least_squares(resid, z0, bounds=(lower, np.inf), method="trf",
+                                       x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14,
+                                       max_nfev=200 * (z0.size + 1))
+    x, phi = sol.x[:nx], sol.x[nx:]
+    if not np.all(np.isfinite(sol.x)):
+        raise IdentifyError("the physically consistent fit did not converge")
+    robot = fam.robot_params(x, as_robot=True)
+    theta = np.concatenate([reg.pi(robot), phi])
+    beta = B.values(theta)
+    params = fam.robot_params(x)
+    names = kind_parameters(nominal)
+    sig = _conditional_sigma(B, robot, names, L, reg)
+    return Consistent(robot=robot, params={k: params[k] for k in names}, theta=theta,
+                      beta=beta, misfit=(beta - beta_hat) / np.maximum(sd, 1e-300),
+                      viscous=phi[0::3].copy(), coulomb=phi[1::3].copy(),
+                      offset=phi[2::3].copy(), sigma_params=sig)
+
+
+def _conditional_sigma(B, robot, names, L, reg) -> dict:
+    """For each fitted parameter p_k: 1/‖L⁻¹ ∂β/∂p_k‖, its standard deviation with every
+    other parameter held at the estimate (central differences; one-sided at a bound)."""
+    from ..robots import RobotError
+    Kin = B.K[:, :reg.n_inertial]
+
+    def beta(k, v):
+        return Kin @ reg.pi(robot.with_params(**{k: v}))
+    out = {}
+    for k in names:
+        v = float(robot.params[k])
+        h = 1e-6 * max(abs(v), 1e-3)
+        try:
+            b1 = beta(k, v + h)
+            try:
+                b0, step = beta(k, v - h), 2 * h
+            except RobotError:                  # at a bound (a mass, a length at 0)
+                b0, step = beta(k, v), h
+        except RobotError:
+            out[k] = float("nan")
+            continue
+        g = np.linalg.solve(L, (b1 - b0) / step)
+        nrm = float(np.linalg.norm(g))
+        out[k] = 1.0 / nrm if nrm > 0 else float("nan")
+    return out

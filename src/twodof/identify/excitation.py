@@ -1,0 +1,359 @@
+"""Exciting trajectories: the Fourier series of Swevers et al. [SGDV97] optimized for
+the base-parameter regressor, and the scenario that runs one.
+
+Per joint, r(t) = offset + Σ_l a_l/(l ω_f) sin(l ω_f t) − b_l/(l ω_f) cos(l ω_f t)
+(:class:`twodof.sim.references.Fourier`), N harmonics of the base frequency ω_f. The
+coefficients minimize the condition number of the base regressor stacked along one
+period [SGDV97, (13)],
+
+    min_{a, b}  cond(W(a, b) D)     W: Y's base columns on a grid of the period
+
+subject to, on that grid, every joint within its position box, its speed and its
+acceleration limits, and starting (and so, periodically, ending) at rest: r'(0) = Σ a_l
+= 0, r''(0) = ω_f Σ l b_l = 0. The offsets are the boxes' centres. D scales each base
+column by its RMS over random states of the whole joint space, so the criterion does
+not depend on the parameters' units and asks for a balance that a column's own
+magnitude would hide. The Coulomb columns use tanh(q'/0.01) here (a smooth objective
+for the optimizer; identification uses sign).
+
+The constraints are linear in (a, b); the objective is smooth but not convex: scipy's
+SLSQP (sequential quadratic programming, the method of [SGDV97]'s fmincon) from a
+seeded random start, with the constraints' exact Jacobians and forward-difference
+gradients of the objective (all perturbed trajectories in one vectorized regressor
+call). The grid has 12 points per period of the highest harmonic;
+the result is checked on a grid 20 times finer and shrunk if a bound is crossed
+between the points.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+
+from ..sim.references import Fourier
+from .base import base_parameters, random_states
+from .regressor import IdentifyError, regressor
+
+__all__ = ["Limits", "Excitation", "limits_for", "design_excitation", "scenario_text",
+           "DEFAULT_QD", "DEFAULT_QDD", "WEIGHT"]
+
+#: weight of the smallest singular value in the criterion (module docstring)
+WEIGHT = 1.0
+
+#: default speed and acceleration bounds: (revolute rad/s, rad/s²), (prismatic m/s, m/s²)
+DEFAULT_QD = {"R": 1.0, "P": 0.1}
+DEFAULT_QDD = {"R": 5.0, "P": 0.5}
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per joint: the position box [lo, hi] (rad or m), speed and acceleration bounds."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    source: str = ""
+
+    @property
+    def center(self) -> np.ndarray:
+        return 0.5 * (self.lo + self.hi)
+
+
+def _per_joint(v, n, what, robot):
+    a = np.atleast_1d(np.asarray(v, float))
+    if a.size == 1:
+        a = np.full(n, float(a[0]))
+    if a.shape != (n,) or not np.all(np.isfinite(a)) or np.any(a <= 0):
+        raise IdentifyError(f"{what}: one value > 0 or {n} (one per joint of {robot.name}), "
+                            f"got {np.asarray(v).tolist()!r}")
+    return a
+
+
+def _urdf_velocity(robot):
+    """The URDF's velocity limits of a chain robot's joints (None where not known)."""
+    from pathlib import Path
+    src = getattr(robot, "source", "")
+    if robot.kind.name != "chain" or not src or not Path(src).is_file():
+        return None
+    try:
+        import pinocchio as pin
+        m = pin.buildModelFromUrdf(src)
+    except Exception:        # noqa: BLE001 - a URDF Pinocchio took once; limits only
+        return None
+    out = []
+    for name in robot.joint_names:
+        jid = m.getJointId(name)
+        if jid >= m.njoints:
+            return None
+        v = float(m.velocityLimit[m.joints[jid].idx_v])
+        out.append(v if v > 0 and math.isfinite(v) else math.nan)
+    return np.array(out)
+
+
+def limits_for(robot, safety=None, qd_max=None, qdd_max=None, span: float = 0.5) -> Limits:
+    """The excitation's bounds: positions within the middle `span` of each joint's range
+    (the robot's limits, or a scenario's [safety] q_min/q_max), speed within qd_max
+    (default the [safety] qd_max, else half the URDF's velocity limit, at most
+    DEFAULT_QD), acceleration within qdd_max (default DEFAULT_QDD)."""
+    n = robot.n
+    if not (0 < span <= 1):
+        raise IdentifyError(f"--range must be in (0, 1] (a fraction of each joint's range), "
+                            f"got {span!r}")
+    lim = np.array(robot.joint_limits, float)
+    src = ["the robot's joint limits"]
+    safety = dict(safety or {})
+    for k, col in (("q_min", 0), ("q_max", 1)):
+        if k in safety:
+            v = np.asarray(safety[k], float)
+            lim[:, col] = np.where(np.isfinite(v), v, lim[:, col])
+            src = ["the scenario's [safety]"]
+    if np.any(lim[:, 1] <= lim[:, 0]) or not np.all(np.isfinite(lim)):
+        raise IdentifyError(f"{robot.name}: the joint limits are not finite ranges: "
+                            f"{lim.tolist()}")
+    c, h = lim.mean(axis=1), 0.5 * span * (lim[:, 1] - lim[:, 0])
+    types = robot.joint_types
+    if qd_max is not None:
+        qd = _per_joint(qd_max, n, "--qd-max", robot)
+    elif "qd_max" in safety and np.all(np.isfinite(safety["qd_max"])):
+        qd = 0.8 * np.asarray(safety["qd_max"], float)
+    else:
+        qd = np.array([DEFAULT_QD[t] for t in types])
+        urdf = _urdf_velocity(robot)
+        if urdf is not None:
+            qd = np.where(np.isfinite(urdf), np.minimum(qd, 0.5 * urdf), qd)
+    qdd = _per_joint(qdd_max, n, "--qdd-max", robot) if qdd_max is not None else \
+        np.array([DEFAULT_QDD[t] for t in types])
+    return Limits(lo=c - h, hi=c + h, qd=qd, qdd=qdd,
+                  source=f"{src[0]} (middle {100 * span:g} %)")
+
+
+@dataclass(frozen=True, eq=False)
+class Excitation:
+    """An optimized excitation and how it came out."""
+
+    reference: Fourier
+    cond: float              #: of the scaled base regressor over one period
+    cond_start: float        #: of the random start
+    seconds: float
+    iterations: int
+    peak: dict               #: "q", "qd", "qdd": per joint max |.| (q: of r − offset)
+    limits: Limits
+
+
+def _basis(omega, N, t):
+    """(A, B) per derivative order 0..2, each (len(t), N): r = off + A a + B b, etc."""
+    lw = omega * np.arange(1, N + 1)
+    ph = np.outer(t, lw)
+    s, c = np.sin(ph), np.cos(ph)
+    return ((s / lw, -c / lw), (c, s), (-s * lw, c * lw))
+
+
+def design_excitation(robot, harmonics: int = 5, period: float = 10.0, limits=None,
+                      seed: int = 0, maxiter: int = 200, progress=None) -> Excitation:
+    """The coefficients of an N-harmonic excitation of base period `period` (s) for
+    `robot` within `limits` (:func:`limits_for` by default)."""
+    t_start = time.perf_counter()
+    n = robot.n
+    if not (isinstance(harmonics, int) and 1 <= harmonics <= 20):
+        raise IdentifyError(f"--harmonics must be a whole number in 1..20, got {harmonics!r}")
+    if not (math.isfinite(period) and period > 0):
+        raise IdentifyError(f"--period must be > 0 (s), got {period!r}")
+    lim = limits or limits_for(robot)
+    reg = regressor(robot)
+    B = base_parameters(reg)
+    N = harmonics
+    omega = 2 * math.pi / period
+    rows = 12 * N
+    t = np.arange(rows) * period / rows
+    bas = _basis(omega, N, t)
+    rq, rd, rdd = random_states(reg, {}, 300, seed=1)
+    Wr = B.columns(reg.matrix(rq, rd, rdd)).reshape(-1, B.b)
+    D = 1.0 / np.maximum(np.sqrt(np.mean(Wr ** 2, axis=0)), 1e-300)
+    ni = reg.n_inertial
+    fric_c = [k for k, col in enumerate(B.base) if col >= ni and (col - ni) % 3 == 1]
+    center = lim.center
+
+    def unpack(x):
+        a = x[:n * N].reshape(n, N)
+        b = x[n * N:].reshape(n, N)
+        return a, b
+
+    def states(x, basis):
+        a, b = unpack(x)
+        out = [center + basis[0][0] @ a.T + basis[0][1] @ b.T]
+        out += [basis[k][0] @ a.T + basis[k][1] @ b.T for k in (1, 2)]
+        return out
+
+    def conds(X):
+        """log10 cond of the scaled base regressor for each row of X (one vectorized
+        regressor call for all of them)."""
+        m = X.shape[0]
+        a = X[:, :n * N].reshape(m, n, N)
+        b = X[:, n * N:].reshape(m, n, N)
+        qs = [np.einsum("gl,mjl->mgj", bas[k][0], a) + np.einsum("gl,mjl->mgj", bas[k][1], b)
+              for k in range(3)]
+        qs[0] = qs[0] + center
+        Y = reg.matrix(*(v.reshape(m * rows, n) for v in qs))
+        W = B.columns(Y)
+        if fric_c:
+            smooth = np.tanh(qs[1].reshape(m * rows, n) / 0.01)
+            for k in fric_c:
+                j = (B.base[k] - ni) // 3
+                W[:, j, k] = smooth[:, j]
+        sv = np.linalg.svd(W.reshape(m, rows * n, B.b) * D, compute_uv=False)
+        smin = np.maximum(sv[:, -1], 1e-300 * sv[:, 0])
+        return np.log10(sv[:, 0] / smin) + WEIGHT * np.log10(np.sqrt(rows * n) / smin)
+
+    def cond_of(x):
+        q, qd, qdd = states(x, bas)
+        W = B.columns(reg.matrix(q, qd, qdd))
+        for k in fric_c:
+            j = (B.base[k] - ni) // 3
+            W[:, j, k] = np.tanh(qd[:, j] / 0.01)
+        sv = np.linalg.svd(W.reshape(rows * n, B.b) * D, compute_uv=False)
+        return float(sv[0] / sv[-1])
+
+    def fun_grad(x):
+        """The objective and its forward-difference gradient, in one batch."""
+        h = 1e-7 * max(1.0, float(np.abs(x).max()))
+        f = conds(np.vstack([x, x + h * np.eye(x.size)]))
+        return float(f[0]), (f[1:] - f[0]) / h
+
+    # the constraints: rows for every grid point, joint and order; x -> M x + m0
+    blocks, bounds = [], []
+    half = 0.5 * (lim.hi - lim.lo)
+    for order, bound in ((0, half), (1, lim.qd), (2, lim.qdd)):
+        A_, B_ = bas[order]
+        for j in range(n):
+            M = np.zeros((rows, 2 * n * N))
+            M[:, j * N:(j + 1) * N] = A_
+            M[:, n * N + j * N:n * N + (j + 1) * N] = B_
+            blocks.append(M)
+            bounds.append(np.full(rows, bound[j]))
+    M = np.vstack(blocks)
+    ub = np.concatenate(bounds)
+    E = np.zeros((2 * n, 2 * n * N))
+    for j in range(n):
+        E[j, j * N:(j + 1) * N] = 1.0                                     # r'(0) = 0
+        E[n + j, n * N + j * N:n * N + (j + 1) * N] = np.arange(1, N + 1)  # r''(0) = 0
+    cons = [{"type": "ineq", "fun": lambda x: ub - M @ x, "jac": lambda x: -M},
+            {"type": "ineq", "fun": lambda x: ub + M @ x, "jac": lambda x: M},
+            {"type": "eq", "fun": lambda x: E @ x, "jac": lambda x: E}]
+    rng = np.random.default_rng(seed)
+    x0 = rng.standard_normal(2 * n * N)
+    # onto r'(0) = r''(0) = 0, then inside the bounds with room to move
+    x0 = x0 - E.T @ np.linalg.lstsq(E @ E.T, E @ x0, rcond=None)[0]
+    x0 *= 0.5 / max(np.max(np.abs(M @ x0) / ub), 1e-300)
+    cond0 = cond_of(x0)
+    it = [0]
+
+    def step(xk):
+        it[0] += 1
+        if progress:
+            progress(min(it[0] / maxiter, 0.99))
+    sol = scipy.optimize.minimize(fun_grad, x0, jac=True, method="SLSQP", constraints=cons,
+                                  callback=step, options={"maxiter": maxiter, "ftol": 1e-4})
+    x = sol.x
+    # the bounds between the grid points: check on a 20 times finer grid, shrink if needed
+    fine = np.arange(20 * rows) * period / (20 * rows)
+    q, qd, qdd = states(x, _basis(omega, N, fine))
+    over = max(np.max(np.abs(q - center) / half), np.max(np.abs(qd) / lim.qd),
+               np.max(np.abs(qdd) / lim.qdd))
+    if over > 1.0:
+        x = x / over
+        q, qd, qdd = states(x, _basis(omega, N, fine))
+    a, b = unpack(x)
+    ref = Fourier(omega=omega, offset=center, a=a, b=b)
+    if progress:
+        progress(1.0)
+    return Excitation(reference=ref, cond=cond_of(x), cond_start=cond0,
+                      seconds=time.perf_counter() - t_start, iterations=int(sol.nit),
+                      peak={"q": np.max(np.abs(q - center), axis=0),
+                            "qd": np.max(np.abs(qd), axis=0), "qdd": np.max(np.abs(qdd), axis=0)},
+                      limits=lim)
+
+
+def _toml_list(v, fmt="{:.17g}"):
+    return "[" + ", ".join(fmt.format(float(x)) for x in np.ravel(v)) + "]"
+
+
+#: the first line of every scenario twodof excite writes (a file twodof may replace)
+SIGNATURE = "# twodof excitation scenario."
+
+
+def scenario_text(robot_line: str, robot, exc: Excitation, periods: int, rate: float,
+                  design, origin: str) -> str:
+    """The scenario that runs an excitation: the reference, a 2DOF and its PD baseline
+    (twodof design-robot's), digital at `rate`, [safety] at the position box widened by
+    a tenth of its width and 1.5 times the speed bound, holding on a fault."""
+    ref = exc.reference
+    n = robot.n
+    lim = exc.limits
+    T = 1.0 / rate
+    duration = periods * ref.period
+    steps = round(duration / T)
+    duration = steps * T
+    q0 = ref.evaluate([0.0])[0][0]
+    width = lim.hi - lim.lo
+    rho = [j.ctrl.data.rho for j in design.joints]
+    sigma = [j.ctrl.data.sigma for j in design.joints]
+    kp = [j.pd.Kp for j in design.joints]
+    kd = [j.pd.Kd for j in design.joints]
+    lines = [
+        f"{SIGNATURE} Written by `{origin}`.",
+        "# A periodic Fourier-series reference (Swevers et al. 1997) whose coefficients",
+        "# minimize the condition number of the base-parameter regressor along a period, within",
+        f"# the bounds below ({lim.source}). Run it with `twodof run` (simulated robot, or",
+        "# your hardware) and identify the log with `twodof identify`.",
+        f"# cond of the scaled base regressor over a period: {exc.cond:.4g} (start {exc.cond_start:.4g})",
+        f'name = "excite-{robot.name}"',
+        f'title = "Excitation of {robot.name}: {ref.a.shape[1]} harmonics of {ref.period:g} s, '
+        f'{periods} periods"',
+        "",
+        "[robot]",
+        robot_line,
+        "",
+        "[design]",
+        'params = "nominal"',
+        'mode = "regulation"',
+        "",
+        "[simulation]",
+        f"duration = {duration!r}",
+        f"dt = {T!r}",
+        f"sample_time = {T!r}",
+        f"initial_q = {_toml_list(q0)}",
+        "",
+        "[reference]",
+        'kind = "fourier"',
+        f"omega = {ref.omega!r}              # rad/s: period {ref.period:g} s",
+        f"offset = {_toml_list(ref.offset)}",
+        "a = [" + ", ".join(_toml_list(r) for r in ref.a) + "]   # rad/s (m/s), cos terms of r'",
+        "b = [" + ", ".join(_toml_list(r) for r in ref.b) + "]   # rad/s (m/s), sin terms of r'",
+        "",
+        "# peak |r - offset| " + _toml_list(exc.peak["q"], "{:.4g}") + ", |r'| "
+        + _toml_list(exc.peak["qd"], "{:.4g}") + ", |r''| " + _toml_list(exc.peak["qdd"], "{:.4g}"),
+        "# bounds: " + _toml_list(lim.lo, "{:.4g}") + " .. " + _toml_list(lim.hi, "{:.4g}")
+        + ", |r'| <= " + _toml_list(lim.qd, "{:.4g}") + ", |r''| <= "
+        + _toml_list(lim.qdd, "{:.4g}"),
+        "",
+        "[controllers.2dof]",
+        f"rho = {_toml_list(rho, '{:.6g}')}",
+        f"sigma = {_toml_list(sigma, '{:.6g}')}",
+        "",
+        "[controllers.pd]        # critically damped at the 2DOF's slowest pole (design-robot)",
+        f"Kp = {_toml_list(kp, '{:.6g}')}",
+        f"Kd = {_toml_list(kd, '{:.6g}')}",
+        "",
+        "[safety]",
+        f"q_min = {_toml_list(lim.lo - 0.1 * width)}",
+        f"q_max = {_toml_list(lim.hi + 0.1 * width)}",
+        f"qd_max = {_toml_list(1.5 * lim.qd)}",
+        'action = "hold"',
+        "",
+    ]
+    return "\n".join(lines)
