@@ -51,7 +51,7 @@ def true_robot(name, seed=0, spread=0.2):
 
 
 def excitation(robot, seed=1, harmonics=5, period=10.0, speed=0.8):
-    """A random Fourier excitation inside the middle half of the joint ranges, at rest at
+    """A random Fourier excitation inside the middle 80 % of the joint ranges, at rest at
     t = 0 (Σ a = 0, Σ l b = 0), speeds up to about `speed` rad/s."""
     rng = np.random.default_rng(seed)
     n, N = robot.n, harmonics
@@ -61,7 +61,7 @@ def excitation(robot, seed=1, harmonics=5, period=10.0, speed=0.8):
     lv = np.arange(1, N + 1)
     b -= np.outer(b @ lv / (lv @ lv), lv)
     lim = np.asarray(robot.joint_limits, float)
-    c, h = lim.mean(axis=1), 0.25 * (lim[:, 1] - lim[:, 0])
+    c, h = lim.mean(axis=1), 0.4 * (lim[:, 1] - lim[:, 0])
     ref = Fourier(omega=2 * np.pi / period, offset=c, a=a, b=b)
     t = np.linspace(0, period, 2001)
     r, rd, _ = ref.evaluate(t)

@@ -8,32 +8,53 @@ The steps, each the standard one of the identification literature [GP01, SGDV97]
    O(T⁴): exact for quartics). The cut-off f_c is what makes q'' usable: every harmonic
    of the motion must lie well below it (at f_c/5 the amplitude error is 4e-6) while
    the encoder's quantization and noise, amplified by (2πf)² in q'', are cut above it.
-   Default: twice the highest frequency at which the positions' spectrum (Welch) stands
-   1000 times above its noise floor (the median level over the upper half of the band),
-   clipped to [0.5 Hz, f_s/5]; ``cutoff`` sets it.
+   Default: 8 times the top of the motion's band, the highest frequency at which the
+   positions' spectrum (Welch, Blackman-Harris window) is within 60 dB of its peak,
+   clipped to [0.5 Hz, f_s/5] (the filter's amplitude error at the band's top is then
+   (1/8)⁸ = 6e-8, and the noise above 8 times the motion's band, which q'' would amplify
+   by (2πf)², is cut); ``cutoff`` sets it.
 2. **Parallel filtering and decimation** [GP01]: the torque and every column of
-   Y(q̂, q̂', q̂'') get the same zero-phase low-pass (cut-off 0.8 × the new Nyquist
-   frequency) and are kept every D-th sample, D = ⌊f_s / (4 f_c)⌋: τ = Y θ holds sample
-   by sample, so it holds for the filtered sequences too, while the torque's content
-   above the motion's band (quantization-driven controller action, a zero-order hold's
-   steps) is removed and the rows left are close to uncorrelated.
+   Y(q̂, q̂', q̂'') get the same zero-phase low-pass at f_d = f_c / 2 and are kept every
+   D-th sample, D = ⌊0.4 f_s / f_d⌋ (f_d at 0.8 of the new Nyquist frequency): τ = Y θ
+   holds sample by sample, so it holds for the filtered sequences too. f_d lies below
+   f_c so that what the position filter took from q'' (the closed loop's fast
+   transients, a zero-order hold's steps) is taken from the torque too, while below f_d
+   q̂ is q to (f_d/f_c)⁸; the rows left are close to uncorrelated.
 3. A torque the log holds from its sample to the next (a controller's command, twodof
    run's ``u``: ``torque = "held"``) acts, to second order in T, as the mean of two
    consecutive commands at the sample between them; one held from the sample before to
    its own (``torque = "previous"``: twodof simulate's ``u`` of digital controllers) as
    the mean of it and the next; a measured torque (``torque = "sampled"``) is used as
    logged.
-4. Rows are dropped where the joint moves slower than ``min_speed`` (its friction is
-   sticking or on the Stribeck curve there, which Coulomb + viscous does not model),
-   and ``10/f_c`` s at both ends (the filters' start-up: e^-24 of it is left).
+4. A joint's equation is weighted (both sides, before the parallel filter, so that it
+   still holds exactly) by 0 where the joint moves slower than ``min_speed`` — its
+   friction sticks or follows the Stribeck curve there, which Coulomb + viscous does
+   not model — rising as a Hann ramp to 1 over 3/f_c s plus D samples: the position
+   filter spreads a stop's kink over q̂'' for that long, and a ramp, unlike a cut,
+   does not mix the torque's fast content down into the parallel filter's band. A
+   decimated row is used where the filtered weight is above 1/2; ``20/f_c`` s at both
+   ends are not used (both filters' start-up: e^-24 of it is left).
 5. **Least squares** on the base columns: ordinary, then weighted by each joint's
    residual standard deviation σ_j (Gautier's weighted least squares: the joints'
-   torques have different noise levels); the covariance σ̂² (WᵀW)⁻¹ of the weighted
-   problem gives each base parameter's standard deviation and its relative value in %.
+   torques have different noise levels). The covariance is the sandwich
+   (WᵀW)⁻¹ Ω (WᵀW)⁻¹ with Ω Newey and West's long-run covariance of the scores
+   [NW87], not σ̂² (WᵀW)⁻¹: the residual is not white (the encoder noise reaches it
+   through q'', whose spectrum rises as f⁴ up to f_d, far from the low frequencies the
+   regressor lives at), and the white-noise formula gave standard deviations 2 to 5
+   times the scatter of the estimates over seeded runs; prewhitened [AM92], the
+   standard deviations are 1 to 1.7 times that scatter (tests/test_identify_coverage.py).
+   It gives each base parameter's standard deviation and its relative value in %.
 
 [GP01] M. Gautier, Ph. Poignet, Extended Kalman filtering and weighted least squares
 dynamic identification of robot, Control Engineering Practice 9(12), 1361-1372, 2001.
 [SGDV97] see :class:`twodof.sim.references.Fourier`.
+[NW87] W. K. Newey, K. D. West, A simple, positive semi-definite, heteroskedasticity and
+autocorrelation consistent covariance matrix, Econometrica 55(3), 703-708, 1987.
+[NW94] W. K. Newey, K. D. West, Automatic lag selection in covariance matrix estimation,
+Rev. Econ. Stud. 61(4), 631-653, 1994.
+[AM92] D. W. K. Andrews, J. C. Monahan, An improved heteroskedasticity and
+autocorrelation consistent covariance matrix estimator, Econometrica 60(4), 953-966,
+1992.
 """
 
 from __future__ import annotations
@@ -43,6 +64,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.ndimage
 import scipy.signal
 
 from .base import BaseParameters, Deficiency, base_parameters, run_deficiency
@@ -52,6 +74,13 @@ from .regressor import IdentifyError, Regressor
 __all__ = ["Options", "Prepared", "Estimate", "prepare", "estimate", "auto_cutoff",
            "HELD_RANGE"]
 
+#: the default cut-off is this many times the top of the positions' spectrum: the
+#: filter's amplitude error there is (1/8)^8 = 6e-8
+BAND_FACTOR = 8.0
+#: a slow sample's equation weight ramps back to 1 over this many 1/f_c s (plus D
+#: samples): what the position filter makes of a stop (a kink in q, a jump in q'')
+#: decays as exp(-2.4 f_c t), to 0.07 % by 3/f_c
+RAMP_FC = 3.0
 #: a joint whose position spans less than this (rad or m) over the log is held
 HELD_RANGE = 1e-3
 #: how a log's torque relates to its samples (module docstring, step 3)
@@ -101,19 +130,17 @@ class Prepared:
     T: float                 #: s, the log's sample period
 
 
-def _spectrum_edge(q, fs):
-    """The highest frequency (Hz) at which a position's Welch spectrum is 1000 times
-    above its noise floor, over the joints."""
+def _band_edge(q, fs):
+    """The highest frequency (Hz) at which a position's spectrum (Welch, Blackman-Harris
+    window: sidelobes at -92 dB) is above 1e-6 of its peak (-60 dB), over the joints."""
     edge = 0.0
-    nper = int(min(q.shape[0], max(256, 2 ** int(math.log2(max(q.shape[0] // 4, 2))))))
+    nper = int(min(q.shape[0], 2 ** int(math.log2(max(q.shape[0] // 2, 16)))))
     for x in q.T:
         x = scipy.signal.detrend(x)
         if not np.any(x):
             continue
-        f, P = scipy.signal.welch(x, fs=fs, nperseg=nper)
-        upper = P[f >= fs / 4]
-        floor = float(np.median(upper)) if upper.size else 0.0
-        above = np.flatnonzero(P > 1e3 * max(floor, 1e-300))
+        f, P = scipy.signal.welch(x, fs=fs, window="blackmanharris", nperseg=nper)
+        above = np.flatnonzero(P > 1e-6 * P.max())
         if above.size:
             edge = max(edge, float(f[above[-1]]))
     return edge
@@ -122,12 +149,12 @@ def _spectrum_edge(q, fs):
 def auto_cutoff(q, T) -> tuple[float, str]:
     """The default position cut-off (Hz) and how it was chosen (module docstring)."""
     fs = 1.0 / T
-    edge = _spectrum_edge(q, fs)
-    fc = min(max(2.0 * edge, 0.5), fs / 5)
-    why = (f"2 × {edge:.3g} Hz, where the positions' spectrum is 1000 × its noise floor"
-           if 0.5 < 2 * edge < fs / 5 else
-           f"f_s/5 (the spectrum is above its floor up to {edge:.3g} Hz)" if 2 * edge >= fs / 5
-           else "0.5 Hz, the lowest")
+    edge = _band_edge(q, fs)
+    fc = min(max(BAND_FACTOR * edge, 0.5), fs / 5)
+    why = (f"{BAND_FACTOR:g} × {edge:.3g} Hz, the top of the positions' spectrum (-60 dB)"
+           if 0.5 < BAND_FACTOR * edge < fs / 5 else
+           f"f_s/5 (the positions' spectrum reaches {edge:.3g} Hz)"
+           if BAND_FACTOR * edge >= fs / 5 else "0.5 Hz, the lowest")
     return fc, why
 
 
@@ -159,8 +186,11 @@ def prepare(log: Log, reg: Regressor, options: Options = Options()) -> Prepared:
                                 f"{fs / 2:g} Hz")
     else:
         fc, why = auto_cutoff(log.q, T)
-    D = options.decimate or max(1, int(fs / (4 * fc)))
-    trim = int(math.ceil(10.0 * fs / fc)) + 2
+    fd = 0.5 * fc
+    D = options.decimate or max(1, int(0.4 * fs / fd))
+    if fd >= 0.8 * fs / (2 * D):
+        fd = 0.8 * fs / (2 * D)
+    trim = int(math.ceil(20.0 * fs / fc)) + 2
     N = log.t.size
     if N <= 2 * trim + 4 * D:
         raise IdentifyError(f"{log.origin}: {log.duration:.3g} s of log; the filters at "
@@ -182,13 +212,26 @@ def prepare(log: Log, reg: Regressor, options: Options = Options()) -> Prepared:
     elif options.torque == "previous":
         tau[:-1] = 0.5 * (tau[:-1] + tau[1:])
     Y = reg.matrix(qf, qd, qdd)
-    bd, ad = scipy.signal.butter(options.order, 0.8 / D)
-    Y = scipy.signal.filtfilt(bd, ad, Y, axis=0)
-    tau = scipy.signal.filtfilt(bd, ad, tau, axis=0)
-    keep = np.arange(trim, N - trim, D)
-    use = np.abs(qd[keep]) >= options.min_speed
+    # samples where a joint is slow are taken out of its equation before the parallel
+    # filter (both sides times 0: the equation still holds exactly there), so that their
+    # mismatch is not spread over the neighbours
+    # the weight of each joint's equation: 0 at slow samples and rising as a Hann ramp
+    # over 3/f_c s + D samples (both sides multiplied: the equation still holds exactly)
+    fast = np.abs(qd) >= options.min_speed
     for j in held:
-        use[:, j] = False
+        fast[:, j] = False
+    ramp = int(math.ceil(RAMP_FC * fs / fc)) + D
+    w = np.empty((N, reg.n))
+    for j in range(reg.n):
+        d = scipy.ndimage.distance_transform_edt(fast[:, j]) if not fast[:, j].all() else \
+            np.full(N, float(ramp))
+        w[:, j] = 0.5 - 0.5 * np.cos(np.pi * np.minimum(d, ramp) / ramp)
+    bd, ad = scipy.signal.butter(options.order, fd / (fs / 2))
+    Y = scipy.signal.filtfilt(bd, ad, Y * w[:, :, None], axis=0)
+    tau = scipy.signal.filtfilt(bd, ad, tau * w, axis=0)
+    share = scipy.signal.filtfilt(bd, ad, w, axis=0)
+    keep = np.arange(trim, N - trim, D)
+    use = share[keep] > 0.5
     return Prepared(t=log.t[keep], q=qf[keep], qd=qd[keep], qdd=qdd[keep], tau=tau[keep],
                     Y=Y[keep], use=use, held=held, cutoff=fc, cutoff_source=why,
                     decimation=D, T=T)
@@ -223,7 +266,35 @@ class Estimate:
 def _rows(prep: Prepared, B: BaseParameters):
     W = B.columns(prep.Y)                         # (K, n, b)
     sel = prep.use
-    return W[sel], prep.tau[sel], np.nonzero(sel)[1]
+    k, j = np.nonzero(sel)
+    return W[sel], prep.tau[sel], j, k
+
+
+def hac_lags(K: int) -> int:
+    """Newey and West's lag count for K samples, ⌊4 (K/100)^(2/9)⌋ [NW94]."""
+    return int(4 * (K / 100.0) ** (2.0 / 9.0))
+
+
+def _long_run(scores, sample, K):
+    """The long-run covariance of the per-sample scores s_k = Σ_(rows of sample k) x e that
+    the sandwich estimator puts between (WᵀW)⁻¹ and (WᵀW)⁻¹: Newey and West's
+    Σ_l w_l Σ_k u_k u_{k+l}ᵀ (l = −L..L, Bartlett weights 1 − |l|/(L+1)) [NW87] of the
+    scores prewhitened by a diagonal AR(1), recoloured by (1 − a)⁻¹ [AM92]."""
+    b = scores.shape[1]
+    S = np.zeros((K, b))
+    np.add.at(S, sample, scores)
+    # prewhitened [AM92] by each score component's AR(1): the residual's spectrum is
+    # far from flat, and Bartlett's few lags alone overstate it at low frequency
+    a = np.sum(S[1:] * S[:-1], axis=0) / np.maximum(np.sum(S[:-1] ** 2, axis=0), 1e-300)
+    a = np.clip(a, -0.97, 0.97)
+    U = S[1:] - a * S[:-1]
+    out = U.T @ U
+    L = hac_lags(K)
+    for lag in range(1, L + 1):
+        G = U[lag:].T @ U[:-lag]
+        out += (1.0 - lag / (L + 1.0)) * (G + G.T)
+    d = 1.0 / (1.0 - a)
+    return out * np.outer(d, d) * K / (K - 1)
 
 
 def unresolved_text(B: BaseParameters, d: Deficiency, reg: Regressor) -> str:
@@ -254,7 +325,7 @@ def estimate(prep: Prepared, reg: Regressor, B: BaseParameters | None = None) ->
     regressor leaves combinations unresolved is an IdentifyError naming them."""
     if B is None:
         B = base_parameters(reg, held=prep.held)
-    W, y, joint = _rows(prep, B)
+    W, y, joint, sample = _rows(prep, B)
     n = reg.n
     rows = np.bincount(joint, minlength=n)
     if W.shape[0] < ROWS_PER_PARAMETER * B.b:
@@ -281,9 +352,10 @@ def estimate(prep: Prepared, reg: Regressor, B: BaseParameters | None = None) ->
     Q, Rr = scipy.linalg.qr(Ww, mode="economic")
     beta = scipy.linalg.solve_triangular(Rr, Q.T @ yw)
     ew = yw - Ww @ beta
-    s2 = float(ew @ ew) / max(R - B.b, 1)
     Rinv = scipy.linalg.solve_triangular(Rr, np.eye(B.b))
-    cov = s2 * (Rinv @ Rinv.T)
+    Ainv = Rinv @ Rinv.T
+    cov = Ainv @ _long_run(Ww * ew[:, None], sample, prep.tau.shape[0]) @ Ainv \
+        * R / max(R - B.b, 1)
     K, _ = prep.tau.shape
     pred = np.einsum("knb,b->kn", B.columns(prep.Y), beta)
     resid = np.where(prep.use, prep.tau - pred, np.nan)
