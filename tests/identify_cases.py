@@ -77,3 +77,62 @@ def exact_log(robot, ref, friction, duration=20.0, rate=1000.0):
     fv, fc, off = (np.asarray(v, float) for v in friction)
     tau = robot.inverse_dynamics(q, qd, qdd) + fv * qd + fc * np.sign(qd) + off
     return Log(t=t, q=q, tau=tau, joint_names=robot.joint_names, origin="exact log")
+
+
+def excitation_scenario(path, true, ref, duration, rate=1000.0, sensors="", friction="",
+                        controller="2dof"):
+    """A scenario file running `ref` on `true` (planar2 or scara4: its parameters as
+    [robot] params) under 2DOF controllers digital at `rate`; `sensors` and `friction`
+    are TOML table bodies."""
+    p = true.params
+    keys = [k for k in true.PARAMETERS if k != "g"]
+    over = ", ".join(f"{k} = {float(p[k])!r}" for k in keys)
+
+    def row(v):
+        return "[" + ", ".join(repr(float(x)) for x in np.ravel(v)) + "]"
+    q0 = ref.evaluate([0.0])[0][0]
+    text = f"""name = "excite-test"
+[robot]
+model = "{true.name}"
+params = {{ {over} }}
+[design]
+params = "nominal"
+[simulation]
+duration = {duration!r}
+dt = {1.0 / rate!r}
+sample_time = {1.0 / rate!r}
+initial_q = {row(q0)}
+[reference]
+kind = "fourier"
+omega = {ref.omega!r}
+offset = {row(ref.offset)}
+a = [{", ".join(row(r) for r in ref.a)}]
+b = [{", ".join(row(r) for r in ref.b)}]
+[controllers.2dof]
+rho = 1e11
+sigma = 1e4
+"""
+    if sensors:
+        text += f"[sensors]\n{sensors}\n"
+    if friction:
+        text += f"[friction]\n{friction}\n"
+    path.write_text(text)
+    return path
+
+
+def loop_log(scenario, rate=1000.0, **sensor_changes):
+    """The log of `twodof run`'s loop (the simulated robot, back to back) on a scenario,
+    its [sensors] changed as given (e.g. seed=3), as an identification Log."""
+    from dataclasses import replace
+
+    from twodof.runtime.run import prepare_run
+    from twodof.sim.scenario import load_scenario
+    scn = load_scenario(scenario)
+    if sensor_changes:
+        scn = replace(scn, sensors=replace(scn.sensors, **sensor_changes))
+    loop, scn = prepare_run(scn, rate, "2dof")
+    loop.keep = True
+    loop.run(scn.duration, realtime=False)
+    L = loop.last_log
+    return Log(t=L["t"], q=L["q"], tau=L["u"], joint_names=tuple(loop.hw.joint_names),
+               origin=str(scenario))
