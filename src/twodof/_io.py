@@ -56,6 +56,11 @@ SIGNATURES = (
     re.compile(rb"/Creator \(twodof \d"),
     re.compile(rb"<dc:creator>\s*<cc:Agent>\s*<dc:title>twodof \d"),
     re.compile(rb"%%Creator: twodof \d"),
+    # what twodof excite and twodof identify write: scenarios, robot files, URDF copies,
+    # sweep files and the page
+    re.compile(rb"\A# twodof (?:robot file|excitation scenario|identified scenario|identify "
+               rb"sweep)\."),
+    re.compile(rb"\A(?:<\?xml[^>]{0,100}\?>\s*)?<!-- twodof (?:robot file|identify page)"),
 )
 _EDGE = 65536
 

@@ -1,5 +1,5 @@
-"""Command line: ``twodof design | analyze | scenarios | simulate | discretize |
-export | accept | run | log convert | reproduce``.
+"""Command line: ``twodof design | analyze | design-robot | excite | identify | scenarios |
+simulate | discretize | export | accept | run | log convert | reproduce``.
 
 Thin by design: parse, call the public API, print. The error contract, one
 for every command:
@@ -264,8 +264,12 @@ def cmd_analyze(args):
 
 
 def _robot_arg(text: str, lock):
-    """A shipped robot name or a URDF file."""
+    """A shipped robot name, a robot file (.toml: the nominal set) or a URDF file."""
     from . import robots
+    if text.lower().endswith(".toml"):
+        if lock:
+            raise CLIError("--lock applies to a URDF file; a robot file names its own")
+        return robots.load(text, "nominal")
     if text.endswith(".urdf") or "/" in text or os.sep in text:
         return robots.from_urdf(text, lock=lock)
     if lock:
@@ -720,6 +724,322 @@ def cmd_reproduce(args):
     return 0
 
 
+# ------------------------------------------------------------------ excite, identify (issue 20)
+
+IDENTIFY_HELP = """\
+From a logged run to an identified robot: base parameters (the combinations of masses,
+first moments and inertias the torques determine), their standard deviations, friction
+(viscous, Coulomb, offset per joint), a physically consistent robot nearest to them, and
+files the rest of twodof takes: DIR/<robot>-identified.toml (a robot file for
+design-robot, scenarios, tune, sweep; for an arm from a URDF also a URDF copy with the
+identified inertials), a scenario on the identified robot, a sweep over the
+identification's 3-sigma box, and DIR/index.html.
+
+What to log on a real robot: every joint's position (the encoder, as measured: the
+filters do the smoothing) and the torque the joint receives (the command your loop
+sends, after any gear ratio and torque constant: joint-side N m, N for prismatic; or a
+measured joint torque), with a time stamp, at a fixed rate of 500 Hz to 1 kHz or more
+(identify needs f_s above 10 times the cut-off, and the cut-off 8 times the motion's
+band). A CSV with a header: give --columns "t=time; q=pos1,pos2; tau=trq1,trq2" in the
+robot's joint order. twodof run's logs (.csv, .mat) are read as they are.
+
+How to excite it safely: generate the trajectory with `twodof excite`, which keeps every
+joint inside the middle of its range (--range), below speed and acceleration bounds
+(--qd-max, --qdd-max, or a scenario's [safety]), starting and ending at rest, and writes
+a [safety] table (limits 10 % wider, hold on a fault). Run it first on the simulated robot
+(twodof run), then on the hardware at reduced bounds, with the emergency stop in reach,
+payload off, and nothing in the workspace; raise the bounds step by step.
+"""
+
+
+def _robot_and_lock(args):
+    from . import robots
+    lock = [t for t in re.split(r"[\s,]+", getattr(args, "lock", None) or "") if t]
+    robot = _robot_arg(args.robot, lock)
+    if not lock and robot.name in robots.ARMS and args.robot == robot.name:
+        lock = list(robots.ARMS[robot.name][1])
+    return robot, lock
+
+
+def _scenario_robot_line(args, robot, lock):
+    """The [robot] lines of a written scenario for the robot as given on the command line."""
+    from pathlib import Path
+    text = args.robot
+    if text.lower().endswith(".toml"):
+        return f'model = {json.dumps(str(Path(text).resolve()))}\nparams = "nominal"'
+    if text.endswith(".urdf") or "/" in text or os.sep in text:
+        line = f"urdf = {json.dumps(str(Path(text).resolve()))}"
+        return line + (f"\nlock = {json.dumps(lock)}" if lock else "")
+    return f'model = {json.dumps(robot.name)}\nparams = "nominal"'
+
+
+def _excite_torque_check(robot, exc, limit):
+    """The description's inverse dynamics along the excitation within the torque limits."""
+    import numpy as np
+    t = np.linspace(0.0, exc.reference.period, 2001)
+    tau = np.abs(robot.inverse_dynamics(*exc.reference.evaluate(t)))
+    peak = tau.max(axis=0)
+    for j, (p, lim) in enumerate(zip(peak, limit)):
+        if p > lim:
+            raise CLIError(f"the excitation needs {p:.4g} N m on joint "
+                           f"{robot.joint_names[j]}, above its limit {lim:.4g}: lower "
+                           "--qdd-max (or --qd-max, --range)")
+    return peak
+
+
+def cmd_excite(args):
+    from pathlib import Path
+
+    from ._io import atomic_write_text
+    from .identify.excitation import design_excitation, limits_for, scenario_text
+    from .robot_design import design_robot
+    from .sim.scenario import load_scenario
+    robot, lock = _robot_and_lock(args)
+    safety, limit = None, None
+    if args.scenario:
+        scn = load_scenario(args.scenario)
+        if scn.n != robot.n:
+            raise CLIError(f"--scenario {args.scenario}: {scn.n} joints, the robot {robot.n}")
+        safety, limit = scn.safety, scn.torque_limit
+    qd = _per_joint_arg(args.qd_max, "--qd-max", robot.n) if args.qd_max else None
+    qdd = _per_joint_arg(args.qdd_max, "--qdd-max", robot.n) if args.qdd_max else None
+    lim = limits_for(robot, safety, qd, qdd, span=args.range)
+    if limit is None and getattr(robot, "effort_limits", ()):
+        limit = list(robot.effort_limits)
+    out = Path(args.out)
+    from ._io import check_user_target
+    check_user_target(out)                   # refused before the minutes of optimizing
+    exc = design_excitation(robot, harmonics=args.harmonics, period=args.period, limits=lim,
+                            seed=args.seed, progress=Progress("excite"))
+    peak = _excite_torque_check(robot, exc, limit) if limit is not None else None
+    rho = _per_joint_arg(args.rho, "--rho", robot.n)
+    sigma = _per_joint_arg(args.sigma, "--sigma", robot.n)
+    design = design_robot(robot, rho, sigma)
+    command = "twodof excite " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else "twodof excite"
+    text = scenario_text(_scenario_robot_line(args, robot, lock), robot, exc, args.periods,
+                         args.rate, design, command)
+    atomic_write_text(out, text, user_path=True)
+    ref = exc.reference
+    print(f"excitation {robot.name}: {ref.a.shape[1]} harmonics of {ref.period:g} s, "
+          f"{args.periods} periods at {args.rate:g} Hz")
+    print(f"cond       {exc.cond:.4g} (random start {exc.cond_start:.4g}; "
+          f"{exc.iterations} SLSQP iterations, {exc.seconds:.1f} s)")
+    fmt = lambda v: " ".join(f"{x:.3g}" for x in v)   # noqa: E731
+    print(f"peak |r-c| {fmt(exc.peak['q'])}   (bound {fmt(lim.hi - lim.center)})")
+    print(f"peak |r'|  {fmt(exc.peak['qd'])}   (bound {fmt(lim.qd)})")
+    print(f"peak |r''| {fmt(exc.peak['qdd'])}   (bound {fmt(lim.qdd)})")
+    if peak is not None:
+        print(f"peak |u|   {fmt(peak)} N m of the description   (limit {fmt(limit)})")
+    print(f"scenario   {out}")
+    print(f"next       twodof run {out} --log run1   then   twodof identify run1.csv "
+          f"--robot {args.robot} --scenario {out} --out identified/")
+    return 0
+
+
+def _identify_options(args):
+    from .identify.estimate import Options
+    from .identify.logs import parse_columns
+    columns = parse_columns(args.columns) if args.columns else None
+    return columns, Options(cutoff=args.cutoff, decimate=args.decimate, torque=args.torque,
+                            min_speed=args.min_speed)
+
+
+def _identify_progress():
+    """Stage lines on stderr, on a terminal only."""
+    if not sys.stderr.isatty():
+        return None
+
+    def say(stage, seconds):
+        print(f"identify   {stage} ({seconds:.1f} s)", file=sys.stderr, flush=True)
+    return say
+
+
+def _identify_texts(args, ident, lock, motion_dir):
+    """Every file's text (name -> str), made before any is written; and the validation
+    motion (the identified robot simulated beside --validate's log), run in motion_dir."""
+    from pathlib import Path
+
+    from ._io import atomic_write_text
+    from .identify import output
+    from .identify.validate import simulated_beside
+    robot = ident.robot
+    stem = safe_name(f"{robot.name}-identified", "robot-identified")
+    command = "twodof " + " ".join(sys.argv[1:]) if sys.argv[1:] else "twodof identify"
+    files, notes = {}, []
+    urdf = None
+    if ident.identified.kind.name == "chain":
+        urdf = f"{stem}.urdf"
+        files[urdf] = output.urdf_copy_text(ident, command, lock)
+    files[f"{stem}.toml"] = output.robot_file_text(ident, stem, command, urdf, lock)
+    base = args.scenario or output.default_scenario(robot)
+    motion = None
+    if base is None:
+        notes.append("no scenario of this robot is known: give --scenario (the scenario the "
+                     "log was run from) for the identified scenario, the sweep file and the "
+                     "simulated comparison")
+    else:
+        scen = f"{stem}-scenario.toml"
+        files[scen] = output.scenario_text(ident, base, f"{stem}.toml", f"{stem}-scenario",
+                                           command)
+        from .sim.scenario import load_scenario
+        for name, text in files.items():
+            atomic_write_text(Path(motion_dir) / name, text)
+        scn = load_scenario(Path(motion_dir) / scen)
+        ctrls = list(scn.controllers)
+        files[f"{stem}-sweep.toml"] = output.sweep_text(ident, scen, ctrls, command)
+        if ident.validation_log is not None:
+            which = args.controller if args.controller else ("2dof" if "2dof" in ctrls
+                                                              else ctrls[0])
+            if which not in ctrls:
+                raise CLIError(f"--controller: {base} has no controller {which!r} (it has "
+                               f"{', '.join(ctrls)})")
+            motion = simulated_beside(Path(motion_dir) / scen, which, ident.validation_log)
+    return stem, files, motion, notes
+
+
+def _identify_write(out, files: dict, figures: dict) -> list:
+    """Write every file into `out` (created; its parent must exist), each replacing only
+    a file twodof wrote; all targets are checked before the first is written."""
+    from pathlib import Path
+
+    from . import plots
+    from ._io import atomic_write_text, check_user_target
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise CLIError(f"--out {out}: not a directory")
+    if not out.parent.is_dir():
+        raise CLIError(f"--out {out}: no directory {out.parent}; create it first")
+    targets = [out / n for n in list(files) + list(figures)]
+    if out.is_dir():
+        for t in targets:
+            check_user_target(t)
+    out.mkdir(exist_ok=True)
+    for name, text in files.items():
+        atomic_write_text(out / name, text, user_path=True)
+    for name, fig in figures.items():
+        plots.save(fig, out / name, user_path=True)
+    return targets
+
+
+def _print_identification(ident, motion, written, stem, out):
+    import numpy as np
+    est, B = ident.est, ident.B
+    print(f"identified {ident.robot.name} from {ident.log.origin}: {ident.log.t.size} "
+          f"samples, cut-off {ident.prep.cutoff:.3g} Hz, every {ident.prep.decimation}th kept, "
+          f"condition number {est.deficiency.cond:.4g}")
+    w = max(len(n) for n in B.names)
+    print(f"{'base parameter':<{w}} {'description':>12} {'identified':>12} {'std':>10} "
+          f"{'std %':>8}")
+    nom = ident.beta_nominal
+    for k, n in enumerate(B.names):
+        print(f"{n:<{w}} {nom[k]:12.6g} {est.beta[k]:12.6g} {est.std[k]:10.3g} "
+              f"{est.rel_std[k]:8.3g}")
+    for label, f in (("torque fit", ident.fit_log), ("validation", ident.validation)):
+        if f is not None:
+            print(f"{label:<10} " + ", ".join(
+                f"{nm} RMS {r:.3g} N m R² {q:.4f}" for nm, r, q in zip(
+                    ident.robot.joint_names, f.rms, f.r2) if np.isfinite(r)))
+    if motion is not None:
+        print("simulated  " + ", ".join(f"{nm} RMS {r:.3g}" for nm, r in
+                                        zip(ident.robot.joint_names, motion.rms)))
+    print(f"files      {len(written)} in {out}/ (index.html)")
+    print(f"next       twodof design-robot {out}/{stem}.toml --rho 1e11 --sigma 1e4 --out "
+          "ctrl/")
+
+
+def cmd_identify(args):
+    import tempfile
+
+    from .identify.page import figures, page
+    from .identify.pipeline import identify
+    robot, lock = _robot_and_lock(args)
+    columns, options = _identify_options(args)
+    ident = identify(args.log, robot, columns=columns, options=options,
+                     validate=args.validate, progress=_identify_progress())
+    with tempfile.TemporaryDirectory(prefix="twodof-identify-") as tmp:
+        stem, files, motion, notes = _identify_texts(args, ident, lock, tmp)
+    figs = figures(ident, motion)
+    commands = [f"twodof design-robot {args.out}/{stem}.toml --rho 1e11 --sigma 1e4 --out ctrl/"]
+    if f"{stem}-scenario.toml" in files:
+        commands += [f"twodof simulate {args.out}/{stem}-scenario.toml",
+                     f"twodof sweep {args.out}/{stem}-sweep.toml --out sweep-{stem}"]
+    commands.append(f"twodof tune   (Plant: robot joint, file {args.out}/{stem}.toml)")
+    files["index.html"] = page(ident, commands, sorted(list(files) + list(figs)), motion,
+                               notes)
+    written = _identify_write(args.out, files, figs)
+    for note in notes:
+        print(f"note       {note}")
+    _print_identification(ident, motion, written, stem, args.out)
+    return 0
+
+
+def _add_identify_commands(sub):
+    ex = sub.add_parser("excite", formatter_class=_Help,
+                        help="an exciting trajectory for identification (Fourier series, "
+                             "condition number minimized) as a scenario to run",
+                        description="Optimize a Fourier-series excitation (Swevers et al. "
+                                    "1997) for the robot's base-parameter regressor and write "
+                                    "the scenario that runs it.\n\n" + IDENTIFY_HELP.split(
+                                        "How to excite it safely: ")[1].join(
+                                        ["How to excite it safely: ", ""]))
+    ex.add_argument("robot", help="a shipped robot (planar2, scara4, ur5, ...), a URDF or a "
+                                  "robot file (.toml)")
+    ex.add_argument("--out", required=True, help="the scenario file to write (.toml)")
+    ex.add_argument("--harmonics", type=int, default=5, help="harmonics per joint")
+    ex.add_argument("--period", type=_positive("--period", hi=3600.0, unit=" s"),
+                    default=10.0, help="base period, s")
+    ex.add_argument("--periods", type=int, default=2, help="periods the scenario runs")
+    ex.add_argument("--rate", type=_positive("--rate", hi=20000.0, unit=" Hz"),
+                    default=1000.0, help="sample rate of the digital controllers and the log")
+    ex.add_argument("--range", type=_positive("--range", hi=1.0), default=0.5,
+                    help="fraction of each joint's range the motion stays in, about its middle")
+    ex.add_argument("--qd-max", help="speed bounds, one or one per joint (rad/s, m/s; default "
+                                     "1 and 0.1, or half the URDF's velocity limits, or the "
+                                     "scenario's [safety])")
+    ex.add_argument("--qdd-max", help="acceleration bounds, one or one per joint (rad/s^2, "
+                                      "m/s^2; default 5 and 0.5)")
+    ex.add_argument("--scenario", help="take position and speed bounds from this scenario's "
+                                       "[safety] and torque limits from its [robot]")
+    ex.add_argument("--lock", help='URDF joints held fixed, e.g. "finger_1 finger_2"')
+    ex.add_argument("--rho", default="1e11", help="2DOF weights of the scenario's controllers")
+    ex.add_argument("--sigma", default="1e4", help="observer weights")
+    ex.add_argument("--seed", type=int, default=0, help="seed of the optimizer's start")
+    ex.set_defaults(func=cmd_excite)
+
+    idp = sub.add_parser("identify", formatter_class=_Help,
+                         help="identify a robot's masses, inertias and friction from a logged "
+                              "run; write an identified robot, a scenario, a sweep and a page",
+                         description=IDENTIFY_HELP)
+    idp.add_argument("log", help="the run's log: twodof run's .csv or .mat, or a CSV with "
+                                 "--columns")
+    idp.add_argument("--robot", required=True,
+                     help="the robot's description: a shipped robot, a URDF or a robot file")
+    idp.add_argument("--out", required=True, help="folder for the results (created; files "
+                                                  "twodof did not write are never replaced)")
+    idp.add_argument("--validate", metavar="LOG2", help="a second run's log: its torques "
+                                                        "predicted by the identified model")
+    idp.add_argument("--scenario", help="the scenario the logs were run from (default: a "
+                                        "shipped one of the robot): the identified scenario, "
+                                        "sweep and simulated comparison are made from it")
+    idp.add_argument("--controller", help="the scenario's controller the validation run used "
+                                          "(default 2dof)")
+    idp.add_argument("--columns", help='a CSV\'s columns, in the robot\'s joint order: '
+                                       '"t=time; q=pos1,pos2; tau=trq1,trq2"')
+    idp.add_argument("--torque", choices=("held", "previous", "sampled"), default="held",
+                     help="held: each torque acts from its sample to the next (a command; "
+                          "twodof run); previous: from the sample before (twodof simulate's "
+                          "digital runs); sampled: measured at its sample")
+    idp.add_argument("--cutoff", type=_positive("--cutoff", hi=1e6, unit=" Hz"),
+                     help="position filter cut-off, Hz (default: 8 times the top of the "
+                          "positions' spectrum)")
+    idp.add_argument("--decimate", type=int, help="keep every D-th sample (default: from the "
+                                                  "cut-off)")
+    idp.add_argument("--min-speed", type=float, default=0.05,
+                     help="rad/s (m/s): samples of a slower joint are not used (stiction)")
+    idp.add_argument("--lock", help='URDF joints held fixed, e.g. "finger_1 finger_2"')
+    idp.set_defaults(func=cmd_identify)
+
+
 # ------------------------------------------------------------------ parser
 
 def build_parser() -> argparse.ArgumentParser:
@@ -756,7 +1076,8 @@ def build_parser() -> argparse.ArgumentParser:
     dr = sub.add_parser("design-robot", formatter_class=_Help,
                         help="design every joint of an arm (a URDF or a shipped robot): "
                              "2DOF, PD and PID controller files and a summary")
-    dr.add_argument("robot", help="a URDF file, or a shipped robot (planar2, scara4, ur5, "
+    dr.add_argument("robot", help="a URDF file, a robot file (.toml, e.g. from twodof "
+                                  "identify), or a shipped robot (planar2, scara4, ur5, "
                                   "panda, ...)")
     dr.add_argument("--rho", required=True, help='output-error weight, one or one per joint, '
                                                  'e.g. "1e11" (3.44)')
@@ -770,6 +1091,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "or an earlier design of this robot)")
     dr.add_argument("--json", action="store_true", help="print the summary as JSON")
     dr.set_defaults(func=cmd_design_robot)
+    _add_identify_commands(sub)
 
     rb = sub.add_parser("robots", formatter_class=_Help,
                         help="list the robots twodof ships, or print a shipped arm's URDF path")

@@ -42,6 +42,7 @@ P. M. Wensing, Smooth parameterization of rigid-body inertia, IEEE Robot. Autom.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 import scipy.optimize
@@ -101,6 +102,35 @@ def _from_U(x):
     return np.array([m, *h, IO[0, 0], IO[0, 1], IO[0, 2], IO[1, 1], IO[1, 2], IO[2, 2]])
 
 
+def _pi_of_J(J):
+    """The ten standard parameters of a pseudo-inertia (linear in J)."""
+    S = J[:3, :3]
+    IO = np.trace(S) * np.eye(3) - S
+    return np.array([J[3, 3], J[0, 3], J[1, 3], J[2, 3], IO[0, 0], IO[0, 1], IO[0, 2],
+                     IO[1, 1], IO[1, 2], IO[2, 2]])
+
+
+#: the entry of U each log-Cholesky coordinate after α sets, in order d1 d2 d3 s12 s23 s13
+#: t1 t2 t3 (the first three through exp)
+_ENTRY = ((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3))
+
+
+def _jac_U(x):
+    """∂π/∂x (10, 10) of one link's log-Cholesky coordinates: dJ = dU Uᵀ + U dUᵀ."""
+    a, d1, d2, d3, s12, s23, s13, t1, t2, t3 = x
+    ea = np.exp(a)
+    U = ea * np.array([[np.exp(d1), s12, s13, t1], [0.0, np.exp(d2), s23, t2],
+                       [0.0, 0.0, np.exp(d3), t3], [0.0, 0.0, 0.0, 1.0]])
+    out = np.empty((10, 10))
+    dU = U                                                  # ∂U/∂α = U
+    out[:, 0] = _pi_of_J(dU @ U.T + U @ dU.T)
+    for k, (r, c) in enumerate(_ENTRY):
+        dU = np.zeros((4, 4))
+        dU[r, c] = U[r, c] if k < 3 else ea
+        out[:, k + 1] = _pi_of_J(dU @ U.T + U @ dU.T)
+    return out
+
+
 def _to_U(pi10):
     """log-Cholesky coordinates of a rigid body's ten parameters (a nearly degenerate
     one, a point mass, is nudged to J ≻ 0)."""
@@ -138,9 +168,82 @@ class _Family:
             self.lower = np.full_like(self.x0, -np.inf)
             self.scale = np.tile([1.0, 1.0, 1.0, 1.0, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05], reg.n)
 
+    def from_pi(self, pi, tol=1e-12):
+        """The family's coordinates of standard parameters π if they are a rigid body per
+        link (the model's: m > 0, lc >= 0, J >= 0 for planar2 and scara4), else None."""
+        pi = np.asarray(pi, float)
+        if self.kind in _LINK:
+            x = []
+            k = 0
+            for link in _LINK[self.kind]:
+                if len(link) == 3:                        # M, MX, ZZ -> m, lc, J
+                    M, MX, ZZ = pi[k:k + 3]
+                    if not (M > 0 and MX >= 0 and ZZ - MX * MX / M >= -tol * abs(ZZ)):
+                        return None
+                    x += [M, MX / M, max(ZZ - MX * MX / M, 0.0)]
+                    k += 3
+                else:                                     # M, ZZ -> m, J
+                    M, ZZ = pi[k:k + 2]
+                    if not (M > 0 and ZZ >= 0):
+                        return None
+                    x += [M, ZZ]
+                    k += 2
+            return np.array(x)
+        out = []
+        for i in range(self.reg.n):
+            p = pi[10 * i:10 * i + 10]
+            J = _pseudo(p)
+            w = np.linalg.eigvalsh(J)
+            if not (p[0] > 0 and w[0] > tol * max(w[-1], 1e-300)):
+                return None
+            out.append(_to_U(p))
+        return np.concatenate(out)
+
+    def project(self, pi):
+        """Coordinates near π that are a rigid body per link (the fit's start): masses
+        and moments clipped at small positive values, pseudo-inertias' eigenvalues too."""
+        pi = np.asarray(pi, float)
+        if self.kind in _LINK:
+            x, k = [], 0
+            for link in _LINK[self.kind]:
+                if len(link) == 3:
+                    M = max(pi[k], 1e-6 * max(abs(pi[k]), 1e-3))
+                    lc = max(pi[k + 1] / M, 0.0)
+                    x += [M, lc, max(pi[k + 2] - M * lc * lc, 0.0)]
+                    k += 3
+                else:
+                    x += [max(pi[k], 1e-9), max(pi[k + 1], 0.0)]
+                    k += 2
+            return np.maximum(np.array(x), self.lower)
+        out = []
+        for i in range(self.reg.n):
+            J = _pseudo(pi[10 * i:10 * i + 10])
+            w, V = np.linalg.eigh(J)
+            w = np.maximum(w, 1e-6 * max(w[-1], 1e-9))
+            out.append(_to_U(_pi_of_J((V * w) @ V.T)))
+        return np.concatenate(out)
+
+    def jac(self, x):
+        """∂π/∂x: analytic for the log-Cholesky links, central differences for the kinds'
+        own (few, polynomial) parameters."""
+        if self.kind in _LINK:
+            h = 1e-7 * np.maximum(np.abs(x), 1e-3)
+            cols = [(self.pi(x + e) - self.pi(x - e)) / (2 * e[k])
+                    for k, e in enumerate(np.diag(h))]
+            return np.column_stack(cols)
+        n = self.reg.n
+        out = np.zeros((10 * n, 10 * n))
+        for i in range(n):
+            out[10 * i:10 * i + 10, 10 * i:10 * i + 10] = _jac_U(x[10 * i:10 * i + 10])
+        return out
+
     def pi(self, x):
         if self.kind in _LINK:
-            return self.reg.pi(self.robot_params(x, as_robot=True))
+            # the regressor's π reads only .params: no robot is built per evaluation
+            vals = dict(self.nominal.params)
+            vals.update(zip(self.names, (float(v) for v in x)))
+            vals.update(mL=0.0, JL=0.0)
+            return np.asarray(self.reg._pi(SimpleNamespace(params=vals)), float)
         return np.concatenate([_from_U(x[10 * i:10 * i + 10]) for i in range(self.reg.n)])
 
     def robot_params(self, x, as_robot=False):
@@ -180,10 +283,30 @@ class Consistent:
                              #: it does not enter the base parameters)
 
 
+def _pi_scale(reg, pi0):
+    """Per standard parameter, the scale its distance to the description is measured in:
+    its own magnitude, at least a hundredth of the largest of its kind (masses, first
+    moments, inertias) over the robot."""
+    heads = [nm.rstrip("0123456789") for nm in reg.inertial]
+    kind = ["m" if h == "M" else "h" if h in ("MX", "MY", "MZ") else "I" for h in heads]
+    out = np.abs(np.asarray(pi0, float))
+    for k in set(kind):
+        sel = np.array([x == k for x in kind])
+        top = float(out[sel].max()) if sel.any() else 0.0
+        out[sel] = np.maximum(out[sel], max(0.01 * top, 1e-9))
+    return out
+
+
 def consistent(beta_hat, cov, B: BaseParameters, nominal, epsilon: float = EPSILON
                ) -> Consistent:
     """The nearest physically consistent robot (module docstring) to base parameters
-    `beta_hat` with covariance `cov`, starting from and pulled towards `nominal`."""
+    `beta_hat` with covariance `cov`, pulled towards `nominal`.
+
+    First the standard parameters whose base parameters are β̂ exactly and which are
+    nearest to the description, ‖(π − π₀)/s‖ (a linear least-norm problem, closed form:
+    the limit ε → 0 of the objective); when that set is a rigid body per link it is the
+    answer. Otherwise (an estimate no body has, by noise) the nonlinear fit of the module
+    docstring, started from it projected onto the rigid bodies."""
     reg = B.reg
     n, ni = reg.n, reg.n_inertial
     fam = _Family(reg, nominal)
@@ -199,31 +322,23 @@ def consistent(beta_hat, cov, B: BaseParameters, nominal, epsilon: float = EPSIL
     except np.linalg.LinAlgError:
         L = np.diag(adj)
     Kin, Kfr = B.K[:, :ni], B.K[:, ni:]
-    # friction unknowns: every joint's (FV, FC, OFF); held joints' stay at 0
-    phi0 = np.zeros(3 * n)
+    # friction: each friction term is its own base parameter; viscous and Coulomb >= 0,
+    # held joints' 0
+    phi = np.zeros(3 * n)
     for k, col in enumerate(B.base):
         if col >= ni:
-            phi0[col - ni] = beta_hat[k]
-    lo_phi = np.tile([0.0, 0.0, -np.inf], n)
-    phi0 = np.maximum(phi0, lo_phi)
-    nx = fam.x0.size
-
-    def resid(z):
-        x, phi = z[:nx], z[nx:]
-        beta = Kin @ fam.pi(x) + Kfr @ phi
-        data = np.linalg.solve(L, beta - beta_hat)
-        return np.concatenate([data, epsilon * (x - fam.x0) / fam.scale])
-
-    z0 = np.concatenate([np.maximum(fam.x0, fam.lower), phi0])
-    lower = np.concatenate([fam.lower, lo_phi])
-    at = np.isfinite(lower) & (z0 <= lower)
-    z0[at] = lower[at] + 1e-12 * (1 + np.abs(lower[at]))
-    sol = scipy.optimize.least_squares(resid, z0, bounds=(lower, np.inf), method="trf",
-                                       x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14,
-                                       max_nfev=200 * (z0.size + 1))
-    x, phi = sol.x[:nx], sol.x[nx:]
-    if not np.all(np.isfinite(sol.x)):
-        raise IdentifyError("the physically consistent fit did not converge")
+            phi[col - ni] = beta_hat[k]
+    phi = np.maximum(phi, np.tile([0.0, 0.0, -np.inf], n))
+    # the least-norm standard parameters with these base parameters
+    pi0 = reg.pi(nominal)
+    scale = _pi_scale(reg, pi0)
+    rows = [k for k in range(B.b) if not B.is_friction(k)]
+    A = Kin[rows]
+    As = A * scale
+    pi = pi0 + scale * (As.T @ np.linalg.solve(As @ As.T, beta_hat[rows] - A @ pi0))
+    x = fam.from_pi(pi)
+    if x is None:
+        x = _nearest_fit(fam, fam.project(pi), phi, L, Kin, Kfr, beta_hat, epsilon)
     robot = fam.robot_params(x, as_robot=True)
     theta = np.concatenate([reg.pi(robot), phi])
     beta = B.values(theta)
@@ -234,6 +349,41 @@ def consistent(beta_hat, cov, B: BaseParameters, nominal, epsilon: float = EPSIL
                       beta=beta, misfit=(beta - beta_hat) / np.maximum(sd, 1e-300),
                       viscous=phi[0::3].copy(), coulomb=phi[1::3].copy(),
                       offset=phi[2::3].copy(), sigma_params=sig)
+
+
+def _nearest_fit(fam, x0, phi, L, Kin, Kfr, beta_hat, epsilon):
+    """Rigid-body coordinates whose base parameters are nearest β̂ in the estimate's own
+    metric ‖L⁻¹(β(x) − β̂)‖, from x0 (the least-norm set projected onto rigid bodies):
+    scipy.optimize.least_squares, trust-region reflective (bounds where the family has
+    them), the Jacobian analytic. The trust region keeps the steps, and so the result,
+    near x0 in the directions the base parameters do not fix; a pull of weight
+    `epsilon` towards the description (the module docstring) is kept for the directions
+    no base parameter fixes at all."""
+    Li = np.linalg.inv(L)
+    LKin = Li @ Kin
+    target = Li @ (beta_hat - Kfr @ phi)
+    reg_scale = epsilon * np.sqrt(SIGMA_FLOOR) / fam.scale
+
+    def resid(x):
+        # a trial step may overflow exp: a huge residual, which the trust region refuses
+        with np.errstate(over="ignore", invalid="ignore"):
+            r = np.concatenate([LKin @ fam.pi(x) - target, reg_scale * (x - fam.x0)])
+        return np.where(np.isfinite(r), r, 1e100)
+
+    def jac(x):
+        with np.errstate(over="ignore", invalid="ignore"):
+            Jm = np.vstack([LKin @ fam.jac(x), np.diag(reg_scale)])
+        return np.where(np.isfinite(Jm), Jm, 0.0)
+    lower = fam.lower
+    fin = np.isfinite(lower)
+    x0 = x0.copy()
+    x0[fin] = np.maximum(x0[fin], lower[fin] + 1e-12 * (1 + np.abs(lower[fin])))
+    sol = scipy.optimize.least_squares(resid, x0, jac=jac, bounds=(lower, np.inf), method="trf",
+                                       x_scale="jac", xtol=1e-10, ftol=1e-12, gtol=1e-10,
+                                       max_nfev=20 * (x0.size + 1))
+    if not np.all(np.isfinite(sol.x)):
+        raise IdentifyError("the physically consistent fit did not converge")
+    return sol.x
 
 
 def _conditional_sigma(B, robot, names, L, reg) -> dict:

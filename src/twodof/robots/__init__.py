@@ -1,8 +1,13 @@
 """Robot models: ``load(name, params)`` for the registered kinds ("planar2",
 "scara4", the time-varying plant "ch3-plant" of (3.67)) and the flexible-joint
-sets built over them ("planar2-flexible").
+sets built over them ("planar2-flexible"), and robot files by path.
 
 Parameter sets live in ``robots/data/<name>.toml`` with units and source. A
+*robot file* is the same kind of parameter set given by path (``load("my-arm.toml")``,
+anything ending in .toml): ``format = "twodof-robot"``, ``version = 1``, ``kind`` (a
+registered kind, whose [nominal] and [real] tables it holds, or "urdf" with ``urdf = "..."``
+(relative to the file) and ``lock = [...]``), ``name``; other tables ([friction],
+[identification], [units]) are for the reader. ``twodof identify`` writes them. A
 new rigid kind is one module: its class decorated with
 :func:`~twodof.robots.registry.robot_kind` and its compiled kernel functions
 (see :mod:`twodof.robots.registry`), plus its parameter file.
@@ -11,7 +16,10 @@ new rigid kind is one module: its class decorated with
 from __future__ import annotations
 
 import functools
+import os
+import tomllib
 from collections.abc import Mapping
+from pathlib import Path
 
 from importlib import resources
 
@@ -72,16 +80,23 @@ def load(name: str, params="real") -> RigidRobot:
         overrides entries of the nominal set (unknown keys are an error);
         array values make a batch of robot variants.
     """
+    if isinstance(name, os.PathLike):
+        name = os.fspath(name)
     if not isinstance(name, str):
         raise RobotError(f"robot name must be a string, got {name!r}")
+    if name.lower().endswith(".toml"):
+        return _load_file(name, params)
     if name in ARMS:
         return _load_arm(name, params)
     if name not in registry.kinds():
         if name in _flexible_sets():
             return _load_flexible(name, params)
         raise RobotError(f"unknown robot {name!r}; available: {', '.join(available())}")
-    cls = registry.get(name).cls
-    data = _data(name)
+    return _from_data(registry.get(name).cls, _data(name), params, name)
+
+
+def _from_data(cls, data, params, name):
+    """A robot of class `cls` from a parameter set's dict (a data file's, a robot file's)."""
     if isinstance(params, str):
         if params not in ("real", "nominal"):
             raise RobotError(f"params must be 'real', 'nominal' or a dict, got {params!r}")
@@ -134,3 +149,74 @@ def _load_flexible(name: str, params) -> FlexibleRobot:
     K = over.pop("K", data["nominal"]["K"])
     J = over.pop("J", data["nominal"]["J"])
     return FlexibleRobot(load(data["base"], over), K, J, name)
+
+
+#: the largest robot file read
+FILE_MAX_BYTES = 1 << 20
+ROBOT_FILE_FORMAT = "twodof-robot"
+
+
+def _load_file(path: str, params):
+    """A robot file (the module docstring), checked: an unknown format, version or kind, a
+    missing or unknown parameter are one line naming the file."""
+    from .._io import read_limited
+    p = Path(path)
+    if not p.is_file():
+        raise RobotError(f"robot file {path}: no such file" if not p.exists() else
+                         f"robot file {path}: not a regular file")
+    text = read_limited(p, FILE_MAX_BYTES, RobotError)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise RobotError(f"robot file {path}: not valid TOML: {str(e).splitlines()[0]}") from None
+    if data.get("format") != ROBOT_FILE_FORMAT or data.get("version") != 1:
+        raise RobotError(f"robot file {path}: not a twodof robot file (format = "
+                         f"\"{ROBOT_FILE_FORMAT}\", version = 1)")
+    kind = data.get("kind")
+    name = data.get("name", p.stem)
+    if not isinstance(name, str) or not name:
+        raise RobotError(f"robot file {path}: name must be a string")
+    if not (params in ("real", "nominal") or isinstance(params, Mapping)):
+        raise RobotError(f"params must be 'real', 'nominal' or a dict, got {params!r}")
+    if kind == "urdf":
+        urdf, lock, g = data.get("urdf"), data.get("lock", []), data.get("g", 9.81)
+        if not isinstance(urdf, str) or not (isinstance(lock, list) and
+                                               all(isinstance(x, str) for x in lock)):
+            raise RobotError(f"robot file {path}: kind \"urdf\" needs urdf = \"file.urdf\" and "
+                             "lock = [joint names]")
+        if isinstance(g, bool) or not isinstance(g, (int, float)):
+            raise RobotError(f"robot file {path}: g must be a number")
+        target = (p.parent / urdf).resolve()
+        st = target.stat() if target.is_file() else None
+        if st is None:
+            raise RobotError(f"robot file {path}: urdf {urdf}: no such file")
+        robot = _urdf_file(str(target), st.st_mtime_ns, st.st_size, tuple(lock), float(g),
+                           name)
+        return robot if isinstance(params, str) else robot.with_params(**params)
+    known = [k for k in registry.kinds() if registry.get(k).data is not None]
+    if kind not in known:
+        raise RobotError(f"robot file {path}: kind must be one of {', '.join(known)} or urdf, "
+                         f"got {kind!r}")
+    cls = registry.get(kind).cls
+    for key in ("nominal", "real"):
+        table = data.get(key)
+        if not isinstance(table, dict):
+            raise RobotError(f"robot file {path}: missing table [{key}]")
+        extra = [k for k in table if k not in cls.PARAMETERS]
+        if extra:
+            raise RobotError(f"robot file {path}: [{key}] {extra[0]!r} is not a parameter of "
+                             f"{kind} ({', '.join(cls.PARAMETERS)})")
+    base = _data(kind)
+    for key in ("joint_types", "joint_names", "joint_limits"):
+        data.setdefault(key, base[key])
+    data.setdefault("source", f"robot file {path}")
+    try:
+        return _from_data(cls, data, params, name)
+    except RobotError as e:
+        raise RobotError(f"robot file {path}: {e}") from None
+
+
+@functools.lru_cache(maxsize=8)
+def _urdf_file(path, mtime_ns, size, lock, g, name):
+    """A robot file's URDF, parsed once per version of the file (path, mtime, size)."""
+    return from_urdf(path, lock=lock, g=g, name=name)

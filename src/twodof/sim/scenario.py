@@ -74,8 +74,9 @@ def available() -> list[str]:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """[robot]: the simulated plant: a robot by name (``model``) or a URDF file
-    (``urdf``, relative to the scenario file, with ``lock`` naming joints held fixed);
+    """[robot]: the simulated plant: a robot by name (``model``), a robot file (``model``
+    ending in .toml, relative to the scenario file: :func:`twodof.robots.load`) or a URDF
+    file (``urdf``, relative to the scenario file, with ``lock`` naming joints held fixed);
     for an arm from a URDF, ``mass_scale`` (one factor per link) makes the real plant
     differ from the description the design uses."""
 
@@ -237,6 +238,17 @@ def _robot(r: TableReader, base: Path | None):
         if not (isinstance(v, list) and all(isinstance(x, str) for x in v)):
             raise ScenarioError(f"{r.origin}: [robot] lock must be a list of joint names")
         lock = tuple(v)
+    elif r.has("model") and isinstance(r.t["model"], str) and \
+            r.t["model"].lower().endswith(".toml"):
+        # a robot file (robots.load by path, e.g. one twodof identify wrote), relative to
+        # the scenario file
+        text = r.string("model")
+        if base is None and not os.path.isabs(text):
+            raise ScenarioError(f"{r.origin}: [robot] model: a shipped scenario needs an "
+                                "absolute path")
+        model = str(((base or Path("/")) / text).resolve())
+        if not os.path.isfile(model):
+            raise ScenarioError(f"{r.origin}: [robot] model: no such robot file {model}")
     else:
         model = r.string("model", choices=tuple(robots.available()))
     params = r.get("params", "real")

@@ -69,13 +69,14 @@ def parse_roots(text: str, what: str) -> tuple:
 
 def load_robot(robot: str):
     """A shipped robot's nominal model by name, or a rigid robot from a URDF file path
-    (anything ending in .urdf)."""
-    if str(robot).lower().endswith(".urdf"):
+    (anything ending in .urdf) or a robot file (.toml, e.g. one twodof identify wrote)."""
+    if str(robot).lower().endswith((".urdf", ".toml")):
         from pathlib import Path
         p = Path(robot)
         st = p.stat() if p.is_file() else None
         if st is None:
-            raise TuneInputError(f"URDF file {robot}: not found")
+            raise TuneInputError(f"{'robot' if str(robot).lower().endswith('.toml') else 'URDF'} "
+                                 f"file {robot}: not found")
         return _urdf(str(p.resolve()), st.st_mtime_ns, st.st_size)
     return _shipped(robot)
 
@@ -89,7 +90,8 @@ def _shipped(name):
 @lru_cache(maxsize=8)
 def _urdf(path, mtime_ns, size):
     from .. import robots
-    return robots.from_urdf(path)
+    return robots.load(path, "nominal") if path.lower().endswith(".toml") else \
+        robots.from_urdf(path)
 
 
 def robot_joints(robot: str) -> int:

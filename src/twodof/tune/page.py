@@ -272,8 +272,9 @@ class Page:
         t = self.w["urdf"].value.strip()
         if not t:
             return ""
-        if not t.lower().endswith(".urdf"):
-            raise M.TuneInputError(f"URDF file {t!r}: its name must end in .urdf")
+        if not t.lower().endswith((".urdf", ".toml")):
+            raise M.TuneInputError(f"URDF file {t!r}: its name must end in .urdf (or .toml: "
+                                   "a robot file)")
         return str(self._target(t))
 
     def _on_robot(self, attr, old, new):

@@ -1,0 +1,313 @@
+"""What identify writes, so that the rest of twodof takes the identified robot:
+
+- ``<name>.toml``, a robot file (:func:`twodof.robots.load` by path): for planar2 and
+  scara4 the kind's parameter set ([nominal] = [real] = the identified, physically
+  consistent parameters); for an arm from a URDF, ``kind = "urdf"`` naming
+- ``<name>.urdf``, a copy of the arm's URDF with every moving link's ``<inertial>`` the
+  identified one (the links merged into it, by fixed or locked joints, given none) and
+  each joint's ``<dynamics damping friction>`` the identified viscous and Coulomb
+  friction (what MuJoCo and Gazebo read);
+- both with a ``[friction]`` table (viscous, Coulomb, offset per joint) and an
+  ``[identification]`` table (the base parameters, their estimates and standard
+  deviations, the log);
+- ``<name>-scenario.toml``: the scenario the log was run from (``--scenario``, else a
+  shipped one of the robot) with the identified robot as its plant and the identified
+  friction: ``twodof simulate`` runs it beside the log, and
+- ``<name>-sweep.toml``: a sweep over it: up to 8 parameters, each over ±3σ of the
+  identification (its standard deviation with the others held at the estimate, from the
+  base parameters' covariance), the 2^8 corners and 256 Sobol samples: "is my controller
+  robust to what I do not know about my robot".
+
+Every file starts with a line naming twodof, so that identify replaces only files it
+wrote (:func:`twodof._io.check_user_target`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from .consistent import kind_parameters
+from .regressor import IdentifyError
+
+__all__ = ["toml_text", "robot_file_text", "urdf_copy_text", "scenario_text", "sweep_text",
+           "SWEEP_PARAMETERS", "default_scenario"]
+
+#: the most parameters a written sweep varies (its 2^d corners are always run)
+SWEEP_PARAMETERS = 8
+
+
+# ------------------------------------------------------------------ TOML
+
+def _value(v) -> str:
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        if math.isnan(v):
+            raise IdentifyError("cannot write nan to a file")
+        return "inf" if v == math.inf else "-inf" if v == -math.inf else repr(v)
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_value(x) for x in (v.tolist() if isinstance(v, np.ndarray)
+                                                   else v)) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + " }"
+    raise IdentifyError(f"cannot write {type(v).__name__} to a TOML file")
+
+
+def _key(k: str) -> str:
+    return k if k.replace("_", "").replace("-", "").isalnum() and k.isascii() else json.dumps(k)
+
+
+def _table(prefix, d, out, comments):
+    scalars = {k: v for k, v in d.items()
+               if not isinstance(v, dict) and not (isinstance(v, list) and v and
+                                                   all(isinstance(x, dict) for x in v))}
+    if prefix:
+        note = comments.get(prefix)
+        out.append(f"\n[{prefix}]" + (f"        # {note}" if note else ""))
+    for k, v in scalars.items():
+        out.append(f"{_key(k)} = {_value(v)}")
+    for k, v in d.items():
+        name = f"{prefix}.{_key(k)}" if prefix else _key(k)
+        if isinstance(v, dict):
+            _table(name, v, out, comments)
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            for item in v:
+                out.append(f"\n[[{name}]]")
+                for kk, vv in item.items():
+                    out.append(f"{_key(kk)} = {_value(vv)}")
+
+
+def toml_text(data: dict, header=(), comments=None) -> str:
+    """TOML of nested dicts (tables), lists of dicts (arrays of tables), numbers
+    (shortest round-trip repr; ±inf), strings, booleans and lists; `header` lines come
+    first as comments, `comments` maps a table name to a note on its header line."""
+    out = [f"# {h}" if h else "#" for h in header]
+    _table("", data, out, comments or {})
+    text = "\n".join(out) + "\n"
+    tomllib.loads(text)                       # what is written must read back
+    return text
+
+
+# ------------------------------------------------------------------ the robot file
+
+ROBOT_SIGNATURE = "twodof robot file."
+
+
+def _identification_table(ident) -> dict:
+    est, B = ident.est, ident.B
+    return {"log": ident.log.origin, "samples": int(ident.log.t.size),
+            "sample_time": ident.log.T, "cutoff_hz": ident.prep.cutoff,
+            "decimation": ident.prep.decimation,
+            "held": [ident.robot.joint_names[j] for j in sorted(ident.prep.held)],
+            "condition_number": est.deficiency.cond,
+            "base": list(B.names), "estimate": est.beta.tolist(), "std": est.std.tolist(),
+            "nominal": ident.beta_nominal.tolist(), "consistent": ident.fit.beta.tolist()}
+
+
+def _friction_table(ident) -> dict:
+    fit = ident.fit
+    return {"viscous": fit.viscous.tolist(), "coulomb": fit.coulomb.tolist(),
+            "offset": fit.offset.tolist(),
+            "source": f"twodof identify of {Path(ident.log.origin).name} (link side)"}
+
+
+def robot_file_text(ident, name: str, command: str, urdf_name: str | None = None,
+                    lock=()) -> str:
+    """The identified robot file (the module docstring); an arm's names its URDF copy
+    and the joints held (`lock`, as the arm was loaded)."""
+    rob = ident.identified
+    kind = rob.kind.name
+    head = [f"{ROBOT_SIGNATURE} Written by `{command}`.",
+            "A robot parameter set like twodof's robots/data/*.toml, by path: robots.load(),",
+            "twodof design-robot, scenarios ([robot] model = \"this file\"), twodof tune and",
+            "twodof sweep take it. [nominal] = [real]: the identified parameters, a rigid",
+            "body per link, nearest to the base-parameter estimates ([identification])."]
+    data = {"format": "twodof-robot", "version": 1, "name": name}
+    comments = {"friction": "identified; offset: a constant torque (twodof's friction model "
+                            "has none)",
+                "identification": "base parameters: estimate, std, description's, the "
+                                  "robot's own"}
+    if kind == "chain":
+        if urdf_name is None:
+            raise IdentifyError("an arm from a URDF needs its URDF copy")
+        data.update(kind="urdf", urdf=urdf_name, lock=list(lock),
+                    g=float(rob.params["g"]), description=f"{ident.robot.name} identified",
+                    source=f"identified from {ident.log.origin}")
+    else:
+        from ..robots.base import read_parameter_file
+        ref = read_parameter_file(kind)
+        values = {k: float(rob.params[k]) for k in rob.PARAMETERS if k != "g"}
+        data.update(kind=kind, description=f"{ident.robot.name} identified",
+                    source=f"identified from {ident.log.origin}", g=float(rob.params["g"]),
+                    joint_types=list(rob.joint_types), joint_names=list(rob.joint_names),
+                    joint_limits=np.asarray(rob.joint_limits).tolist())
+        if "units" in ref:
+            data["units"] = ref["units"]
+        data["nominal"] = values
+        data["real"] = dict(values)
+        comments["nominal"] = "identified (fitted: " + ", ".join(kind_parameters(rob)) + \
+            "; the rest as described)"
+    data["friction"] = _friction_table(ident)
+    data["identification"] = _identification_table(ident)
+    return toml_text(data, head, comments)
+
+
+def urdf_source(robot) -> Path:
+    """The URDF file an arm came from."""
+    p = Path(robot.source)
+    if not p.is_file():
+        raise IdentifyError(f"{robot.name}: the URDF it came from ({robot.source}) is not a "
+                            "file: identify needs it to write the identified copy")
+    return p
+
+
+def urdf_copy_text(ident, command: str, lock=()) -> str:
+    """The arm's URDF with the identified inertials and friction (the module docstring)."""
+    robot, rob = ident.robot, ident.identified
+    text = urdf_source(robot).read_text(encoding="utf-8")
+    root = ET.fromstring(text)
+    links = {el.get("name"): el for el in root.findall("link")}
+    joints = root.findall("joint")
+    children = {}
+    for j in joints:
+        p, c = j.find("parent"), j.find("child")
+        if p is not None and c is not None:
+            children.setdefault(p.get("link"), []).append((j, c.get("link")))
+    locked = set(lock)
+    moving = set(robot.joint_names)
+    for i, (jname, lname) in enumerate(zip(robot.joint_names, robot.link_names), start=1):
+        # the links merged into link i: reached through fixed or locked joints
+        stack, merged = [lname], []
+        while stack:
+            cur = stack.pop()
+            for j, child in children.get(cur, []):
+                if j.get("name") not in moving and (j.get("type") == "fixed" or
+                                                    j.get("name") in locked):
+                    merged.append(child)
+                    stack.append(child)
+        for m in merged:
+            el = links.get(m)
+            ine = el.find("inertial") if el is not None else None
+            if ine is not None:
+                el.remove(ine)
+        el = links.get(lname)
+        if el is None:
+            raise IdentifyError(f"{robot.name}: link {lname} is not in its URDF")
+        old = el.find("inertial")
+        if old is not None:
+            el.remove(old)
+        p = rob.params
+        ine = ET.SubElement(el, "inertial")
+        ET.SubElement(ine, "origin", xyz=" ".join(repr(float(p[f"c{i}{a}"])) for a in "xyz"),
+                      rpy="0 0 0")
+        ET.SubElement(ine, "mass", value=repr(float(p[f"m{i}"])))
+        ET.SubElement(ine, "inertia", **{f"i{k}": repr(float(p[f"I{i}{k}"]))
+                                         for k in ("xx", "xy", "xz", "yy", "yz", "zz")})
+        for j in joints:
+            if j.get("name") == jname:
+                dyn = j.find("dynamics")
+                if dyn is None:
+                    dyn = ET.SubElement(j, "dynamics")
+                dyn.set("damping", repr(float(ident.fit.viscous[i - 1])))
+                dyn.set("friction", repr(float(ident.fit.coulomb[i - 1])))
+    body = ET.tostring(root, encoding="unicode")
+    return (f'<?xml version="1.0"?>\n<!-- {ROBOT_SIGNATURE} {robot.name} with the inertials '
+            f'and joint friction identified by `{_xml_comment(command)}` -->\n{body}\n')
+
+
+def _xml_comment(s: str) -> str:
+    return s.replace("--", "- -")
+
+
+# ------------------------------------------------------------------ scenario and sweep
+
+def default_scenario(robot) -> str | None:
+    """The first shipped scenario whose plant is this robot (by name), if any."""
+    from ..sim.scenario import available, shipped_text
+    for name in available():
+        try:
+            data = tomllib.loads(shipped_text(name))
+        except tomllib.TOMLDecodeError:
+            continue
+        if data.get("robot", {}).get("model") == robot.name:
+            return name
+    return None
+
+
+def scenario_text(ident, base: str, robot_file: str, name: str, command: str) -> str:
+    """`base` (a shipped scenario's name or a file) with the identified robot as its plant
+    and the identified friction."""
+    from ..sim.scenario import available, shipped_text
+    from .._io import read_limited
+    if base in available() and not Path(base).exists():
+        src = shipped_text(base)
+    else:
+        src = read_limited(base, 1 << 20, IdentifyError)
+    try:
+        data = tomllib.loads(src)
+    except tomllib.TOMLDecodeError as e:
+        raise IdentifyError(f"--scenario {base}: not valid TOML: {str(e).splitlines()[0]}") \
+            from None
+    robot = data.get("robot", {})
+    if not isinstance(robot, dict):
+        raise IdentifyError(f"--scenario {base}: [robot] must be a table")
+    data["name"] = name
+    data["title"] = f"{data.get('title', base)}, on the identified robot"
+    data["robot"] = {"model": robot_file, "params": "real",
+                     **{k: robot[k] for k in ("locked", "torque_limit") if k in robot}}
+    fr = _friction_table(ident)
+    data["friction"] = {"viscous": fr["viscous"], "coulomb": fr["coulomb"],
+                        "source": fr["source"]}
+    head = [f"twodof identified scenario. Written by `{command}`.",
+            f"{base} with the identified robot ({robot_file}) as its plant and design model",
+            "and the identified friction (the offsets are not simulated)."]
+    return toml_text(data, head)
+
+
+def sweep_box(ident) -> list:
+    """[(parameter, low, high, 3σ/|value|)] of the sweep (the module docstring)."""
+    rob = ident.identified
+    out = []
+    signed = set(getattr(rob, "SIGNED", ()))
+    for k, s in ident.fit.sigma_params.items():
+        v = float(rob.params[k])
+        if not (math.isfinite(s) and s > 0):
+            continue
+        lo, hi = v - 3 * s, v + 3 * s
+        if k not in signed:
+            lo = max(lo, 0.0)
+        if not hi > lo:
+            continue
+        out.append((k, lo, hi, 3 * s / max(abs(v), 1e-300)))
+    out.sort(key=lambda x: -x[3])
+    return out[:SWEEP_PARAMETERS]
+
+
+def sweep_text(ident, scenario_file: str, controllers, command: str) -> str:
+    box = sweep_box(ident)
+    if not box:
+        raise IdentifyError("no identified parameter has a finite standard deviation: no "
+                            "sweep to write")
+    data = {"scenario": scenario_file, "controllers": list(controllers), "samples": 256,
+            "sampling": "sobol", "seed": 0, "chunk": 256,
+            "parameters": {k: {"uniform": [lo, hi]} for k, lo, hi, _ in box},
+            "requirements": {"ss_end": 1e-4}}
+    head = [f"twodof identify sweep. Written by `{command}`.",
+            f"The plant of {scenario_file} over the identification's ±3σ: each parameter's",
+            "standard deviation with the others held at the estimate (from the base parameters'",
+            f"covariance); the {len(box)} least certain, relative 3σ "
+            + ", ".join(f"{k} {100 * r:.3g} %" for k, _, _, r in box) + ".",
+            "A box over the parameters: their correlations are not kept, so its corners reach",
+            "beyond the base parameters' 3σ ellipsoid. Run: twodof sweep THIS --out DIR"]
+    return toml_text(data, head)
