@@ -368,7 +368,7 @@ def _nearest_fit(fam, x0, phi, L, Kin, Kfr, beta_hat, epsilon):
         # a trial step may overflow exp: a huge residual, which the trust region refuses
         with np.errstate(over="ignore", invalid="ignore"):
             r = np.concatenate([LKin @ fam.pi(x) - target, reg_scale * (x - fam.x0)])
-        return np.where(np.isfinite(r), r, 1e100)
+        return np.clip(np.where(np.isfinite(r), r, 1e100), -1e100, 1e100)
 
     def jac(x):
         with np.errstate(over="ignore", invalid="ignore"):
