@@ -752,6 +752,28 @@ payload off, and nothing in the workspace; raise the bounds step by step.
 """
 
 
+def _command_text(args, name, positional):
+    """The command as given (its non-default options), for the files' first line."""
+    import shlex
+    parts = ["twodof", name] + [str(getattr(args, p)) for p in positional]
+    for k, v in vars(args).items():
+        if k in positional or k in ("func", "command", "blas_threads") or v is None or \
+                v is False:
+            continue
+        default = _DEFAULTS.get((name, k))
+        if default is not None and v == default:
+            continue
+        parts += [f"--{k.replace('_', '-')}"] + ([] if v is True else [str(v)])
+    return shlex.join(parts)
+
+
+#: defaults of excite's and identify's options, left out of the command text
+_DEFAULTS = {("excite", "harmonics"): 5, ("excite", "period"): 10.0, ("excite", "periods"): 2,
+             ("excite", "rate"): 1000.0, ("excite", "range"): 0.5, ("excite", "rho"): "1e11",
+             ("excite", "sigma"): "1e4", ("excite", "seed"): 0, ("identify", "torque"): "held",
+             ("identify", "min_speed"): 0.05}
+
+
 def _robot_and_lock(args):
     from . import robots
     lock = [t for t in re.split(r"[\s,]+", getattr(args, "lock", None) or "") if t]
@@ -815,7 +837,7 @@ def cmd_excite(args):
     rho = _per_joint_arg(args.rho, "--rho", robot.n)
     sigma = _per_joint_arg(args.sigma, "--sigma", robot.n)
     design = design_robot(robot, rho, sigma)
-    command = "twodof excite " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else "twodof excite"
+    command = _command_text(args, "excite", ("robot",))
     text = scenario_text(_scenario_robot_line(args, robot, lock), robot, exc, args.periods,
                          args.rate, design, command)
     atomic_write_text(out, text, user_path=True)
@@ -864,7 +886,7 @@ def _identify_texts(args, ident, lock, motion_dir):
     from .identify.validate import simulated_beside
     robot = ident.robot
     stem = safe_name(f"{robot.name}-identified", "robot-identified")
-    command = "twodof " + " ".join(sys.argv[1:]) if sys.argv[1:] else "twodof identify"
+    command = _command_text(args, "identify", ("log",))
     files, notes = {}, []
     urdf = None
     if ident.identified.kind.name == "chain":
@@ -954,8 +976,14 @@ def cmd_identify(args):
     from .identify.pipeline import identify
     robot, lock = _robot_and_lock(args)
     columns, options = _identify_options(args)
+    period = None
+    if args.scenario:
+        from .sim.references import Fourier
+        from .sim.scenario import load_scenario
+        ref = load_scenario(args.scenario).reference
+        period = ref.period if isinstance(ref, Fourier) else None
     ident = identify(args.log, robot, columns=columns, options=options,
-                     validate=args.validate, progress=_identify_progress())
+                     validate=args.validate, progress=_identify_progress(), period=period)
     with tempfile.TemporaryDirectory(prefix="twodof-identify-") as tmp:
         stem, files, motion, notes = _identify_texts(args, ident, lock, tmp)
     figs = figures(ident, motion)
@@ -979,9 +1007,8 @@ def _add_identify_commands(sub):
                              "condition number minimized) as a scenario to run",
                         description="Optimize a Fourier-series excitation (Swevers et al. "
                                     "1997) for the robot's base-parameter regressor and write "
-                                    "the scenario that runs it.\n\n" + IDENTIFY_HELP.split(
-                                        "How to excite it safely: ")[1].join(
-                                        ["How to excite it safely: ", ""]))
+                                    "the scenario that runs it.\n\n" + IDENTIFY_HELP[
+                                        IDENTIFY_HELP.index("How to excite it safely"):])
     ex.add_argument("robot", help="a shipped robot (planar2, scara4, ur5, ...), a URDF or a "
                                   "robot file (.toml)")
     ex.add_argument("--out", required=True, help="the scenario file to write (.toml)")
@@ -1004,7 +1031,9 @@ def _add_identify_commands(sub):
     ex.add_argument("--rho", default="1e11", help="2DOF weights of the scenario's controllers")
     ex.add_argument("--sigma", default="1e4", help="observer weights")
     ex.add_argument("--seed", type=int, default=0, help="seed of the optimizer's start")
-    ex.set_defaults(func=cmd_excite)
+    # small matrices, many calls: one BLAS thread (on a loaded 2-core machine OpenBLAS's
+    # threads waited on each other for up to 1 s per 360x54 SVD)
+    ex.set_defaults(func=cmd_excite, blas_threads=1)
 
     idp = sub.add_parser("identify", formatter_class=_Help,
                          help="identify a robot's masses, inertias and friction from a logged "
@@ -1037,7 +1066,7 @@ def _add_identify_commands(sub):
     idp.add_argument("--min-speed", type=float, default=0.05,
                      help="rad/s (m/s): samples of a slower joint are not used (stiction)")
     idp.add_argument("--lock", help='URDF joints held fixed, e.g. "finger_1 finger_2"')
-    idp.set_defaults(func=cmd_identify)
+    idp.set_defaults(func=cmd_identify, blas_threads=1)
 
 
 # ------------------------------------------------------------------ parser
@@ -1303,6 +1332,8 @@ def main(argv=None) -> int:
             if args.command is None:
                 parser.print_help()
                 return 0
+            if getattr(args, "blas_threads", None):     # before numpy loads OpenBLAS
+                os.environ.setdefault("OPENBLAS_NUM_THREADS", str(args.blas_threads))
             held = _import_heavy()
             _notice_compiles()
             if held == signal.SIGINT:

@@ -60,7 +60,7 @@ autocorrelation consistent covariance matrix estimator, Econometrica 60(4), 953-
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.linalg
@@ -128,6 +128,14 @@ class Prepared:
     cutoff_source: str
     decimation: int
     T: float                 #: s, the log's sample period
+    raw: tuple = ()          #: (torque before the parallel filter, weights, filter, kept rows)
+
+    def with_torque_order(self, order) -> "Prepared":
+        """The same log with joint j's equation taking the torque column order[j] (to test
+        whether a log's torque columns are in another order than its positions)."""
+        tau, w, (bd, ad), keep = self.raw
+        new = scipy.signal.filtfilt(bd, ad, tau[:, list(order)] * w, axis=0)[keep]
+        return replace(self, tau=new)
 
 
 def _band_edge(q, fs):
@@ -228,13 +236,14 @@ def prepare(log: Log, reg: Regressor, options: Options = Options()) -> Prepared:
         w[:, j] = 0.5 - 0.5 * np.cos(np.pi * np.minimum(d, ramp) / ramp)
     bd, ad = scipy.signal.butter(options.order, fd / (fs / 2))
     Y = scipy.signal.filtfilt(bd, ad, Y * w[:, :, None], axis=0)
+    tau_raw = tau
     tau = scipy.signal.filtfilt(bd, ad, tau * w, axis=0)
     share = scipy.signal.filtfilt(bd, ad, w, axis=0)
     keep = np.arange(trim, N - trim, D)
     use = share[keep] > 0.5
     return Prepared(t=log.t[keep], q=qf[keep], qd=qd[keep], qdd=qdd[keep], tau=tau[keep],
                     Y=Y[keep], use=use, held=held, cutoff=fc, cutoff_source=why,
-                    decimation=D, T=T)
+                    decimation=D, T=T, raw=(tau_raw, w, (bd, ad), keep))
 
 
 @dataclass(frozen=True, eq=False)
@@ -304,7 +313,8 @@ def unresolved_text(B: BaseParameters, d: Deficiency, reg: Regressor) -> str:
     for dep, terms in d.combos[:3]:
         involved = [names[dep]] + [names[i] for _, i in terms]
         if terms:
-            comb = "; ".join(f"{names[i]} + {c:.4g}·({names[dep]})" for c, i in terms[:3])
+            comb = "; ".join(f"{names[i]} {'−' if c < 0 else '+'} {abs(c):.4g}·({names[dep]})"
+                             for c, i in terms[:3])
             parts.append(f"{' and '.join(involved[:3])} are identified only as {comb}")
         else:
             parts.append(f"{names[dep]} is not excited at all")

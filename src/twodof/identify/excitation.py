@@ -21,8 +21,8 @@ SLSQP (sequential quadratic programming, the method of [SGDV97]'s fmincon) from 
 seeded random start, with the constraints' exact Jacobians and forward-difference
 gradients of the objective (all perturbed trajectories in one vectorized regressor
 call). The grid has 12 points per period of the highest harmonic;
-the result is checked on a grid 20 times finer and shrunk if a bound is crossed
-between the points.
+the result is checked on a grid 20 times finer and shrunk to 0.999 of the bounds there
+(between its points a peak is at most 9e-5 higher).
 """
 
 from __future__ import annotations
@@ -43,6 +43,8 @@ __all__ = ["Limits", "Excitation", "limits_for", "design_excitation", "scenario_
 
 #: weight of the smallest singular value in the criterion (module docstring)
 WEIGHT = 1.0
+#: the trajectory stays this fraction inside its bounds (between grid points, see below)
+MARGIN = 1e-3
 
 #: default speed and acceleration bounds: (revolute rad/s, rad/s²), (prismatic m/s, m/s²)
 DEFAULT_QD = {"R": 1.0, "P": 0.1}
@@ -264,8 +266,10 @@ def design_excitation(robot, harmonics: int = 5, period: float = 10.0, limits=No
     q, qd, qdd = states(x, _basis(omega, N, fine))
     over = max(np.max(np.abs(q - center) / half), np.max(np.abs(qd) / lim.qd),
                np.max(np.abs(qdd) / lim.qdd))
-    if over > 1.0:
-        x = x / over
+    # on that grid (240 points per period of the highest harmonic) a peak between two
+    # points is at most (2π/240)²/8 = 9e-5 above them: a margin of 1e-3 keeps the bounds
+    if over > 1.0 - MARGIN:
+        x = x * (1.0 - MARGIN) / over
         q, qd, qdd = states(x, _basis(omega, N, fine))
     a, b = unpack(x)
     ref = Fourier(omega=omega, offset=center, a=a, b=b)

@@ -128,8 +128,9 @@ def _mat_table(path: Path) -> tuple[dict, tuple]:
     _read_bytes(path)                       # the same checks (regular file, size)
     try:
         m = scipy.io.loadmat(path, squeeze_me=False)
-    except (ValueError, TypeError, OSError, NotImplementedError) as e:
-        raise IdentifyError(f"{path}: not a readable .mat file ({str(e)[:80]})") from None
+    except Exception as e:       # noqa: BLE001 - scipy's reader fails on junk in many ways
+        raise IdentifyError(f"{path}: not a readable .mat file ({type(e).__name__}: "
+                            f"{str(e)[:60]})") from None
     names = m.get("joint_names")
     if names is None:
         raise IdentifyError(f"{path}: no joint_names: not a twodof log (give a CSV and "

@@ -3,7 +3,8 @@
 :func:`identify` runs the steps of the other modules in order, reporting each to
 `progress`, and refuses (IdentifyError, one line) what cannot give a trustworthy model:
 a log that is not the robot's, a run that leaves combinations unresolved (named), torque
-columns that fit another joint's dynamics better than their own (swapped columns).
+columns that fit another joint's dynamics better than their own (swapped columns), a log
+shorter than one period of the excitation it ran (``period``).
 """
 
 from __future__ import annotations
@@ -21,13 +22,11 @@ from .logs import Log, read_log
 from .regressor import IdentifyError, Regressor, regressor
 from .validate import TorqueFit, torque_fit
 
-__all__ = ["Identification", "identify", "POOR_R2", "GOOD_R2"]
+__all__ = ["Identification", "identify", "SWAP_GAIN"]
 
-#: a joint whose torque is explained this poorly (R²) makes identify look for swapped
-#: torque columns ...
-POOR_R2 = 0.5
-#: ... and a swap that explains every joint this well is taken as the log's mistake
-GOOD_R2 = 0.9
+#: a swap of two torque columns that makes both joints' residuals this many times smaller
+#: is taken as the log's mistake
+SWAP_GAIN = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,36 +57,38 @@ class Identification:
 
 
 def _swap_check(prep, B, reg, est, origin):
-    """An IdentifyError if some joint's torque is poorly explained and swapping two
-    joints' torque columns explains them all well."""
-    fit = torque_fit(prep, B, est.beta)
-    if not np.any(fit.r2 < POOR_R2):
-        return
+    """An IdentifyError if swapping two joints' torque columns makes both joints'
+    residuals SWAP_GAIN times smaller: the log's torques are in another joint order than
+    its positions."""
+    base = torque_fit(prep, B, est.beta)
     n = reg.n
     for i, j in itertools.combinations(range(n), 2):
-        tau = prep.tau.copy()
-        tau[:, [i, j]] = tau[:, [j, i]]
-        p2 = replace(prep, tau=tau)
+        if not (prep.use[:, i].any() and prep.use[:, j].any()):
+            continue
+        order = list(range(n))
+        order[i], order[j] = j, i
+        p2 = prep.with_torque_order(order)
         try:
             e2 = estimate(p2, reg, B)
         except IdentifyError:
             continue
-        r2 = torque_fit(p2, B, e2.beta).r2
-        if np.all(r2[np.isfinite(r2)] >= GOOD_R2):
+        f2 = torque_fit(p2, B, e2.beta)
+        if f2.rms[i] * SWAP_GAIN < base.rms[i] and f2.rms[j] * SWAP_GAIN < base.rms[j]:
             names = reg.robot.joint_names
             raise IdentifyError(
-                f"{origin}: the torques of joints {names[i]} and {names[j]} fit each "
-                f"other's dynamics (R² {', '.join(f'{x:.2f}' for x in r2)}), not their own "
-                f"(R² {', '.join(f'{x:.2f}' for x in fit.r2)}): the torque columns are in "
-                "another joint order than the positions (check the log, or --columns tau=...)")
+                f"{origin}: the torques of joints {names[i]} and {names[j]} fit each other's "
+                f"dynamics (RMS error {f2.rms[i]:.3g}, {f2.rms[j]:.3g} N m swapped, "
+                f"{base.rms[i]:.3g}, {base.rms[j]:.3g} N m as given): the torque columns are "
+                "in another joint order than the positions (check the log, or --columns "
+                "tau=...)")
 
 
 def identify(log, robot, *, columns=None, options: Options = Options(), validate=None,
-             progress=None) -> Identification:
+             progress=None, period: float | None = None) -> Identification:
     """Identify `robot` (its kinematics and nominal inertia: a robot object) from `log`
     (a path, read by :func:`twodof.identify.logs.read_log` with `columns`, or a Log);
-    `validate`: a second log (path or Log) to predict. `progress(stage, seconds)` is
-    called after each stage."""
+    `validate`: a second log (path or Log) to predict; `period` (s): the excitation's,
+    which the log must cover. `progress(stage, seconds)` is called after each stage."""
     t0 = time.perf_counter()
     times = {}
 
@@ -97,6 +98,9 @@ def identify(log, robot, *, columns=None, options: Options = Options(), validate
             progress(stage, times[stage])
     reg = regressor(robot)
     lg = log if isinstance(log, Log) else read_log(log, robot, columns)
+    if period is not None and lg.duration < period:
+        raise IdentifyError(f"{lg.origin}: {lg.duration:.4g} s of log, less than one period "
+                            f"({period:.4g} s) of the excitation: a run of whole periods")
     done("read")
     prep = prepare(lg, reg, options)
     done("filtered")
