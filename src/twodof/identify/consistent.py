@@ -57,6 +57,10 @@ EPSILON = 1e-3
 #: a standard deviation is floored at this fraction of its estimate in the fit (a
 #: noise-free log gives ~1e-12: the metric stays well scaled)
 SIGMA_FLOOR = 1e-10
+#: a projected pseudo-inertia's eigenvalues are at least this fraction of its largest: a
+#: start well inside the rigid bodies (1e-6 started the fit at a nearly flat body, from
+#: which it crawled: 1220 evaluations against 99 for the UR5)
+PROJECT_FLOOR = 1e-3
 
 _LINK = {"planar2": (("m1", "lc1", "J1"), ("m2", "lc2", "J2")),
          "scara4": (("m1", "lc1", "J1"), ("m2", "lc2", "J2"), ("m3", "J3"), ("m4", "J4"))}
@@ -219,7 +223,7 @@ class _Family:
         for i in range(self.reg.n):
             J = _pseudo(pi[10 * i:10 * i + 10])
             w, V = np.linalg.eigh(J)
-            w = np.maximum(w, 1e-6 * max(w[-1], 1e-9))
+            w = np.maximum(w, PROJECT_FLOOR * max(w[-1], 1e-9))
             out.append(_to_U(_pi_of_J((V * w) @ V.T)))
         return np.concatenate(out)
 
@@ -392,8 +396,14 @@ def _conditional_sigma(B, robot, names, L, reg) -> dict:
     from ..robots import RobotError
     Kin = B.K[:, :reg.n_inertial]
 
+    base = dict(robot.params)
+    signed = set(getattr(robot, "SIGNED", ()))
+
     def beta(k, v):
-        return Kin @ reg.pi(robot.with_params(**{k: v}))
+        if v < 0 and k not in signed:
+            raise RobotError(f"{k} < 0")
+        # π reads only .params: no robot is built per difference
+        return Kin @ np.asarray(reg._pi(SimpleNamespace(params={**base, k: v})), float)
     out = {}
     for k in names:
         v = float(robot.params[k])

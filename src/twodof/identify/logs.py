@@ -53,7 +53,8 @@ class Log:
 
     @property
     def duration(self) -> float:
-        return float(self.t[-1] - self.t[0])
+        """The time the log covers (s): its samples times the period."""
+        return float(self.t[-1] - self.t[0]) + self.T
 
 
 def parse_columns(text: str) -> dict:
