@@ -34,7 +34,9 @@ def figures(ident, motion=None) -> dict:
         for r, j in enumerate(joints):
             ax = axs[r, c]
             ax.plot(f.t, f.measured[:, j], ".", ms=2.5, color="0.3", label="measured")
-            ax.plot(f.t, f.predicted[:, j], "-", lw=1, color="C0", label="Y β̂")
+            used = np.isfinite(f.measured[:, j])
+            ax.plot(f.t, np.where(used, f.predicted[:, j], np.nan), "-", lw=1, color="C0",
+                    label="Y β̂ (rows used)")
             ax.set_ylabel(f"{ident.robot.joint_names[j]} (N m)")
             ax.set_title(f"{label}: RMS {_n(f.rms[j], '.3g')}, R² {_n(f.r2[j], '.4f')}",
                          fontsize=8)
@@ -122,8 +124,8 @@ def page(ident, commands: list, files: list, motion=None, notes=()) -> str:
     parts = [f"{SIGNATURE}\n<!doctype html><html><head><meta charset='utf-8'>"
              f"<title>twodof identify: {esc(nom.name)}</title><style>{_CSS}</style></head><body>",
              f"<h1>twodof identify: {esc(nom.name)}</h1><p class='stamp'>{esc(stamp)}</p>",
-             table(["", ""], [[f'<span class="text">{a}</span>', f'<span class="text">{b}</span>']
-                              for a, b in summary])]
+             "<table><tbody>" + "".join(f'<tr><td class="text">{a}</td><td class="text">{b}'
+                                        "</td></tr>" for a, b in summary) + "</tbody></table>"]
     for note in notes:
         parts.append(f"<p>{esc(note)}</p>")
     parts += ["<h2>Torques: measured and predicted</h2>",
