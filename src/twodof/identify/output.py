@@ -232,12 +232,20 @@ def _xml_comment(s: str) -> str:
 
 # ------------------------------------------------------------------ scenario and sweep
 
+def _shipped_scenarios() -> dict:
+    """{name: TOML text} of the shipped scenarios (read as files: identify knows no
+    engine)."""
+    from importlib import resources
+    d = resources.files("twodof").joinpath("scenarios")
+    return {p.name[:-5]: p.read_text(encoding="utf-8") for p in sorted(
+        d.iterdir(), key=lambda p: p.name) if p.name.endswith(".toml")}
+
+
 def default_scenario(robot) -> str | None:
     """The first shipped scenario whose plant is this robot (by name), if any."""
-    from ..sim.scenario import available, shipped_text
-    for name in available():
+    for name, text in _shipped_scenarios().items():
         try:
-            data = tomllib.loads(shipped_text(name))
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError:
             continue
         if data.get("robot", {}).get("model") == robot.name:
@@ -248,10 +256,10 @@ def default_scenario(robot) -> str | None:
 def scenario_text(ident, base: str, robot_file: str, name: str, command: str) -> str:
     """`base` (a shipped scenario's name or a file) with the identified robot as its plant
     and the identified friction."""
-    from ..sim.scenario import available, shipped_text
     from .._io import read_limited
-    if base in available() and not Path(base).exists():
-        src = shipped_text(base)
+    shipped = _shipped_scenarios()
+    if base in shipped and not Path(base).exists():
+        src = shipped[base]
     else:
         src = read_limited(base, 1 << 20, IdentifyError)
     try:
