@@ -1,8 +1,6 @@
 """twodof excite and twodof identify from the command line: what they write is taken by
 design-robot, simulate, sweep and tune; bad input is one line, exit 2, nothing written."""
 
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -4,9 +4,12 @@ the base-parameter regressor, and the scenario that runs one.
 Per joint, r(t) = offset + Σ_l a_l/(l ω_f) sin(l ω_f t) − b_l/(l ω_f) cos(l ω_f t)
 (:class:`twodof.sim.references.Fourier`), N harmonics of the base frequency ω_f. The
 coefficients minimize the condition number of the base regressor stacked along one
-period [SGDV97, (13)],
+period [SGDV97, (13)], with the smallest singular value as Gautier and Khalil's second
+term [GK92] so that the motion's size counts too (the condition number alone left the
+SCARA's joints 1, 2 at a tenth of their range, the d3 joint setting it),
 
-    min_{a, b}  cond(W(a, b) D)     W: Y's base columns on a grid of the period
+    min_{a, b}  log10 cond(W D) + log10(√rows / σ_min(W D))   W: Y's base columns on a
+                                                               grid of the period
 
 subject to, on that grid, every joint within its position box, its speed and its
 acceleration limits, and starting (and so, periodically, ending) at rest: r'(0) = Σ a_l
@@ -23,6 +26,9 @@ gradients of the objective (all perturbed trajectories in one vectorized regress
 call). The grid has 12 points per period of the highest harmonic;
 the result is checked on a grid 20 times finer and shrunk to 0.999 of the bounds there
 (between its points a peak is at most 9e-5 higher).
+
+[GK92] M. Gautier, W. Khalil, Exciting trajectories for the identification of base
+inertial parameters of robots, Int. J. Robot. Res. 11(4), 362-375, 1992.
 """
 
 from __future__ import annotations
