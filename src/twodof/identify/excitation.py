@@ -5,8 +5,10 @@ Per joint, r(t) = offset + Σ_l a_l/(l ω_f) sin(l ω_f t) − b_l/(l ω_f) cos(
 (:class:`twodof.sim.references.Fourier`), N harmonics of the base frequency ω_f. The
 coefficients minimize the condition number of the base regressor stacked along one
 period [SGDV97, (13)], with the smallest singular value as Gautier and Khalil's second
-term [GK92] so that the motion's size counts too (the condition number alone left the
-SCARA's joints 1, 2 at a tenth of their range, the d3 joint setting it),
+term [GK92] so that the motion's size counts too (with the condition number alone the
+SCARA's joints 1, 2 moved ±0.12 and ±0.06 rad, with the second term ±0.21 and ±0.10 rad
+of their ±1.57: the d3 joint, whose mass only its acceleration tells from its torque
+offset, sets both criteria),
 
     min_{a, b}  log10 cond(W D) + log10(√rows / σ_min(W D))   W: Y's base columns on a
                                                                grid of the period
