@@ -34,7 +34,7 @@ from ..errors import TwoDOFError
 from ..linearize import joint_models
 from .engine import RunPlan, run
 from .events import Event, EventError
-from .references import LSPB, Hold, Poly9, Sine, Step, TrajectoryError
+from .references import LSPB, Fourier, Hold, Poly9, Sine, Step, TrajectoryError
 
 __all__ = ["ScenarioError", "Scenario", "RobotSpec", "DesignSpec", "SimulationSpec",
            "ControllerEntry", "DesignContext", "available", "load_scenario", "build_plant",
@@ -74,8 +74,9 @@ def available() -> list[str]:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """[robot]: the simulated plant: a robot by name (``model``) or a URDF file
-    (``urdf``, relative to the scenario file, with ``lock`` naming joints held fixed);
+    """[robot]: the simulated plant: a robot by name (``model``), a robot file (``model``
+    ending in .toml, relative to the scenario file: :func:`twodof.robots.load`) or a URDF
+    file (``urdf``, relative to the scenario file, with ``lock`` naming joints held fixed);
     for an arm from a URDF, ``mass_scale`` (one factor per link) makes the real plant
     differ from the description the design uses."""
 
@@ -237,6 +238,17 @@ def _robot(r: TableReader, base: Path | None):
         if not (isinstance(v, list) and all(isinstance(x, str) for x in v)):
             raise ScenarioError(f"{r.origin}: [robot] lock must be a list of joint names")
         lock = tuple(v)
+    elif r.has("model") and isinstance(r.t["model"], str) and \
+            r.t["model"].lower().endswith(".toml"):
+        # a robot file (robots.load by path, e.g. one twodof identify wrote), relative to
+        # the scenario file
+        text = r.string("model")
+        if base is None and not os.path.isabs(text):
+            raise ScenarioError(f"{r.origin}: [robot] model: a shipped scenario needs an "
+                                "absolute path")
+        model = str(((base or Path("/")) / text).resolve())
+        if not os.path.isfile(model):
+            raise ScenarioError(f"{r.origin}: [robot] model: no such robot file {model}")
     else:
         model = r.string("model", choices=tuple(robots.available()))
     params = r.get("params", "real")
@@ -317,7 +329,7 @@ def _simulation(r: TableReader, n: int) -> SimulationSpec:
 
 
 def _reference(r: TableReader, n: int):
-    kind = r.string("kind", choices=("poly9", "lspb", "step", "sine", "hold"))
+    kind = r.string("kind", choices=("poly9", "lspb", "step", "sine", "hold", "fourier"))
     try:
         if kind in ("poly9", "lspb"):
             args = dict(start=r.numbers("start", n), goal=r.numbers("goal", n),
@@ -332,12 +344,28 @@ def _reference(r: TableReader, n: int):
                        omega=r.numbers("omega", n, nonneg=True),
                        phase=r.numbers("phase", n, default=np.zeros(n)),
                        offset=r.numbers("offset", n, default=np.zeros(n)))
+        elif kind == "fourier":
+            ref = _fourier(r, n)
         else:
             ref = Hold(value=r.numbers("value", n))
     except TrajectoryError as e:
         raise ScenarioError(f"{r.origin}: [reference] {e}") from None
     r.done()
     return ref
+
+
+def _fourier(r: TableReader, n: int):
+    """kind = "fourier": omega (rad/s), offset (n), a and b (n lists of N harmonics each)."""
+    rows = {}
+    for key in ("a", "b"):
+        v = r.get(key)
+        if not (isinstance(v, list) and len(v) == n and all(isinstance(x, list) for x in v)):
+            raise r._err(key, f"must be {n} lists (one per joint) of harmonic amplitudes")
+        rows[key] = [r.numbers_value(key, x) for x in v]
+        if len({x.size for x in rows[key]}) != 1:
+            raise r._err(key, "every joint needs the same number of harmonics")
+    return Fourier(omega=r.number("omega", positive=True), offset=r.numbers("offset", n),
+                   a=np.array(rows["a"]), b=np.array(rows["b"]))
 
 
 def _events(top: TableReader, n: int, duration: float, origin: str) -> tuple:
