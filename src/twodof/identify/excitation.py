@@ -304,7 +304,6 @@ def scenario_text(robot_line: str, robot, exc: Excitation, periods: int, rate: f
     (twodof design-robot's), digital at `rate`, [safety] at the position box widened by
     a tenth of its width and 1.5 times the speed bound, holding on a fault."""
     ref = exc.reference
-    n = robot.n
     lim = exc.limits
     T = 1.0 / rate
     duration = periods * ref.period

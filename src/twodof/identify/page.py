@@ -71,13 +71,12 @@ def figures(ident, motion=None) -> dict:
 
 def page(ident, commands: list, files: list, motion=None, notes=()) -> str:
     """The page's HTML (figures as in :func:`figures`, next to it)."""
-    import time
-
-    from .. import __version__
-    from ..report.html import _CSS, esc, table
-    stamp = f"twodof {__version__}, {time.strftime('%Y-%m-%d %H:%M:%S')}"
+    from .._html import CSS as _CSS
+    from .._html import esc, table
+    from .._html import stamp as _stamp
+    stamp = _stamp()
     est, B, fit = ident.est, ident.B, ident.fit
-    rob, nom = ident.identified, ident.robot
+    nom = ident.robot
     names = nom.joint_names
     held = ", ".join(names[j] for j in sorted(ident.prep.held)) or "none"
     summary = [
