@@ -1118,10 +1118,9 @@ def cmd_identify(args):
     columns, options = _identify_options(args)
     period = None
     if args.scenario:
-        from .sim.references import Fourier
         from .sim.scenario import load_scenario
         ref = load_scenario(args.scenario).reference
-        period = ref.period if isinstance(ref, Fourier) else None
+        period = getattr(ref, "period", None)
     ident = identify(args.log, robot, columns=columns, options=options,
                      validate=args.validate, progress=_identify_progress(), period=period)
     with tempfile.TemporaryDirectory(prefix="twodof-identify-") as tmp:

@@ -2,6 +2,12 @@
 
 Each reference maps times t (s) to (r, r', r'') of shape (len(t), n). All
 are vectorized numpy; the engine samples them once on its time grid.
+
+A reference kind registers itself: a :class:`Reference` subclass decorated with
+:func:`reference_kind` and a classmethod ``from_table(r, n)`` that reads its
+``[reference]`` table (``r``, a :class:`twodof._tables.TableReader`) for n joints. The
+scenario reader asks :data:`KINDS` and lists no kind itself, so a new kind is one class
+in one module.
 """
 
 from __future__ import annotations
@@ -14,7 +20,23 @@ import numpy as np
 from ..errors import TwoDOFError
 
 __all__ = ["TrajectoryError", "Reference", "Hold", "Step", "LSPB", "Poly9", "Sine", "Fourier",
-           "PerJoint", "POLY9"]
+           "PerJoint", "POLY9", "KINDS", "reference_kind"]
+
+#: name in a scenario's [reference] kind -> Reference class
+KINDS: dict = {}
+
+
+def reference_kind(name: str):
+    """Class decorator: register a Reference subclass (with ``from_table``) as `name`."""
+    def register(cls):
+        if name in KINDS and KINDS[name] is not cls:
+            raise TrajectoryError(f"reference kind {name!r} is registered twice")
+        if not callable(getattr(cls, "from_table", None)):
+            raise TrajectoryError(f"reference kind {name!r} needs a from_table(r, n)")
+        KINDS[name] = cls
+        cls.kind = name
+        return cls
+    return register
 
 
 class TrajectoryError(TwoDOFError, ValueError):
@@ -59,12 +81,23 @@ class Reference:
         """Time after which the reference is constant (inf for periodic ones)."""
         return 0.0
 
+    def sinusoid(self):
+        """(amplitude, ω in rad/s) per joint of a sine reference, for a design that tracks
+        it with zero error (p_r = s² + ω², (3.53)) and the sinusoid joint models (2.12);
+        None for a reference that is no sine."""
+        return None
 
+
+@reference_kind("hold")
 @dataclass(frozen=True)
 class Hold(Reference):
     """Constant set-point."""
 
     value: np.ndarray
+
+    @classmethod
+    def from_table(cls, r, n):
+        return cls(value=r.numbers("value", n))
 
     def __post_init__(self):
         object.__setattr__(self, "value", _vec(self.value, "value"))
@@ -93,11 +126,17 @@ class _FromTo(Reference):
         return self.start.size
 
 
+@reference_kind("step")
 @dataclass(frozen=True)
 class Step(_FromTo):
     """Step from `start` to `goal` at t0 (derivatives are zero except at t0)."""
 
     t0: float = 0.0
+
+    @classmethod
+    def from_table(cls, r, n):
+        return cls(start=r.numbers("start", n), goal=r.numbers("goal", n),
+                   t0=r.number("t0", 0.0, nonneg=True))
 
     def end_time(self):
         return self.t0
@@ -120,6 +159,15 @@ class _Move(_FromTo):
     def end_time(self):
         return self.tf
 
+    @classmethod
+    def _args(cls, r, n):
+        return dict(start=r.numbers("start", n), goal=r.numbers("goal", n),
+                    t0=r.number("t0", 0.0, nonneg=True), tf=r.number("tf", positive=True))
+
+    @classmethod
+    def from_table(cls, r, n):
+        return cls(**cls._args(r, n))
+
     def _shape(self, t):
         """s(τ) and its first two derivatives in τ ∈ [0, 1] (scalar profile)."""
         raise NotImplementedError
@@ -137,6 +185,7 @@ class _Move(_FromTo):
         return r, rd, rdd
 
 
+@reference_kind("poly9")
 @dataclass(frozen=True)
 class Poly9(_Move):
     """Order-9 polynomial move from `start` (t ≤ t0) to `goal` (t ≥ tf) with zero
@@ -147,6 +196,7 @@ class Poly9(_Move):
                 np.polyval(np.polyder(POLY9, 2), tau))
 
 
+@reference_kind("lspb")
 @dataclass(frozen=True)
 class LSPB(_Move):
     """Linear segment with parabolic blends [Cra86]: constant acceleration for the
@@ -160,6 +210,10 @@ class LSPB(_Move):
         if not (0.0 < self.blend <= 0.5):
             raise TrajectoryError(f"LSPB blend must be in (0, 0.5], got {self.blend}")
 
+    @classmethod
+    def from_table(cls, r, n):
+        return cls(**cls._args(r, n), blend=r.number("blend", 0.25))
+
     def _shape(self, tau):
         b = self.blend
         a = 1.0 / (b * (1.0 - b))      # normalized acceleration: s(1) = 1
@@ -170,6 +224,7 @@ class LSPB(_Move):
         return s, ds, dds
 
 
+@reference_kind("sine")
 @dataclass(frozen=True)
 class Sine(Reference):
     """offset + A sin(ω t + φ) per joint (ω in rad/s)."""
@@ -191,6 +246,15 @@ class Sine(Reference):
     def n(self):
         return self.amplitude.size
 
+    @classmethod
+    def from_table(cls, r, n):
+        return cls(amplitude=r.numbers("amplitude", n), omega=r.numbers("omega", n, nonneg=True),
+                   phase=r.numbers("phase", n, default=np.zeros(n)),
+                   offset=r.numbers("offset", n, default=np.zeros(n)))
+
+    def sinusoid(self):
+        return self.amplitude, self.omega
+
     def end_time(self):
         return math.inf if np.any(self.amplitude != 0) else 0.0
 
@@ -201,6 +265,7 @@ class Sine(Reference):
         return (self.offset + A * np.sin(ph), A * w * np.cos(ph), -A * w * w * np.sin(ph))
 
 
+@reference_kind("fourier")
 @dataclass(frozen=True)
 class Fourier(Reference):
     """The periodic excitation of Swevers et al. [SGDV97, (3)]: per joint i, with base
@@ -244,6 +309,21 @@ class Fourier(Reference):
     @property
     def n(self):
         return self.offset.size
+
+    @classmethod
+    def from_table(cls, r, n):
+        """omega (rad/s), offset (n), a and b (n lists of N harmonics each)."""
+        rows = {}
+        for key in ("a", "b"):
+            v = r.get(key)
+            if not (isinstance(v, list) and len(v) == n and all(isinstance(x, list)
+                                                                for x in v)):
+                raise r._err(key, f"must be {n} lists (one per joint) of harmonic amplitudes")
+            rows[key] = [r.numbers_value(key, x) for x in v]
+            if len({x.size for x in rows[key]}) != 1:
+                raise r._err(key, "every joint needs the same number of harmonics")
+        return cls(omega=r.number("omega", positive=True), offset=r.numbers("offset", n),
+                   a=np.array(rows["a"]), b=np.array(rows["b"]))
 
     @property
     def period(self) -> float:

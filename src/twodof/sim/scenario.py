@@ -34,7 +34,9 @@ from ..errors import TwoDOFError
 from ..linearize import joint_models
 from .engine import RunPlan, run
 from .events import Event, EventError
-from .references import LSPB, Fourier, Hold, Poly9, Sine, Step, TrajectoryError
+from .events import KINDS as EVENT_KINDS
+from .references import KINDS as REFERENCE_KINDS
+from .references import TrajectoryError
 
 __all__ = ["ScenarioError", "Scenario", "RobotSpec", "DesignSpec", "SimulationSpec",
            "ControllerEntry", "DesignContext", "available", "load_scenario", "build_plant",
@@ -329,43 +331,14 @@ def _simulation(r: TableReader, n: int) -> SimulationSpec:
 
 
 def _reference(r: TableReader, n: int):
-    kind = r.string("kind", choices=("poly9", "lspb", "step", "sine", "hold", "fourier"))
+    """The [reference] table: its kind (a registered reference kind) reads the rest."""
+    kind = r.string("kind", choices=tuple(REFERENCE_KINDS))
     try:
-        if kind in ("poly9", "lspb"):
-            args = dict(start=r.numbers("start", n), goal=r.numbers("goal", n),
-                        t0=r.number("t0", 0.0, nonneg=True), tf=r.number("tf", positive=True))
-            ref = Poly9(**args) if kind == "poly9" else LSPB(**args,
-                                                               blend=r.number("blend", 0.25))
-        elif kind == "step":
-            ref = Step(start=r.numbers("start", n), goal=r.numbers("goal", n),
-                       t0=r.number("t0", 0.0, nonneg=True))
-        elif kind == "sine":
-            ref = Sine(amplitude=r.numbers("amplitude", n),
-                       omega=r.numbers("omega", n, nonneg=True),
-                       phase=r.numbers("phase", n, default=np.zeros(n)),
-                       offset=r.numbers("offset", n, default=np.zeros(n)))
-        elif kind == "fourier":
-            ref = _fourier(r, n)
-        else:
-            ref = Hold(value=r.numbers("value", n))
+        ref = REFERENCE_KINDS[kind].from_table(r, n)
     except TrajectoryError as e:
         raise ScenarioError(f"{r.origin}: [reference] {e}") from None
     r.done()
     return ref
-
-
-def _fourier(r: TableReader, n: int):
-    """kind = "fourier": omega (rad/s), offset (n), a and b (n lists of N harmonics each)."""
-    rows = {}
-    for key in ("a", "b"):
-        v = r.get(key)
-        if not (isinstance(v, list) and len(v) == n and all(isinstance(x, list) for x in v)):
-            raise r._err(key, f"must be {n} lists (one per joint) of harmonic amplitudes")
-        rows[key] = [r.numbers_value(key, x) for x in v]
-        if len({x.size for x in rows[key]}) != 1:
-            raise r._err(key, "every joint needs the same number of harmonics")
-    return Fourier(omega=r.number("omega", positive=True), offset=r.numbers("offset", n),
-                   a=np.array(rows["a"]), b=np.array(rows["b"]))
 
 
 def _events(top: TableReader, n: int, duration: float, origin: str) -> tuple:
@@ -379,15 +352,9 @@ def _events(top: TableReader, n: int, duration: float, origin: str) -> tuple:
         if t > duration:
             raise ScenarioError(f"{origin}: [[events]] #{i + 1} t = {t} is after the end "
                                 f"({duration} s)")
-        kind = r.string("kind", choices=("load", "disturbance", "params"))
-        if kind == "load":
-            values = {"mL": r.number("mL", nonneg=True), "JL": r.number("JL", nonneg=True)}
-        elif kind == "disturbance":
-            values = {"torque": r.numbers("torque", n)}
-        else:
-            vr = _reader(r.get("values"), f"[[events]] #{i + 1} values", origin)
-            values = {k: vr.number(k) for k in list(vr.t)}
-            vr.done()
+        kind = r.string("kind", choices=tuple(EVENT_KINDS))
+        values = EVENT_KINDS[kind].read(
+            r, n, lambda table, where: _reader(table, f"[[events]] #{i + 1} {where}", origin))
         r.done()
         try:
             events.append(Event(t=t, kind=kind, values=values))
@@ -596,11 +563,11 @@ class DesignContext:
         return rob.with_load(*d.load) if d.load else rob
 
     def reference_frequency(self, j: int) -> float:
-        ref = self.scn.reference
-        if not isinstance(ref, Sine):
+        sine = self.scn.reference.sinusoid()
+        if sine is None:
             raise ScenarioError(f"{self.origin}: a sine-reference design needs a sine "
                                 "[reference]")
-        return float(ref.omega[j])
+        return float(sine[1][j])
 
     def plants(self) -> list:
         """(num, den) of each joint's design model."""
@@ -616,12 +583,12 @@ class DesignContext:
                 if m == "regulation":
                     out[j] = tuple(reg[j])
         if "sinusoid" in d.mode:
-            ref = self.scn.reference
-            if not isinstance(ref, Sine):
+            sine = self.scn.reference.sinusoid()
+            if sine is None:
                 raise ScenarioError(f"{self.origin}: [design] mode 'sinusoid' needs a sine "
                                     "reference")
-            sin = self.design(joint_models, rob, "sinusoid", amplitudes=ref.amplitude,
-                              frequencies=ref.omega)
+            sin = self.design(joint_models, rob, "sinusoid", amplitudes=sine[0],
+                              frequencies=sine[1])
             for j, m in enumerate(d.mode):
                 if m == "sinusoid":
                     out[j] = tuple(sin[j])
