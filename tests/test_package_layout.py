@@ -102,3 +102,23 @@ def test_the_cycle_finder_finds_a_cycle_through_an_import_inside_a_function():
     edges["twodof.sweep.summary"]["twodof.report"] = (1, True)
     assert ["twodof.report", "twodof.report.robustness", "twodof.sweep.summary"] in \
         _cycles(edges)
+
+
+def test_only_the_designer_designs():
+    """Issue 21: the same design was assembled in four places with three memo caches.
+    Outside twodof/designer.py (and the modules that define them) nothing calls
+    lqr_2dof or joint_models, but ctrlfile's check that a file's numbers are its
+    design (it must compute the design from the file's own data, uncached)."""
+    allowed = {"design.py", "linearize.py", "designer.py", "ctrlfile.py"}
+    calls = []
+    for p in sorted(SRC.rglob("*.py")):
+        if p.relative_to(SRC).as_posix() in allowed:
+            continue
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.Call):
+                f = node.func
+                name = f.id if isinstance(f, ast.Name) else f.attr if isinstance(
+                    f, ast.Attribute) else ""
+                if name in ("lqr_2dof", "joint_models"):
+                    calls.append(f"{p.relative_to(SRC)}:{node.lineno} {name}")
+    assert not calls, calls

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-__all__ = ["TableReader", "MAX_LIST"]
+__all__ = ["TableReader", "MAX_LIST", "per_joint"]
 
 #: the longest list of numbers a file may hold (polynomials of degree 100 are beyond any
 #: design here; longer lists are junk or an attack on memory)
@@ -18,6 +18,27 @@ def _short(v, width=60) -> str:
     """repr(v), cut to `width` characters for one-line messages."""
     r = repr(v)
     return r if len(r) <= width else r[:width - 3] + "..."
+
+
+def per_joint(value, n: int, name: str, error=ValueError) -> np.ndarray:
+    """`value` (a number or a sequence of n) as n floats, one per joint; `error` (an
+    exception class, or a callable making one from the message) names `name` otherwise.
+    Values are not judged here: what takes them does (ρ ≤ 0, a NaN:
+    :func:`twodof.design.lqr_2dof` says so). The one broadcaster of per-joint values:
+    scenario tables, the command line, design-robot and the designer use it."""
+    try:
+        arr = np.atleast_1d(np.asarray(value, float))
+    except (TypeError, ValueError):
+        raise error(f"{name} must be a number or {n} numbers (one per joint), got "
+                    f"{value!r}") from None
+    if arr.ndim != 1:
+        raise error(f"{name} must be one number or {n} (one per joint), got shape "
+                    f"{arr.shape}")
+    if arr.size == 1:
+        arr = np.full(n, float(arr[0]))
+    if arr.shape != (n,):
+        raise error(f"{name} must be one number or {n} (one per joint), got {arr.size}")
+    return arr
 
 
 class TableReader:
@@ -82,11 +103,17 @@ class TableReader:
         v = self.get(key, default)
         if v is default and default is not ...:
             return v
-        if scalar and isinstance(v, (int, float)) and not isinstance(v, bool):
-            v = [v] * (n or 1)
-        a = self.numbers_value(key, v, infinite)
-        if n is not None and a.size != n:
-            raise self._err(key, f"needs {n} values (one per joint), got {a.size}")
+        one = scalar and isinstance(v, (int, float)) and not isinstance(v, bool)
+        a = self.numbers_value(key, [v] if one else v, infinite)
+        if n is not None:
+            # a number stands for every joint; a list has one value per joint
+            got = a.size
+
+            def wrong(msg):
+                return self._err(key, f"needs {n} values (one per joint), got {got}")
+            if not one and got != n:
+                raise wrong("")
+            a = per_joint(a, n, key, wrong)
         if nonneg and np.any(a < 0):
             raise self._err(key, f"must be >= 0, got {_short(v)}")
         if positive and np.any(a <= 0):

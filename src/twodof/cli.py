@@ -170,7 +170,7 @@ def _add_design_args(p):
 
 
 def _design_from_args(args):
-    from .design import lqr_2dof
+    from . import designer
     num = parse_coefficients(args.num, "--num")
     den = parse_coefficients(args.den, "--den")
     if args.reference == "sine" and args.w0 is None:
@@ -188,8 +188,9 @@ def _design_from_args(args):
                         from None
         if not obs:
             raise CLIError("--observer-roots: no roots given")
-    return lqr_2dof(num, den, args.rho, args.sigma, reference=args.reference, w0=args.w0,
-                    poles=args.poles, delta_r=delta_r, a_bar=args.a_bar, observer_roots=obs)
+    return designer.plant(num, den, args.rho, args.sigma, reference=args.reference,
+                          w0=args.w0, poles=args.poles, delta_r=delta_r, a_bar=args.a_bar,
+                          observer_roots=obs)
 
 
 def _complex_list(z):
@@ -325,12 +326,12 @@ def _robot_arg(text: str, lock):
 
 
 def _per_joint_arg(text, name, n):
-    vals = parse_coefficients(text, name)
-    if len(vals) not in (1, n):
-        raise CLIError(f"{name}: one value or {n} (one per joint), got {len(vals)}")
+    from ._tables import per_joint
+    vals = per_joint(parse_coefficients(text, name), n, name,
+                     lambda msg: CLIError(f"{name}: one value or {n} (one per joint)"))
     if any(not (0 < v <= 1e15) for v in vals):
         raise CLIError(f"{name}: values must be in (0, 1e15]")
-    return vals
+    return vals.tolist()
 
 
 def design_dir(out, robot_name: str):

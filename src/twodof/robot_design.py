@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import analysis as A
-from .design import lqr_2dof
+from . import designer
 from .errors import DesignError
-from .linearize import JointModel, joint_models
+from .linearize import JointModel
 from .pid import PD, PID, baseline_gains
 
 __all__ = ["JointDesign", "RobotDesign", "design_robot"]
@@ -71,15 +71,6 @@ class RobotDesign:
                 "joints": [j.as_dict() for j in self.joints]}
 
 
-def _per_joint(v, n, what):
-    arr = np.atleast_1d(np.asarray(v, float))
-    if arr.size == 1:
-        arr = np.full(n, float(arr[0]))
-    if arr.shape != (n,):
-        raise DesignError(f"{what} must be one number or {n} (one per joint), got {arr.size}")
-    return arr
-
-
 def _loop_figures(lp) -> dict:
     if not lp.stable:
         return {"stable": False, "S_inf": math.inf, "gm": 0.0, "pm": 0.0}
@@ -95,16 +86,16 @@ def design_robot(robot, rho, sigma, *, reference: str = "step", w0=None, locked=
     (callable(fraction)) is told how the joint models' search goes
     (:func:`twodof.linearize.joint_models`)."""
     n = robot.n
-    rho = _per_joint(rho, n, "rho")
-    sigma = _per_joint(sigma, n, "sigma")
+    rho = designer.per_joint(rho, n, "rho")
+    sigma = designer.per_joint(sigma, n, "sigma")
     if reference not in ("step", "ramp", "sine"):
         raise DesignError(f"reference must be step, ramp or sine, got {reference!r}")
     if reference == "sine":
         if w0 is None:
             raise DesignError("a sine reference needs w0 (rad/s), one or one per joint")
-        w0 = _per_joint(w0, n, "w0")
+        w0 = designer.per_joint(w0, n, "w0")
     locked = tuple(sorted(set(int(j) for j in locked)))
-    models = joint_models(robot, progress=progress) if models is None else models
+    models = designer.models(robot, progress=progress) if models is None else models
     out = []
     for j in range(n):
         if j in locked:
@@ -112,8 +103,8 @@ def design_robot(robot, rho, sigma, *, reference: str = "step", w0=None, locked=
         m = models[j]
         name = robot.joint_names[j]
         try:
-            ctrl = lqr_2dof(m.num, m.den, float(rho[j]), float(sigma[j]), reference=reference,
-                            w0=None if w0 is None else float(w0[j]))
+            ctrl = designer.plant(m.num, m.den, rho[j], sigma[j], reference=reference,
+                                  w0=None if w0 is None else float(w0[j]))
         except DesignError as e:
             raise DesignError(f"joint {name}: {e}") from None
         ctrl = dataclasses.replace(ctrl, name=name[:64])

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..design import lqr_2dof
+from .. import designer
 from ..errors import DesignError
 from ..pid import pd_from_bandwidth
 from ..robots.flexible import FlexibleRobot
@@ -108,24 +108,25 @@ class CascadeController:
         return u, z_d, z_d_dot, dx1, dx2
 
 
-def cascade_2dof(model: FlexibleRobot, rho_link=1e9, sigma_link=1e4, rho_rotor=1e11,
-                 sigma_rotor=1e4, poles="separate", delta_r=(1.0, 10.0)) -> CascadeController:
+def cascade_2dof(model: FlexibleRobot, rigid_rho=1e9, rigid_sigma=1e4, rotor_rho=1e11,
+                 rotor_sigma=1e4, poles="separate", delta_r=(1.0, 10.0)) -> CascadeController:
     """2DOF controllers in both stages, designed on 1/s² with step modes (sec. 5.3.3).
 
-    The default (3.56) variant with δ_r = s + 10 gives the printed rigid-stage poles
-    [−125.74 ± 125.74j; −10]; with poles="extended" (3.55) the rotor loop (~68 rad/s)
-    is too slow for the link loop and the cascade loses stability.
+    The default (3.56) variant with δ_r = s + 10 gives the printed rigid-stage pair
+    −125.74 ± 125.74j (the −10 beside it is δ_r's root, chosen: the text does not state
+    δ_r); with poles="extended" (3.55) the rotor loop (~68 rad/s) is too slow for the
+    link loop and the cascade loses stability.
     """
     kw = dict(poles=poles, delta_r=list(delta_r) if poles == "separate" else None)
-    link = lqr_2dof(*DOUBLE_INTEGRATOR, rho_link, sigma_link, **kw)
-    rotor = lqr_2dof(*DOUBLE_INTEGRATOR, rho_rotor, sigma_rotor, **kw)
+    link = designer.plant(*DOUBLE_INTEGRATOR, rigid_rho, rigid_sigma, **kw)
+    rotor = designer.plant(*DOUBLE_INTEGRATOR, rotor_rho, rotor_sigma, **kw)
     n = model.n
     return CascadeController(link=(link,) * n, rotor=(rotor,) * n, model=model, name="2dof")
 
 
-def cascade_pd(model: FlexibleRobot, w_link=20.0, w_rotor=40.0) -> CascadeController:
+def cascade_pd(model: FlexibleRobot, rigid_w=20.0, rotor_w=40.0) -> CascadeController:
     """PD in both stages: Kp = w², Kd = 2w, w = 20 (link) and 40 (rotor) rad/s (sec. 5.3.3)."""
     n = model.n
-    return CascadeController(link=(pd_from_bandwidth(w_link),) * n,
-                             rotor=(pd_from_bandwidth(w_rotor),) * n, model=model, name="pd",
+    return CascadeController(link=(pd_from_bandwidth(rigid_w),) * n,
+                             rotor=(pd_from_bandwidth(rotor_w),) * n, model=model, name="pd",
                              kind="cascade-pd")

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
+from .._tables import per_joint
 from ..sim.references import Fourier
 from .base import base_parameters, random_states
 from .regressor import IdentifyError, regressor
@@ -75,10 +76,11 @@ class Limits:
 
 
 def _per_joint(v, n, what, robot):
-    a = np.atleast_1d(np.asarray(v, float))
-    if a.size == 1:
-        a = np.full(n, float(a[0]))
-    if a.shape != (n,) or not np.all(np.isfinite(a)) or np.any(a <= 0):
+    def wrong(msg):
+        return IdentifyError(f"{what}: one value > 0 or {n} (one per joint of {robot.name}), "
+                             f"got {np.asarray(v).tolist()!r}")
+    a = per_joint(v, n, what, wrong)
+    if not np.all(np.isfinite(a)) or np.any(a <= 0):
         raise IdentifyError(f"{what}: one value > 0 or {n} (one per joint of {robot.name}), "
                             f"got {np.asarray(v).tolist()!r}")
     return a

@@ -15,11 +15,9 @@ from fractions import Fraction
 import numpy as np
 from scipy import integrate, signal
 
-from .. import robots
-from ..design import lqr_2dof
-from ..discrete import METHODS, loop_is_stable
+from .. import designer, robots
 from ..control.digitize import discretize
-from ..linearize import joint_models
+from ..discrete import METHODS, loop_is_stable
 from ..sim.scenario import build_controllers, load_scenario
 from .html import Section, esc, fmt, table
 from .sections import RHO, SIGMA, Context
@@ -119,8 +117,8 @@ def _check(method: str, num, den, num_z, den_z) -> float:
 def table_b_1(ctx: Context) -> Section:
     """Table B.1: the six transformations on the Table 4.6 joint-1 controller."""
     s = Section("table-b-1", "Table B.1 — the six transformations to a digital controller")
-    models = joint_models(robots.load("scara4", "nominal"))
-    ctrl = lqr_2dof(*models[0], RHO, SIGMA)
+    models = designer.models(robots.load("scara4", "nominal"))
+    ctrl = designer.plant(*models[0], RHO, SIGMA)
     inputs = {"T": T, "h(s)": list(map(float, ctrl.h)), "q(s)": list(map(float, ctrl.q)),
               "k(s)": list(map(float, ctrl.k))}
     s.p("Table B.1 defines six ways to a digital equivalent; the text uses only the "

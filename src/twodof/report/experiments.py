@@ -28,9 +28,7 @@ import numpy as np
 
 from .. import analysis as A
 from .. import plots
-from ..design import lqr_2dof
-from ..sim.scenario import (DesignContext, build_plant, load_scenario, simulate,
-                            with_controller, with_design)
+from ..sim.scenario import build_plant, load_scenario, simulate, with_controller, with_design
 from ..viz.embed import frame_file
 from . import criteria as K
 from .html import DECIDED, Section, esc, fmt, num
@@ -239,14 +237,12 @@ def scara_sine(ctx) -> Section:
     """Sec. 4.4.3, figs. 4.10, 4.11: sinusoidal tracking."""
     s = Section("scara-sine", "Sec. 4.4.3, figs. 4.10, 4.11 — SCARA sinusoidal tracking")
     scn, res = _run(ctx, s, "scara-sine", "fig4_11_sine.png")
-    plants = DesignContext(scn).plants()
-    c = scn.controllers["2dof"].spec
     r2 = res["2dof"]
     for j in (0, 1):
-        w0 = float(scn.reference.omega[j])
-        ctrl = lqr_2dof(*plants[j], c.rho[j], c.sigma[j], reference="sine", w0=w0)
+        ctrl = r2.controllers[j]           # the run's own design, read from its result
+        w0 = float(ctrl.data.w0)
         lp = A.loop(ctrl)
-        s.add(f"<p>Joint {j + 1} model (2.12): {esc(' '.join(f'{v:.6g}' for v in plants[j][1]))}"
+        s.add(f"<p>Joint {j + 1} model (2.12): {esc(' '.join(f'{v:.6g}' for v in ctrl.den))}"
               f" (s², s, 1); ‖S‖∞ = {lp.S_inf:.4f}.</p>")
         if j == 0:
             s.figure(ctx.save(plots.error_response_figure(lp, w0, title="Fig. 4.10 — e/r of "
@@ -347,8 +343,7 @@ def _friction_sweep(scn, levels=np.linspace(0.0, 2.0, 21), duration=12.0):
 
 def planar_flexible(ctx) -> Section:
     """Sec. 5.3.4, figs. 5.4, 5.5: cascade control of the flexible-joint planar robot."""
-    from .. import robots
-    from ..linearize import joint_models as A_joint_models
+    from .. import designer, robots
     from ..pid import PD
     from ..sim.engine import simulate_system
     from ..sim.references import Hold
@@ -390,11 +385,10 @@ def planar_flexible(ctx) -> Section:
     # linearized flexible model (2.17)-(2.19) about the rest pose, q/u =
     # K / ((H s² + G + K)(J s² + K) − K²), must have closed-loop poles in the right half plane
     from .. import poly
-    from ..sim.scenario import build_controllers
-    rigid = build_controllers(scn, "rigid-2dof")
+    rigid = res["rigid-2dof"].controllers
     flex = robots.load("planar2-flexible", "real")
     growth = []
-    for j, (c, m) in enumerate(zip(rigid, A_joint_models(flex.rigid))):
+    for j, (c, m) in enumerate(zip(rigid, designer.models(flex.rigid))):
         Kj, Jj = float(flex.K[j]), float(flex.J[j])
         a = poly.sub(poly.mul([m.H_bar, 0.0, m.G_bar + Kj], [Jj, 0.0, Kj]), [Kj * Kj])
         lp = A.loop(c, plant=([Kj], a))

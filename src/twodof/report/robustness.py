@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import analysis as A
-from ..linearize import joint_models
+from .. import designer
 from ..sim.scenario import build_controllers, build_plant, load_scenario
 from ..sweep import load_sweep, run_chunk
 from ..sweep import summary as S
@@ -47,7 +47,7 @@ def _linear_robust(scn, ctrls, values, amplitude) -> str:
     if load is not None:
         plant = plant.with_load(float(np.asarray(load.values.get("mL", 0.0))),
                                 float(np.asarray(load.values.get("JL", 0.0))))
-    for c, (num, den) in zip(ctrls, (tuple(m) for m in joint_models(plant))):
+    for c, (num, den) in zip(ctrls, (tuple(m) for m in designer.models(plant))):
         if c is None:
             continue
         lp = A.loop(c, plant=(num, den))

@@ -17,9 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import analysis as A
-from .. import plots, robots
-from ..design import lqr_2dof
-from ..linearize import joint_models
+from .. import designer, plots, robots
 from ..pid import PD, PID, pd_from_bandwidth
 from . import criteria as K
 from .compare import compare, in_notation, load_printed
@@ -267,7 +265,7 @@ def linear_models(ctx: Context) -> Section:
         params = {k: float(v) for k, v in robot.params.items()}
         inputs.update({f"{name}.{k}": v for k, v in params.items()})
         kind = _model_kind(params)
-        for m, key in zip(joint_models(robot), keys):
+        for m, key in zip(designer.models(robot), keys):
             den = np.asarray(m.den, float)
             r, e = _compare_rows(f"{name} joint {m.joint + 1}", den, pr[key],
                                  lambda i, n, den=den: kind(i, n, float(den[i])))
@@ -275,7 +273,7 @@ def linear_models(ctx: Context) -> Section:
             entries += e
     s.add(table(_CMP_HEAD, rows))
     ctx.digits["(4.5), (4.6), Table 4.4"] = (entries, inputs)
-    loaded = joint_models(robots.load("planar2", "nominal").with_load(0.6, 3.0))
+    loaded = designer.models(robots.load("planar2", "nominal").with_load(0.6, 3.0))
     s.p("Not printed, but needed for Table 4.3: the nominal planar models with the load "
         "mL = 0.6 kg, JL = 3 kg m² — " + "; ".join(
             f"joint {m.joint + 1}: {fmt(m.H_bar, 6)} s² + {fmt(m.G_bar, 6)}" for m in loaded)
@@ -296,7 +294,7 @@ def table_3_1(ctx: Context) -> Section:
     """Table 3.1 and figure 3.8: the double-integrator design of sec. 3.7.1."""
     s = Section("table-3-1", "Table 3.1 and figure 3.8 — 2DOF design on 1/s² (sec. 3.7.1)")
     pr = ctx.printed["table_3_1"]
-    ctrl = lqr_2dof([1.0], [1.0, 0.0, 0.0], RHO, SIGMA, reference="step")     # (3.66), sec. 3.7.1
+    ctrl = designer.plant([1.0], [1.0, 0.0, 0.0], RHO, SIGMA, reference="step")     # (3.66), sec. 3.7.1
     inputs = {"c": [1.0], "a": [1.0, 0.0, 0.0], "rho": RHO, "sigma": SIGMA}
     s.p("Plant (3.66) c = 1, a = s², step reference, ρ = 10¹¹, σ = 10⁴; extended factorization "
         "(3.55), ā = a·s, q̂ = s − Re λ of the observer pair, ĥ monic in (3.58).")
@@ -368,8 +366,8 @@ def table_4_3(ctx: Context) -> Section:
     s = Section("table-4-3", "Table 4.3 and figure 4.3 — planar robot designs (sec. 4.3.2)")
     pr = ctx.printed["table_4_3"]
     nominal = robots.load("planar2", "nominal")
-    unloaded = joint_models(nominal)
-    loaded = joint_models(nominal.with_load(0.6, 3.0))
+    unloaded = designer.models(nominal)
+    loaded = designer.models(nominal.with_load(0.6, 3.0))
     inputs = {"rho": RHO, "sigma": SIGMA, "mL": 0.6, "JL": 3.0, **_model_inputs(loaded)}
     s.p("The text says these controllers were designed on the unloaded nominal models "
         "(4.5), (4.6) with ρ = 10¹¹, σ = 10⁴ (Table 4.2). They were not: the printed "
@@ -377,8 +375,8 @@ def table_4_3(ctx: Context) -> Section:
         "JL = 3 kg m² that the simulation attaches at 4 s. Both designs are shown.")
     rows, ent_loaded, ent_unloaded = [], [], []
     for j in range(2):
-        cu = lqr_2dof(unloaded[j].num, unloaded[j].den, RHO, SIGMA)
-        cl = lqr_2dof(loaded[j].num, loaded[j].den, RHO, SIGMA)
+        cu = designer.plant(unloaded[j].num, unloaded[j].den, RHO, SIGMA)
+        cl = designer.plant(loaded[j].num, loaded[j].den, RHO, SIGMA)
         for name in ("h", "q", "k"):
             key = f"{name}{j + 1}"
             for i, ptxt in enumerate(pr[key]):
@@ -402,7 +400,7 @@ def table_4_3(ctx: Context) -> Section:
         f"{bad[0].c.rel_diff:.1e} if so)." if bad else "All digits agree.")
     loops, S_rows = {}, []
     for j in range(2):
-        cl = lqr_2dof(loaded[j].num, loaded[j].den, RHO, SIGMA)
+        cl = designer.plant(loaded[j].num, loaded[j].den, RHO, SIGMA)
         on_loaded = A.loop(cl)
         on_unloaded = A.loop(cl, plant=tuple(unloaded[j]))
         loops[f"joint {j + 1}"] = on_loaded
@@ -421,7 +419,7 @@ def table_4_3(ctx: Context) -> Section:
     s.p("The printed S̄ are near the loaded designs' suprema on the loaded models, below them "
         "as grid maxima are.")
     # fig. 4.3: joint 1 on (4.5) with the design the text describes, PD 2000 + 200 s
-    c1 = lqr_2dof(unloaded[0].num, unloaded[0].den, RHO, SIGMA)
+    c1 = designer.plant(unloaded[0].num, unloaded[0].den, RHO, SIGMA)
     lp = A.loop(c1, name="2DOF")
     pd = A.loop(PD(2000.0, 200.0), plant=tuple(unloaded[0]), name="PD")
     pid = A.loop(PID(2000.0, 1000.0, 200.0), plant=tuple(unloaded[0]), name="PID")
@@ -458,9 +456,9 @@ def table_4_6(ctx: Context) -> Section:
     """Table 4.6 and figure 4.7: the SCARA designs (sec. 4.4.2)."""
     s = Section("table-4-6", "Table 4.6 and figure 4.7 — SCARA designs (sec. 4.4.2)")
     pr = ctx.printed["table_4_6"]
-    models = joint_models(robots.load("scara4", "nominal"))
+    models = designer.models(robots.load("scara4", "nominal"))
     rho = [1e11, 1e11, 1e13, 1e11]                                        # Table 4.5
-    ctrls = [lqr_2dof(m.num, m.den, rho[i], SIGMA) for i, m in enumerate(models)]
+    ctrls = [designer.plant(m.num, m.den, rho[i], SIGMA) for i, m in enumerate(models)]
     s.p("Joint models from Table A.2 (unrounded: H̄11 = "
         f"{models[0].H_bar:.7f}, H̄22 = {models[1].H_bar:.6f}), ρ of Table 4.5, σ = 10⁴.")
     inputs = {"rho": RHO, "sigma": SIGMA, **_model_inputs(models[:2])}
@@ -476,7 +474,7 @@ def table_4_6(ctx: Context) -> Section:
     # with the rounded models of Table 4.4: which printed digits they miss
     rnd_rows, missed, rnd_compared = [], [], {}
     for j, a2 in enumerate((4.2359, 0.8411)):
-        c = lqr_2dof([1.0], [a2, 0.0, 0.0], RHO, SIGMA)
+        c = designer.plant([1.0], [a2, 0.0, 0.0], RHO, SIGMA)
         cs = [(f"{name}{j + 1} [{i}]", compare(getattr(c, name)[i], ptxt),
                _k_structure(name, i, len(pr[f"{name}{j + 1}"])))
               for name in ("h", "q", "k") for i, ptxt in enumerate(pr[f"{name}{j + 1}"])]
@@ -541,7 +539,7 @@ def chapter_5_design(ctx: Context) -> Section:
     rows, loops = [], {}
     for stage, rho in (("rigid stage ρ = 10⁹", 1e9), ("rotor stage ρ = 10¹¹", 1e11)):
         for vname, kw in variants.items():
-            c = lqr_2dof(*plant, rho, SIGMA, **kw)
+            c = designer.plant(*plant, rho, SIGMA, **kw)
             lp = A.loop(c, name=vname)
             if rho == 1e9:
                 loops[vname] = lp
@@ -558,7 +556,7 @@ def chapter_5_design(ctx: Context) -> Section:
         "printed design, poles and S̄ together. The report runs (3.56): the variant matters for the "
         "cascade, because with (3.55) the rotor loop (~68 rad/s) is no faster than the link "
         "loop and the cascade of chapter 5 loses stability (simulated in the next section).")
-    sep = lqr_2dof(*plant, 1e9, SIGMA, poles="separate", delta_r=delta_r)
+    sep = designer.plant(*plant, 1e9, SIGMA, poles="separate", delta_r=delta_r)
     got = sorted(sep.closed_loop_poles, key=lambda z: (z.real, z.imag))
     rows, comps = [], []
     pp = pr["poles"]                                    # -125.74, 125.74 (+-j), -10
@@ -624,8 +622,8 @@ def table_4_7(ctx: Context) -> Section:
     """Table 4.7 and appendix C: the digital SCARA controllers (Tustin, T = 1 ms)."""
     from ..control.digitize import discretize
     s = Section("table-4-7", "Table 4.7 and appendix C — digital 2DOF controllers, Tustin at 1 ms")
-    models = joint_models(robots.load("scara4", "nominal"))
-    analog = [lqr_2dof(*models[j], RHO, SIGMA) for j in (0, 1)]
+    models = designer.models(robots.load("scara4", "nominal"))
+    analog = [designer.plant(*models[j], RHO, SIGMA) for j in (0, 1)]
     digital = [discretize(c, 1e-3, "tustin") for c in analog]
     inputs = {"T": 1e-3, **{f"{n}{j + 1}(s)": list(map(float, getattr(c, n)))
                             for j, c in enumerate(analog) for n in ("h", "q", "k")}}

@@ -9,6 +9,7 @@ array of shape (B,) to model B parameter variants at once.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 import tomllib
 from collections.abc import Mapping
@@ -31,6 +32,17 @@ _TERMS = Path(__file__).with_name("terms.py")
 #: run serially: waking the sleeping worker threads costs 8-18 ms inside a simulation
 #: (issue 24), more than evaluating hundreds of states
 PARALLEL_TERMS = 512
+
+
+def frozen(x):
+    """A hashable stand-in of a robot's field (arrays by shape, type and bytes)."""
+    if isinstance(x, np.ndarray):
+        return ("array", x.shape, x.dtype.str, x.tobytes())
+    if isinstance(x, Mapping):
+        return tuple(sorted((k, frozen(v)) for k, v in x.items()))
+    if isinstance(x, (list, tuple)):
+        return tuple(frozen(v) for v in x)
+    return x
 
 
 def terms_for(kind):
@@ -156,6 +168,17 @@ class RigidRobot:
         shape = self.batch_shape if shape is None else shape
         return np.stack([np.broadcast_to(np.asarray(self.params[k], float), shape)
                          for k in self.PARAMETERS], -1)
+
+    def design_key(self) -> tuple:
+        """A hashable identity of what a design from this robot depends on (its class and
+        every field: parameters, joints, limits, names), computed once: the design
+        cache (:mod:`twodof.designer`) keys by it instead of rebuilding the robot."""
+        key = self.__dict__.get("_design_key")
+        if key is None:
+            key = (type(self).__qualname__,) + tuple(
+                (f.name, frozen(getattr(self, f.name))) for f in dataclasses.fields(self))
+            object.__setattr__(self, "_design_key", key)
+        return key
 
     def terms(self, q, qd=None, t=0.0):
         """H(q) and b = C(q, q') q' + G(q) from the compiled kernel, broadcast over

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import RigidRobot, RobotError, _rows
+from .base import RigidRobot, RobotError, _rows, frozen
 
 __all__ = ["FlexibleRobot"]
 
@@ -58,6 +58,11 @@ class FlexibleRobot:
     @property
     def n(self) -> int:
         return self.rigid.n
+
+    def design_key(self) -> tuple:
+        """As :meth:`RigidRobot.design_key`: the links', stiffness, rotor inertia, name."""
+        return ("FlexibleRobot", self.rigid.design_key(), frozen(self.K), frozen(self.J),
+                self.name)
 
     @property
     def joint_names(self):

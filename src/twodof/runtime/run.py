@@ -10,9 +10,11 @@ import numpy as np
 
 from ..control import kinds
 from ..control.digitize import from_digital
-from ..sim.scenario import ScenarioError, build_controllers, build_plant, entry_of, load_scenario
+from ..sim.scenario import (ScenarioError, build_controllers, build_plant, design_plants,
+                             entry_of, load_scenario)
 from .hardware import SimulatedRobot
 from .loop import ControlLoop
+from .safety import SafetyPolicy
 
 __all__ = ["prepare_run", "run_scenario", "safety_policy"]
 
@@ -32,14 +34,12 @@ def safety_policy(scn, **overrides):
     CI runner) would end it. The misses are still counted and reported, and `twodof run`
     warns when more than 5 % of them were missed.
     """
-    from ..sim.scenario import DesignContext
-    from .safety import SafetyPolicy
     d = dict(scn.safety or {})
     d.update({k: v for k, v in overrides.items() if v is not None})
     d.setdefault("misses", 0)
     if "kp" not in d and d.get("action", "hold") == "hold":
         kp, kd = [], []
-        for j, pl in enumerate(DesignContext(scn).plants()):
+        for j, pl in enumerate(design_plants(scn)):
             if pl is None or j in scn.locked:
                 kp.append(0.0)
                 kd.append(0.0)

@@ -454,7 +454,7 @@ def run(plan: RunPlan) -> SimResult:
                      phases=phases, scenario=plan.scenario, controller=plan.controller_name,
                      status=status[:, 0].copy(), band=plan.band, window=plan.window, meta=meta,
                      extra={k: squeeze(v) for k, v in extra.items()}, batch_shape=shape,
-                     metrics_data=metrics)
+                     metrics_data=metrics, controllers=plan.controllers)
 
 
 def simulate_system(robot, controllers, reference: Reference, **options) -> SimResult:

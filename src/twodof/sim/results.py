@@ -127,6 +127,10 @@ class SimResult:
     extra: dict = field(default_factory=dict)   #: more trajectories, e.g. qM and z_d
     batch_shape: tuple = ()
     metrics_data: BatchMetrics = None
+    #: the controllers the run used, as given to the engine (one per joint, None for a
+    #: locked one, or a cascade): their designs (plant, weights, polynomials) with them,
+    #: so that whoever describes the run reads them instead of designing again
+    controllers: object = None
 
     @property
     def e(self) -> np.ndarray:

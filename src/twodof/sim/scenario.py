@@ -16,7 +16,6 @@ text.
 
 from __future__ import annotations
 
-import collections
 import functools
 import os
 import tomllib
@@ -31,7 +30,7 @@ from .._io import read_limited
 from .._tables import TableReader
 from ..control import kinds
 from ..errors import TwoDOFError
-from ..linearize import joint_models
+from .. import designer
 from .engine import RunPlan, run
 from .events import Event, EventError
 from .events import KINDS as EVENT_KINDS
@@ -39,8 +38,8 @@ from .references import KINDS as REFERENCE_KINDS
 from .references import TrajectoryError
 
 __all__ = ["ScenarioError", "Scenario", "RobotSpec", "DesignSpec", "SimulationSpec",
-           "ControllerEntry", "DesignContext", "available", "load_scenario", "build_plant",
-           "build_controllers", "simulate", "shipped_text", "MAX_STEPS"]
+           "ControllerEntry", "DesignContext", "design_plants", "available", "load_scenario",
+           "build_plant", "build_controllers", "simulate", "shipped_text", "MAX_STEPS"]
 
 #: the most integration steps (duration / dt) a scenario may ask for: 10^8 steps of a
 #: 4-joint robot are minutes of compute and ~10 GB of trajectories
@@ -509,40 +508,6 @@ def build_plant(scn: Scenario):
     return scn.robot.load(scn.robot.params)
 
 
-def _freeze(x):
-    """A hashable stand-in of a design input (arrays, dicts, robots) for the design cache."""
-    if isinstance(x, np.ndarray):
-        return ("array", x.shape, tuple(x.ravel().tolist()))
-    if isinstance(x, dict) or hasattr(x, "items"):
-        return tuple(sorted((k, _freeze(v)) for k, v in x.items()))
-    if isinstance(x, (list, tuple)):
-        return tuple(_freeze(v) for v in x)
-    if hasattr(x, "params") and hasattr(x, "n"):             # a robot
-        extra = tuple(_freeze(getattr(x, f)) for f in ("K", "J") if hasattr(x, f))
-        rigid = getattr(x, "rigid", x)
-        return (type(x).__name__, rigid.name, _freeze(dict(rigid.params)), extra)
-    return x
-
-
-_DESIGNS: collections.OrderedDict = collections.OrderedDict()
-_DESIGNS_MAX = 512
-
-
-def cached_design(fn, *args, **kwargs):
-    """fn(*args, **kwargs) computed once per distinct input: designs and joint models are
-    pure functions of their inputs, and a scenario run should not redo them."""
-    key = (fn, _freeze(args), _freeze(kwargs))
-    hit = _DESIGNS.get(key)
-    if hit is not None:
-        _DESIGNS.move_to_end(key)
-        return hit
-    out = fn(*args, **kwargs)
-    _DESIGNS[key] = out
-    if len(_DESIGNS) > _DESIGNS_MAX:
-        _DESIGNS.popitem(last=False)
-    return out
-
-
 class DesignContext:
     """What a controller kind needs to build a scenario's controllers: the joints, the
     design model and its joint models (computed once), the reference."""
@@ -554,7 +519,8 @@ class DesignContext:
         self.origin = scn.origin
 
     def design(self, fn, *args, **kwargs):
-        return cached_design(fn, *args, **kwargs)
+        """fn(*args, **kwargs), a design, once per distinct input (twodof.designer)."""
+        return designer.cached(fn, *args, **kwargs)
 
     def design_robot(self):
         """The design model (nominal parameters, optional load)."""
@@ -578,7 +544,7 @@ class DesignContext:
         rob = getattr(rob, "rigid", rob)          # a rigid design for a flexible robot
         out = [None] * self.n
         if "regulation" in d.mode:
-            reg = self.design(joint_models, rob)
+            reg = designer.models(rob)
             for j, m in enumerate(d.mode):
                 if m == "regulation":
                     out[j] = tuple(reg[j])
@@ -587,12 +553,17 @@ class DesignContext:
             if sine is None:
                 raise ScenarioError(f"{self.origin}: [design] mode 'sinusoid' needs a sine "
                                     "reference")
-            sin = self.design(joint_models, rob, "sinusoid", amplitudes=sine[0],
-                              frequencies=sine[1])
+            sin = designer.models(rob, "sinusoid", amplitudes=sine[0], frequencies=sine[1])
             for j, m in enumerate(d.mode):
                 if m == "sinusoid":
                     out[j] = tuple(sin[j])
         return out
+
+
+def design_plants(scn: Scenario) -> list:
+    """(num, den) of each joint's design model ([design]'s plant, or the joint models of
+    the design robot: twodof.designer's cache, computed once per process)."""
+    return DesignContext(scn).plants()
 
 
 def entry_of(scn: Scenario, which: str) -> ControllerEntry:

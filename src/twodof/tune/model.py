@@ -18,7 +18,8 @@ from scipy import optimize, signal
 
 from .. import analysis as A
 from .. import poly
-from ..design import check_plant, lqr_2dof
+from .. import designer
+from ..design import check_plant
 from ..errors import DesignError, TwoDOFError
 from ..pid import PD, PID, baseline_gains
 
@@ -105,12 +106,6 @@ def robot_joints(robot: str) -> int:
     return load_robot(robot).n
 
 
-@lru_cache(maxsize=16)
-def _joint_models(rb, mode):
-    from ..linearize import joint_models
-    return joint_models(rb, mode)
-
-
 def robot_plant(robot: str, joint: int, mode: str = "regulation") -> tuple:
     """(num, den, label) of joint `joint` (0-based) of a robot's nominal model (a shipped
     name, or a URDF path: :func:`load_robot`), the linear decoupled model (2.8)
@@ -119,7 +114,7 @@ def robot_plant(robot: str, joint: int, mode: str = "regulation") -> tuple:
     rb = load_robot(robot)
     if not 0 <= joint < rb.n:
         raise TuneInputError(f"{robot} has joints 1..{rb.n}, got {joint + 1}")
-    m = _joint_models(rb, mode)[joint]
+    m = designer.models(rb, mode)[joint]
     label = (f"{robot} joint {joint + 1} ({rb.joint_names[joint]}): "
              f"{m.H_bar:.7g} s² + {m.G_bar:.7g}, (2.8)")
     return tuple(map(float, m.num)), tuple(map(float, m.den)), label
@@ -274,9 +269,9 @@ def _baseline(kind: str, lp: A.Loop, wc: float):
 def evaluate(inp: Inputs) -> View:
     """Design (3.52)–(3.61) and analyse: the whole page in one pure call."""
     c, a = check_plant(inp.num, inp.den)
-    ctrl = lqr_2dof(c, a, inp.rho, inp.sigma, reference=inp.reference, w0=inp.w0,
-                    poles=inp.poles, delta_r=inp.delta_r, a_bar=inp.a_bar,
-                    observer_roots=inp.observer_roots)
+    ctrl = designer.plant(c, a, inp.rho, inp.sigma, reference=inp.reference, w0=inp.w0,
+                          poles=inp.poles, delta_r=inp.delta_r, a_bar=inp.a_bar,
+                          observer_roots=inp.observer_roots)
     lp = A.loop(ctrl)
     if not lp.stable:
         raise DesignError("the designed loop is unstable (a design equation lost accuracy)")

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import poly
-from ...design import Controller2DOF, DesignData, lqr_2dof
+from ... import designer
+from ...design import Controller2DOF, DesignData
 from ...discrete import loop_is_stable, polynomial_digital, provenance
 from ...errors import DesignError
 from .base import DigitalController, per_joint, register
@@ -69,10 +70,9 @@ class TwoDOFKind(PolynomialKind):
         def make(j):
             ref = spec.reference[j]
             w0 = ctx.reference_frequency(j) if ref == "sine" else None
-            return ctx.design(lqr_2dof, *plants[j], float(spec.rho[j]), float(spec.sigma[j]),
-                              reference=ref, w0=w0, poles=spec.poles,
-                              delta_r=None if spec.delta_r is None else
-                              tuple(spec.delta_r.tolist()), a_bar=spec.a_bar)
+            return designer.plant(*plants[j], spec.rho[j], spec.sigma[j], reference=ref, w0=w0,
+                                  poles=spec.poles, delta_r=None if spec.delta_r is None else
+                                  tuple(spec.delta_r.tolist()), a_bar=spec.a_bar)
         return per_joint(ctx, make)
 
     def discretize(self, ctrl, T, method, prewarp=None):
