@@ -197,3 +197,72 @@ def test_prepare_run_refuses_a_rate_that_is_not_a_finite_positive_number(rate):
     from twodof.sim.scenario import ScenarioError
     with pytest.raises(ScenarioError, match="rate must be a finite number > 0"):
         prepare_run("scara-bench", rate=rate)
+
+
+def test_a_run_log_carries_the_controllers_it_ran(tmp_path):
+    """Issue 21: a run log's metadata carries the controllers (and their design data) it
+    ran. The .mat holds each joint's controller file; loaded back, each is the digital
+    controller the scenario's design gives at the loop's T (coefficients and the plant
+    of its provenance)."""
+    from twodof.ctrlfile import loads
+    from twodof.sim.scenario import build_controllers, load_scenario
+    run_scenario("scara-bench", rate=1000.0, duration=0.05, realtime=False, log=tmp_path / "r")
+    want = build_controllers(load_scenario("scara-bench"), "2dof", sample_time=1e-3)
+    files = [str(x[0]) if x.size else "" for x in
+             scipy.io.loadmat(tmp_path / "r.mat")["controller_files"].ravel()]
+    assert len(files) == 4
+    for f, w in zip(files, want):
+        if w is None:
+            assert not f.strip()
+            continue
+        got = loads(f)
+        np.testing.assert_array_equal(got.h, w.h)
+        np.testing.assert_array_equal(got.k, w.k)
+        assert got.source["plant_den"] == w.source["plant_den"] and got.T == 1e-3
+
+
+def _stream(tmp_path):
+    """A two-joint stream of three rows, as a run writes it, with its controller files."""
+    from twodof.control.digitize import digital_pd
+    from twodof.ctrlfile import dumps
+    from twodof.runtime.log import StreamLog
+    log = StreamLog(tmp_path / "r", ["q1", "q2"], 1e-3, controllers=[
+        dumps(digital_pd(100.0, 10.0, 1e-3)), None]).open()
+    z = np.zeros((3, 2))
+    log.put(np.arange(3) * 1e-3, z, z, z, z, np.zeros((3, 2), np.int8))
+    log.close()
+    return tmp_path / "r.stream"
+
+
+def test_a_stream_header_holds_the_controller_files():
+    from twodof.ctrlfile import loads
+    from twodof.runtime.log import read_stream
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as d:
+        got = read_stream(_stream(Path(d)))
+    assert got["controllers"][1] is None and loads(got["controllers"][0]).kind == "pd"
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda h: h.pop("joints"), "joints must be a list"),
+    (lambda h: h.update(joints="q1"), "joints must be a list"),
+    (lambda h: h.update(T=float("nan")), "period T must be a number > 0"),
+    (lambda h: h.update(T=True), "period T must be a number > 0"),
+    (lambda h: h.update(columns=h["columns"][:-1]), "columns are not those of its joints"),
+    (lambda h: h.update(controllers=[1, 2]), "one controller file (or null) per joint"),
+    (lambda h: h.update(version=2), "version 2 is not supported"),
+    (lambda h: h.update(extra=1), "unknown header fields"),
+])
+def test_a_stream_header_that_was_edited_is_one_line(tmp_path, capsys, edit, words):
+    """A log read back is input like any other: `twodof log convert` of a stream whose
+    header was edited names the field, exit 2 (a missing key was a KeyError, exit 1)."""
+    import json
+    raw = _stream(tmp_path).read_bytes()
+    head, body = raw.split(b"\n", 1)
+    h = json.loads(head)
+    edit(h)
+    (tmp_path / "e.stream").write_bytes(json.dumps(h).encode() + b"\n" + body)
+    assert main(["log", "convert", str(tmp_path / "e.stream")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0], err

@@ -19,6 +19,7 @@ first cycle, so a path that cannot be written is an error before the run.
 from __future__ import annotations
 
 import json
+import math
 import os
 import queue
 import threading
@@ -66,15 +67,20 @@ class StreamLog:
         The loop period T (s), kept in the header.
     block : int
         Rows per block (what a crash may lose at most).
+    controllers : sequence of str or None, optional
+        The controller files (:func:`twodof.ctrlfile.dumps`) of the joints' controllers as
+        the run starts, None for a joint without one: the design the log was made with
+        (plant, weights, coefficients), kept in the header and the .mat.
     """
 
-    def __init__(self, path, names, period: float, block: int = 200):
+    def __init__(self, path, names, period: float, block: int = 200, controllers=None):
         self.base = _base(path)
         self.stream = _ext(self.base, ".stream")
         self.csv, self.mat = _ext(self.base, ".csv"), _ext(self.base, ".mat")
         self.names = list(names)
         self.period = float(period)
         self.block = int(block)
+        self.controllers = None if controllers is None else list(controllers)
         self.cols = 1 + len(FIELDS) * len(self.names)
         self.rows = 0                     # rows handed to the writer
         self._q: queue.Queue = queue.Queue()
@@ -98,6 +104,8 @@ class StreamLog:
                                os.O_NOFOLLOW, mode)
             head = {"format": FORMAT, "version": 1, "T": self.period, "joints": self.names,
                     "columns": ["t"] + [f"{a}_{nm}" for a in FIELDS for nm in self.names]}
+            if self.controllers is not None:
+                head["controllers"] = self.controllers
             os.write(self._fd, (json.dumps(head) + "\n").encode())
         except OSError as e:
             raise LogError(f"cannot write the log {self.stream}: {e.strerror or e}") from None
@@ -160,17 +168,52 @@ def read_stream(path) -> dict:
         raise
     except (OSError, UnicodeDecodeError, ValueError) as e:
         raise LogError(f"cannot read the run log {path}: {e}") from None
-    if not isinstance(head, dict) or head.get("format") != FORMAT:
-        raise LogError(f"{path}: not a twodof run log")
-    names = head["joints"]
-    n, cols = len(names), len(head["columns"])
+    names, T, ctrls = _header(head, path)
+    n = len(names)
+    cols = 1 + len(FIELDS) * n
     rows = len(body) // (8 * cols)
     a = np.frombuffer(body[:rows * 8 * cols], "<f8").reshape(rows, cols)
-    out = {"t": a[:, 0].copy(), "joint_names": names, "T": float(head["T"])}
+    out = {"t": a[:, 0].copy(), "joint_names": names, "T": T}
+    if ctrls is not None:
+        out["controllers"] = ctrls
     for k, fld in enumerate(FIELDS):
         out[fld] = a[:, 1 + k * n:1 + (k + 1) * n].copy()
     out["controller"] = out["controller"].astype(np.int8)
     return out
+
+
+#: the most joints a log header may name (a file read back is input like any other)
+MAX_JOINTS = 1000
+
+
+def _header(head, path):
+    """(joint names, T, controller files or None) of a stream's header, checked: it is
+    read back from disk, so each field is what a twodof run writes or the log is refused."""
+    if not isinstance(head, dict) or head.get("format") != FORMAT:
+        raise LogError(f"{path}: not a twodof run log")
+    if head.get("version") != 1 or isinstance(head.get("version"), bool):
+        raise LogError(f"{path}: run-log version {head.get('version')!r} is not supported")
+    names, T = head.get("joints"), head.get("T")
+    if not (isinstance(names, list) and 0 < len(names) <= MAX_JOINTS and
+            all(isinstance(x, str) and 0 < len(x) <= 256 for x in names)):
+        raise LogError(f"{path}: its header's joints must be a list of 1 to {MAX_JOINTS} "
+                       "joint names")
+    if isinstance(T, bool) or not isinstance(T, (int, float)) or not math.isfinite(T) or \
+            T <= 0:
+        raise LogError(f"{path}: its header's period T must be a number > 0 (s), got "
+                       f"{str(T)[:40]}")
+    want = ["t"] + [f"{a}_{nm}" for a in FIELDS for nm in names]
+    if head.get("columns") != want:
+        raise LogError(f"{path}: its header's columns are not those of its joints")
+    ctrls = head.get("controllers")
+    if ctrls is not None and not (isinstance(ctrls, list) and len(ctrls) == len(names) and
+                                  all(c is None or isinstance(c, str) for c in ctrls)):
+        raise LogError(f"{path}: its header's controllers must be one controller file (or "
+                       "null) per joint")
+    unknown = set(head) - {"format", "version", "T", "joints", "columns", "controllers"}
+    if unknown:
+        raise LogError(f"{path}: unknown header fields {sorted(unknown)[:5]}")
+    return names, float(T), ctrls
 
 
 def _csv_text(d) -> str:
@@ -204,8 +247,12 @@ def convert(stream_path, codes: dict | None = None) -> tuple:
     text = _csv_text(d)
     atomic_write(csv, lambda tmp: Path(tmp).write_text(text))
     names = d.pop("joint_names")
+    extra = {}
+    if "controllers" in d:        # the design the run was made with: one file per joint
+        extra["controller_files"] = np.array([c or "" for c in d.pop("controllers")],
+                                             dtype=object)
     atomic_write(mat, lambda tmp: scipy.io.savemat(
-        tmp, {**d, "joint_names": np.array(names, dtype=object),
+        tmp, {**d, **extra, "joint_names": np.array(names, dtype=object),
               "controller_codes": np.array(list(codes), dtype=object)},
         do_compression=True, appendmat=False))
     return csv, mat

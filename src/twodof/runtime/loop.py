@@ -170,6 +170,10 @@ class ControlLoop:
         #                                      loop returns before its next cycle
         self._u = np.zeros(self.n)
         self.t = 0.0            #: loop time of the next cycle (s); run() continues from it
+        #: the joints' controller files (ctrlfile.dumps; None for a joint without one): the
+        #: design a run's log records in its header and .mat, set by whoever built the
+        #: controllers (runtime.run.prepare_run)
+        self.design = None
         self.last_log = None    #: the in-memory log of the last run (keep=True)
 
     # ------------------------------------------------------------------ requests
@@ -315,7 +319,8 @@ class ControlLoop:
         if pre is not None and self.ramp is None and not python_rows:
             io = getattr(self.hw, "compiled_cycle", None)
             fast = io() if io is not None else None
-        stream = StreamLog(self.log, names, T, B).open() if self.log is not None else None
+        stream = StreamLog(self.log, names, T, B, controllers=self.design).open() \
+            if self.log is not None else None
         keep = {k: np.full((N, n), np.nan) for k in ("r", "q", "qd", "u")} if self.keep else None
         if keep is not None:
             keep["controller"] = np.zeros((N, n), np.int8)

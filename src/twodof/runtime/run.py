@@ -10,6 +10,7 @@ import numpy as np
 
 from ..control import kinds
 from ..control.digitize import from_digital
+from ..ctrlfile import dumps
 from ..sim.scenario import (ScenarioError, build_controllers, build_plant, design_plants,
                              entry_of, load_scenario)
 from .hardware import SimulatedRobot
@@ -85,7 +86,9 @@ def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=No
         for j, c in enumerate(ctrls):
             if c is not None:
                 c.reset(float(q0[j]), float(q0[j]), float(hold[j]))
-    return ControlLoop(hw, ctrls, rate, setpoint=scn.reference, log=log), scn
+    loop = ControlLoop(hw, ctrls, rate, setpoint=scn.reference, log=log)
+    loop.design = [None if d is None else dumps(d) for d in digital]
+    return loop, scn
 
 
 def run_scenario(scenario, rate: float = 1000.0, duration: float | None = None,
