@@ -196,13 +196,13 @@ def _help(capsys, *argv):
 
 def test_every_command_has_a_description_in_its_help(capsys):
     """Issue 23: no command's --help said what the command does, only its options."""
-    from twodof.cli import _ABOUT, build_parser
+    from twodof.cli import about, build_parser
     sub = next(a for a in build_parser()._actions if a.dest == "command")
-    assert set(sub.choices) == set(_ABOUT)
+    assert set(sub.choices) == set(about())
     for name in sub.choices:
         out = _help(capsys, name)
         head = " ".join(out.split("\n\n")[1].split())      # the paragraph after the usage
-        assert head == " ".join(_ABOUT[name].split()), name
+        assert head == " ".join(about()[name].split()), name
 
 
 def test_help_shows_a_default_only_where_there_is_one(capsys):
@@ -231,7 +231,7 @@ def test_a_log_gets_progress_lines_by_time_not_by_fraction(monkeypatch):
     Progress.LOG_EVERY s and the last one; the clock is the test's."""
     import io
 
-    import twodof.cli as cli
+    import twodof.cli._common as cli
     t = [0.0]
     monkeypatch.setattr(cli.time, "monotonic", lambda: t[0])
     buf = io.StringIO()
@@ -253,7 +253,7 @@ def test_the_metrics_table_aligns_long_joint_names():
     of their columns; a loop that never settled was shown as inf."""
     from types import SimpleNamespace
 
-    from twodof.cli import _metrics_table
+    from twodof.cli.simulate import _metrics_table
     m = SimpleNamespace(max_abs_e=1e-3, ss_end=1e-5, iae=2e-3, peak_u=12.5,
                         settling={"move": 0.41, "load@4s": math.inf})
     res = SimpleNamespace(joint_names=["q1", "shoulder_lift_joint"], metrics=lambda: [m, m])
@@ -568,7 +568,6 @@ def test_an_unnamed_value_error_is_an_internal_error(capsys, monkeypatch):
 
     def boom(args):
         raise ValueError("array must not contain infs or NaNs")
-    monkeypatch.setattr(cli, "cmd_design", boom)
     parser = cli.build_parser
     monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), boom))
     assert main(["design", *DESIGN]) == 1

@@ -271,7 +271,7 @@ def test_design_robot_past_the_joint_limit_is_one_line_and_writes_nothing(tmp_pa
 def test_design_robot_tells_its_progress(tmp_path, capsys, monkeypatch):
     """The joint models' search reports to the CLI's progress lines (twodof.cli.Progress:
     the elapsed time on any stream), from the samples to the end."""
-    import twodof.cli as cli
+    import twodof.cli.design_robot as cli
     seen = []
 
     class Recording(cli.Progress):

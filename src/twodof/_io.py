@@ -16,7 +16,15 @@ from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["atomic_write", "atomic_write_text", "check_user_target", "open_regular", "read_limited", "target_mode"]
+__all__ = ["atomic_write", "atomic_write_text", "check_user_target", "open_regular", "read_limited",
+           "target_mode", "safe_name"]
+
+
+def safe_name(text: str, default: str = "scenario") -> str:
+    """A name from a file made safe as one path component: letters, digits, '.', '_',
+    '-' (others become '_'), no leading dot, at most 64 characters."""
+    s = re.sub(r"[^A-Za-z0-9._-]", "_", str(text)).lstrip(".")[:64]
+    return s or default
 
 
 _UMASK_LOCK = threading.Lock()

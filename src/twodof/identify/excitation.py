@@ -48,7 +48,7 @@ from .base import base_parameters, random_states
 from .regressor import IdentifyError, regressor
 
 __all__ = ["Limits", "Excitation", "limits_for", "design_excitation", "scenario_text",
-           "DEFAULT_QD", "DEFAULT_QDD", "WEIGHT"]
+           "robot_lines", "torque_check", "DEFAULT_QD", "DEFAULT_QDD", "WEIGHT"]
 
 #: weight of the smallest singular value in the criterion (module docstring)
 WEIGHT = 1.0
@@ -370,3 +370,31 @@ def scenario_text(robot_line: str, robot, exc: Excitation, periods: int, rate: f
         "",
     ]
     return "\n".join(lines)
+
+
+def robot_lines(text: str, robot, lock=()) -> str:
+    """The [robot] lines of a written scenario for the robot named as `text` was (a robot
+    file, a URDF, or a shipped robot's name)."""
+    import json
+    import os
+    from pathlib import Path
+    if text.lower().endswith(".toml"):
+        return f'model = {json.dumps(str(Path(text).resolve()))}\nparams = "nominal"'
+    if text.endswith(".urdf") or "/" in text or os.sep in text:
+        line = f"urdf = {json.dumps(str(Path(text).resolve()))}"
+        return line + (f"\nlock = {json.dumps(list(lock))}" if lock else "")
+    return f'model = {json.dumps(robot.name)}\nparams = "nominal"'
+
+
+def torque_check(robot, exc, limit) -> np.ndarray:
+    """The peak |τ| per joint of the description's inverse dynamics along the excitation,
+    each within `limit` (N m or N), else an IdentifyError naming the joint."""
+    t = np.linspace(0.0, exc.reference.period, 2001)
+    tau = np.abs(robot.inverse_dynamics(*exc.reference.evaluate(t)))
+    peak = tau.max(axis=0)
+    for j, (p, lim) in enumerate(zip(peak, limit)):
+        if p > lim:
+            raise IdentifyError(f"the excitation needs {p:.4g} N m on joint "
+                                f"{robot.joint_names[j]}, above its limit {lim:.4g}: lower "
+                                "--qdd-max (or --qd-max, --range)")
+    return peak

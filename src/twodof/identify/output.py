@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import safe_name
 from .consistent import kind_parameters
 from .regressor import IdentifyError
 
@@ -319,3 +320,47 @@ def sweep_text(ident, scenario_file: str, controllers, command: str) -> str:
             "A box over the parameters: their correlations are not kept, so its corners reach",
             "beyond the base parameters' 3σ ellipsoid. Run: twodof sweep THIS --out DIR"]
     return toml_text(data, head)
+
+
+def identification_files(ident, lock, work_dir, *, command: str, scenario=None,
+                         controller=None) -> tuple:
+    """(stem, {file name: text}, validation motion or None, notes) of an identification:
+    every file's text made before any is written (the identified robot file, for a chain
+    its URDF copy, a scenario on it and a sweep over its 3σ box when a scenario of the
+    robot is known), and the identified robot simulated beside the validation log, run
+    in `work_dir` (the files are written there for it). `command` is the first line of
+    each file; `controller` the scenario's entry of the simulated comparison."""
+    from pathlib import Path
+
+    from .._io import atomic_write_text
+    from ..sim.scenario import load_scenario
+    from .validate import simulated_beside
+    robot = ident.robot
+    stem = safe_name(f"{robot.name}-identified", "robot-identified")
+    files, notes = {}, []
+    urdf = None
+    if ident.identified.kind.name == "chain":
+        urdf = f"{stem}.urdf"
+        files[urdf] = urdf_copy_text(ident, command, lock)
+    files[f"{stem}.toml"] = robot_file_text(ident, stem, command, urdf, lock)
+    base = scenario or default_scenario(robot)
+    motion = None
+    if base is None:
+        notes.append("no scenario of this robot is known: give --scenario (the scenario the "
+                     "log was run from) for the identified scenario, the sweep file and the "
+                     "simulated comparison")
+        return stem, files, motion, notes
+    scen = f"{stem}-scenario.toml"
+    files[scen] = scenario_text(ident, base, f"{stem}.toml", f"{stem}-scenario", command)
+    for name, text in files.items():
+        atomic_write_text(Path(work_dir) / name, text)
+    scn = load_scenario(Path(work_dir) / scen)
+    ctrls = list(scn.controllers)
+    files[f"{stem}-sweep.toml"] = sweep_text(ident, scen, ctrls, command)
+    if ident.validation_log is not None:
+        which = controller or ("2dof" if "2dof" in ctrls else ctrls[0])
+        if which not in ctrls:
+            raise IdentifyError(f"--controller: {base} has no controller {which!r} (it has "
+                                f"{', '.join(ctrls)})")
+        motion = simulated_beside(Path(work_dir) / scen, which, ident.validation_log)
+    return stem, files, motion, notes

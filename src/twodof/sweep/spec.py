@@ -53,7 +53,7 @@ from .._text import LIMITS_TEXT, within_limits
 from ..errors import TwoDOFError
 
 __all__ = ["SweepError", "Parameter", "SweepSpec", "load_sweep", "variant_scenario", "meets",
-           "REQUIREMENTS", "SAMPLINGS"]
+           "variant_of", "REQUIREMENTS", "SAMPLINGS"]
 
 MAX_BYTES = 1_000_000
 SAMPLINGS = ("sobol", "lhs", "random", "grid")
@@ -310,6 +310,29 @@ def _whole(r, key, default, least):
     if v != int(v) or v < least:
         raise SweepError(f"{r.origin}: {key} must be a whole number >= {least}, got {v!r}")
     return int(v)
+
+
+def variant_of(scn, values: dict, origin: str = "params"):
+    """(scenario, robot parameters, tag) of one variant named by its parameters (robot
+    parameters and event values, as a sweep names them: "m1", "event2.torque"): each
+    name checked against the scenario, the variant's plant built (so a non-physical one
+    is refused before anything is written), and a short tag of the values (for a
+    folder name)."""
+    import hashlib
+
+    from ..sim.scenario import build_plant
+    for name, x in values.items():
+        _base_value(scn, name)
+        if name.startswith("event"):
+            _check_event_value(scn, name, x, origin)
+    v_scn, robot = variant_scenario(scn, values)
+    try:
+        build_plant(v_scn).with_params(**robot)
+    except TwoDOFError as e:
+        raise SweepError(f"{origin}: {str(e).splitlines()[0]}") from None
+    tag = hashlib.sha256(",".join(f"{k}={v!r}" for k, v in sorted(values.items())).encode()
+                         ).hexdigest()[:10]
+    return v_scn, robot, tag
 
 
 def _check_event_value(scn, name, end, origin):

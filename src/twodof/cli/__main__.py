@@ -1,0 +1,11 @@
+"""`python -m twodof.cli`: the command line, SIGINT and SIGTERM held from its first line."""
+
+from twodof import _signals
+
+_signals.hold()
+
+import sys  # noqa: E402
+
+from twodof.cli import main  # noqa: E402
+
+sys.exit(main())

@@ -1,0 +1,34 @@
+"""`twodof robots`: the robots twodof ships."""
+
+from __future__ import annotations
+
+ABOUT = {
+    "robots": (
+        "List the robots twodof ships (the dissertation's planar and SCARA arms, and "
+        "arms from example-robot-data's URDFs), or print a shipped arm's URDF path to "
+        'copy and edit.'),
+}
+
+def add(sub, command):
+    """Register `robots` in the subcommands `sub`."""
+    rb = command(sub, "robots", ABOUT,
+                        help="list the robots twodof ships, or print a shipped arm's URDF path")
+    rb.add_argument("--path", metavar="ARM", default=None,
+                    help="print the URDF file of a shipped arm (e.g. ur5), to copy and edit")
+    rb.set_defaults(func=cmd_robots)
+
+
+def cmd_robots(args):
+    from .. import robots
+    if args.path:
+        from ..robots.urdf import shipped_path
+        print(shipped_path(args.path))
+        return 0
+    for name in robots.available():
+        if name in robots.ARMS:
+            print(f"{name:<18} arm from example-robot-data's URDF ({robots.ARMS[name][0]})")
+        else:
+            r = robots.load(name, "nominal")
+            print(f"{name:<18} {r.n} joints ({', '.join(r.joint_names)}), "
+                  f"{getattr(r, 'rigid', r).source or 'twodof'}")
+    return 0
