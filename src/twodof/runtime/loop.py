@@ -31,63 +31,17 @@ import gc
 import math
 import signal
 import threading
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..control import kernels as KN
-from ..errors import TwoDOFError
-from . import realtime as realtime_mod
-from . import rt_layout as C
 from .cycle import load_row, pack, store_row, unpack
-from .hardware import HardwareError
-from .log import StreamLog, controller_codes
-from .safety import REASONS, Fault, SafetyPolicy
+from .log import controller_codes
+from .safety import SafetyPolicy
+from .session import RETURN_EVERY, LoopError, LoopReport, Session, _code  # noqa: F401
 
 __all__ = ["ControlLoop", "LoopReport", "LoopError", "controller_codes"]
-
-#: the compiled loop returns to Python at least this often (s; at least once a cycle):
-#: how long a signal (Ctrl-C, SIGTERM) may wait for the loop to see it
-RETURN_EVERY = 0.1
-
-
-class LoopError(TwoDOFError, ValueError):
-    """A bad loop set-up or request."""
-
-
-def _code(c) -> int:
-    return 0 if c is None else controller_codes().get(getattr(c, "kind", "none"), 0)
-
-
-@dataclass(frozen=True)
-class LoopReport:
-    """What a run did: cycles, missed deadlines, cycle-time and wake-up statistics (s)."""
-
-    cycles: int
-    missed: int
-    period: float
-    cycle_time: dict        #: percentiles of the work per cycle
-    lateness: dict          #: percentiles of wake-up time after the deadline
-    log_files: tuple = ()
-    interrupted: bool = False
-    changes_applied: int = 0
-    stop_reason: str = "done"    #: done, SIGINT, SIGTERM, interrupt or safety
-    extra: dict = field(default_factory=dict)
-    fault: object = None         #: the safety.Fault that stopped the controllers, or None
-
-    @property
-    def miss_fraction(self) -> float:
-        return self.missed / self.cycles if self.cycles else 0.0
-
-
-def _percentiles(x) -> dict:
-    x = np.asarray(x)
-    if x.size == 0:
-        return {}
-    return {f"p{p:g}": float(np.percentile(x, p)) for p in (50, 90, 99, 99.9)} | {
-        "max": float(x.max()), "mean": float(x.mean())}
-
 
 class _Signals:
     """SIGINT and SIGTERM set a stop flag (main thread only); the previous handlers come
@@ -291,271 +245,18 @@ class ControlLoop:
         (mlockall) apply to this run; a request the OS refuses is a warning in
         ``report.extra["realtime"]``.
         """
-        if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-            raise LoopError(f"duration must be > 0 (s), got {duration!r}")
-        N = int(round(duration / self.T))
-        if N < 1:
-            raise LoopError(f"duration {duration} s is less than one period {self.T} s")
-        policy = safety if safety is not None else SafetyPolicy(misses=0, action="zero")
-        n, T, B = self.n, self.T, self.block
-        guard = policy.guard(n)
-        realtime_mod.validate(rt_priority, cpu)         # before the log is opened
-        flags = guard[7]
-        k0 = int(round(self.t / T))
-        t_loop = (k0 + np.arange(N)) * T
-        pre = None
-        if hasattr(self.setpoint, "evaluate"):
-            r_all, rd_all, _ = self.setpoint.evaluate(t_loop)
-            pre = (np.ascontiguousarray(r_all, float), np.ascontiguousarray(rd_all, float))
-            for name, a in zip(("r", "r'"), pre):
-                if a.shape != (N, n):     # the compiled loop indexes them unchecked
-                    raise LoopError(f"the set-point's {name} has shape {a.shape} for {N} "
-                                    f"cycles of {n} joints, not ({N}, {n})")
-        names = list(self.names or self.hw.joint_names)
-        bank = pack(self.controllers, T)
-        ba = bank.arrays()
-        python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
-        fast = None
-        if pre is not None and self.ramp is None and not python_rows:
-            io = getattr(self.hw, "compiled_cycle", None)
-            fast = io() if io is not None else None
-        stream = StreamLog(self.log, names, T, B, controllers=self.design).open() \
-            if self.log is not None else None
-        keep = {k: np.full((N, n), np.nan) for k in ("r", "q", "qd", "u")} if self.keep else None
-        if keep is not None:
-            keep["controller"] = np.zeros((N, n), np.int8)
-        LT = np.zeros(B)
-        LR, LQ, LQD, LU = (np.zeros((B, n)) for _ in range(4))
-        LC = np.zeros((B, n), np.int64)
-        cyc = np.zeros(N)
-        late = np.zeros(N)
-        missed = applied = done = 0
-        interrupted = False
-        codes = np.array([_code(c) for c in self.controllers], np.int64)
-        u = self._u
-        y, yd = np.zeros(n), np.zeros(n)
-        r = np.zeros(n)
-        rd = np.zeros(n)
-        reason = "done"
-        fault = None
-        end_k = N
-        consecutive = 0
-        stamp_last, stamp_same = None, 0
+        lock = (rt_priority, cpu, lock_memory)
+        s = Session(self, duration, realtime, safety, lock[:2])
         gc_was = gc.isenabled()
-        rt = realtime_mod.RealtimeSetup()
-        fault_log = None
-        pending_fault = None
-        clock = realtime_mod.now
-        wait = realtime_mod.wait_until
-        # the spin absorbs the last stretch of wake-up latency; at most a quarter period, so
-        # that a SCHED_FIFO loop leaves the CPU most of each period (the kernel throttles
-        # real-time tasks that use more than sched_rt_runtime_us, 95 % by default)
-        spin = min(3e-4, 0.25 * T)
-
-        def flush(m, k_first):
-            if stream is not None:
-                stream.put(LT[:m], LR[:m], LQ[:m], LQD[:m], LU[:m], LC[:m].astype(np.int8))
-            if keep is not None:
-                sl = slice(k_first, k_first + m)
-                keep["r"][sl], keep["q"][sl], keep["qd"][sl], keep["u"][sl] = \
-                    LR[:m], LQ[:m], LQD[:m], LU[:m]
-                keep["controller"][sl] = LC[:m]
-
-        # the compiled loop's arguments (rt_block, runtime/rt_core.py), made once
-        ts = np.zeros(2, np.int64)
-        ist = np.zeros(C.NI, np.int64)
-        fst = np.zeros(C.NF)
-        bio = None
-        if fast is not None:
-            bio = (pre, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC), codes, t_loop, cyc, late,
-                   ts, self._ctl)
-            ist[C.RT_B], ist[C.RT_NSTEPS] = B, getattr(self.hw, "substeps", 1)
-            ist[C.RT_MISSES], ist[C.RT_REALTIME] = policy.misses, bool(realtime)
-            fst[C.RT_T], fst[C.RT_SPIN] = T, spin
-            fst[C.RT_DT] = getattr(self.hw, "period", T) / ist[C.RT_NSTEPS]
-        # back in Python at least every 0.1 s, for signals (Python runs its handlers only
-        # between two bytecodes of the main thread); each return costs some tens of us of
-        # Python between two cycles, and fewer returns measured fewer missed deadlines
-        chunk = max(1, int(RETURN_EVERY / T))
-
-        def after_cycle(kk, code):
-            """The loop's work after cycle kk: its safety code, the log block, the end."""
-            nonlocal fault, end_k, pending_fault
-            if code > 0 and fault is None:
-                jj = None if code // 1000 in (4, 5) else code % 1000
-                fault = Fault(REASONS[code // 1000], jj, float(t_loop[kk]), kk,
-                              policy.action, self._fault_detail(code, y, yd, guard))
-            if fault is not None and end_k == N:
-                hold = 0 if policy.action == "stop" else int(round(policy.hold_time / T))
-                end_k = min(N, fault.cycle + 1 + hold)
-            elif pending_fault is not None and end_k == N and kk + 1 >= N:
-                pending_fault = None
-
-        def apply_requests(q, r):
-            """The changes requested so far, applied before this cycle."""
-            nonlocal applied, bank, ba, python_rows
-            got, bank = self._apply_pending(q, r, u, codes, bank)
-            applied += got
-            ba = bank.arrays()
-            python_rows = [j for j in range(n) if bank.kind[j] == KN.PYTHON]
-
-        def miss_fault(kk, count):
-            # the next cycle is safe (flags set), reported when that cycle runs (a run
-            # that ends first has applied nothing)
-            nonlocal pending_fault
-            pending_fault = Fault(REASONS[4], None, float(t_loop[kk] + T), kk + 1,
-                                  policy.action, f"{count} in a row")
-
         with _Signals() as sig:
             try:
-                # compile (or load) every compiled piece now, on copies, before the first
-                # deadline and before the thread is made real-time
-                self._warm(fast, ba, (pre, u, y, yd, guard, (LT, LR, LQ, LQD, LU, LC), codes),
-                           (bio, ist, fst))
-                if realtime:
-                    rt = realtime_mod.setup(rt_priority, cpu, lock_memory)
-                if on_start is not None:
-                    on_start(rt)
-                gc.disable()      # no collector pauses inside the loop
-                t0 = clock() + start_delay
-                fst[C.RT_T0] = t0
-                k = 0
-                waited = None          # the wake-up of cycle k, when it was waited for
-                while k < N:
-                    if sig.stop:
-                        reason, interrupted = sig.stop, True
-                        break
-                    if k >= end_k:
-                        break
-                    if pending_fault is not None:       # the cycle that applies it
-                        fault, pending_fault = pending_fault, None
-                        after_cycle(k - 1, 0)
-                    if fast is not None:
-                        # the compiled loop runs cycles (waits included) without the GIL
-                        # until a change is asked for, an event is due, a safety code, a
-                        # full log block, the end or `chunk` cycles
-                        if self._pending:
-                            self._ctl[0] = 1      # a request the flag may have missed
-                        ist[C.RT_K], ist[C.RT_STOP] = k, min(end_k, k + chunk)
-                        ist[C.RT_WAITED] = waited is not None
-                        fst[C.RT_WAKE] = 0.0 if waited is None else waited
-                        ret = fast.block(ba, bio, ist, fst)
-                        missed, consecutive = int(ist[C.RT_MISSED]), int(ist[C.RT_CONSECUTIVE])
-                        k = done = int(ist[C.RT_K])
-                        waited = None
-                        if ret == 1:               # woken for cycle k, not run
-                            waited = float(fst[C.RT_WAKE])
-                            if self._pending:
-                                apply_requests(fast.position(), pre[0][k])
-                                if python_rows:    # a controller the bank cannot step
-                                    fast = None
-                            else:
-                                # a request's flag set after _apply_pending took it: left
-                                # set, every cycle would come back here
-                                self._ctl[0] = 0
-                                if self._pending:
-                                    self._ctl[0] = 1
-                            continue
-                        if ret == -1:
-                            raise HardwareError("a torque command was not finite")
-                        if ret == -2:
-                            raise HardwareError(f"the simulated robot diverged at t = "
-                                                f"{self.hw.t:.4f} s")
-                        if ist[C.RT_MISS_FAULT]:
-                            miss_fault(k - 1, consecutive)
-                        after_cycle(k - 1, int(ist[C.RT_CODE]))
-                        if (k - 1) % B == B - 1:
-                            flush(B, k - B)
-                        continue
-                    deadline = t0 + k * T
-                    if waited is not None:
-                        wake, waited = waited, None
-                    else:
-                        if realtime:
-                            wait(deadline, spin)
-                        wake = clock()
-                    i = k % B
-                    st = self.hw.read_state()
-                    y[:] = st.position
-                    yd[:] = st.velocity
-                    stamp = getattr(st, "stamp", None)
-                    if stamp is not None and not flags[0]:
-                        stamp_same = stamp_same + 1 if stamp == stamp_last else 0
-                        stamp_last = stamp
-                        if stamp_same >= policy.stale:
-                            flags[0], flags[1] = 1, 5000
-                    if pre is not None:
-                        r[:], rd[:] = pre[0][k], pre[1][k]
-                    else:
-                        r[:], rd[:] = (np.asarray(a, float) for a in
-                                       self.setpoint(t_loop[k]))
-                    if self.ramp is not None:
-                        r[:] = [f(x) for f, x in zip(self.ramp, r)]
-                    if self._pending:
-                        apply_requests(y, r)
-                    # a controller stepped in Python is not stepped on a reading the
-                    # safety checks will refuse (its state would take the bad sample)
-                    if python_rows and not flags[0] and \
-                            KN.check_state(y, yd, (guard[0], guard[1], guard[2])) == 0:
-                        for j in python_rows:
-                            u[j] = self.controllers[j].step(float(r[j]), float(y[j]),
-                                                            float(rd[j]), float(yd[j]))
-                    code = KN.guarded_step(ba, r, rd, y, yd, u, guard)
-                    KN.log_row((LT, LR, LQ, LQD, LU, LC, i, t_loop[k]), y, yd, u, r,
-                               codes, flags[0] != 0)
-                    # the row is logged before the command goes out
-                    self.hw.write_command(u)
-                    if flags[1] == 5000 and fault is None:
-                        code = 5000
-                    done = k + 1
-                    if i == B - 1:
-                        flush(B, k - B + 1)
-                    end = clock()
-                    cyc[k] = end - wake
-                    late[k] = wake - deadline if realtime else 0.0
-                    if realtime and end > deadline + T:
-                        missed += 1
-                        consecutive += 1
-                        if policy.misses and consecutive >= policy.misses and not flags[0]:
-                            flags[0], flags[1] = 1, 4000
-                            miss_fault(k, consecutive)
-                    else:
-                        consecutive = 0
-                    after_cycle(k, code)
-                    k += 1
-                if sig.stop and reason == "done":
-                    reason, interrupted = sig.stop, True
+                s.enter(start_delay, on_start, lock)
+                s.cycles(sig)
             except KeyboardInterrupt:
-                interrupted, reason = True, "interrupt"
+                s.interrupted, s.reason = True, "interrupt"
             finally:
-                realtime_mod.restore(rt)
-                if gc_was:
-                    gc.enable()
-                self.t = float((k0 + done) * T)
-                unpack(bank, self.controllers, u)
-                m = done % B
-                if m:                                     # the last, partial block
-                    flush(m, done - m)
-                if stream is not None:
-                    stream.close()
-                self.last_log = None if keep is None else \
-                    {"t": t_loop[:done], **{key: v[:done] for key, v in keep.items()}}
-                files = ()
-                if stream is not None:
-                    files = tuple(str(p) for p in stream.finish(controller_codes()))
-                if fault is not None and self.log is not None:
-                    fault_log = self.log.with_name(self.log.name + ".fault.json")
-                    _write_fault(fault_log, fault, names)
-                    files = files + (str(fault_log),)
-        if fault is not None and reason == "done":
-            reason = "safety"
-        return LoopReport(cycles=done, missed=missed, period=T,
-                          cycle_time=_percentiles(cyc[:done]),
-                          lateness=_percentiles(late[:done]), log_files=files,
-                          interrupted=interrupted, changes_applied=applied, stop_reason=reason,
-                          extra={"signals": sig.count, "realtime": rt,
-                                 "compiled_cycle": fast is not None},
-                          fault=fault)
+                s.teardown(gc_was)
+        return s.report(sig.count)
 
     @staticmethod
     def _fault_detail(code, y, yd, guard) -> str:
@@ -568,11 +269,3 @@ class ControlLoop:
         if kind == 3:
             return f"|q'| = {abs(yd[j]):.6g} above {vmax[j]:.6g}"
         return ""
-
-
-def _write_fault(path, fault, names):
-    import json
-
-    from .._io import atomic_write_text
-    atomic_write_text(path, json.dumps({"fault": fault.as_dict(),
-                                        "text": fault.text(names)}, indent=1) + "\n")
