@@ -66,8 +66,25 @@ MISS_WARNING = 0.05
 
 
 def cmd_run(args):
+    loop, policy, duration, log, scn = _prepare(args)
+    _hold_signals_after_the_loop()
+    rep = loop.run(duration, realtime=not args.no_realtime,
+                   on_start=lambda rt: _started(args, rt, policy, scn, log), safety=policy,
+                   rt_priority=args.rt_priority, cpu=args.cpu, lock_memory=not args.no_mlock)
+    if rep.interrupted and threading_main():
+        # the user asked to stop and the log is complete: a further signal must not kill
+        # the process on its way out
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
+    _print_statistics(args, rep)
+    return _outcome(args, rep, loop)
 
-    from ..runtime.run import prepare_run
+
+def _prepare(args):
+    """(loop, safety policy, duration, log path, scenario) of the command's options,
+    each checked before the log is opened."""
+    from ..runtime import realtime
+    from ..runtime.run import prepare_run, safety_policy
     from ..sim.scenario import load_scenario
     scn = load_scenario(args.scenario)
     if args.controller not in scn.controllers:
@@ -85,43 +102,44 @@ def cmd_run(args):
     else:                          # a new log per run: a run never overwrites an old one
         stamp = time.strftime("%Y%m%d-%H%M%S")
         log = str(results_dir("results", scn) / f"run-{safe_name(args.controller)}-{stamp}")
-    from ..runtime import realtime
-    from ..runtime.run import safety_policy
     realtime.validate(args.rt_priority, args.cpu, cli=True)
     if args.max_misses is not None and args.max_misses < 0:
         raise CLIError(f"--max-misses must be >= 0, got {args.max_misses}")
     policy = safety_policy(scn, action=args.safe_action, misses=args.max_misses)
     loop, scn = prepare_run(scn, rate=args.rate, controller=args.controller, log=log)
     loop.keep = False                    # the streamed log is the record
+    return loop, policy, duration, log, scn
 
-    def started(rt):
-        for w in rt.warnings:
-            print(f"twodof: warning: {w}", file=sys.stderr, flush=True)
-        # the set-up itself is printed once, in the statistics ("real time  ...")
-        how = "real time" if not args.no_realtime else "back to back"
-        if not args.no_realtime:
-            how += (f", a safety fault after {policy.misses} missed deadlines in a row"
-                    if policy.misses else ", missed deadlines counted (a fault only with "
-                    "--max-misses K: the robot is simulated)")
-        print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, {how}, log "
-              f"{log}.stream", file=sys.stderr, flush=True)
+
+def _started(args, rt, policy, scn, log):
+    """The start line (stderr), once the loop is ready: warnings of refused privileges,
+    how deadlines are treated, the log."""
+    for w in rt.warnings:
+        print(f"twodof: warning: {w}", file=sys.stderr, flush=True)
+    # the set-up itself is printed once, in the statistics ("real time  ...")
+    how = "real time" if not args.no_realtime else "back to back"
+    if not args.no_realtime:
+        how += (f", a safety fault after {policy.misses} missed deadlines in a row"
+                if policy.misses else ", missed deadlines counted (a fault only with "
+                "--max-misses K: the robot is simulated)")
+    print(f"running    {scn.stem}, {args.controller}, {args.rate:g} Hz, {how}, log "
+          f"{log}.stream", file=sys.stderr, flush=True)
+
+
+def _hold_signals_after_the_loop():
+    """A signal between the loop's exit and the end of this command is part of the
+    request that stopped the loop (a double Ctrl-C), or a new one."""
     from ..runtime import loop as loop_mod
 
     def after_stop(signum, frame):
-        # a signal between the loop's exit and the end of this command: part of the
-        # request that stopped the loop (a double Ctrl-C), or a new one
         if loop_mod._Signals.stopped_by is None:
             raise KeyboardInterrupt if signum == signal.SIGINT else Terminated()
     if threading_main():
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, after_stop)
-    rep = loop.run(duration, realtime=not args.no_realtime, on_start=started, safety=policy,
-                   rt_priority=args.rt_priority, cpu=args.cpu, lock_memory=not args.no_mlock)
-    if rep.interrupted and threading_main():
-        # the user asked to stop and the log is complete: a further signal must not kill
-        # the process on its way out
-        for s in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(s, signal.SIG_IGN)
+
+
+def _print_statistics(args, rep):
     ct = rep.cycle_time
     if not args.no_realtime:
         print(f"real time  {rep.extra['realtime'].text()}")
@@ -135,6 +153,11 @@ def cmd_run(args):
         print("wake-up    " + ", ".join(f"{k} {v * 1e6:.1f} us" for k, v in rep.lateness.items()))
     for f in rep.log_files:
         print(f"log        {f}")
+
+
+def _outcome(args, rep, loop) -> int:
+    """The exit status: 130/143 when a signal stopped the run, 2 after a safety stop (one
+    line each); a warning when the machine did not hold the rate."""
     if rep.interrupted:
         during = "" if rep.fault is None else \
             f", during a safety stop: {rep.fault.text(loop.hw.joint_names)}"
