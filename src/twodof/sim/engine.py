@@ -325,11 +325,7 @@ def run(plan: RunPlan) -> SimResult:
     flexible = bool(robot.FLEXIBLE)
     engine = engine_for(robot.kind, flexible, n)
     umax = _limits(plan.torque_limit, n)
-    free = np.ones(n, dtype=np.bool_)
-    for j in plan.locked:
-        if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < n:
-            raise SimulationError(f"locked joint {j!r} out of range 0..{n - 1}")
-        free[j] = False
+    free = _free_joints(plan.locked, n)
     ctrls = plan.controllers
     parts = tuple(ctrls) if isinstance(ctrls, (list, tuple)) else (ctrls,)
     ctrl, meta = _memo("control", (tuple(map(id, parts)), robot.kind.key, flexible, n,
@@ -337,7 +333,6 @@ def run(plan: RunPlan) -> SimResult:
                        lambda: control_for(robot, ctrls, free, umax, dt, SimulationError))
     meta = dict(meta)
     events = sorted(plan.events, key=lambda e: e.t)
-    bounds = [0] + [int(round(ev.t / dt)) for ev in events] + [N]
     # the reference on the half-step grid the RK4 stages need: once for the whole run, or
     # chunk by chunk for a long one (its samples would not fit in memory)
     whole = N <= REF_CHUNK
@@ -345,34 +340,73 @@ def run(plan: RunPlan) -> SimResult:
                 (plan.reference, plan.feedforward),
                 lambda: _sampled_reference(plan, n, N, dt)) if whole else \
         _sampled_reference(plan, n, 0, dt)
+    x = _initial_states(plan, ctrl, REF, nb, free, flexible)
+    SEN, DL, SEED = _sensor_rows(plan, ctrl, n)
+    st = layout.State(x, np.zeros((nb, n)), np.zeros((nb, 3), dtype=np.int64),
+                      np.zeros((nb, (2 + max(DL, 1)) * n)))
+    rec = _recorder(plan, nb, n, N, flexible)
+    phases = _phases(plan.reference, events, plan.duration)
+    met, event_labels = _metric_arrays(nb, n, phases, plan, umax)
+    runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
+    FR = _friction_rows(plan, nb, n)
+    _segments(plan, runner, (ctrl, st, rec, met), events, REF if whole else None,
+              (free, FR, SEN, DL, SEED), nb)
+    meta.update(dt=dt, record_every=rec.every, locked=list(plan.locked),
+                metrics_only=rec.every == 0)
+    if np.any(st.status[:, 0]):
+        meta["diverged_at"] = (st.status[:, 1] * dt).tolist()
+    metrics = finish_metrics(met, st.status, phases, event_labels, dt)
+    return _result(plan, ctrl, st.status, rec, REF if whole else None, phases, meta, metrics,
+                   flexible)
+
+
+def _free_joints(locked, n) -> np.ndarray:
+    free = np.ones(n, dtype=np.bool_)
+    for j in locked:
+        if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < n:
+            raise SimulationError(f"locked joint {j!r} out of range 0..{n - 1}")
+        free[j] = False
+    return free
+
+
+def _initial_states(plan, ctrl, REF, nb, free, flexible) -> np.ndarray:
+    """Every member's state x = (plant, controllers) at t = 0: the plant at q0, the
+    controllers at rest or, with start = "rest", as if they had held the robot at q0
+    before t = 0 (their output the torque that holds the real robot there, less u_ff)."""
+    n, robot = plan.n, plan.robot
     x0 = _initial_state(plan, nb, REF[0, layout.R], flexible)
     if np.any(x0[:, n:2 * n][:, ~free] != 0):
         raise SimulationError("locked joints must start at rest")
     xc = np.zeros((nb, int(ctrl.BO[:, -1].sum())))
     if plan.start == "rest" and ctrl.mode == 1 and xc.shape[1]:
-        # held at q0 before t = 0: the torque that holds the real robot there, less u_ff
         q0 = x0[:, :n]
         rigid = getattr(robot, "rigid", robot)     # a flexible robot: K (qM - q) = G(q)
         u_hold = np.broadcast_to(rigid.terms(q0, np.zeros_like(q0))[1], (nb, n))
         u_hold = u_hold - REF[0, layout.UFF][None, :]
         xc[:, :int(ctrl.BO[0, n])] = rest_states(ctrl, q0, u_hold * free[None, :])
-    x = np.ascontiguousarray(np.concatenate([x0, xc], axis=1))
+    return np.ascontiguousarray(np.concatenate([x0, xc], axis=1))
+
+
+def _sensor_rows(plan, ctrl, n) -> tuple:
+    """(SEN, delay, seed) of the run's sensors (exact ones when it has none)."""
     if plan.sensors is None:
-        SEN, DL, SEED = exact(n), 0, 0
-    else:
-        if not ctrl.ns:
-            raise SimulationError("sensors apply to sampled (digital) controllers; these are "
-                                  "analog")
-        try:
-            SEN = plan.sensors.rows(n, getattr(robot, "rigid", robot).joint_types)
-        except SensorError as e:
-            raise SimulationError(str(e)) from None
-        except AttributeError:
-            raise SimulationError(f"sensors must be a Sensors, got "
-                                  f"{type(plan.sensors).__name__}") from None
-        DL, SEED = int(plan.sensors.delay), int(plan.sensors.seed)
-    st = layout.State(x, np.zeros((nb, n)), np.zeros((nb, 3), dtype=np.int64),
-                      np.zeros((nb, (2 + max(DL, 1)) * n)))
+        return exact(n), 0, 0
+    if not ctrl.ns:
+        raise SimulationError("sensors apply to sampled (digital) controllers; these are "
+                              "analog")
+    try:
+        SEN = plan.sensors.rows(n, getattr(plan.robot, "rigid", plan.robot).joint_types)
+    except SensorError as e:
+        raise SimulationError(str(e)) from None
+    except AttributeError:
+        raise SimulationError(f"sensors must be a Sensors, got "
+                              f"{type(plan.sensors).__name__}") from None
+    return SEN, int(plan.sensors.delay), int(plan.sensors.seed)
+
+
+def _recorder(plan, nb, n, N, flexible):
+    """The trajectories' arrays (every `record_every`-th step; none for metrics only),
+    refused when they would take more than half this machine's memory."""
     every = 0 if plan.metrics_only else int(plan.record_every)
     nrec = N // every + 1 if every else 0
     rec_extra = flexible and every > 0
@@ -381,25 +415,34 @@ def run(plan: RunPlan) -> SimResult:
         raise SimulationError(f"recording {nrec} samples of {nb} run(s) needs {need / 1e9:.1f} "
                               f"GB, more than half this machine's memory: record fewer samples "
                               f"(record_every) or metrics only")
-    rec = layout.Rec(every, np.zeros((nb, nrec, n)), np.zeros((nb, nrec, n)),
-                     np.zeros((nb, nrec, n)), np.zeros((nb, nrec if rec_extra else 0, n)),
-                     np.zeros((nb, nrec if rec_extra else 0, n)))
-    phases = _phases(plan.reference, events, plan.duration)
-    met, event_labels = _metric_arrays(nb, n, phases, plan, umax)
-    runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
-    td = np.zeros((nb, n))
+    return layout.Rec(every, np.zeros((nb, nrec, n)), np.zeros((nb, nrec, n)),
+                      np.zeros((nb, nrec, n)), np.zeros((nb, nrec if rec_extra else 0, n)),
+                      np.zeros((nb, nrec if rec_extra else 0, n)))
+
+
+def _friction_rows(plan, nb, n) -> np.ndarray:
     if plan.friction is None:
-        FR = no_friction(nb, n)
-    else:
-        try:
-            FR = plan.friction.rows(nb, n)
-        except FrictionError as e:
-            raise SimulationError(str(e)) from None
-        except AttributeError:
-            raise SimulationError(f"friction must be a Friction, got "
-                                  f"{type(plan.friction).__name__}") from None
+        return no_friction(nb, n)
+    try:
+        return plan.friction.rows(nb, n)
+    except FrictionError as e:
+        raise SimulationError(str(e)) from None
+    except AttributeError:
+        raise SimulationError(f"friction must be a Friction, got "
+                              f"{type(plan.friction).__name__}") from None
+
+
+def _segments(plan, runner, state, events, REF, rows, nb):
+    """Integrate segment after segment of constant parameters and disturbance (an event
+    starts the next), chunk by chunk (1 s with a progress callback, REF_CHUNK steps for a
+    long run's reference); `REF` the whole run's reference, or None to sample each chunk."""
+    ctrl, st, rec, met = state
+    free, FR, SEN, DL, SEED = rows
+    robot, n, dt, N = plan.robot, plan.n, plan.dt, plan.nsteps
+    bounds = [0] + [int(round(ev.t / dt)) for ev in events] + [N]
+    td = np.zeros((nb, n))
     chunk = max(1, int(round(1.0 / dt))) if plan.progress is not None else max(N, 1)
-    if not whole:
+    if REF is None:
         chunk = min(chunk, REF_CHUNK)
     done = 0
     for seg in range(len(bounds) - 1):
@@ -414,10 +457,9 @@ def run(plan: RunPlan) -> SimResult:
             last = seg == len(bounds) - 2 and c0 + m == b
             if m == 0 and not last:
                 continue
-            rows = REF[2 * c0:2 * (c0 + m) + 1] if whole else \
+            ref = REF[2 * c0:2 * (c0 + m) + 1] if REF is not None else \
                 _sampled_reference(plan, n, m, dt, c0)
-            dr = layout.Drive(c0, c0 * dt, dt, m, rows, last)
-            runner(plant, ctrl, dr, st, rec, met)
+            runner(plant, ctrl, layout.Drive(c0, c0 * dt, dt, m, ref, last), st, rec, met)
             done += m
             if plan.progress is not None:
                 plan.progress(done / max(N, 1))
@@ -428,24 +470,27 @@ def run(plan: RunPlan) -> SimResult:
                     f"simulation diverged at t = {st.status[b_, 1] * dt:.4f} s on joint "
                     f"{plan.robot.joint_names[st.status[b_, 2]]}{which}: a position or speed "
                     f"left the bound {layout.QMAX:g}")
-    status = st.status
+
+
+def _result(plan, ctrl, status, rec, REF, phases, meta, metrics, flexible) -> SimResult:
+    """The SimResult of a finished run: the recorded trajectories (NaN from a marked
+    divergence on), the reference at the recorded times, the metrics."""
+    n, dt, every = plan.n, plan.dt, rec.every
+    shape = plan.robot.batch_shape
+    nrec = rec.q.shape[1]
     t = np.arange(nrec) * dt * every if every else np.zeros(0)
     out = {"q": rec.q, "qd": rec.qd, "u": rec.u}
-    extra = {"qM": rec.qM, "z_d": rec.zd} if rec_extra else {}
+    extra = {"qM": rec.qM, "z_d": rec.zd} if flexible and every > 0 else {}
     if ctrl.ns and every and nrec > 1:
         out["u"][:, 0] = out["u"][:, 1]          # the first held torque, not the zero before it
     for b_ in np.flatnonzero(status[:, 0]):      # marked divergence: no data from there on
         k0 = -(-int(status[b_, 1]) // every) if every else 0
         for arr in (*out.values(), *extra.values()):
             arr[b_, k0:] = np.nan
-    meta.update(dt=dt, record_every=every, locked=list(plan.locked), metrics_only=every == 0)
-    if np.any(status[:, 0]):
-        meta["diverged_at"] = (status[:, 1] * dt).tolist()
-    metrics = finish_metrics(met, status, phases, event_labels, dt)
     squeeze = (lambda a: a[0]) if not shape else (lambda a: a.reshape(shape + a.shape[1:]))
     if not every:
         r_rec = np.zeros((0, n))
-    elif whole:
+    elif REF is not None:
         r_rec = REF[::2 * every, layout.R].copy()
     else:
         r_rec = np.asarray(plan.reference.evaluate(t)[0], float)
