@@ -323,17 +323,8 @@ def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 16384,
     """
     lim = np.asarray(robot.joint_limits, float)
     n = lim.shape[0]
-    F = 2 * n
-    types = tuple(robot.joint_types)
     f = _evaluator(robot)
-    if progress is not None:
-        told = progress
-        last = [-1.0]
-
-        def progress(frac):                              # each fraction once
-            if frac > last[0]:
-                last[0] = frac
-                told(frac)
+    progress = _once_each(progress)
     Q = _samples(lim, n_grid, n_random, seed)
     V = np.abs(np.asarray(f(Q), float))
     # each function's size; one below 1e-6 of its kind's largest (H or G) is measured
@@ -341,106 +332,159 @@ def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 16384,
     group = np.concatenate([np.full(n, V[:, :n].max()), np.full(n, V[:, n:].max())])
     scale = np.maximum(V.max(axis=0), 1e-6 * group)
     scale = np.where(scale > 0, scale, 1.0)
-    dep, ok = _structure(f, lim, types, scale, seed)
+    dep, ok = _structure(f, lim, tuple(robot.joint_types), scale, seed)
     if not ok:
         return maximize(lambda X: f(X), lim, n_grid, n_random, refine, seed)
     if progress is not None:
         progress(0.05)
-    rec = V.max(axis=0)                                  # the best value seen, per function
-    rec_at = Q[np.argmax(V, axis=0)].copy()
-    k = min(refine, Q.shape[0])
-    top = np.argsort(-V, axis=0, kind="stable")[:k].T    # (F, k)
-    S = Q[top].copy()                                    # (F, k, n) the starts
-    SV = np.take_along_axis(V.T, top, axis=1)            # (F, k)
-    active = np.repeat(dep.any(axis=1)[:, None], k, axis=1)
-    for a in range(F):                                   # starts equal where it matters
-        proj = np.round(S[a][:, dep[a]], 15)
-        _, first = np.unique(proj, axis=0, return_index=True)
-        keep = np.zeros(k, bool)
-        keep[first] = True
-        active[a] &= keep
-    total = max(int(active.sum()), 1)
-    atol = 1e-13 * scale
-    width = lim[:, 1] - lim[:, 0]
-    own_cols = np.arange(F)
+    asc = _Ascent(f, lim, tuple(robot.joint_types), dep, scale, Q, V, min(refine, Q.shape[0]))
     for sweep in range(max_sweeps):
-        if not active.any():
+        if not asc.active.any():
             break
-        before = SV.copy()
-        S_before = S.copy()
-        for i in range(n):
-            if width[i] <= 0:
-                continue
-            fi, ki = np.nonzero(active & dep[:, i][:, None])
-            if fi.size == 0:
-                continue
-            P0 = S[fi, ki]                               # (p, n)
-            m = 5 if types[i] == "R" else 3
-            offs = (2 * np.pi * np.arange(5) / 5 if m == 5 else
-                    np.array([0.0, -0.5, 0.5]) * width[i])
-            X = np.repeat(P0[:, None, :], m, axis=1)
-            X[:, :, i] += offs
-            Y = np.asarray(f(X.reshape(-1, n)), float).reshape(fi.size, m, F)
-            A = np.abs(Y.reshape(-1, F))
-            inside = ((X.reshape(-1, n) >= lim[:, 0]) & (X.reshape(-1, n) <= lim[:, 1])).all(1)
-            if inside.any():                             # every point in the box counts
-                Ain = np.where(inside[:, None], A, -1.0)
-                jb = np.argmax(Ain, axis=0)
-                up = Ain[jb, own_cols] > rec
-                rec = np.where(up, Ain[jb, own_cols], rec)
-                rec_at[up] = X.reshape(-1, n)[jb[up]]
-            y = Y[np.arange(fi.size), :, fi]             # (p, m): each start's own function
-            cur = np.abs(y[:, 0])
-            if m == 5:
-                x, val = _trig_max(y, P0[:, i], lim[i, 0], lim[i, 1])
-            else:
-                x, val = _quad_max(y, P0[:, i], 0.5 * width[i], lim[i, 0], lim[i, 1])
-            SV[fi, ki] = cur
-            up = val > cur
-            S[fi[up], ki[up], i] = x[up]
-            SV[fi[up], ki[up]] = val[up]
-        # a pattern move (Hooke and Jeeves): along the sweep's own displacement d, to the
-        # sweep's start + 2 d and + 4 d, for the starts the sweep moved: a ridge that is not
-        # along a joint is then followed in a few sweeps instead of zigzagged in many
-        fi, ki = np.nonzero(active & (SV > before))
-        if fi.size:
-            d = S[fi, ki] - S_before[fi, ki]
-            X = np.clip(S[fi, ki][:, None, :] + np.array([1.0, 3.0])[None, :, None]
-                        * d[:, None, :], lim[:, 0], lim[:, 1])
-            Y = np.abs(np.asarray(f(X.reshape(-1, n)), float)).reshape(fi.size, 2, F)
-            y = Y[np.arange(fi.size), :, fi]
-            j = np.argmax(y, axis=1)
-            yb = y[np.arange(fi.size), j]
-            up = yb > SV[fi, ki]
-            S[fi[up], ki[up]] = X[np.arange(fi.size), j][up]
-            SV[fi[up], ki[up]] = yb[up]
-        gain = SV - before
-        active &= ~(gain <= rtol * np.abs(before) + atol[:, None])
-        # two starts of one function that have come within 1e-4 of the box of each other
-        # climb the same hill: the lower one ends
-        for a in np.nonzero(active.sum(axis=1) > 1)[0]:
-            ks = np.nonzero(active[a])[0]
-            ks = ks[np.argsort(-SV[a, ks], kind="stable")]
-            Z = (S[a, ks][:, dep[a]] - lim[dep[a], 0]) / np.maximum(width[dep[a]], 1e-300)
-            near = np.abs(Z[:, None, :] - Z[None, :, :]).max(axis=2) < 1e-4
-            drop = np.triu(near, 1).any(axis=0)
-            active[a, ks[drop]] = False
-        # a start below its function's best that would stay below it at its present gain
-        # over every sweep left has no part in the bound (the budget decides it anyway)
-        left = max_sweeps - sweep - 1
-        active &= ~(SV + np.maximum(gain, 0.0) * left < rec[:, None] - atol[:, None])
+        asc.sweep(rtol, max_sweeps - sweep - 1)
         if progress is not None:
-            progress(0.05 + 0.95 * float(1 - active.sum() / total))
-    Y = np.abs(np.asarray(f(S.reshape(-1, n)), float)).reshape(F, k, F)
-    own = Y[own_cols, :, own_cols]                       # (F, k)
-    j = np.argmax(own, axis=1)
-    fin = own[own_cols, j]
-    up = fin > rec
-    rec = np.where(up, fin, rec)
-    rec_at[up] = S[own_cols, j][up]
+            progress(0.05 + 0.95 * float(1 - asc.active.sum() / asc.total))
+    asc.finish()
     if progress is not None:
         progress(1.0)
-    return rec, rec_at
+    return asc.rec, asc.rec_at
+
+
+def _once_each(progress):
+    """`progress` told each fraction once, increasing (None stays None)."""
+    if progress is None:
+        return None
+    last = [-1.0]
+
+    def tell(frac):
+        if frac > last[0]:
+            last[0] = frac
+            progress(frac)
+    return tell
+
+
+class _Ascent:
+    """The coordinate ascent of :func:`bound_terms`: for each of the F = 2n functions its
+    k best samples as starts (S, their values SV, `active` while they gain), and the best
+    value seen in the box per function (rec, at rec_at)."""
+
+    def __init__(self, f, lim, types, dep, scale, Q, V, k):
+        self.f, self.lim, self.types, self.dep = f, lim, types, dep
+        self.n = n = lim.shape[0]
+        self.F = F = 2 * n
+        self.rec = V.max(axis=0)
+        self.rec_at = Q[np.argmax(V, axis=0)].copy()
+        top = np.argsort(-V, axis=0, kind="stable")[:k].T    # (F, k)
+        self.S = Q[top].copy()                                # (F, k, n) the starts
+        self.SV = np.take_along_axis(V.T, top, axis=1)        # (F, k)
+        active = np.repeat(dep.any(axis=1)[:, None], k, axis=1)
+        for a in range(F):                                    # starts equal where it matters
+            proj = np.round(self.S[a][:, dep[a]], 15)
+            _, first = np.unique(proj, axis=0, return_index=True)
+            keep = np.zeros(k, bool)
+            keep[first] = True
+            active[a] &= keep
+        self.active = active
+        self.total = max(int(active.sum()), 1)
+        self.atol = 1e-13 * scale
+        self.width = lim[:, 1] - lim[:, 0]
+        self.cols = np.arange(F)
+
+    def sweep(self, rtol, left):
+        """One sweep: each joint's line maximized for every active start, a pattern move,
+        and the starts that stop (no gain, a twin, or no chance to reach the best)."""
+        before, S_before = self.SV.copy(), self.S.copy()
+        for i in range(self.n):
+            if self.width[i] > 0:
+                self._line(i)
+        self._pattern_move(before, S_before)
+        gain = self.SV - before
+        self.active &= ~(gain <= rtol * np.abs(before) + self.atol[:, None])
+        self._drop_twins()
+        # a start below its function's best that would stay below it at its present gain
+        # over every sweep left has no part in the bound (the budget decides it anyway)
+        self.active &= ~(self.SV + np.maximum(gain, 0.0) * left <
+                         self.rec[:, None] - self.atol[:, None])
+
+    def _line(self, i):
+        """Every active start that depends on joint i moved to its function's maximum
+        along joint i: degree-2 trigonometric (5 points) or a parabola (3)."""
+        lim, n, F, S, SV = self.lim, self.n, self.F, self.S, self.SV
+        fi, ki = np.nonzero(self.active & self.dep[:, i][:, None])
+        if fi.size == 0:
+            return
+        P0 = S[fi, ki]                               # (p, n)
+        m = 5 if self.types[i] == "R" else 3
+        offs = (2 * np.pi * np.arange(5) / 5 if m == 5 else
+                np.array([0.0, -0.5, 0.5]) * self.width[i])
+        X = np.repeat(P0[:, None, :], m, axis=1)
+        X[:, :, i] += offs
+        Y = np.asarray(self.f(X.reshape(-1, n)), float).reshape(fi.size, m, F)
+        self._record(X.reshape(-1, n), np.abs(Y.reshape(-1, F)))
+        y = Y[np.arange(fi.size), :, fi]             # (p, m): each start's own function
+        cur = np.abs(y[:, 0])
+        if m == 5:
+            x, val = _trig_max(y, P0[:, i], lim[i, 0], lim[i, 1])
+        else:
+            x, val = _quad_max(y, P0[:, i], 0.5 * self.width[i], lim[i, 0], lim[i, 1])
+        SV[fi, ki] = cur
+        up = val > cur
+        S[fi[up], ki[up], i] = x[up]
+        SV[fi[up], ki[up]] = val[up]
+
+    def _record(self, X, A):
+        """Every evaluated point inside the box counts for the best value seen."""
+        lim = self.lim
+        inside = ((X >= lim[:, 0]) & (X <= lim[:, 1])).all(1)
+        if inside.any():
+            Ain = np.where(inside[:, None], A, -1.0)
+            jb = np.argmax(Ain, axis=0)
+            up = Ain[jb, self.cols] > self.rec
+            self.rec = np.where(up, Ain[jb, self.cols], self.rec)
+            self.rec_at[up] = X[jb[up]]
+
+    def _pattern_move(self, before, S_before):
+        """Hooke and Jeeves: along the sweep's own displacement d, to the sweep's start +
+        2 d and + 4 d, for the starts the sweep moved: a ridge that is not along a joint is
+        then followed in a few sweeps instead of zigzagged in many."""
+        lim, S, SV = self.lim, self.S, self.SV
+        fi, ki = np.nonzero(self.active & (SV > before))
+        if not fi.size:
+            return
+        d = S[fi, ki] - S_before[fi, ki]
+        X = np.clip(S[fi, ki][:, None, :] + np.array([1.0, 3.0])[None, :, None]
+                    * d[:, None, :], lim[:, 0], lim[:, 1])
+        Y = np.abs(np.asarray(self.f(X.reshape(-1, self.n)), float)).reshape(fi.size, 2, self.F)
+        y = Y[np.arange(fi.size), :, fi]
+        j = np.argmax(y, axis=1)
+        yb = y[np.arange(fi.size), j]
+        up = yb > SV[fi, ki]
+        S[fi[up], ki[up]] = X[np.arange(fi.size), j][up]
+        SV[fi[up], ki[up]] = yb[up]
+
+    def _drop_twins(self):
+        """Two starts of one function within 1e-4 of the box of each other climb the same
+        hill: the lower one ends."""
+        lim, dep = self.lim, self.dep
+        for a in np.nonzero(self.active.sum(axis=1) > 1)[0]:
+            ks = np.nonzero(self.active[a])[0]
+            ks = ks[np.argsort(-self.SV[a, ks], kind="stable")]
+            Z = (self.S[a, ks][:, dep[a]] - lim[dep[a], 0]) / \
+                np.maximum(self.width[dep[a]], 1e-300)
+            near = np.abs(Z[:, None, :] - Z[None, :, :]).max(axis=2) < 1e-4
+            drop = np.triu(near, 1).any(axis=0)
+            self.active[a, ks[drop]] = False
+
+    def finish(self):
+        """The starts' final points evaluated once more, each for its own function."""
+        F, k = self.F, self.S.shape[1]
+        Y = np.abs(np.asarray(self.f(self.S.reshape(-1, self.n)), float)).reshape(F, k, F)
+        own = Y[self.cols, :, self.cols]                     # (F, k)
+        j = np.argmax(own, axis=1)
+        fin = own[self.cols, j]
+        up = fin > self.rec
+        self.rec = np.where(up, fin, self.rec)
+        self.rec_at[up] = self.S[self.cols, j][up]
 
 
 def joint_models(robot, mode: str = "regulation", amplitudes=None, frequencies=None, *,
