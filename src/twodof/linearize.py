@@ -519,6 +519,20 @@ def joint_models(robot, mode: str = "regulation", amplitudes=None, frequencies=N
     list of JointModel
     """
     n = robot.n
+    A, w = _check_request(robot, mode, amplitudes, frequencies, max_joints)
+    best, at = bound_terms(robot, progress=progress)
+    H_bar, G_bar = best[:n].tolist(), best[n:].tolist()
+    where = [{"H": at[i], "G": at[n + i]} for i in range(n)]
+    if mode == "regulation":
+        return [JointModel(joint=i, num=np.array([1.0]), den=np.array([H_bar[i], 0.0, G_bar[i]]),
+                           mode=mode, H_bar=H_bar[i], G_bar=G_bar[i], at=where[i])
+                for i in range(n)]
+    return _sinusoid_models(robot, A, w, H_bar, G_bar, where)
+
+
+def _check_request(robot, mode, amplitudes, frequencies, max_joints):
+    """(A, w) of a sinusoid request (None, None for regulation), every argument checked."""
+    n = robot.n
     if robot.batch_shape:
         raise LinearizeError("joint_models needs a single robot, not a batch of variants")
     if max_joints is not None and n > max_joints:
@@ -532,25 +546,25 @@ def joint_models(robot, mode: str = "regulation", amplitudes=None, frequencies=N
                              f"h_ijk, {n ** 2 + n ** 3} bounds for {n} joints: at most "
                              f"{MAX_SINUSOID_JOINTS} joints (minutes beyond); use regulation "
                              "models")
-    if mode == "sinusoid":
-        if amplitudes is None or frequencies is None:
-            raise LinearizeError("mode='sinusoid' needs the other joints' amplitudes and "
-                                 "frequencies")
-        A = np.asarray(amplitudes, float)
-        w = np.asarray(frequencies, float)
-        if A.shape != (n,) or w.shape != (n,):
-            raise LinearizeError(f"amplitudes and frequencies need shape ({n},), got "
-                                 f"{A.shape}, {w.shape}")
-        if np.any(~np.isfinite(A)) or np.any(~np.isfinite(w)) or np.any(w < 0):
-            raise LinearizeError("amplitudes must be finite and frequencies finite and >= 0")
-        A = np.abs(A)
-    best, at = bound_terms(robot, progress=progress)
-    H_bar, G_bar = best[:n].tolist(), best[n:].tolist()
-    where = [{"H": at[i], "G": at[n + i]} for i in range(n)]
-    if mode == "regulation":
-        return [JointModel(joint=i, num=np.array([1.0]), den=np.array([H_bar[i], 0.0, G_bar[i]]),
-                           mode=mode, H_bar=H_bar[i], G_bar=G_bar[i], at=where[i])
-                for i in range(n)]
+    if mode != "sinusoid":
+        return None, None
+    if amplitudes is None or frequencies is None:
+        raise LinearizeError("mode='sinusoid' needs the other joints' amplitudes and "
+                             "frequencies")
+    A = np.asarray(amplitudes, float)
+    w = np.asarray(frequencies, float)
+    if A.shape != (n,) or w.shape != (n,):
+        raise LinearizeError(f"amplitudes and frequencies need shape ({n},), got "
+                             f"{A.shape}, {w.shape}")
+    if np.any(~np.isfinite(A)) or np.any(~np.isfinite(w)) or np.any(w < 0):
+        raise LinearizeError("amplitudes must be finite and frequencies finite and >= 0")
+    return np.abs(A), w
+
+
+def _sinusoid_models(robot, A, w, H_bar, G_bar, where) -> list:
+    """The sinusoid models (2.9)–(2.12): the other joints following A_j sin(w_j t) add
+    M2 s and M1 + M3 to H̄ii s² + Ḡi, with every H̄ij and h̄ijk bounded by :func:`maximize`."""
+    n = robot.n
     Hb = maximize(lambda Q: robot.mass_matrix(Q).reshape(-1, n * n),
                   robot.joint_limits)[0].reshape(n, n)
     gb = maximize(lambda Q: robot.christoffel(Q).reshape(-1, n ** 3),
@@ -565,7 +579,7 @@ def joint_models(robot, mode: str = "regulation", amplitudes=None, frequencies=N
                  for j in others for k in others if A[j] > 0 and A[k] > 0)
         M4 = M1 + M3 + G_bar[i]
         models.append(JointModel(joint=i, num=np.array([1.0]),
-                                 den=np.array([H_bar[i], M2, M4]), mode=mode, H_bar=H_bar[i],
-                                 G_bar=G_bar[i], M={"M1": M1, "M2": M2, "M3": M3, "M4": M4},
-                                 at=where[i]))
+                                 den=np.array([H_bar[i], M2, M4]), mode="sinusoid",
+                                 H_bar=H_bar[i], G_bar=G_bar[i],
+                                 M={"M1": M1, "M2": M2, "M3": M3, "M4": M4}, at=where[i]))
     return models
