@@ -131,6 +131,59 @@ def test_margins_satisfy_the_bounds_3_18(plant, rho, sigma):
     assert m.pm >= m.pm_bound - 1e-7
 
 
+def test_margin_bounds_3_18_are_the_formulas_at_a_hand_computed_S_inf():
+    """PD Kp = w², Kd = 2ζw on 1/s² (ζ = 0.3, w = 30): S = s²/(s² + 2ζws + w²), whose peak
+    is that of a second-order resonance mirrored in ω, S̄ = 1/(2ζ√(1−ζ²)) = 1.74714 (by
+    hand). (3.18) at that S̄, by hand: GM ≥ S̄/(S̄−1), gain reduction ≤ S̄/(S̄+1),
+    PM ≥ 2 asin(1/(2S̄)) = 33.259°. The PM itself, by hand: |L(jΩw)| = 1 at
+    Ω² = 2ζ² + √(4ζ⁴ + 1), where the angle between L and −1 is atan(2ζΩ) = 33.272° — this
+    loop nearly attains the bound, so a bound without its factor 2 (16.6°) or with asin
+    replaced fails the value check, where "pm >= pm_bound" alone would still pass."""
+    z, w = 0.3, 30.0
+    m = A.margins(A.loop(PD(w * w, 2 * z * w), plant=([1], [1, 0, 0])))
+    S = 1 / (2 * z * np.sqrt(1 - z * z))
+    assert np.isclose(m.S_inf, S, rtol=1e-12)
+    assert np.isclose(m.pm_bound, np.degrees(2 * np.arcsin(1 / (2 * S))), rtol=1e-12)
+    assert np.isclose(m.pm_bound, 33.259002, atol=1e-6)
+    assert np.isclose(m.gm_bound, S / (S - 1), rtol=1e-12)
+    assert np.isclose(m.gm_lower_bound, S / (S + 1), rtol=1e-12)
+    Om = np.sqrt(2 * z * z + np.sqrt(4 * z ** 4 + 1))
+    assert np.isclose(m.pm, np.degrees(np.arctan(2 * z * Om)), rtol=1e-12)
+    assert np.isclose(m.w_pm, Om * w, rtol=1e-12)
+    assert m.pm - m.pm_bound < 0.02            # the bound is tight here: its value matters
+    assert m.gm == np.inf and m.gm_lower == 0.0     # L = (Kd s + Kp)/s² never crosses -180°
+    assert A.margin_bounds(1.0) == (np.inf, 0.5, pytest.approx(60.0))   # 2 asin(1/2) = 60°
+
+
+def test_gain_reduction_margin_is_the_nearest_of_two_crossovers_with_large_loop_gain():
+    """1/(s + 1)⁴ with ρ = 1e5, σ = 1e4: L crosses −180° three times, at 0.796 and
+    1.788 rad/s with |L| > 1 (gain factors 0.067 and 0.520 put a closed-loop pole on the jω
+    axis) and at 3.98 rad/s with |L| < 1. Shrinking the gain, the loop goes unstable at the
+    first one reached from 1, the larger factor 0.520 (max over the crossovers, not min).
+    Independent: python-control's stability_margins (returnall) on the same L, and the
+    definition — a k + g c h has roots ±jω at g = gm_lower, and is stable just above it
+    and unstable just below."""
+    lp = A.loop(twodof.lqr_2dof([1.0], np.poly([-1.0] * 4), 1e5, 1e4))
+    m = A.margins(lp)
+    gms, _, _, wpc, _, _ = control.stability_margins(lp.L.to_control(), returnall=True)
+    gms, wpc = np.asarray(gms), np.asarray(wpc)
+    low = gms < 1
+    assert low.sum() == 2                       # the case this test exists for
+    i = np.argmax(gms[low])
+    assert np.isclose(m.gm_lower, gms[low][i], rtol=1e-8)
+    assert np.isclose(m.w_gm_lower, wpc[low][i], rtol=1e-8)
+    assert np.isclose(m.gm, gms[~low].min(), rtol=1e-8)
+    assert np.isclose(m.gm_lower, 0.52047, atol=1e-5) and m.gm_lower > 5 * gms[low].min()
+
+    def char(g):
+        return poly.add(poly.mul(lp.a, lp.k), g * poly.mul(lp.c, lp.h))
+    r = np.roots(char(m.gm_lower))
+    assert np.min(np.abs(r - 1j * m.w_gm_lower)) < 1e-6 * m.w_gm_lower
+    assert np.all(np.roots(char(m.gm_lower * 1.01)).real < 0)
+    assert np.any(np.roots(char(m.gm_lower * 0.99)).real > 0)
+    assert m.gm_lower <= m.gm_lower_bound
+
+
 def test_disturbance_weight_is_4_7():
     W = A.disturbance_weight([1], [13.0451, 0, 21.0014], 5.0)
     np.testing.assert_allclose(W.num, [5.0])

@@ -150,13 +150,24 @@ def test_pid_reset_and_pd_reset_are_bumpless():
     assert np.isclose(u, 4000 * 1e-4, rtol=1e-6)
 
 
-def test_digital_pid_object_is_b6(table_4_7):
-    d = digital_pid(4000, 800, 60, 3, T)
-    pid = DigitalPID(4000, 800, 60, 3, T)
-    e = np.sin(np.arange(500) * 0.03)
-    u = np.array([pid.step(x, 0.0) for x in e])
-    _, ref = signal.dlsim((d.h, d.k, T), e)
-    np.testing.assert_allclose(u, ref[:, 0], rtol=1e-10, atol=1e-10)
+def test_digital_pid_steps_b5_discretized_by_scipy():
+    """DigitalPID (B.6) with Table 4.8's gains against scipy.signal.dlsim of (B.5)
+    discretized by scipy itself, block by block (integrator by forward differences,
+    filtered derivative by backward differences, as appendix B says): neither the
+    coefficients nor the recursion come from twodof. The error e = r − y enters with its
+    sign: r and y both vary."""
+    Kp, Ki, Kd, N = 4000.0, 800.0, 60.0, 3.0
+    ni, di, _ = signal.cont2discrete(([Ki], [1.0, 0.0]), T, method="euler")
+    nd, dd, _ = signal.cont2discrete(([Kd, 0.0], [Kd / Kp / N, 1.0]), T, method="backward_diff")
+    ni, nd = np.trim_zeros(ni[0], "f"), np.trim_zeros(nd[0], "f")
+    num = np.polyadd(np.polyadd(Kp * np.polymul(di, dd), np.polymul(ni, dd)), np.polymul(nd, di))
+    den = np.polymul(di, dd)
+    k = np.arange(500)
+    r, y = np.sin(k * 0.03), 0.4 * np.cos(k * 0.011)
+    pid = DigitalPID(Kp, Ki, Kd, N, T)
+    u = np.array([pid.step(a, b) for a, b in zip(r, y)])
+    _, ref = signal.dlsim((num, den, T), r - y)
+    np.testing.assert_allclose(u, ref[:, 0], rtol=1e-10, atol=1e-9 * np.max(np.abs(ref)))
 
 
 def test_pd_with_measured_speed():

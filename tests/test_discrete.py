@@ -106,6 +106,38 @@ def test_matched_handles_integrators_by_the_gain_without_them():
     assert np.isclose(gs, gz, rtol=1e-9)
 
 
+@pytest.mark.parametrize("case", ["lag", "integrator"])
+def test_matched_of_a_strictly_proper_c_is_its_definition(case):
+    """The matched pole-zero map [Franklin, Powell & Workman, Digital Control, sec. 6.3.3],
+    worked out by hand and evaluated in 40-digit arithmetic: poles and finite zeros go to
+    e^{sT}, each zero at infinity to z = −1, and the gain matches C(s)/s^k0 at s = 0 with
+    C(z)/((z − 1)/T)^k0 at z = 1.
+    lag:        (s + 2)/((s + 1)(s + 3)) → K (z − e^{−2T})(z + 1)/((z − e^{−T})(z − e^{−3T})),
+                K = (2/3) (1 − e^{−T})(1 − e^{−3T}) / (2 (1 − e^{−2T}))
+    integrator: 1/(s (s + 1)) → K (z + 1)²/((z − 1)(z − e^{−T})), K = T (1 − e^{−T}) / 4
+    The 2 and 4 are (1 − (−1))^n∞ of the zeros at infinity: the factor no biproper
+    controller exercises."""
+    mpmath.mp.dps = 40
+    T = 0.1
+    e = lambda x: mpmath.exp(-x * mpmath.mpf(T))     # noqa: E731
+    if case == "lag":
+        num, den = [1.0, 2.0], poly.mul([1.0, 1.0], [1.0, 3.0])
+        K = mpmath.mpf(2) / 3 * (1 - e(1)) * (1 - e(3)) / (2 * (1 - e(2)))
+        zeros, poles = [e(2), -1], [e(1), e(3)]
+    else:
+        num, den = [1.0], [1.0, 1.0, 0.0]
+        K = mpmath.mpf(T) * (1 - e(1)) / 4
+        zeros, poles = [-1, -1], [1, e(1)]
+    def from_roots(rs, gain=1):
+        p = [mpmath.mpf(gain)]
+        for r in rs:                               # p(z) (z − r)
+            p = [a - r * b for a, b in zip(p + [0], [0] + p)]
+        return [float(c) for c in p]
+    nz, dz = c2d(num, den, T, "matched")
+    np.testing.assert_allclose(nz / dz[0], from_roots(zeros, K), rtol=1e-13)
+    np.testing.assert_allclose(dz / dz[0], from_roots(poles), rtol=1e-13)
+
+
 @given(stable_tfs(proper="biproper"), st.floats(1e-4, 1.0))
 def test_tustin_maps_a_stable_controller_to_a_stable_one(tf, T):
     nz, dz = c2d(*tf, T, "tustin")
@@ -138,6 +170,48 @@ def test_digital_pid_is_b5_discretized_as_b6_to_b8():
         s_f, s_b = (z - 1) / T, (z - 1) / (T * z)
         want = Kp * (1 + 1 / (Ti * s_f) + Td * s_b / (1 + Td * s_b / N))
         assert np.isclose(np.polyval(d.h, z) / np.polyval(d.k, z), want, rtol=1e-12)
+
+
+def _pid_by_scipy(Kp, Ki, Kd, N, T):
+    """(B.5) discretized block by block by scipy.signal.cont2discrete, as (B.6) says: the
+    integrator Ki/s by forward differences ("euler"), the filtered derivative
+    Kd s/(1 + (Td/N) s) by backward differences ("backward_diff"), Kp as it is, summed over
+    the common denominator; (num, den) with den monic."""
+    ni, di, _ = signal.cont2discrete(([Ki], [1.0, 0.0]), T, method="euler")
+    nd, dd, _ = signal.cont2discrete(([Kd, 0.0], [Kd / Kp / N, 1.0]), T, method="backward_diff")
+    ni, nd = np.trim_zeros(ni[0], "f"), np.trim_zeros(nd[0], "f")
+    num = np.polyadd(np.polyadd(Kp * np.polymul(di, dd), np.polymul(ni, dd)), np.polymul(nd, di))
+    den = np.polymul(di, dd)
+    return num / den[0], den / den[0]
+
+
+@pytest.mark.parametrize("gains", [(4000.0, 800.0, 60.0, 3.0, 1e-3),     # Table 4.8, appendix C
+                                   (250.0, 40.0, 9.0, 10.0, 5e-3),
+                                   (30.0, 900.0, 0.5, 5.0, 2e-2)])
+def test_b7_is_b5_discretized_block_by_block_by_scipy(gains):
+    """α1..α5 of (B.7) against scipy's own forward/backward discretization of (B.5): a
+    wrong α (a sign, a lost β in α3) fails here, also in the integral terms, which are
+    small beside Kp's at Table 4.8's gains (T Ki β is 5e-5 of α3) and large in the third
+    set (0.11 of α3, T Ki 0.30 of α2)."""
+    num, den = _pid_by_scipy(*gains)
+    d = digital_pid(*gains)
+    np.testing.assert_allclose(d.k, den, rtol=1e-13)
+    np.testing.assert_allclose(d.h, num, rtol=1e-12)
+
+
+def test_b7_with_appendix_c_initpid_gains_is_the_exact_rational_result():
+    """Appendix C, StateCtrl.Mod, InitPID: Kp = 4000, Kd = 60, Ki = 800, N = 3, Ts = 0.001
+    (the PID the SCARA ran on joints 1 and 2, Table 4.8). By hand in exact rationals:
+    Td = 3/200, β = Td/(Td + N Ts) = 5/6, γ = N β = 5/2, and C(z) = Kp + Ki Ts/(z − 1)
+    + Kp γ (z − 1)/(z − β) over (z − 1)(z − β) = z² − (11/6) z + 5/6 has the numerator
+    14000 z² − (409988/15) z + 39998/3 (its coefficients sum to Ki Ts (1 − β) = 2/15, the
+    integrator's residue)."""
+    from fractions import Fraction as F
+    d = digital_pid(4000, 800, 60, 3, 0.001)
+    alpha = [F(14000), F(-409988, 15), F(39998, 3)]
+    assert sum(alpha) == F(800) * F(1, 1000) * (1 - F(5, 6))
+    np.testing.assert_allclose(d.h, [float(a) for a in alpha], rtol=1e-15)
+    np.testing.assert_allclose(d.k, [1.0, float(F(-11, 6)), float(F(5, 6))], rtol=1e-15)
 
 
 _MAPS = {   # the exact s <- z maps of Table B.1, evaluated in mpmath

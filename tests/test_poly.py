@@ -58,6 +58,56 @@ def test_diophantine_with_badly_scaled_target():
     np.testing.assert_allclose(lhs, target, rtol=1e-13)
 
 
+def _mp_diophantine(a, b, c, dx, dy):
+    """x monic of degree dx, y of degree dy with a x + b y = c, in 60-digit arithmetic: the
+    equations of the coefficients of s^0 .. s^(dx+dy) (the one of s^(dx+dy+1), the leading
+    one, holds by the monic x), solved by mpmath's LU."""
+    import mpmath
+    mpmath.mp.dps = 60
+    a, b, c = ([mpmath.mpf(float(v)) for v in p][::-1] for p in (a, b, c))   # a[i]: s^i
+    n = dx + dy + 1
+    M, rhs = mpmath.zeros(n, n), mpmath.zeros(n, 1)
+    for k in range(n):
+        rhs[k] = (c[k] if k < len(c) else 0) - (a[k - dx] if 0 <= k - dx < len(a) else 0)
+        for j in range(dx):
+            M[k, j] = a[k - j] if 0 <= k - j < len(a) else 0
+        for j in range(dy + 1):
+            M[k, dx + j] = b[k - j] if 0 <= k - j < len(b) else 0
+    z = mpmath.lu_solve(M, rhs)
+    x = [1.0] + [float(z[j]) for j in range(dx)][::-1]
+    return np.array(x), np.array([float(z[dx + j]) for j in range(dy + 1)][::-1])
+
+
+@pytest.mark.parametrize("roots, gain", [((-3, -4, -5, -6), 0.01), ((-2, -3, -4, -5), 0.01),
+                                         ((-3, -4, -5, -6), 0.1)])
+def test_diophantine_is_the_60_digit_solution_of_an_ill_conditioned_design(roots, gain):
+    """(3.57) ā k̄ + c h = δ̄F q̂ for c = gain, a = Π(s − root), step reference, ρ = σ = 1:
+    weak weights on a low-gain plant, an ill-conditioned system. Against its solution in
+    60-digit arithmetic (same float coefficients), the largest error relative to the
+    largest coefficient, measured:
+
+    ====================  ===============  ============  ======================
+    case                  no refinement    one step      two steps (long double)
+    ====================  ===============  ============  ======================
+    (s+3)..(s+6), 0.01    1.1e-6           1.3e-10       1.3e-11
+    (s+2)..(s+5), 0.01    1.5e-7           1.3e-11       1.3e-10
+    (s+3)..(s+6), 0.1     2.7e-8           4.3e-11       1.6e-11
+    ====================  ===============  ============  ======================
+
+    so 1e-9 separates a refined solution from an unrefined one by 27x at least. (One step
+    does the work; the second moves the error by up to 10x, either way.)"""
+    import twodof
+    ctrl = twodof.lqr_2dof([gain], np.poly(roots), 1.0, 1.0)
+    d = ctrl.data
+    a_bar, target = d.a_bar, poly.mul(d.delta_F_bar, d.q_hat)
+    n, n_bar = len(roots), len(roots) + 1
+    x, y = poly.diophantine(a_bar, ctrl.num, target, n - 1, n_bar - 1, monic_x=True)
+    rx, ry = _mp_diophantine(a_bar, ctrl.num, target, n - 1, n_bar - 1)
+    assert np.max(np.abs(x - rx)) <= 1e-9 * np.max(np.abs(rx))
+    assert np.max(np.abs(y - ry)) <= 1e-9 * np.max(np.abs(ry))
+    np.testing.assert_array_equal(ctrl.h, y)          # the design uses this solution
+
+
 def test_diophantine_refuses_common_factor():
     a = poly.mul([1, 1], [1, 2])
     b = poly.mul([1, 1], [1, 3])

@@ -73,6 +73,27 @@ def test_the_stribeck_peak_needs_more_torque_to_start_than_to_keep_sliding():
     assert going.qd[-1, 0] > 0.5                       # net torque 2.5 - 1 accelerates it
 
 
+@pytest.mark.parametrize("ratio", [1.0, 2.0, -2.0])
+def test_the_stribeck_curve_has_its_formula_value_at_one_and_two_stribeck_speeds(ratio):
+    """[ADC94] eq. (2): sliding friction F(v) = sign(v) (F_c + (F_s − F_c) exp(−(v/v_s)²))
+    + f_v v. Joint 2 locked, no gravity: joint 1 at speed v has H11 q1'' = u − F(v) (H11
+    constant at q2 = 0, no Coriolis term with q2' = 0), so the feed-forward u = F(v) of the
+    formula keeps it at v exactly — every RK4 stage sees zero acceleration — while a curve
+    off by δ drifts by δ t / H11 (exp(−|v/v_s|) instead of exp(−(v/v_s)²) is 0.23 N m off
+    at 2 v_s: 0.018 rad/s after 1 s). At v = v_s both exponents are −1: that speed guards
+    the scale of v_s, 2 v_s the power. Viscous f_v = 4 N m s/rad outweighs the Stribeck
+    slope (−2.2 N m s/rad at most), so the constant speed is a stable solution."""
+    fc, fs, vs, fv = 1.0, 3.0, 0.05, 4.0
+    v = ratio * vs
+    F = np.sign(v) * (fc + (fs - fc) * np.exp(-(v / vs) ** 2)) + fv * v
+    fr = Friction(viscous=[fv, 0.0], coulomb=[fc, 0.0], static=[fs, 0.0], stribeck=[vs, vs])
+    res = simulate_system(FLAT, [None, None], Hold([0.0, 0.0]), duration=1.0, dt=1e-3,
+                          qd0=[v, 0.0], locked=[1], friction=fr,
+                          feedforward=lambda t: np.tile([F, 0.0], (len(t), 1)))
+    assert np.max(np.abs(res.qd[:, 0] - v)) < 1e-12
+    assert np.isclose(res.q[-1, 0], v * 1.0, rtol=1e-9)
+
+
 def test_the_simulated_hardware_has_the_same_friction():
     """twodof run's simulated robot and the engine, the same constant torque over 1 s with
     every friction term: the same trajectory (viscous, Stribeck and band included)."""

@@ -289,6 +289,11 @@ def diophantine(a, b, c, deg_x: int, deg_y: int, *, monic_x: bool = False,
     z, *_ = np.linalg.lstsq(Mn, rhs, rcond=None)
     # Two steps of iterative refinement with the residual in extended precision
     # (80-bit long double on x86-64; plain refinement where long double is double).
+    # The ill-conditioned systems of weak weights on low-gain plants need it: (3.57) for
+    # c = 0.01, a = (s+3)(s+4)(s+5)(s+6), rho = sigma = 1 has a forward error of 1e-6
+    # without refinement, 1e-11 with it (tests/test_poly.py). Against a double residual
+    # the long double one is worth a factor 0.1-12 (median 1.3) in the 14 of 1500 sampled
+    # designs where the error exceeds 1e-12.
     Ml, rl = Mn.astype(np.longdouble), rhs.astype(np.longdouble)
     for _ in range(2):
         r = (rl - Ml @ z.astype(np.longdouble)).astype(float)
