@@ -189,11 +189,24 @@ def test_lcm_variant_removes_common_modes():
     poly.divide(poly.sub(ctrl.h, ctrl.q), [1, 0], rtol=1e-9)   # h - q still has the mode
 
 
-def test_minimal_h_hat_gives_another_zero_error_controller():
-    a, b = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4), \
-        twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4, h_hat="minimal")
-    np.testing.assert_allclose(a.h, b.h)                  # same loop (h, k)
-    assert poly.degree(b.q) < poly.degree(a.q)            # q_bar of least degree
+def test_minimal_h_hat_gives_the_zero_error_controller_derived_by_hand():
+    """1/s², step, ρ = 1e11, σ = 1e4, by hand: ā ā* + ρ = ρ − s⁶, whose stable factor is
+    the Butterworth δ̄F = (s + w)(s² + w s + w²), w = ρ^(1/6); q̂ = s + r, r = 5√2 (the
+    real part of the observer pair, test_observer_poles_...). δ = a k + c h = s² k + h
+    = δ̄F q̂ = s⁴ + (2w + r) s³ + (2w² + 2wr) s² + (w³ + 2w² r) s + w³ r, so k = s (s + 2w + r)
+    and h is its lower three coefficients — whatever fixes the free constant of (3.58).
+    With q̄ of least degree (a constant) T = c q̄ q̂/(δ̄F q̂) = q̄/δ̄F, and T(0) = 1 gives
+    q = w³ (s + r): one degree below the monic choice's q, and h − q = p_r ĥ vanishes at
+    s = 0 (h(0) = q(0) = w³ r, the internal model (3.60))."""
+    w, r = 1e11 ** (1 / 6), 5 * np.sqrt(2)
+    b = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4, h_hat="minimal")
+    np.testing.assert_allclose(b.k, [1.0, 2 * w + r, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(b.h, [2 * w * w + 2 * w * r, w ** 3 + 2 * w * w * r, w ** 3 * r],
+                               rtol=1e-12)
+    np.testing.assert_allclose(b.q, [w ** 3, w ** 3 * r], rtol=1e-12)
+    np.testing.assert_allclose(b.data.q_bar, [w ** 3], rtol=1e-12)
+    a = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    assert poly.degree(a.q) == 2 and not np.allclose(a.q[-2:], b.q, rtol=1e-6)
     assert np.isclose(loop(b).T.dcgain(), 1.0)
 
 

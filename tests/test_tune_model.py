@@ -10,7 +10,7 @@ from twodof import analysis as A
 from twodof import robots
 from twodof.design import lqr_2dof
 from twodof.errors import TwoDOFError
-from twodof.linearize import joint_models
+from twodof.report.compare import compare, load_printed
 from twodof.tune import model as M
 
 
@@ -22,11 +22,24 @@ def test_evaluate_is_lqr_2dof_and_its_loop():
     assert v.margins.S_inf == A.loop(c).S_inf
 
 
-def test_robot_plant_is_the_joint_model_of_the_nominal_robot():
+def test_robot_plant_is_the_decoupled_model_by_hand_and_as_printed():
+    """SCARA joint 2 from Table A.2 by hand: H22 = aux3 = J2 + J3 + J4 + JL + m2 lc2²
+    + (m3 + m4 + mL) l2² (A.3)-(A.4), constant, and no gravity on a vertical axis, so the
+    model (2.8) is 1/(H22 s²) = 1/(0.841142 s²), printed 0.8411 in Table 4.4. Planar
+    joint 1, printed (4.5): 13.0451 s² + 21.0014."""
     num, den, label = M.robot_plant("scara4", 1)
-    m = joint_models(robots.load("scara4", "nominal"))[1]
-    assert np.array_equal(den, m.den) and np.array_equal(num, m.num)
-    assert "scara4 joint 2" in label
+    p = robots.load("scara4", "nominal").params
+    H22 = (p["J2"] + p["J3"] + p["J4"] + p["JL"] + p["m2"] * p["lc2"] ** 2
+           + (p["m3"] + p["m4"] + p["mL"]) * p["l2"] ** 2)
+    assert num == (1.0,)
+    np.testing.assert_allclose(den, [H22, 0.0, 0.0], rtol=1e-12)
+    assert np.isclose(H22, 0.841142, rtol=1e-12)
+    printed = load_printed()["models"]
+    assert all(compare(v, s).agrees for v, s in zip(den, printed["scara_joint2_den"]))
+    assert label == "scara4 joint 2 (theta2): 0.841142 s² + 0, (2.8)"
+    num, den, _ = M.robot_plant("planar2", 0)
+    assert num == (1.0,)
+    assert all(compare(v, s).agrees for v, s in zip(den, printed["planar_joint1_den"]))
 
 
 def test_bandwidth_is_where_T_falls_to_its_dc_gain_over_root_two():
