@@ -1,6 +1,35 @@
-"""Shared test configuration: seeded, reproducible hypothesis runs."""
+"""Shared test configuration: seeded, reproducible hypothesis runs whose files stay out of
+the checkout, every test in its own directory, and subprocesses that import the same
+twodof as the test process."""
 
-from hypothesis import HealthCheck, settings
+import atexit
+import os
+import shutil
+import tempfile
+
+
+def absolute_pythonpath(value: str, cwd: str) -> str:
+    """PYTHONPATH with every relative entry made absolute against `cwd`: the tests chdir
+    into tmp_path, where `PYTHONPATH=src` would no longer reach src/ and a subprocess
+    (`python -m twodof.cli ...`) would import another twodof than the one under test."""
+    return os.pathsep.join(p if not p or os.path.isabs(p) else os.path.abspath(os.path.join(cwd, p))
+                           for p in value.split(os.pathsep))
+
+
+if os.environ.get("PYTHONPATH"):
+    os.environ["PYTHONPATH"] = absolute_pythonpath(os.environ["PYTHONPATH"], os.getcwd())
+
+# Hypothesis keeps its files (caches; an example database, which derandomized runs do
+# not use) in .hypothesis/ of the current directory, i.e. the checkout: a private
+# temporary directory instead, removed at exit.
+HYPOTHESIS_DIR = tempfile.mkdtemp(prefix="twodof-hypothesis-")
+atexit.register(shutil.rmtree, HYPOTHESIS_DIR, True)
+os.environ["HYPOTHESIS_STORAGE_DIRECTORY"] = HYPOTHESIS_DIR
+
+from hypothesis import HealthCheck, settings  # noqa: E402
+from hypothesis.configuration import set_hypothesis_home_dir  # noqa: E402
+
+set_hypothesis_home_dir(HYPOTHESIS_DIR)
 
 # Seeded and reproducible: the same examples on every run and machine.
 settings.register_profile("twodof", derandomize=True, deadline=None, max_examples=200,
