@@ -77,35 +77,47 @@ def test_switching_controllers_is_bumpless(frm, to):
 
 
 def test_coefficient_changes_from_another_thread_are_applied_whole():
-    """While the loop runs (real time), another thread sends new coefficients for joint 1
-    many times: version v is u = v (r - y) with k = [c_v], h = q = [v c_v]; every logged
-    sample must be one version, never a mix."""
+    """While the loop runs (real time), another thread sends new coefficients for joint 1,
+    each once the loop has taken the one before: version v is u = v (r - y) with
+    k = [c_v], h = q = [v c_v]. Every logged sample is one version, never a mix; the log
+    changes version exactly as often as the loop says it applied a change; and a request
+    is applied at the next cycle — the compiled loop returns for it — so versions change
+    at any cycle, not only where the loop returns anyway (every 100 cycles, RETURN_EVERY,
+    and at each full log block). Counts, not rates: the same verdict at any speed."""
+    from twodof.runtime.loop import RETURN_EVERY
     rng = np.random.default_rng(1)
     versions = [Coefficients.of([v * c], [v * c], [c], T)
                 for v, c in zip(range(1, 60), rng.uniform(0.5, 3.0, 59))]
     hw = SimulatedRobot(robots.load("ch3-plant", {"wr": 0.0}), T, q0=[0.0])
     loop = ControlLoop(hw, [Digital2DOF(versions[0])], 1000.0, Hold([0.01]))
-    stop = threading.Event()
+    started, stop = threading.Event(), threading.Event()
+    sent = [0]
 
     def writer():
-        i = 0
+        started.wait()
+        i = 1
         while not stop.is_set():
             loop.request_coefficients(0, versions[i % len(versions)])
+            sent[0] += 1
             i += 1
-            time.sleep(2e-4)          # a few requests per cycle, as from a real client
+            while loop._pending and not stop.is_set():     # taken at the next cycle
+                time.sleep(1e-4)
     th = threading.Thread(target=writer)
     th.start()
     try:
-        rep = loop.run(0.5, realtime=True)
+        rep = loop.run(1.0, realtime=True, on_start=lambda rt: started.set())
     finally:
         stop.set()
+        started.set()
         th.join()
     log = loop.last_log
     gain = log["u"][:, 0] / (log["r"][:, 0] - log["q"][:, 0])
     assert np.all(np.abs(gain - np.round(gain)) < 1e-6)
-    # a request is applied at the next cycle (the compiled loop returns for it), so the
-    # versions change every cycle or two, not once per return of the loop (5 in 0.5 s)
-    assert len(np.unique(np.round(gain))) > 30 and rep.changes_applied > 50
+    changes = np.flatnonzero(np.diff(np.round(gain))) + 1          # cycles of a new version
+    first = int(round(gain[0]) != 1)                       # one applied before cycle 0
+    assert changes.size + first == rep.changes_applied >= sent[0] - 1 >= 1
+    chunk = int(RETURN_EVERY / T)
+    assert np.any(changes % chunk != 0)
 
 
 def test_real_time_run_writes_a_log_matlab_can_read(tmp_path):
@@ -140,7 +152,8 @@ def test_ctrl_c_keeps_the_log(tmp_path):
 
 def test_sigint_stops_the_compiled_loop_within_its_return_interval(tmp_path):
     """The compiled loop runs without Python between its returns: a SIGINT 0.3 s into a
-    real-time run ends it within RETURN_EVERY (0.1 s) of loop time, all rows logged."""
+    real-time run ends it within RETURN_EVERY (0.1 s) of loop time after the signal, all
+    rows logged."""
     import os
     import signal
     import threading
@@ -149,13 +162,26 @@ def test_sigint_stops_the_compiled_loop_within_its_return_interval(tmp_path):
     # one log block for the whole run: the loop returns for nothing but its interval
     loop = ControlLoop(hw, _controllers("2dof"), 1000.0, BENCH.reference, log=tmp_path / "s",
                        block=5000)
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    rep = loop.run(5.0, realtime=True, on_start=lambda rt: timer.start())
+    from twodof.runtime.realtime import now
+    started, sent = [], []
+
+    def interrupt():
+        sent.append(now())
+        os.kill(os.getpid(), signal.SIGINT)
+    timer = threading.Timer(0.3, interrupt)
+
+    def start(rt):
+        started.append(now())
+        timer.start()
+    rep = loop.run(5.0, realtime=True, on_start=start)
     timer.join()
     assert rep.extra["compiled_cycle"] and rep.interrupted and rep.stop_reason == "SIGINT"
-    # ~280 cycles to the signal + at most 100 to see it (and room for a stall of the
-    # machine, after which late cycles run at once); 5000 if nothing saw it
-    assert 0 < rep.cycles <= 300 + loop_mod.RETURN_EVERY / T + 600, rep.cycles
+    # the loop is never ahead of its deadlines (cycle k starts at t0 + k T, t0 after
+    # on_start): when the signal was sent at most (sent - started)/T + 1 cycles had begun,
+    # whatever the machine's speed; then at most RETURN_EVERY of loop time to see it.
+    # 5000 if nothing saw it.
+    assert 0 < rep.cycles <= (sent[0] - started[0]) / T + 1 + loop_mod.RETURN_EVERY / T, \
+        (rep.cycles, sent[0] - started[0])
     assert scipy.io.loadmat(tmp_path / "s.mat")["q"].shape == (rep.cycles, 4)
 
 

@@ -149,7 +149,9 @@ def test_the_compiled_loop_allocates_nothing_per_cycle(which):
         tracemalloc.start()
         snap = tracemalloc.take_snapshot()
         many = cycles(20, 19990)
+        t_sleep = now()
         slept = cycles(20010, 200, sleep=True)           # 0.2 s of real time
+        t_sleep = now() - t_sleep
         grown = [d for d in tracemalloc.take_snapshot().compare_to(snap, "lineno")
                  if d.size_diff > 0]
         tracemalloc.stop()
@@ -159,8 +161,9 @@ def test_the_compiled_loop_allocates_nothing_per_cycle(which):
     assert many == few == slept and few[0] == few[1], (few, many, slept)
     assert sum(d.size_diff for d in grown) < 2048, grown[:5]   # the snapshot's own
     assert np.all(np.isfinite(loop.hw.q)) and np.all(io[8][20:N] > 0)   # cycles timed
-    # the last window slept to its deadlines (it woke on time at the median)
-    assert np.all(io[9][20:20010] == 0) and np.median(io[9][20010:]) < 1e-3
+    # the first windows ran back to back (no lateness recorded), the last one waited for
+    # its deadlines: 200 of them from 5 ms ahead, never early, take 204 ms at least
+    assert np.all(io[9][20:20010] == 0) and np.all(io[9][20010:] >= 0) and t_sleep >= 0.204 - 1e-9
 
 
 def test_work_arrays_kept_between_periods_give_fresh_ones_results_to_the_bit():

@@ -20,7 +20,7 @@ from twodof.control.kinds import get
 from twodof.discrete import digital_pd, digital_pid, discretize
 from twodof.errors import DesignError
 from twodof.runtime import ControlLoop, SimulatedRobot
-from twodof.runtime.log import read_stream
+from twodof.runtime.log import LogError, read_stream
 from twodof.runtime.loop import LoopError
 from twodof.sim.references import Hold
 
@@ -35,7 +35,25 @@ def _start(log, rate=2000, duration=60.0):
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line = p.stderr.readline()                       # "running ..." once the loop starts
     assert line.startswith("running"), line
-    return p, time.monotonic()
+    return p
+
+
+def _streamed_rows(stream) -> int:
+    try:
+        return read_stream(stream)["t"].size
+    except LogError:                                 # not created yet, or no header yet
+        return 0
+
+
+def _wait_for_rows(p, stream, rows):
+    """Wait until the run has streamed `rows` rows (its cycles run: the "running" line
+    comes before the start-up, which takes what it takes on a loaded machine). The only
+    time limit is against a hang: a run that has exited, or 10 minutes."""
+    end = time.monotonic() + 600
+    while _streamed_rows(stream) < rows:
+        assert p.poll() is None, p.communicate()
+        assert time.monotonic() < end, f"no {rows} rows in {stream} after 10 minutes"
+        time.sleep(0.01)
 
 
 def _contiguous(t, rate):
@@ -48,8 +66,10 @@ def _signal_case(tmp_path, i, rng):
     how = ["SIGTERM", "SIGINT2", "SIGKILL"][i % 3]
     log = tmp_path / f"run{i}"
     rate = 2000
-    p, t_start = _start(log, rate)
-    time.sleep(rng.uniform(0.1, 0.6))
+    p = _start(log, rate)
+    stream = log.with_suffix(".stream")
+    _wait_for_rows(p, stream, BLOCK)                 # the cycles run (an event, not a time)
+    time.sleep(rng.uniform(0.0, 0.5))
     if how == "SIGTERM":
         p.send_signal(signal.SIGTERM)
     elif how == "SIGINT2":
@@ -57,17 +77,16 @@ def _signal_case(tmp_path, i, rng):
         time.sleep(rng.uniform(0.0, 0.05))
         p.send_signal(signal.SIGINT)
     else:
-        elapsed = time.monotonic() - t_start
+        on_disk = _streamed_rows(stream)
         p.send_signal(signal.SIGKILL)
-    out, err = p.communicate(timeout=60)
+    out, err = p.communicate(timeout=600)            # a hang guard, not a speed bound
     if how == "SIGKILL":
+        # what was on disk stays, in whole blocks from the first cycle (how much the kill
+        # loses is test_sigkill_loses_only_the_block_being_filled's, at a known cycle)
         assert p.returncode == -signal.SIGKILL
-        d = read_stream(log.with_suffix(".stream"))
-        if d["t"].size:  # killed before the first block was flushed: nothing to check
-            _contiguous(d["t"], rate)
-        # the loop ran for about `elapsed` s (less its start-up, which the "running" line
-        # precedes): every cycle but the unflushed block is on disk
-        assert d["t"].size >= rate * (elapsed - 0.5) - BLOCK
+        d = read_stream(stream)
+        assert d["t"].size >= on_disk >= BLOCK and d["t"].size % BLOCK == 0
+        _contiguous(d["t"], rate)
         return
     assert p.returncode == (143 if how == "SIGTERM" else 130), err
     lines = err.strip().splitlines()
@@ -84,7 +103,8 @@ def _signal_case(tmp_path, i, rng):
 def test_signals_at_random_times_lose_at_most_one_block(tmp_path):
     """SIGTERM, a double SIGINT and SIGKILL, 50 seeded runs (TWODOF_SIGNAL_RUNS for more):
     after SIGTERM/SIGINT the log holds every cycle the run reports, parseable and
-    contiguous; after SIGKILL the stream holds every cycle but the last block."""
+    contiguous; after SIGKILL the stream keeps what was on disk before the kill, in whole
+    blocks from the first cycle."""
     rng = np.random.default_rng(2026)
     for i in range(RUNS):
         _signal_case(tmp_path, i, rng)
@@ -99,26 +119,79 @@ def test_a_second_sigint_during_the_log_write_loses_nothing(tmp_path):
     _signal_case(tmp_path, 1, np.random.default_rng(2))
 
 
+_SELF_KILL = """
+import os, signal, sys, time
+import twodof
+from twodof import robots
+from twodof.control.digital import from_digital
+from twodof.discrete import discretize
+from twodof.runtime import ControlLoop, SimulatedRobot
+from twodof.runtime.log import LogError, read_stream
+from twodof.sim.references import Hold
+
+K, B, log = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+
+
+class KilledAtCycle(SimulatedRobot):
+    sent = 0
+
+    def write_command(self, effort):
+        KilledAtCycle.sent += 1
+        if KilledAtCycle.sent == K:      # cycle K's row is logged, its command not sent
+            full = (K // B) * B          # rows of the blocks handed to the log writer
+            while not os.path.exists(log + ".stream") or \\
+                    read_stream(log + ".stream")["t"].size < full:
+                time.sleep(0.01)         # the writer thread's work, an event
+            os.kill(os.getpid(), signal.SIGKILL)
+        super().write_command(effort)
+
+
+dc = discretize(twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3), 1e-3)
+hw = KilledAtCycle(robots.load("ch3-plant", {"wr": 0.0}), 1e-3, q0=[0.0])
+ControlLoop(hw, [from_digital(dc)], 1000.0, Hold([0.1]), log=log, block=B).run(
+    10.0, realtime=False)
+"""
+
+
+def test_sigkill_loses_only_the_block_being_filled(tmp_path):
+    """A run SIGKILLed in cycle 1037 (blocks of 200 rows) once the log writer has written
+    what it was handed: the stream holds the 1000 rows of the five full blocks, contiguous
+    from the first cycle, and converts; only the 37 rows of the block being filled are
+    lost. (At a kill at any moment the writer thread may also hold a block it has not
+    written: the writes take microseconds, so it is behind by more only on a machine too
+    slow to run the loop.)"""
+    log = tmp_path / "k"
+    r = subprocess.run([sys.executable, "-c", _SELF_KILL, "1037", str(BLOCK), str(log)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    d = read_stream(log.with_suffix(".stream"))
+    assert d["t"].size == 1000
+    _contiguous(d["t"], 1000.0)
+    assert twodof.cli.main(["log", "convert", str(log.with_suffix(".stream"))]) == 0
+    assert scipy.io.loadmat(log.with_suffix(".mat"))["q"].shape == (1000, 1)
+
+
 def test_a_killed_run_leaves_a_stream_that_converts(tmp_path):
     log = tmp_path / "k"
-    p, _ = _start(log)
-    time.sleep(0.4)
+    p = _start(log)
+    _wait_for_rows(p, log.with_suffix(".stream"), BLOCK)
     p.kill()
-    p.communicate(timeout=30)
+    p.communicate(timeout=600)
     assert twodof.cli.main(["log", "convert", str(log.with_suffix(".stream"))]) == 0
     m = scipy.io.loadmat(log.with_suffix(".mat"))
     assert m["q"].shape[1] == 4 and m["q"].shape[0] > 0
 
 
-def test_an_unwritable_log_path_is_refused_before_the_run(tmp_path, capsys):
+def test_an_unwritable_log_path_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    t0 = time.monotonic()
+    started = []
+    monkeypatch.setattr(ControlLoop, "_warm", staticmethod(lambda *a: started.append(a)))
     code = twodof.cli.main(["run", "scara-bench", "--duration", "5",
                             "--log", str(blocker / "log")])
     err = capsys.readouterr().err
     assert code == 2 and "cannot write the log" in err and len(err.strip().splitlines()) == 1
-    assert time.monotonic() - t0 < 4.0                 # refused before the 5 s of cycles
+    assert started == []               # refused before the start-up of the first cycle
 
 
 def test_dotted_log_names_keep_their_own_files(tmp_path):

@@ -3,6 +3,7 @@ warning, a request that cannot be right is an error; the wait keeps absolute dea
 
 import os
 
+import numpy as np
 import pytest
 
 from twodof.cli import main
@@ -80,16 +81,79 @@ def test_run_cli_reports_its_real_time_setup(tmp_path, capsys):
     assert "cycle      compiled loop without the GIL" in out and "wake-up    p50" in out
 
 
-def test_wait_until_keeps_absolute_deadlines_without_drift():
+def test_wait_until_is_never_early_on_the_real_clock():
+    """Whatever the machine's load: every return is at or after its deadline."""
     t0 = RT.now() + 0.01
     late = []
     for k in range(200):
         d = t0 + k * 1e-3
         RT.wait_until(d)
         late.append(RT.now() - d)
-    assert min(late) >= 0                        # never early
-    # the deadlines are absolute: the 200th is 199 ms after the first, whatever each took
-    assert RT.now() - t0 == pytest.approx(0.199, abs=0.005)
+    assert min(late) >= 0
+    assert RT.now() - t0 >= 0.199
+
+
+class _VirtualClock:
+    """CLOCK_MONOTONIC and clock_nanosleep on a virtual clock: each reading advances it by
+    `tick` (so a spin ends), a sleep ends at its absolute target plus the next of
+    `latencies` (the scheduler's wake-up latency), and `work(dt)` is a cycle's work."""
+
+    def __init__(self, t, latencies, tick=1e-7):
+        self.t, self.latencies, self.tick = t, list(latencies), tick
+        self.sleeps = []
+
+    def now(self):
+        self.t += self.tick
+        return self.t
+
+    def clock_nanosleep(self, clock, flags, ts, rem):
+        target = ts.contents.tv_sec + ts.contents.tv_nsec * 1e-9
+        self.sleeps.append((clock, flags, target))
+        self.t = max(self.t, target) + self.latencies.pop(0)
+        return 0
+
+    def work(self, dt):
+        self.t += dt
+
+
+def test_wait_until_sleeps_to_absolute_deadlines_and_spins_the_latency_away(monkeypatch):
+    """On a virtual clock (the same verdict at any machine speed): 200 deadlines 1 ms
+    apart, wake-up latencies of 0-0.25 ms (below the 0.3 ms spin) and one of 0.8 ms, work
+    of 0-0.05 ms per cycle and of 3.05 ms at k = 100. Every wait sleeps with TIMER_ABSTIME
+    on CLOCK_MONOTONIC to deadline − spin and returns within two clock readings after the
+    deadline, or at once when the wake-up or the work came later than it; the three
+    deadlines the work overran are not slept for, the next one is. The 200th wait ends
+    199 ms after the first: a relative sleep, drifting by each cycle's work and latency,
+    would end more than 3 ms later."""
+    rng = np.random.default_rng(5)
+    lat = list(rng.uniform(0.0, 2.5e-4, 200))
+    lat[40] = 8e-4
+    vc = _VirtualClock(1000.0, lat)
+    monkeypatch.setattr(RT, "now", vc.now)
+    monkeypatch.setattr(RT, "_LIBC", vc)
+    T, spin, t0 = 1e-3, 3e-4, 1000.01
+    ends, slept = [], []
+    for k in range(200):
+        d = t0 + k * T
+        called, before = vc.t, len(vc.sleeps)
+        RT.wait_until(d, spin)
+        ends.append(vc.t)
+        late = vc.t - d
+        assert late >= 0                                    # never early
+        slept.append(len(vc.sleeps) > before)
+        assert slept[-1] == (called < d - spin - 2 * vc.tick) or \
+            abs(called - (d - spin)) < 2 * vc.tick          # sleeps only if there is time
+        if slept[-1]:
+            clock, flags, target = vc.sleeps[-1]
+            assert (clock, flags) == (RT._CLOCK_MONOTONIC, RT._TIMER_ABSTIME)
+            assert abs(target - (d - spin)) < 2e-9          # absolute, spin before it
+            woke = target + lat[before]
+            assert late <= max(woke - d, 0.0) + 2 * vc.tick
+        else:
+            assert late <= max(called - d, 0.0) + 2 * vc.tick
+        vc.work(3.05e-3 if k == 100 else rng.uniform(0, 5e-5))
+    assert not any(slept[101:104]) and slept[104]           # the overrun, and back on time
+    assert ends[-1] - ends[0] == pytest.approx(0.199, abs=1e-6)
 
 
 def test_a_refused_request_leaves_no_log_behind(tmp_path, capsys):

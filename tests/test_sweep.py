@@ -119,17 +119,22 @@ def test_each_variant_is_stored_once_per_controller(tmp_path):
 
 
 def _kill_after_chunks(cmd, out, chunks):
+    """Start `cmd` and SIGKILL it once `chunks` chunks are stored (an event: the first
+    chunk includes compiling the engine, which takes what it takes on a loaded machine;
+    the only limit is 10 minutes against a hang)."""
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < 120:
+    end = time.monotonic() + 600
+    while True:
         try:
             if len(json.loads((out / "manifest.json").read_text())["chunks_done"]) >= chunks:
                 break
         except (OSError, ValueError):
             pass
+        assert p.poll() is None, "the sweep ended before it could be killed mid-run"
+        assert time.monotonic() < end, f"no {chunks} chunks stored after 10 minutes"
         time.sleep(0.02)
     p.send_signal(signal.SIGKILL)
-    p.wait(timeout=30)
+    p.wait(timeout=600)
 
 
 @pytest.mark.slow
@@ -171,7 +176,7 @@ def test_a_dask_worker_killed_mid_sweep_has_its_chunk_run_again(tmp_path):
         """After the first stored chunk: SIGKILL a worker that is running a chunk now."""
         if killed:
             return
-        for _ in range(200):
+        for _ in range(60000):          # until a worker is busy; 10 minutes against a hang
             busy = [w for w, tasks in client.processing().items() if tasks]
             if busy:
                 pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
