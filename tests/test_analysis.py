@@ -111,6 +111,82 @@ def test_hinf_norm_agrees_with_40_digit_arithmetic(num, den, rho, sigma):
     assert np.isclose(pk.omega, float(w_star), rtol=1e-5)
 
 
+def test_hinf_norm_at_omega_zero_and_of_a_plain_resonance_by_hand():
+    """0.5/(s + 1) has its supremum at ω = 0 (a strictly proper G: 0, not 1, at ω → ∞);
+    3/(s² + 2ζ s + 1), ζ = 0.2, peaks at ω = √(1 − 2ζ²) with 3/(2ζ√(1 − ζ²)) [the
+    second-order resonance, by hand]."""
+    pk = A.hinf_norm(twodof.tf.TransferFunction([0.5], [1.0, 1.0]))
+    assert pk.value == pytest.approx(0.5, rel=1e-14) and pk.omega == 0.0
+    z = 0.2
+    pk = A.hinf_norm(twodof.tf.TransferFunction([3.0], [1.0, 2 * z, 1.0]))
+    assert np.isclose(pk.value, 3 / (2 * z * np.sqrt(1 - z * z)), rtol=1e-13)
+    assert np.isclose(pk.omega, np.sqrt(1 - 2 * z * z), rtol=1e-7)
+
+
+def test_hinf_norm_of_a_resonance_with_a_zero_agrees_with_40_digit_arithmetic():
+    """(6.6 s + 2.4)/(s² + 0.21 s + 6.35): the peak sits between the samples of the
+    resonance and is found from the critical points of |G|² (without them the search
+    stops 3.6e-7 below it); the reference is the stationary point of |G(jω)| located in
+    40-digit arithmetic."""
+    mpmath = pytest.importorskip("mpmath")
+    G = twodof.tf.TransferFunction([6.6, 2.4], [1.0, 0.21, 6.35])
+    pk = A.hinf_norm(G)
+    mpmath.mp.dps = 40
+
+    def mag(w):
+        s = mpmath.mpc(0, w)
+        return abs((mpmath.mpf("6.6") * s + mpmath.mpf("2.4")) /
+                   (s * s + mpmath.mpf("0.21") * s + mpmath.mpf("6.35")))
+    w_star = mpmath.findroot(lambda w: mpmath.diff(mag, w), pk.omega)
+    assert np.isclose(pk.value, float(mag(w_star)), rtol=1e-13)
+
+
+def test_an_unstable_closed_loop_is_unstable_and_has_no_S_inf():
+    """PD 1 + s on 1/(s² − 4): δ = s² + s − 3 has roots (−1 ± √13)/2, one of them in the
+    right half plane."""
+    lp = A.loop(PD(1.0, 1.0), plant=([1.0], [1.0, 0.0, -4.0]))
+    np.testing.assert_allclose(np.sort(lp.poles.real), [(-1 - np.sqrt(13)) / 2,
+                                                        (-1 + np.sqrt(13)) / 2], rtol=1e-12)
+    assert not lp.stable
+    with pytest.raises(twodof.errors.DesignError, match="unstable"):
+        lp.S_peak
+
+
+def test_default_omega_spans_three_decades_beyond_the_loops_roots():
+    """PD 900 + 18 s on 1/s²: δ = s² + 18 s + 900 has |roots| = 30, a = s² only roots at
+    0 (left out), k = 1 none: 0.03 to 3e4 rad/s, log-spaced."""
+    w = A.default_omega(A.loop(PD(900.0, 18.0), plant=([1], [1, 0, 0])))
+    assert w.size == 2000 and np.isclose(w[0], 0.03, rtol=1e-12) and np.isclose(w[-1], 3e4, rtol=1e-12)
+    np.testing.assert_allclose(np.diff(np.log(w)), np.log(1e6) / 1999, rtol=1e-9)
+
+
+def test_margins_with_three_crossovers_each_are_the_nearest_ones():
+    """(s + 1)(s − 1)² with ρ = σ = 1 (an unstable plant, a stable loop): L crosses −180°
+    three times — gain factors 1.22 and 1.75 above 1, 0.92 below — and |L| = 1 three
+    times. The margins are the nearest: gm the smallest factor above 1, gm_lower the
+    largest below, pm the smallest angle to −1. Independent: python-control's
+    stability_margins (returnall; its phase margins 180° + ∠L may be negative, the
+    angle to −1 is their absolute value), and the definition of gm: a k + g c h is
+    stable for g just below gm and unstable just above."""
+    lp = A.loop(twodof.lqr_2dof([1.0], np.poly([-1.0, 1.0, 1.0]), 1.0, 1.0))
+    m = A.margins(lp)
+    gms, pms, _, wpc, wgc, _ = control.stability_margins(lp.L.to_control(), returnall=True)
+    gms, pms, wpc, wgc = (np.asarray(x) for x in (gms, pms, wpc, wgc))
+    assert (gms > 1).sum() == 2 and (gms < 1).sum() == 1 and pms.size == 3
+    up = gms > 1
+    assert np.isclose(m.gm, gms[up].min(), rtol=1e-8)
+    assert np.isclose(m.w_gm, wpc[up][np.argmin(gms[up])], rtol=1e-8)
+    assert np.isclose(m.gm_lower, gms[~up].max(), rtol=1e-8)
+    assert np.isclose(m.pm, np.abs(pms).min(), rtol=1e-8)
+    assert np.isclose(m.w_pm, wgc[np.argmin(np.abs(pms))], rtol=1e-8)
+    assert m.pm < 0.2 * np.abs(pms).max()                 # the nearest, not any
+
+    def stable(g):
+        return np.all(np.roots(poly.add(poly.mul(lp.a, lp.k), g * poly.mul(lp.c, lp.h))).real < 0)
+    assert stable(1.0) and stable(0.99 * m.gm) and not stable(1.01 * m.gm)
+    assert stable(1.01 * m.gm_lower) and not stable(0.99 * m.gm_lower)
+
+
 def test_margins_match_python_control(table_3_1_loop):
     m = A.margins(table_3_1_loop)
     gm, pm, sm, wpc, wgc, wms = control.stability_margins(table_3_1_loop.L.to_control(),

@@ -120,6 +120,49 @@ def test_saturation_with_anti_windup_limits_the_overshoot(form):
     assert over[True] < 0.5 and over[False] > 5 * over[True]
 
 
+def test_the_pid_remembers_the_applied_torque_and_does_not_wind_up():
+    """PID 100 + 100/s + 20 s (N = 10) at 1 ms on the double integrator, |u| <= 4, a unit
+    step: the (B.6) recursion on the applied (saturated) torque settles without
+    overshoot (3e-5 below 1); a PID clipped outside its recursion winds up and overshoots
+    by 0.88."""
+    from twodof.runtime.hardware import SimulatedRobot
+    over = {}
+    for aw in (True, False):
+        hw = SimulatedRobot(robots.load("ch3-plant", {"wr": 0.0}), T)
+        ctl = DigitalPID(100.0, 100.0, 20.0, 10.0, T, umax=4.0 if aw else np.inf)
+        ys = []
+        for _ in range(8000):
+            y = hw.read_state().position[0]
+            hw.write_command([float(np.clip(ctl.step(1.0, y), -4.0, 4.0))])
+            ys.append(y)
+        over[aw] = max(ys) - 1.0
+    assert over[True] < 1e-3 and over[False] > 0.5
+
+
+def test_a_digital_controllers_own_torque_limit_is_applied():
+    import dataclasses
+    d = dataclasses.replace(twodof.discrete.digital_pd(4000, 100, T), umax=5.0)
+    assert from_digital(d).step(1.0, 0.0) == 5.0 and from_digital(d).step(-1.0, 0.0) == -5.0
+    assert from_digital(d, umax=np.inf).step(1.0, 0.0) == pytest.approx(4000 + 100 / T)
+
+
+def test_coefficients_of_another_period_are_refused_either_way():
+    ctl = Digital2DOF(Coefficients.of([1.0], [1.0], [1.0], T))
+    for other in (T / 2, 2 * T):
+        with pytest.raises(DesignError, match="T = "):
+            ctl.set_coefficients(Coefficients.of([1.0], [1.0], [1.0], other))
+
+
+def test_b4_and_b6_layouts_are_checked_when_coefficients_change():
+    """(B.4) needs h = q; (B.6) needs k = [1, −(1 + β), β] (here −1.8 + 1 + 0.85 = 0.05)."""
+    pd = DigitalPD(4000, 100, T)
+    with pytest.raises(DesignError, match="B.4"):
+        pd.set_coefficients(Coefficients.of([2.0, -1.0], [3.0, -1.0], [1.0, 0.0], T))
+    with pytest.raises(DesignError, match=r"\(B\.6\) needs k"):
+        DigitalPID.from_coefficients(Coefficients.of([1.0, 2.0, 3.0], [1.0, 2.0, 3.0],
+                                                     [1.0, -1.8, 0.85], T))
+
+
 @pytest.mark.parametrize("form", ["B.3", "direct"])
 def test_reset_is_bumpless(table_4_7, form):
     """After reset(y0, r0, u0), the first output is within one sample of integral action

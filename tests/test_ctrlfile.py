@@ -56,6 +56,7 @@ def test_a_digital_file_records_where_it_came_from():
     c = twodof.lqr_2dof([1], [4.2358756, 0, 0], 1e11, 1e4)
     back = loads(dumps(discretize(c, 1e-3, "tustin")))
     assert back.source["rho"] == 1e11 and back.source["plant_den"] == [4.2358756, 0.0, 0.0]
+    assert back.source["sigma"] == 1e4 and back.source["reference"] == "step"
     assert back.source["h"] == c.h.tolist() and back.source["analog_kind"] == "2dof"
 
 
@@ -233,6 +234,57 @@ def test_an_unknown_source_key_is_refused():
     bad = DIGITAL.replace("[source]", "[source]\nsecret = 1")
     with pytest.raises(ControllerFileError, match="unknown key 'secret' in \\[source\\]"):
         _accepted(bad)
+
+
+def test_a_reordered_table_is_not_an_edit():
+    """The check covers the parsed content in canonical (sorted) form: the order of the
+    keys in a table is not content."""
+    a, b = "T = 0.001\n", 'method = "tustin"\n'
+    assert a + b in DIGITAL
+    assert loads(DIGITAL.replace(a + b, b + a)).T == 1e-3
+
+
+@pytest.mark.parametrize("name", ['x"y', "x\\y", "x\ny", "x'y"])
+def test_a_name_that_could_leave_its_string_is_refused_on_save_and_load(name, tmp_path):
+    with pytest.raises(ControllerFileError, match="name must be"):
+        save_controller(twodof.PD(10, 1, name=name), tmp_path / "c.toml")
+    escaped = name.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    with pytest.raises(ControllerFileError, match="name must be"):
+        _accepted(DIGITAL.replace('name = "2DOF"', f'name = "{escaped}"'))
+
+
+def test_a_value_that_does_not_load_as_written_is_refused():
+    """An accepted edit writing 104000 (an integer) where the file has a float: what loads
+    would be saved as 104000.0, not the file as written."""
+    text = dumps(digital_pd(4000, 100, 1e-3))
+    with pytest.raises(ControllerFileError, match="polynomials.h: unknown key, or a value "
+                                                  "that does not load as written"):
+        _accepted(text.replace("h = [104000.0,", "h = [104000,"))
+
+
+def test_limits_and_provenance_numbers_must_be_positive_naming_their_table():
+    import dataclasses
+    pd = dumps(dataclasses.replace(digital_pd(4000, 100, 1e-3), umax=5.0))
+    with pytest.raises(ControllerFileError, match=r"\[limits\] umax: must be > 0"):
+        _accepted(pd.replace("umax = 5.0", "umax = -5.0"))
+    with pytest.raises(ControllerFileError, match=r"\[source\] rho: must be > 0"):
+        _accepted(DIGITAL.replace("rho = 100000000000.0", "rho = -1.0"))
+
+
+def test_accept_refuses_a_rho_changed_by_a_tenth_of_a_percent(tmp_path):
+    """rho 1e11 -> 1.001e11 leaves the file's own identities true, but the design computed
+    again moves h by ~1e-4: more than the 1e-9 the claims are held to."""
+    _, p = _design_file(tmp_path)
+    p.write_text(p.read_text().replace("rho = 100000000000.0", "rho = 100100000000.0"))
+    with pytest.raises(ControllerFileError, match="would make the file lie"):
+        accept_edit(p)
+
+
+def test_a_file_larger_than_1_mib_is_refused_before_it_is_parsed(tmp_path):
+    p = tmp_path / "big.toml"
+    p.write_text(DIGITAL + "#" * (1 << 20) + "\n")
+    with pytest.raises(ControllerFileError, match="larger than 1048576 bytes"):
+        load_controller(p)
 
 
 def test_version_true_is_refused():

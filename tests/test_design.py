@@ -10,6 +10,7 @@ from scipy import linalg
 import twodof
 from twodof import poly, robots
 from twodof.analysis import loop
+from twodof.design import check_plant
 from twodof.errors import DesignError, PlantError, WeightError
 from twodof.linearize import joint_models
 from twodof.report.compare import compare, load_printed
@@ -208,6 +209,56 @@ def test_minimal_h_hat_gives_the_zero_error_controller_derived_by_hand():
     a = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
     assert poly.degree(a.q) == 2 and not np.allclose(a.q[-2:], b.q, rtol=1e-6)
     assert np.isclose(loop(b).T.dcgain(), 1.0)
+
+
+def test_a_negative_leading_coefficient_is_moved_to_the_numerator_with_the_plant_unchanged():
+    """c/a = 1/(−2 s² − 3) is −1/(2 s² + 3): both polynomials change sign (3.2)."""
+    c, a = check_plant([1], [-2, 0, -3])
+    assert c.tolist() == [-1.0] and a.tolist() == [2.0, 0.0, 3.0]
+    flipped = twodof.lqr_2dof([-1], [-1, 0, 0], 1e11, 1e4)
+    plain = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    for n in "hqk":
+        np.testing.assert_allclose(getattr(flipped, n), getattr(plain, n), rtol=1e-12)
+
+
+def test_placement_on_a_plant_with_a_non_monic_denominator():
+    """1/(2 s²): a k + c h has the leading coefficient 2 of a (k monic), so δ = 2 δ̂ q̂ by
+    hand, for (3.41) with poles −3 ± 4j, observer −20 (T = 25/(s² + 6 s + 25), T(0) = 1),
+    and for the robust form with poles −10, −20, −30, observer −40."""
+    ctrl = twodof.place_2dof([1], [2, 0, 0], poles=[-3 + 4j, -3 - 4j], observer_roots=[-20])
+    lp = loop(ctrl)
+    np.testing.assert_allclose(lp.delta, 2 * poly.mul([1, 6, 25], [1, 20]), rtol=1e-12)
+    assert np.isclose(lp.T(2j), 25.0 / ((2j) ** 2 + 6 * 2j + 25))
+    ctrl = twodof.place_2dof([1], [2, 0, 0], poles=[-10, -20, -30], observer_roots=[-40],
+                             reference="step")
+    np.testing.assert_allclose(loop(ctrl).delta, 2 * np.poly([-10, -20, -30, -40]), rtol=1e-12)
+
+
+def test_a_design_identity_that_does_not_hold_is_a_warning(monkeypatch):
+    """(3.57) is checked on the solution actually used: an h off by 1e-6 (as a solver
+    losing digits would give) is an AccuracyWarning naming the identity, not silence."""
+    from twodof.errors import AccuracyWarning
+    solve = poly.diophantine
+    calls = []
+
+    def off(*a, **k):
+        x, y = solve(*a, **k)
+        calls.append(1)
+        return (x, y * (1 + 1e-6)) if len(calls) == 1 else (x, y)
+    monkeypatch.setattr(poly, "diophantine", off)
+    with pytest.warns(AccuracyWarning) as seen:
+        twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    said = [str(w.message) for w in seen]
+    assert any("(3.57)" in m and "1.0e-06" in m for m in said), said
+
+
+def test_proper_means_h_and_q_both_of_degree_at_most_deg_k():
+    """(3.4). The ideal PD Kp + Kd s is improper; the PID with a filtered derivative
+    (B.5) is proper."""
+    P = twodof.PolynomialController
+    assert P(h=[1, 2], q=[3], k=[1, 1]).proper
+    assert not P(h=[1, 2], q=[1], k=[1]).proper and not P(h=[1], q=[1, 2], k=[1]).proper
+    assert not twodof.PD(900, 60).proper and twodof.PID(900, 900, 60, N=10).proper
 
 
 def test_user_observer_roots_are_used():

@@ -295,6 +295,62 @@ def test_a_2dof_controller_by_matched_maps_poles_and_zeros_to_exp_sT():
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("alias, scipy_name", [
+    ("bilinear", "bilinear"), ("trapezoidal", "bilinear"), ("euler", "euler"),
+    ("forward_diff", "euler"), ("backward_diff", "backward_diff"), ("step", "zoh"),
+    ("step-invariant", "zoh"), ("impulse-invariant", "impulse")])
+def test_each_alias_is_the_method_scipy_gives_that_name(alias, scipy_name):
+    num, den, T = [2.0, 1.0], [1.0, 3.0, 5.0], 0.05
+    nz, dz = c2d(num, den, T, alias)
+    sn, sd, _ = signal.cont2discrete((num, den), T, method=scipy_name)
+    assert _rel(nz / dz[0], poly.trim(sn[0]) / sd[0]) < 1e-10 and _rel(dz / dz[0], sd / sd[0]) < 1e-10
+
+
+def test_the_matched_aliases_are_matched():
+    num, den, T = [2.0, 1.0], [1.0, 3.0, 5.0], 0.05
+    want = c2d(num, den, T, "matched")
+    for alias in ("pole-zero", "matched-pz"):
+        got = c2d(num, den, T, alias)
+        np.testing.assert_array_equal(got[0], want[0]) and np.testing.assert_array_equal(got[1], want[1])
+
+
+def test_prewarping_at_or_above_the_nyquist_frequency_is_refused():
+    """π/T = 31.4 rad/s at T = 0.1 s: tan(ω T/2) is not the map there."""
+    with pytest.raises(DesignError, match="Nyquist"):
+        discretize(([1.0], [1.0, 1.0]), 0.1, "tustin", prewarp=40.0)
+    discretize(([1.0], [1.0, 1.0]), 0.1, "tustin", prewarp=30.0)
+
+
+def test_a_sampling_period_too_long_or_too_short_for_the_controller_is_refused():
+    """Longer than T_MAX = 1e6 s; or so short that the slowest nonzero root s of h, q, k
+    moves e^{sT} less than 1e-8 from 1 (Table 3.1's: |s| = 7.07, the observer; the
+    fastest, 143 rad/s, would allow a period 20 times shorter)."""
+    c = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    with pytest.raises(DesignError, match="longer than"):
+        discretize(c, 2e6, "tustin")
+    slowest = min(np.min(np.abs(r[np.abs(r) > 0])) for r in
+                  (np.roots(c.h), np.roots(c.q), np.roots(c.k)))
+    assert np.isclose(slowest, 5 * np.sqrt(2), rtol=1e-6)
+    with pytest.raises(DesignError, match="too short"):
+        discretize(c, 0.5e-8 / slowest, "tustin")
+
+
+def test_discrete_stability_needs_every_pole_inside_the_unit_circle():
+    assert not twodof.discrete.DiscreteTF(np.ones(1), np.poly([0.5, 1.5]), 0.1).is_stable()
+    assert twodof.discrete.DiscreteTF(np.ones(1), np.poly([0.5, -0.9]), 0.1).is_stable()
+
+
+def test_an_improper_digital_controller_is_refused():
+    with pytest.raises(DesignError, match="improper"):
+        twodof.discrete.DigitalController(h=[1, 2, 3], q=[1], k=[1, 2], T=1e-3)
+
+
+def test_the_provenance_of_a_design_names_its_plant_and_weights():
+    d = discretize(twodof.lqr_2dof([1], [4.2358756, 0, 0], 1e11, 1e4), 1e-3, "tustin")
+    assert (d.source["rho"], d.source["sigma"], d.source["reference"]) == (1e11, 1e4, "step")
+    assert d.source["plant_den"] == [4.2358756, 0.0, 0.0] and d.source["plant_num"] == [1.0]
+
+
 @pytest.mark.parametrize("bad, msg", [(dict(T=0.0), "T must be"), (dict(method="euler2"), "unknown"),
                                       (dict(method="zoh", prewarp=3.0), "prewarp")])
 def test_bad_discretization_arguments_are_named(bad, msg):

@@ -39,6 +39,14 @@ def test_natural_frequency_is_geometric_mean_of_nonzero_roots():
     assert np.isclose(poly.natural_frequency(p), 10.0)
 
 
+def test_relative_residual_is_the_largest_difference_of_the_scaled_coefficients():
+    """By hand: rhs = s² + 2 s + 3.3 has |roots| = √3.3 = ω0, so the coefficients scale to
+    (3.3, 2√3.3, 3.3); lhs differs by 0.3 in the last: 0.3 / (2√3.3)."""
+    w0 = np.sqrt(3.3)
+    assert np.isclose(poly.relative_residual([1, 2, 3.0], [1, 2, 3.3]), 0.3 / (2 * w0), rtol=1e-12)
+    assert poly.relative_residual([1, 2, 3.3], [1, 2, 3.3]) == 0.0
+
+
 def test_diophantine_solves_and_checks_the_identity():
     a = poly.mul([1, 1], [1, 2])
     b = [1, 3]
@@ -174,6 +182,8 @@ def test_spectral_factor_rejects_odd_and_imaginary_axis_polynomials():
         poly.spectral_factor([1, 0, 2, 0, 1])     # (s^2 + 1)^2: roots on the jw axis
     with pytest.raises(DesignError):
         poly.spectral_factor([1, 0, 0])           # s^2 (p(0) = 0)
+    with pytest.raises(DesignError, match="not positive on the imaginary axis"):
+        poly.spectral_factor([1, 0, -1])          # s^2 - 1: p(jw) = -w^2 - 1 < 0
 
 
 def test_real_part_reduction_replaces_fastest_pair_by_its_real_part():

@@ -111,6 +111,59 @@ def test_energy_is_conserved_without_input_gravity_or_disturbance(name):
     assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-8
 
 
+@pytest.mark.parametrize("name", ["planar2", "scara4"])
+def test_gravity_is_the_gradient_of_the_potential_energy_with_a_load(name):
+    """G = ∂V/∂q (2.1), V by the model's potential_energy, its gradient by central
+    differences (error ~1e-10 at h = 1e-5), with a load at the end effector."""
+    r = robots.load(name, "real").with_load(0.6, 0.3)
+    h = 1e-5
+    for q in _random_states(r, 5)[0]:
+        grad = [(r.potential_energy(q + h * e) - r.potential_energy(q - h * e)) / (2 * h)
+                for e in np.eye(r.n)]
+        np.testing.assert_allclose(r.gravity(q), grad, rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["planar2", "scara4"])
+def test_energy_is_conserved_with_gravity(name):
+    """½ q'ᵀ H q' + V with gravity on (the planar arm swings, the SCARA's d3 falls), no
+    input, loaded: constant to the integrator's accuracy."""
+    r = robots.load(name, "real").with_load(0.6, 0.3)
+    q0, qd0 = (x[0] for x in _random_states(r, 1))
+
+    def f(t, x):
+        n = r.n
+        return np.concatenate([x[n:], r.forward_dynamics(x[:n], x[n:], np.zeros(n))])
+    sol = solve_ivp(f, (0, 3), np.concatenate([q0, qd0]), method="DOP853", rtol=1e-13,
+                    atol=1e-13, t_eval=np.linspace(0, 3, 31))
+    E = r.energy(sol.y[:r.n].T, sol.y[r.n:].T)
+    scale = np.max(np.abs(r.kinetic_energy(sol.y[:r.n].T, sol.y[r.n:].T)))
+    assert np.max(np.abs(E - E[0])) < 1e-8 * scale
+
+
+def test_planar2_forward_kinematics_by_hand():
+    """(x, y) = (l1 cos q1 + l2 cos(q1 + q2), l1 sin q1 + l2 sin(q1 + q2)); at (π/2, −π/2)
+    the arm goes up l1, then right l2."""
+    r = robots.load("planar2", "real")
+    l1, l2 = r.params["l1"], r.params["l2"]
+    np.testing.assert_allclose(r.forward_kinematics([np.pi / 2, -np.pi / 2]), [l2, l1],
+                               atol=1e-15)
+    for q in _random_states(r, 10)[0]:
+        np.testing.assert_allclose(r.forward_kinematics(q), [
+            l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]),
+            l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])], rtol=1e-14, atol=1e-15)
+
+
+def test_scara4_load_moves_with_d3_by_table_a2():
+    """(A.4) with a load: m_a = m3 + m4 + mL is H33 and G3 = m_a g, from Table A.2's m3,
+    m4 (the parameters, not the model's aux())."""
+    r = robots.load("scara4", "nominal").with_load(1.5, 0.1)
+    p = r.params
+    ma = p["m3"] + p["m4"] + 1.5
+    q = np.array([0.3, -0.7, 0.1, 0.2])
+    assert np.isclose(r.mass_matrix(q)[2, 2], ma, rtol=1e-14)
+    assert np.isclose(r.gravity(q)[2], ma * 9.8, rtol=1e-14)
+
+
 def test_batch_of_parameter_variants_broadcasts():
     m2 = np.array([1.0, 1.5, 2.0])
     r = robots.load("planar2", "real").with_params(m2=m2)
@@ -138,6 +191,8 @@ def test_bad_robot_and_parameters_are_named():
         robots.load("puma560")
     with pytest.raises(RobotError, match="unknown parameters"):
         robots.load("planar2", {"m7": 1.0})
+    with pytest.raises(RobotError, match="unknown parameters"):
+        robots.load("planar2").with_params(m7=1.0)
     with pytest.raises(RobotError, match=">= 0"):
         robots.load("planar2", {"m1": -1.0})
     with pytest.raises(RobotError, match="load"):

@@ -137,7 +137,30 @@ def test_torque_limit_is_respected(double_integrator, table_3_1):
     res = simulate_system(double_integrator, [table_3_1], Poly9([0.0], [1.0], 0.5, 1.0),
                           duration=3.0, dt=1e-3, torque_limit=4.0)
     assert np.max(np.abs(res.u)) <= 4.0 + 1e-12
-    assert np.isclose(np.max(np.abs(res.u)), 4.0)
+    # the move saturates both ways: accelerating at +4, braking at -4
+    assert np.isclose(res.u.max(), 4.0) and np.isclose(res.u.min(), -4.0)
+
+
+def test_a_feed_forward_torque_reaches_a_digital_controllers_plant(double_integrator):
+    """Digital PD 100 + 20 s (B.4) on 1/s² with a constant feed-forward torque of 2 N m:
+    at rest the PD balances it, Kp (r − q) + 2 = 0 with r = 0, so q = 2/Kp = 0.02."""
+    from twodof.discrete import digital_pd
+    res = simulate_system(double_integrator, [digital_pd(100.0, 20.0, 1e-3)], Hold([0.0]),
+                          duration=10.0, dt=1e-3,
+                          feedforward=lambda t: np.full((len(t), 1), 2.0))
+    assert np.isclose(res.q[-1, 0], 2.0 / 100.0, rtol=1e-6)
+
+
+def test_iae_is_the_trapezoid_integral_of_the_recorded_error(double_integrator, table_3_1):
+    """The engine accumulates ∫|e| dt step by step; every step recorded, numpy's trapezoid
+    rule over the recorded |r − q| must give the same number. The run ends in the middle
+    of the move, where |e| is not 0: a rectangle rule differs from the trapezoid by
+    dt |e(end)|/2 (it telescopes), which a run ending at rest would hide."""
+    res = simulate_system(double_integrator, [table_3_1], Poly9([0.0], [1.0], 0.5, 1.5),
+                          duration=1.0, dt=1e-3)
+    assert abs(res.e[-1, 0]) > 1e-3 * np.max(np.abs(res.e))
+    assert np.isclose(res.metrics_data.iae[0, 0], np.trapezoid(np.abs(res.e[:, 0]), res.t),
+                      rtol=1e-12)
 
 
 def test_locked_joints_do_not_move():

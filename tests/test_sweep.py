@@ -81,6 +81,106 @@ def test_a_grid_is_the_full_product_and_the_seed_changes_a_sobol_sample(tmp_path
         "m1"][16:])
 
 
+def test_discrete_values_are_equally_likely():
+    """values = [0, 0.6, 2]: each takes a third of the unit interval."""
+    from twodof.sweep.spec import Parameter
+    p = Parameter("x", "values", 0.0, 2.0, values=(0.0, 0.6, 2.0))
+    u = np.array([0.0, 0.33, 0.34, 0.66, 0.67, 0.999])
+    np.testing.assert_array_equal(p.quantile(u), [0.0, 0.0, 0.6, 0.6, 2.0, 2.0])
+
+
+def test_a_truncated_normal_is_the_normal_cdf_renormalized_on_its_range():
+    """N(5, 0.3²) truncated to [4, 6]: u = (Φ(x) − Φ(a))/(Φ(b) − Φ(a)) with Φ the standard
+    normal CDF (scipy.stats.norm) and a, b the standardized bounds; u = 0, 1 are the bounds."""
+    from scipy.stats import norm
+    from twodof.sweep.spec import Parameter
+    p = Parameter("x", "normal", 4.0, 6.0, mean=5.0, std=0.3)
+    u = np.array([0.0, 0.1, 0.5, 0.9, 1.0])
+    x = p.quantile(u)
+    a, b = norm.cdf((4.0 - 5.0) / 0.3), norm.cdf((6.0 - 5.0) / 0.3)
+    np.testing.assert_allclose((norm.cdf((x - 5.0) / 0.3) - a) / (b - a), u, atol=1e-12)
+    np.testing.assert_allclose(x[[0, 2, 4]], [4.0, 5.0, 6.0], rtol=1e-12)
+
+
+def test_without_corners_the_variants_are_the_samples(tmp_path):
+    text = SWEEP.format(samples=12, sampling="sobol", chunk=8)
+    spec = load_sweep(sweep_file(tmp_path, text=text.replace("chunk = 8",
+                                                             "chunk = 8\ncorners = false")))
+    assert spec.n_variants == 12 and spec.n_chunks == 2
+    u = spec.unit_points()
+    assert u.shape == (12, 4) and not np.any(np.all((u == 0) | (u == 1), axis=1))
+
+
+def test_a_chunk_file_with_missing_rows_is_run_again(tmp_path):
+    """A chunk counts as done only with its 8 variants x 2 controllers rows."""
+    spec = load_sweep(sweep_file(tmp_path, samples=12, chunk=8))
+    store = SweepStore(tmp_path / "out", spec).open()
+    assert store.rows_expected(0) == 16 and store.rows_expected(3) == 8   # 28 variants
+    pq.write_table(pa.table({"variant": np.arange(15)}), store.chunk_path(0))
+    pq.write_table(pa.table({"variant": np.arange(16)}), store.chunk_path(1))
+    assert store.done() == [1]
+
+
+def test_an_output_directory_with_other_files_is_refused(tmp_path, capsys):
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "notes.txt").write_text("mine")
+    one_line(["sweep", str(sweep_file(tmp_path, samples=2)), "--out", str(tmp_path / "out")],
+             capsys, "is not empty and holds no sweep manifest")
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["notes.txt"]
+
+
+def test_meets_needs_stability_and_every_bound_with_nan_outside():
+    from twodof.sweep.run import meets
+    cols = {"stable": np.array([True, False, True, True]),
+            "ss_end.q1": np.array([1e-5, 1e-5, np.nan, 1e-5]),
+            "ss_end.q2": np.array([1e-5, 1e-5, 1e-5, 2e-4])}
+    np.testing.assert_array_equal(meets(cols, ("q1", "q2"), {"ss_end": 1e-4}),
+                                  [True, False, False, False])
+
+
+def test_metric_columns_mark_a_diverged_variant_unstable():
+    from types import SimpleNamespace
+    from twodof.sweep.run import metric_columns
+    z = np.zeros((2, 1))
+    m = SimpleNamespace(diverged=np.array([False, True]), diverged_at=np.array([np.nan, 0.3]),
+                        max_abs_e=z, ss_end=z, peak_u=z, iae=z, at_limit=z, ss_before={},
+                        settling={})
+    cols = metric_columns(SimpleNamespace(metrics_data=m), ["q1"])
+    np.testing.assert_array_equal(cols["stable"], [True, False])
+
+
+def test_the_summary_counts_and_finds_the_worst_variant_by_hand(tmp_path):
+    """Two chunks of hand-made rows, two controllers: stable and within-requirement counts,
+    and the worst max |e| over both joints and chunks with its variant, joint and
+    parameters."""
+    from twodof.sweep.summary import summarize
+    spec = load_sweep(sweep_file(tmp_path))
+
+    def chunk(variants, stable, e1, e2):
+        n = len(variants)
+        d = {"variant": np.array(variants), "controller": np.array(["pd"] * n, dtype=object),
+             "stable": np.array(stable), "meets": np.array(stable)}
+        for met in ("max_abs_e", "ss_end", "peak_u", "iae"):
+            d[f"{met}.q1"], d[f"{met}.q2"] = np.array(e1, float), np.array(e2, float)
+        for name in spec.names:
+            d[f"p.{name}"] = np.array(variants, float) / 10
+        return d
+    s = summarize(spec, [chunk([0, 1, 2], [True, False, True], [0.1, 5.0, 0.2], [0.3, 0.1, 0.1]),
+                         chunk([3, 4], [True, True], [0.1, 0.1], [0.9, 0.2])])
+    pd = s.controllers["pd"]
+    assert (pd.variants, pd.stable, pd.meets) == (5, 4, 4)
+    value, variant, params, joint = pd.worst["max_abs_e"]
+    assert (value, variant, joint) == (5.0, 1, "q1") and params["m1"] == 0.1
+    assert s.controllers["2dof"].variants == 0
+
+
+def test_the_rerun_command_carries_the_exact_floats(tmp_path):
+    from twodof.sweep.summary import rerun_command
+    spec = load_sweep(sweep_file(tmp_path))
+    cmd = rerun_command(spec, "pd", {"m1": 0.1 + 0.2, "m2": 1.5})
+    assert cmd.endswith("--controller pd --params m1=0.30000000000000004,m2=1.5")
+
+
 # ------------------------------------------------------------------ results
 
 def test_a_sampled_variants_metrics_equal_a_single_simulate_with_its_params(tmp_path, capsys):
