@@ -178,12 +178,18 @@ def _user_engine_dir():
     return ((Path(xdg) if xdg else Path.home() / ".cache") / "twodof" / "engine")
 
 
+#: the order of the groups in the table (others follow in file order)
+GROUPS = ("design", "poly", "analysis", "discrete", "robots", "sim core", "control digital",
+          "ctrlfile", "sweep")
+
+
 def table(mutants: list[Mutant]) -> list[tuple]:
     """Per group: mutants, killed, survived (equivalent), survived (not), errors, rate.
     The kill rate is killed / (all − equivalent survivors − errors)."""
-    groups: dict = {}
+    groups: dict = {g: [] for g in GROUPS}
     for m in mutants:
         groups.setdefault(m.group, []).append(m)
+    groups = {g: ms for g, ms in groups.items() if ms}
     rows = []
     for g, ms in list(groups.items()) + [("all", mutants)]:
         k = sum(m.verdict in ("killed", "timeout") for m in ms)
