@@ -10,6 +10,7 @@ from scipy import linalg
 import twodof
 from twodof import poly, robots
 from twodof.analysis import loop
+from twodof.design import check_plant
 from twodof.errors import DesignError, PlantError, WeightError
 from twodof.linearize import joint_models
 from twodof.report.compare import compare, load_printed
@@ -189,12 +190,75 @@ def test_lcm_variant_removes_common_modes():
     poly.divide(poly.sub(ctrl.h, ctrl.q), [1, 0], rtol=1e-9)   # h - q still has the mode
 
 
-def test_minimal_h_hat_gives_another_zero_error_controller():
-    a, b = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4), \
-        twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4, h_hat="minimal")
-    np.testing.assert_allclose(a.h, b.h)                  # same loop (h, k)
-    assert poly.degree(b.q) < poly.degree(a.q)            # q_bar of least degree
+def test_minimal_h_hat_gives_the_zero_error_controller_derived_by_hand():
+    """1/s², step, ρ = 1e11, σ = 1e4, by hand: ā ā* + ρ = ρ − s⁶, whose stable factor is
+    the Butterworth δ̄F = (s + w)(s² + w s + w²), w = ρ^(1/6); q̂ = s + r, r = 5√2 (the
+    real part of the observer pair, test_observer_poles_...). δ = a k + c h = s² k + h
+    = δ̄F q̂ = s⁴ + (2w + r) s³ + (2w² + 2wr) s² + (w³ + 2w² r) s + w³ r, so k = s (s + 2w + r)
+    and h is its lower three coefficients — whatever fixes the free constant of (3.58).
+    With q̄ of least degree (a constant) T = c q̄ q̂/(δ̄F q̂) = q̄/δ̄F, and T(0) = 1 gives
+    q = w³ (s + r): one degree below the monic choice's q, and h − q = p_r ĥ vanishes at
+    s = 0 (h(0) = q(0) = w³ r, the internal model (3.60))."""
+    w, r = 1e11 ** (1 / 6), 5 * np.sqrt(2)
+    b = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4, h_hat="minimal")
+    np.testing.assert_allclose(b.k, [1.0, 2 * w + r, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(b.h, [2 * w * w + 2 * w * r, w ** 3 + 2 * w * w * r, w ** 3 * r],
+                               rtol=1e-12)
+    np.testing.assert_allclose(b.q, [w ** 3, w ** 3 * r], rtol=1e-12)
+    np.testing.assert_allclose(b.data.q_bar, [w ** 3], rtol=1e-12)
+    a = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    assert poly.degree(a.q) == 2 and not np.allclose(a.q[-2:], b.q, rtol=1e-6)
     assert np.isclose(loop(b).T.dcgain(), 1.0)
+
+
+def test_a_negative_leading_coefficient_is_moved_to_the_numerator_with_the_plant_unchanged():
+    """c/a = 1/(−2 s² − 3) is −1/(2 s² + 3): both polynomials change sign (3.2)."""
+    c, a = check_plant([1], [-2, 0, -3])
+    assert c.tolist() == [-1.0] and a.tolist() == [2.0, 0.0, 3.0]
+    flipped = twodof.lqr_2dof([-1], [-1, 0, 0], 1e11, 1e4)
+    plain = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    for n in "hqk":
+        np.testing.assert_allclose(getattr(flipped, n), getattr(plain, n), rtol=1e-12)
+
+
+def test_placement_on_a_plant_with_a_non_monic_denominator():
+    """1/(2 s²): a k + c h has the leading coefficient 2 of a (k monic), so δ = 2 δ̂ q̂ by
+    hand, for (3.41) with poles −3 ± 4j, observer −20 (T = 25/(s² + 6 s + 25), T(0) = 1),
+    and for the robust form with poles −10, −20, −30, observer −40."""
+    ctrl = twodof.place_2dof([1], [2, 0, 0], poles=[-3 + 4j, -3 - 4j], observer_roots=[-20])
+    lp = loop(ctrl)
+    np.testing.assert_allclose(lp.delta, 2 * poly.mul([1, 6, 25], [1, 20]), rtol=1e-12)
+    assert np.isclose(lp.T(2j), 25.0 / ((2j) ** 2 + 6 * 2j + 25))
+    ctrl = twodof.place_2dof([1], [2, 0, 0], poles=[-10, -20, -30], observer_roots=[-40],
+                             reference="step")
+    np.testing.assert_allclose(loop(ctrl).delta, 2 * np.poly([-10, -20, -30, -40]), rtol=1e-12)
+
+
+def test_a_design_identity_that_does_not_hold_is_a_warning(monkeypatch):
+    """(3.57) is checked on the solution actually used: an h off by 1e-6 (as a solver
+    losing digits would give) is an AccuracyWarning naming the identity, not silence."""
+    from twodof.errors import AccuracyWarning
+    solve = poly.diophantine
+    calls = []
+
+    def off(*a, **k):
+        x, y = solve(*a, **k)
+        calls.append(1)
+        return (x, y * (1 + 1e-6)) if len(calls) == 1 else (x, y)
+    monkeypatch.setattr(poly, "diophantine", off)
+    with pytest.warns(AccuracyWarning) as seen:
+        twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    said = [str(w.message) for w in seen]
+    assert any("(3.57)" in m and "1.0e-06" in m for m in said), said
+
+
+def test_proper_means_h_and_q_both_of_degree_at_most_deg_k():
+    """(3.4). The ideal PD Kp + Kd s is improper; the PID with a filtered derivative
+    (B.5) is proper."""
+    P = twodof.PolynomialController
+    assert P(h=[1, 2], q=[3], k=[1, 1]).proper
+    assert not P(h=[1, 2], q=[1], k=[1]).proper and not P(h=[1], q=[1, 2], k=[1]).proper
+    assert not twodof.PD(900, 60).proper and twodof.PID(900, 900, 60, N=10).proper
 
 
 def test_user_observer_roots_are_used():

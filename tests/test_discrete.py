@@ -107,6 +107,38 @@ def test_matched_handles_integrators_by_the_gain_without_them():
     assert np.isclose(gs, gz, rtol=1e-9)
 
 
+@pytest.mark.parametrize("case", ["lag", "integrator"])
+def test_matched_of_a_strictly_proper_c_is_its_definition(case):
+    """The matched pole-zero map [Franklin, Powell & Workman, Digital Control, sec. 6.3.3],
+    worked out by hand and evaluated in 40-digit arithmetic: poles and finite zeros go to
+    e^{sT}, each zero at infinity to z = −1, and the gain matches C(s)/s^k0 at s = 0 with
+    C(z)/((z − 1)/T)^k0 at z = 1.
+    lag:        (s + 2)/((s + 1)(s + 3)) → K (z − e^{−2T})(z + 1)/((z − e^{−T})(z − e^{−3T})),
+                K = (2/3) (1 − e^{−T})(1 − e^{−3T}) / (2 (1 − e^{−2T}))
+    integrator: 1/(s (s + 1)) → K (z + 1)²/((z − 1)(z − e^{−T})), K = T (1 − e^{−T}) / 4
+    The 2 and 4 are (1 − (−1))^n∞ of the zeros at infinity: the factor no biproper
+    controller exercises."""
+    mpmath.mp.dps = 40
+    T = 0.1
+    e = lambda x: mpmath.exp(-x * mpmath.mpf(T))     # noqa: E731
+    if case == "lag":
+        num, den = [1.0, 2.0], poly.mul([1.0, 1.0], [1.0, 3.0])
+        K = mpmath.mpf(2) / 3 * (1 - e(1)) * (1 - e(3)) / (2 * (1 - e(2)))
+        zeros, poles = [e(2), -1], [e(1), e(3)]
+    else:
+        num, den = [1.0], [1.0, 1.0, 0.0]
+        K = mpmath.mpf(T) * (1 - e(1)) / 4
+        zeros, poles = [-1, -1], [1, e(1)]
+    def from_roots(rs, gain=1):
+        p = [mpmath.mpf(gain)]
+        for r in rs:                               # p(z) (z − r)
+            p = [a - r * b for a, b in zip(p + [0], [0] + p)]
+        return [float(c) for c in p]
+    nz, dz = c2d(num, den, T, "matched")
+    np.testing.assert_allclose(nz / dz[0], from_roots(zeros, K), rtol=1e-13)
+    np.testing.assert_allclose(dz / dz[0], from_roots(poles), rtol=1e-13)
+
+
 @given(stable_tfs(proper="biproper"), st.floats(1e-4, 1.0))
 def test_tustin_maps_a_stable_controller_to_a_stable_one(tf, T):
     nz, dz = c2d(*tf, T, "tustin")
@@ -139,6 +171,48 @@ def test_digital_pid_is_b5_discretized_as_b6_to_b8():
         s_f, s_b = (z - 1) / T, (z - 1) / (T * z)
         want = Kp * (1 + 1 / (Ti * s_f) + Td * s_b / (1 + Td * s_b / N))
         assert np.isclose(np.polyval(d.h, z) / np.polyval(d.k, z), want, rtol=1e-12)
+
+
+def _pid_by_scipy(Kp, Ki, Kd, N, T):
+    """(B.5) discretized block by block by scipy.signal.cont2discrete, as (B.6) says: the
+    integrator Ki/s by forward differences ("euler"), the filtered derivative
+    Kd s/(1 + (Td/N) s) by backward differences ("backward_diff"), Kp as it is, summed over
+    the common denominator; (num, den) with den monic."""
+    ni, di, _ = signal.cont2discrete(([Ki], [1.0, 0.0]), T, method="euler")
+    nd, dd, _ = signal.cont2discrete(([Kd, 0.0], [Kd / Kp / N, 1.0]), T, method="backward_diff")
+    ni, nd = np.trim_zeros(ni[0], "f"), np.trim_zeros(nd[0], "f")
+    num = np.polyadd(np.polyadd(Kp * np.polymul(di, dd), np.polymul(ni, dd)), np.polymul(nd, di))
+    den = np.polymul(di, dd)
+    return num / den[0], den / den[0]
+
+
+@pytest.mark.parametrize("gains", [(4000.0, 800.0, 60.0, 3.0, 1e-3),     # Table 4.8, appendix C
+                                   (250.0, 40.0, 9.0, 10.0, 5e-3),
+                                   (30.0, 900.0, 0.5, 5.0, 2e-2)])
+def test_b7_is_b5_discretized_block_by_block_by_scipy(gains):
+    """α1..α5 of (B.7) against scipy's own forward/backward discretization of (B.5): a
+    wrong α (a sign, a lost β in α3) fails here, also in the integral terms, which are
+    small beside Kp's at Table 4.8's gains (T Ki β is 5e-5 of α3) and large in the third
+    set (0.11 of α3, T Ki 0.30 of α2)."""
+    num, den = _pid_by_scipy(*gains)
+    d = digital_pid(*gains)
+    np.testing.assert_allclose(d.k, den, rtol=1e-13)
+    np.testing.assert_allclose(d.h, num, rtol=1e-12)
+
+
+def test_b7_with_appendix_c_initpid_gains_is_the_exact_rational_result():
+    """Appendix C, StateCtrl.Mod, InitPID: Kp = 4000, Kd = 60, Ki = 800, N = 3, Ts = 0.001
+    (the PID the SCARA ran on joints 1 and 2, Table 4.8). By hand in exact rationals:
+    Td = 3/200, β = Td/(Td + N Ts) = 5/6, γ = N β = 5/2, and C(z) = Kp + Ki Ts/(z − 1)
+    + Kp γ (z − 1)/(z − β) over (z − 1)(z − β) = z² − (11/6) z + 5/6 has the numerator
+    14000 z² − (409988/15) z + 39998/3 (its coefficients sum to Ki Ts (1 − β) = 2/15, the
+    integrator's residue)."""
+    from fractions import Fraction as F
+    d = digital_pid(4000, 800, 60, 3, 0.001)
+    alpha = [F(14000), F(-409988, 15), F(39998, 3)]
+    assert sum(alpha) == F(800) * F(1, 1000) * (1 - F(5, 6))
+    np.testing.assert_allclose(d.h, [float(a) for a in alpha], rtol=1e-15)
+    np.testing.assert_allclose(d.k, [1.0, float(F(-11, 6)), float(F(5, 6))], rtol=1e-15)
 
 
 _MAPS = {   # the exact s <- z maps of Table B.1, evaluated in mpmath
@@ -220,6 +294,62 @@ def test_a_2dof_controller_by_matched_maps_poles_and_zeros_to_exp_sT():
             d.k.size - 1 - len(roots)), key=lambda x: (x.real, x.imag))
         got = sorted(np.roots(pz), key=lambda x: (x.real, x.imag))
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("alias, scipy_name", [
+    ("bilinear", "bilinear"), ("trapezoidal", "bilinear"), ("euler", "euler"),
+    ("forward_diff", "euler"), ("backward_diff", "backward_diff"), ("step", "zoh"),
+    ("step-invariant", "zoh"), ("impulse-invariant", "impulse")])
+def test_each_alias_is_the_method_scipy_gives_that_name(alias, scipy_name):
+    num, den, T = [2.0, 1.0], [1.0, 3.0, 5.0], 0.05
+    nz, dz = c2d(num, den, T, alias)
+    sn, sd, _ = signal.cont2discrete((num, den), T, method=scipy_name)
+    assert _rel(nz / dz[0], poly.trim(sn[0]) / sd[0]) < 1e-10 and _rel(dz / dz[0], sd / sd[0]) < 1e-10
+
+
+def test_the_matched_aliases_are_matched():
+    num, den, T = [2.0, 1.0], [1.0, 3.0, 5.0], 0.05
+    want = c2d(num, den, T, "matched")
+    for alias in ("pole-zero", "matched-pz"):
+        got = c2d(num, den, T, alias)
+        np.testing.assert_array_equal(got[0], want[0]) and np.testing.assert_array_equal(got[1], want[1])
+
+
+def test_prewarping_at_or_above_the_nyquist_frequency_is_refused():
+    """π/T = 31.4 rad/s at T = 0.1 s: tan(ω T/2) is not the map there."""
+    with pytest.raises(DesignError, match="Nyquist"):
+        discretize(([1.0], [1.0, 1.0]), 0.1, "tustin", prewarp=40.0)
+    discretize(([1.0], [1.0, 1.0]), 0.1, "tustin", prewarp=30.0)
+
+
+def test_a_sampling_period_too_long_or_too_short_for_the_controller_is_refused():
+    """Longer than T_MAX = 1e6 s; or so short that the slowest nonzero root s of h, q, k
+    moves e^{sT} less than 1e-8 from 1 (Table 3.1's: |s| = 7.07, the observer; the
+    fastest, 143 rad/s, would allow a period 20 times shorter)."""
+    c = twodof.lqr_2dof([1], [1, 0, 0], 1e11, 1e4)
+    with pytest.raises(DesignError, match="longer than"):
+        discretize(c, 2e6, "tustin")
+    slowest = min(np.min(np.abs(r[np.abs(r) > 0])) for r in
+                  (np.roots(c.h), np.roots(c.q), np.roots(c.k)))
+    assert np.isclose(slowest, 5 * np.sqrt(2), rtol=1e-6)
+    with pytest.raises(DesignError, match="too short"):
+        discretize(c, 0.5e-8 / slowest, "tustin")
+
+
+def test_discrete_stability_needs_every_pole_inside_the_unit_circle():
+    assert not twodof.discrete.DiscreteTF(np.ones(1), np.poly([0.5, 1.5]), 0.1).is_stable()
+    assert twodof.discrete.DiscreteTF(np.ones(1), np.poly([0.5, -0.9]), 0.1).is_stable()
+
+
+def test_an_improper_digital_controller_is_refused():
+    with pytest.raises(DesignError, match="improper"):
+        twodof.discrete.DigitalController(h=[1, 2, 3], q=[1], k=[1, 2], T=1e-3)
+
+
+def test_the_provenance_of_a_design_names_its_plant_and_weights():
+    d = discretize(twodof.lqr_2dof([1], [4.2358756, 0, 0], 1e11, 1e4), 1e-3, "tustin")
+    assert (d.source["rho"], d.source["sigma"], d.source["reference"]) == (1e11, 1e4, "step")
+    assert d.source["plant_den"] == [4.2358756, 0.0, 0.0] and d.source["plant_num"] == [1.0]
 
 
 @pytest.mark.parametrize("bad, msg", [(dict(T=0.0), "T must be"), (dict(method="euler2"), "unknown"),
