@@ -434,25 +434,7 @@ def lqr_2dof(num, den, rho, sigma, reference="step", w0: float | None = None, *,
     n = poly.degree(a)
     p_r, label = reference_modes(reference, w0)
     ab, p_r_bar = _a_bar(a, c, p_r, a_bar)
-    if poles == "extended" and delta_r is not None:
-        raise DesignError("delta_r is used only with poles='separate' (3.56); the extended "
-                          "factorization (3.55) sets every pole")
-    if poles == "extended":
-        dFb = poly.spectral_factor(poly.add(poly.mul(ab, poly.mirror(ab)),
-                                            rho * poly.mul(c, poly.mirror(c))))
-        d_r = None
-    elif poles == "separate":
-        if delta_r is None:
-            raise DesignError("poles='separate' (3.56) needs delta_r, a stable polynomial of "
-                              f"degree {poly.degree(p_r_bar)}")
-        d_r = poly.as_poly(delta_r, "delta_r")
-        if poly.degree(d_r) != poly.degree(p_r_bar):
-            raise DesignError(f"delta_r must have degree {poly.degree(p_r_bar)}, got "
-                              f"{poly.degree(d_r)}")
-        _check_roots(poly.roots(d_r), "delta_r")
-        dFb = poly.mul(lqr_factor(c, a, rho), poly.monic(d_r))
-    else:
-        raise DesignError(f"poles must be 'extended' (3.55) or 'separate' (3.56), got {poles!r}")
+    dFb, d_r = _closed_loop_factor(c, a, ab, p_r_bar, rho, poles, delta_r)
     if observer_roots is None:
         obs = poly.real_part_reduction(observer_poles(c, a, sigma)) if n > 1 else np.zeros(0)
     else:
@@ -474,6 +456,31 @@ def lqr_2dof(num, den, rho, sigma, reference="step", w0: float | None = None, *,
             f"closed-loop poles would be near {wn:.3g} rad/s (rho = {rho:g} times "
             f"|c|^2 = {float(c[-1]) ** 2:.3g}); the plant is coprime, so rescale its gain "
             "or rho") from None
+
+
+def _closed_loop_factor(c, a, ab, p_r_bar, rho, poles, delta_r):
+    """(δ̄F, δ_r): the closed-loop polynomial from the extended factorization (3.55) of
+    ā ā* + ρ c c*, or δF δ_r (3.56) with δF from a a* + ρ c c* and δ_r given."""
+    if poles == "extended" and delta_r is not None:
+        raise DesignError("delta_r is used only with poles='separate' (3.56); the extended "
+                          "factorization (3.55) sets every pole")
+    if poles == "extended":
+        dFb = poly.spectral_factor(poly.add(poly.mul(ab, poly.mirror(ab)),
+                                            rho * poly.mul(c, poly.mirror(c))))
+        d_r = None
+    elif poles == "separate":
+        if delta_r is None:
+            raise DesignError("poles='separate' (3.56) needs delta_r, a stable polynomial of "
+                              f"degree {poly.degree(p_r_bar)}")
+        d_r = poly.as_poly(delta_r, "delta_r")
+        if poly.degree(d_r) != poly.degree(p_r_bar):
+            raise DesignError(f"delta_r must have degree {poly.degree(p_r_bar)}, got "
+                              f"{poly.degree(d_r)}")
+        _check_roots(poly.roots(d_r), "delta_r")
+        dFb = poly.mul(lqr_factor(c, a, rho), poly.monic(d_r))
+    else:
+        raise DesignError(f"poles must be 'extended' (3.55) or 'separate' (3.56), got {poles!r}")
+    return dFb, d_r
 
 
 def place_2dof(num, den, poles, observer_roots, alpha: float | None = None, *,
