@@ -140,7 +140,7 @@ def test_the_pid_remembers_the_applied_torque_and_does_not_wind_up():
 
 def test_a_digital_controllers_own_torque_limit_is_applied():
     import dataclasses
-    d = dataclasses.replace(twodof.discrete.digital_pd(4000, 100, T), umax=5.0)
+    d = dataclasses.replace(twodof.control.digitize.digital_pd(4000, 100, T), umax=5.0)
     assert from_digital(d).step(1.0, 0.0) == 5.0 and from_digital(d).step(-1.0, 0.0) == -5.0
     assert from_digital(d, umax=np.inf).step(1.0, 0.0) == pytest.approx(4000 + 100 / T)
 

@@ -343,7 +343,7 @@ def test_discrete_stability_needs_every_pole_inside_the_unit_circle():
 
 def test_an_improper_digital_controller_is_refused():
     with pytest.raises(DesignError, match="improper"):
-        twodof.discrete.DigitalController(h=[1, 2, 3], q=[1], k=[1, 2], T=1e-3)
+        twodof.control.digitize.DigitalController(h=[1, 2, 3], q=[1], k=[1, 2], T=1e-3)
 
 
 def test_the_provenance_of_a_design_names_its_plant_and_weights():

@@ -123,8 +123,8 @@ _SELF_KILL = """
 import os, signal, sys, time
 import twodof
 from twodof import robots
-from twodof.control.digital import from_digital
-from twodof.discrete import discretize
+from twodof.control.digitize import from_digital
+from twodof.control.digitize import discretize
 from twodof.runtime import ControlLoop, SimulatedRobot
 from twodof.runtime.log import LogError, read_stream
 from twodof.sim.references import Hold

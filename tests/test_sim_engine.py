@@ -144,7 +144,7 @@ def test_torque_limit_is_respected(double_integrator, table_3_1):
 def test_a_feed_forward_torque_reaches_a_digital_controllers_plant(double_integrator):
     """Digital PD 100 + 20 s (B.4) on 1/s² with a constant feed-forward torque of 2 N m:
     at rest the PD balances it, Kp (r − q) + 2 = 0 with r = 0, so q = 2/Kp = 0.02."""
-    from twodof.discrete import digital_pd
+    from twodof.control.digitize import digital_pd
     res = simulate_system(double_integrator, [digital_pd(100.0, 20.0, 1e-3)], Hold([0.0]),
                           duration=10.0, dt=1e-3,
                           feedforward=lambda t: np.full((len(t), 1), 2.0))
