@@ -4,10 +4,12 @@ every 20th sample of q, q' and u of each run, recorded with the engine of
 commit d11baf3 (its `_commit` entry), and the same runs of the run-time loop
 against the simulated SCARA.
 
-The bound is 1e-10 rad: both engines integrate the same equations with the
-same RK4 steps; only the order of floating-point operations differs (hoisted
-constants, sparse controller banks), so agreement is at rounding level,
-~1e-15 here. The diverging rigid-2dof run on the flexible robot amplifies
+The bound is 1e-13 rad (q) and 1e-11 rad/s (q'): both engines integrate the
+same equations with the same RK4 steps; only the order of floating-point
+operations differs (hoisted constants, sparse controller banks, and since
+issue 24 the planar robot's cos(q1 + q2) from the angle-sum identity), so
+agreement is at rounding level: at most 1.2e-14 rad and 1.1e-12 rad/s over
+these runs. The diverging rigid-2dof run on the flexible robot amplifies
 rounding until it leaves the bound at the same step.
 """
 
@@ -45,8 +47,8 @@ def test_trajectories_equal_the_stored_reference_run(scenario, controller):
     # beyond, the instability amplifies rounding; its divergence time is checked below
     ok = np.all(np.abs(q_ref) < 10.0, axis=1)
     assert q.shape == q_ref.shape
-    np.testing.assert_allclose(q[ok], q_ref[ok], rtol=0, atol=1e-10)
-    np.testing.assert_allclose(res.qd[::EVERY][ok], REF[key + "/qd"][ok], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(q[ok], q_ref[ok], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(res.qd[::EVERY][ok], REF[key + "/qd"][ok], rtol=0, atol=1e-11)
     if key + "/diverged_at" in REF.files:
         assert res.meta["diverged_at"] == pytest.approx(REF[key + "/diverged_at"].tolist())
 
@@ -55,7 +57,7 @@ def test_a_batch_of_variants_equals_the_stored_reference_run():
     m2 = REF["batch/planar-rigid/2dof/m2"]
     res = twodof.simulate(_zero_start("planar-rigid"), "2dof", params={"m2": m2})
     np.testing.assert_allclose(res.q[:, ::EVERY], REF["batch/planar-rigid/2dof/q"], rtol=0,
-                               atol=1e-10)
+                               atol=1e-13)
 
 
 @pytest.mark.parametrize("controller", ["2dof", "pd", "pid"])
@@ -64,7 +66,7 @@ def test_the_run_time_loop_equals_the_stored_reference_run(controller):
                              realtime=False)
     log = loop.last_log
     np.testing.assert_allclose(log["q"][::EVERY], REF[f"runloop/scara-bench/{controller}/q"],
-                               rtol=0, atol=1e-10)
+                               rtol=0, atol=1e-13)
     # u of (B.3) is w - x, two terms of ~1e5 |y| that cancel: its rounding error is
     # relative to max |u|, not to u itself
     u_ref = REF[f"runloop/scara-bench/{controller}/u"]

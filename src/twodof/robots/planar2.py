@@ -40,15 +40,19 @@ def planar2_prepare(p, c):
 
 @njit(cache=True, inline="always")
 def planar2_dynamics(c, t, x, H, b):
+    """H (4.2) and b = C q' + G (4.3) at x = (q1, q2, q1', q2')."""
     alpha = c[0]
+    # one sin/cos pair per angle (LLVM turns each pair into one sincos call) and
+    # cos(q1 + q2) by the angle-sum identity: two sincos calls, not four cos/sin
+    c1, s1 = math.cos(x[0]), math.sin(x[0])
     c2, s2 = math.cos(x[1]), math.sin(x[1])
     H[0, 0] = c[1] + 2.0 * alpha * c2
     H[0, 1] = c[2] + alpha * c2
     H[1, 0] = H[0, 1]
     H[1, 1] = c[2]
-    g12 = c[4] * math.cos(x[0] + x[1])
+    g12 = c[4] * (c1 * c2 - s1 * s2)
     qd0, qd1 = x[2], x[3]
-    b[0] = -alpha * (2.0 * qd0 * qd1 + qd1 * qd1) * s2 + c[3] * math.cos(x[0]) + g12
+    b[0] = -alpha * (2.0 * qd0 * qd1 + qd1 * qd1) * s2 + c[3] * c1 + g12
     b[1] = alpha * qd0 * qd0 * s2 + g12
 
 
