@@ -16,7 +16,8 @@ controller per joint; 10 s at 1 kHz (10,000 RK4 steps). Rows:
 - ``joint_models`` of the 7-joint Panda (the search over its joint limits).
 
 Each baseline's final joint positions are compared with twodof's run of the same
-loop. Min and median of several rounds.
+loop (within 1e-9 rad, else no ratio is printed). Process CPU time and wall time, min
+and median of several rounds; ratios in CPU time first.
 
     pip install ".[bench]"; python bench/sim_arm.py
 """
@@ -35,7 +36,7 @@ from twodof.control.linear import joint_ss
 from twodof.linearize import joint_models
 from twodof.robots.urdf import shipped_path
 
-from _timing import timed  # bench/ is the script's directory, on sys.path
+from _timing import load_average, measure  # bench/ is the script's directory, on sys.path
 from twodof.sim.scenario import build_controllers, build_plant, load_scenario
 
 SCN = load_scenario("ur5-pick")
@@ -49,8 +50,9 @@ K_LOAD, K_DIST = int(round(LOAD.t / SCN.dt)), int(round(DIST.t / SCN.dt))
 ROWS = []
 
 
-def row(what, tmin, tmed, steps=N, note=""):
-    ROWS.append((what, tmin, tmed, steps, note))
+def row(what, t, steps=N, note="", loop="A", base=None):
+    """A table row: `t` a Timing; `base` the Timing of twodof's run of the same loop."""
+    ROWS.append((what, t, steps, note, loop, base))
 
 
 # ------------------------------------------------------------------ Pinocchio
@@ -171,17 +173,27 @@ def mujoco_closed_loop():
 
 # ------------------------------------------------------------------ run
 
+LOOPS = {"A": "rest start (the controllers hold the arm at q0), analog 2DOF, payload 5 s, "
+              "disturbance 7.5 s",
+         "D": "loop A with the controllers digital (Tustin, 1 ms, zero-order hold)",
+         "B": "loop A for each arm of a batch (link masses and inertias +-10 %), metrics only"}
+#: two runs of one loop agree to this (rad) at 10 s, else no ratio is printed
+AGREE = 1e-9
+
+
 def main() -> int:
     print("ur5-pick, 10 s at 1 kHz, 2DOF per joint (6 joints); every number measured in this "
-          "run\n")
+          f"run; load average {load_average()}\nloops:")
+    for k, v in LOOPS.items():
+        print(f"  {k}: {v}")
     twodof.simulate(SCN, "2dof")
-    tmin, tmed, res = timed(lambda: twodof.simulate(SCN, "2dof"), 7)
-    row('twodof.simulate("ur5-pick", "2dof")', tmin, tmed)
-    q_an = res.q[-1]
+    t_an = measure(lambda: twodof.simulate(SCN, "2dof"), 7)
+    row('twodof.simulate("ur5-pick", "2dof")', t_an, loop="A")
+    q_an = t_an.out.q[-1]
     twodof.simulate(DIG, "2dof")
-    dmin, dmed, dres = timed(lambda: twodof.simulate(DIG, "2dof"), 7)
-    row("  the same, controllers digital (Tustin, 1 ms)", dmin, dmed)
-    q_dig = dres.q[-1]
+    t_dig = measure(lambda: twodof.simulate(DIG, "2dof"), 7)
+    row("  the same, controllers digital (Tustin, 1 ms)", t_dig, loop="D")
+    q_dig = t_dig.out.q[-1]
     rng = np.random.default_rng(0)
     B = 1000
     s = rng.uniform(0.9, 1.1, (B, PLANT.n))
@@ -190,47 +202,65 @@ def main() -> int:
         for k in [f"m{i}"] + [f"I{i}{a}" for a in ("xx", "xy", "xz", "yy", "yz", "zz")]:
             params[k] = PLANT.params[k] * s[:, i - 1]
     twodof.simulate(SCN, "2dof", params={k: v[:8] for k, v in params.items()}, metrics_only=True)
-    bmin, bmed, _ = timed(lambda: twodof.simulate(SCN, "2dof", params=params,
-                                                  metrics_only=True), 3)
-    row(f"twodof batch of {B} arms (masses +-10 %), metrics only", bmin, bmed, steps=B * N)
+    t_b = measure(lambda: twodof.simulate(SCN, "2dof", params=params, metrics_only=True), 3)
+    row(f"twodof batch of {B} arms (masses +-10 %), metrics only", t_b, steps=B * N, loop="B")
 
     pn = mj = None
+    agree = []
     try:
-        pmin, pmed, q_pin = timed(pinocchio_closed_loop, 3)
-        row("Pinocchio aba + RK4 loop in Python (analog)", pmin, pmed,
-            note=f"|q - twodof| at 10 s {np.abs(q_pin - q_an).max():.1e} rad")
-        pn = pmin
+        pn = measure(pinocchio_closed_loop, 3)
+        e = float(np.abs(pn.out - q_an).max())
+        agree.append(("Pinocchio vs twodof, q at 10 s (A)", e))
+        row("Pinocchio aba + RK4 loop in Python (analog)", pn, loop="A", base=t_an,
+            note=f"|q - twodof| at 10 s {e:.1e} rad")
     except ImportError:
         print("(Pinocchio not installed: pip install \".[bench]\")")
     try:
-        mmin, mmed, q_mj = timed(mujoco_closed_loop, 3)
-        row("MuJoCo RK4 mj_step, digital controllers in Python", mmin, mmed,
-            note=f"|q - twodof digital| at 10 s {np.abs(q_mj - q_dig).max():.1e} rad")
-        mj = mmin
+        mj = measure(mujoco_closed_loop, 3)
+        e = float(np.abs(mj.out - q_dig).max())
+        agree.append(("MuJoCo vs twodof digital, q at 10 s (D)", e))
+        row("MuJoCo RK4 mj_step, digital controllers in Python", mj, loop="D", base=t_dig,
+            note=f"|q - twodof digital| at 10 s {e:.1e} rad")
     except ImportError:
         print("(MuJoCo not installed: pip install \".[bench]\")")
     panda = robots.load("panda")
     panda.terms(np.zeros(7))
-    jmin, jmed, _ = timed(lambda: joint_models(panda), 3)
+    jm = measure(lambda: joint_models(panda), 3)
 
-    print(f"{'':58} {'min':>10} {'median':>10} {'us/step':>9} {'k steps/s':>10}  note")
-    for what, t0, t1, steps, note in ROWS:
-        print(f"{what:58} {t0 * 1e3:8.1f} ms {t1 * 1e3:7.1f} ms {t0 / steps * 1e6:9.2f} "
-              f"{steps / t0 / 1e3:10.1f}  {note}")
-    print(f"\njoint_models of the 7-joint Panda: {jmin:.2f} s min, {jmed:.2f} s median")
+    print(f"\nlike for like (each pair within {AGREE:g} rad, else no ratio is printed):")
+    for what, e in agree:
+        print(f"  {what:50} {e:9.1e} rad  {'ok' if e <= AGREE else 'UNLIKE'}")
+    if any(e > AGREE for _, e in agree):
+        print("UNLIKE LOOPS: no ratio printed")
+        return 1
+    print(f"\n{'':58} {'loop':4} {'CPU min':>9} {'CPU med':>9} {'wall min':>9} "
+          f"{'wall med':>9} {'us/step':>8} {'vs twodof':>14}  note")
+    print(f"{'':58} {'':4} {'ms':>9} {'ms':>9} {'ms':>9} {'ms':>9} {'CPU':>8} "
+          f"{'CPU (wall)':>14}")
+    for what, t, steps, note, loop, base in ROWS:
+        vs = "" if base is None else \
+            f"{t.cpu_min / base.cpu_min:.1f}x ({t.wall_min / base.wall_min:.1f}x)"
+        print(f"{what:58} {loop:4} {t.cpu_min * 1e3:9.1f} {t.cpu_med * 1e3:9.1f} "
+              f"{t.wall_min * 1e3:9.1f} {t.wall_med * 1e3:9.1f} {t.cpu_min / steps * 1e6:8.2f} "
+              f"{vs:>14}  {note}")
+    print(f"\njoint_models of the 7-joint Panda: {jm.cpu_min:.2f} s CPU min, {jm.wall_min:.2f} s "
+          f"wall min, {jm.wall_med:.2f} s wall median")
     cores = os.cpu_count() or 1
-    print(f"batch: {B * N / bmin / 1e6:.2f} M robot-steps/s on {cores} cores")
-    print("\ntargets of issue 11:")
-    checks = [("joint_models of the 7-joint arm < 30 s", jmin, 30.0, "<")]
+    print(f"batch: {B * N / t_b.wall_min / 1e6:.2f} M robot-steps/s (wall) on {cores} cores, "
+          f"{t_b.cpu_min / (B * N) * 1e6:.2f} us CPU per robot-step")
+    print("\ntargets of issue 11 (CPU time):")
+    checks = [("joint_models of the 7-joint arm < 30 s", jm.cpu_min, 30.0, "<")]
     if pn:
-        checks.append(("single run >= 20x the Pinocchio Python loop", pn / tmin, 20.0, ">"))
+        checks.append(("single run >= 20x the Pinocchio Python loop", pn.cpu_min / t_an.cpu_min,
+                       20.0, ">"))
     if mj:
-        per_core = B * N / bmin / cores
-        checks.append(("batch per core >= 2x MuJoCo's Python loop", per_core / (N / mj), 2.0,
-                       ">"))
+        # per core: the batch's CPU time per arm against MuJoCo's CPU time per run
+        checks.append(("batch per core >= 2x MuJoCo's Python loop",
+                       mj.cpu_min / (t_b.cpu_min / B), 2.0, ">"))
     for what, got, lim, op in checks:
         ok = got < lim if op == "<" else got >= lim
         print(f"  {what:46} {got:9.2f}  {'met' if ok else 'MISSED'}")
+    print(f"\nload average at the end: {load_average()}")
     return 0
 
 
