@@ -6,8 +6,14 @@ Three numbers per plant, min and median over the rounds:
   analysis, margins, bandwidth, linear responses, filling the plots' data sources),
   Page.update() on a Bokeh document, no browser;
 * browser: end to end in headless Chromium (Playwright): a ρ slider step (ArrowRight on
-  its handle) until the page shows the next evaluation's number; this includes the
-  websocket round trip, Bokeh's redraw and Playwright's polling (a few ms);
+  its handle) until the page shows the next evaluation's number, and until the last
+  canvas drawing call of the plots; this includes the websocket round trip and Bokeh's
+  redraw. The bench waits for the page's own signal, no fixed delay: the evaluation
+  counter (``#evaluation``, in the readout the page's update sets last, in the same
+  patch as the plots' data), then for every plot to have painted since its last paint
+  request (each plot view's schedule_paint and repaint are instrumented; Bokeh's own
+  ``view.ready`` promise is not used: its paint throttle can cancel a scheduled paint
+  without resolving it, and it then never resolves), both awaited inside the page;
 * baseline: what a user does today per try (the issue's "one CLI call and one PNG"),
   in-process so that no interpreter start is counted: lqr_2dof, analysis.loop, margins,
   and the analysis figure of twodof.plots saved as a PNG with matplotlib.
@@ -28,7 +34,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from _timing import timed
+from _timing import load_average, measure
 
 from twodof import analysis as A
 from twodof import plots
@@ -59,7 +65,7 @@ def server_side(rounds: int):
             pg.update()
             assert pg.error.text == "", pg.error.text
         step()
-        out.append(timed(step, rounds)[:2])
+        out.append(measure(step, rounds))
     return out
 
 
@@ -76,7 +82,7 @@ def baseline(rounds: int):
             A.margins(lp)
             plots.analysis_figure(lp).savefig(png, dpi=100)
         one()
-        out.append(timed(one, rounds)[:2])
+        out.append(measure(one, rounds))
     return out
 
 
@@ -92,6 +98,18 @@ PROBE = """() => {
     return null;
   }
   window._probe = {kd: 0, seen: 0, draw: 0};
+  // every plot: when it last asked for a paint, when its last paint began
+  window._plots = [];
+  for (const v of Bokeh.index.all_views()) {
+    if (typeof v.throttled_paint !== 'function') continue;
+    const schedule = v.schedule_paint.bind(v), repaint = v.repaint.bind(v);
+    v._asked = 0;
+    v._painted = 0;
+    v.schedule_paint = function () { if (!this.is_paused) this._asked = performance.now();
+                                     return schedule(); };
+    v.repaint = function () { this._painted = performance.now(); return repaint(); };
+    window._plots.push(v);
+  }
   document.addEventListener('keydown', () => { window._probe = {kd: performance.now(), seen: 0,
                                                                  draw: 0}; }, true);
   const C = CanvasRenderingContext2D.prototype;
@@ -108,6 +126,47 @@ PROBE = """() => {
   }
   tick();
 }"""
+
+
+#: in the page: wait until the evaluation counter differs from `prev`, then until every
+#: plot has begun a paint after its last paint request (PROBE instruments them), both
+#: checked once per animation frame inside the page (no round trip to this process while
+#: it redraws); returns the probe's record
+UPDATED = """async (prev) => {
+  function find(root) {
+    const e = root.getElementById ? root.getElementById('evaluation') : null;
+    if (e) return e;
+    for (const el of root.querySelectorAll('*'))
+      if (el.shadowRoot) { const f = find(el.shadowRoot); if (f) return f; }
+    return null;
+  }
+  const limit = new Promise((_, no) => setTimeout(() => no(new Error(
+    'no update within 60 s (evaluation still ' + prev + ')')), 60000));
+  const frames = (done) => new Promise((yes) => {
+    function tick() { if (done()) yes(); else requestAnimationFrame(tick); }
+    tick();
+  });
+  let el = null;
+  await Promise.race([limit, frames(() => {
+    if (!el || !el.isConnected) el = find(document);
+    return el !== null && el.textContent !== prev;
+  })]);
+  if (window._plots)
+    await Promise.race([limit, frames(() => window._plots.every((v) => v._painted >= v._asked))]);
+  return window._probe || null;
+}"""
+
+
+def _evaluation(pg) -> str:
+    return pg.evaluate("""() => {
+      function find(root) {
+        const e = root.getElementById ? root.getElementById('evaluation') : null;
+        if (e) return e;
+        for (const el of root.querySelectorAll('*'))
+          if (el.shadowRoot) { const f = find(el.shadowRoot); if (f) return f; }
+        return null;
+      }
+      const e = find(document); return e ? e.textContent : null; }""")
 
 
 def browser_side(rounds: int):
@@ -136,21 +195,21 @@ def browser_side(rounds: int):
                     box = pg.locator(f".tune-{key} input")
                     if box.input_value() == val:
                         continue
-                    n = ev.inner_text()
+                    n = _evaluation(pg)
                     box.fill(val)
                     box.press("Enter")
-                    pg.wait_for_timeout(800)
-                    assert ev.inner_text() != n
+                    pg.evaluate(UPDATED, n)
                 pg.evaluate(PROBE)
+                assert pg.evaluate("window._plots.length") >= 3
                 handle = pg.locator(".tune-log_rho .noUi-handle")
                 handle.focus()
                 seen, drawn = [], []
                 for i in range(rounds):
-                    n = ev.inner_text()
+                    n = _evaluation(pg)
                     handle.press("ArrowRight" if i % 20 < 10 else "ArrowLeft")
-                    pg.wait_for_timeout(600)     # no polling from here while it redraws
-                    pr = pg.evaluate("window._probe")
-                    assert ev.inner_text() != n and pg.locator("#error_text").count() == 0
+                    pr = pg.evaluate(UPDATED, n)     # awaited in the page: no polling
+                    assert _evaluation(pg) != n and pg.locator("#error_text").count() == 0
+                    assert pr["seen"] > pr["kd"], pr
                     seen.append((pr["seen"] - pr["kd"]) / 1e3)
                     drawn.append((max(pr["draw"], pr["seen"]) - pr["kd"]) / 1e3)
                 seen.sort()
@@ -172,19 +231,26 @@ def main():
     srv = server_side(args.rounds)
     base = baseline(max(5, args.rounds // 3))
     brw = None if args.no_browser else browser_side(args.rounds)
-    print(f"design page update after a rho change, {args.rounds} rounds, ms (min / median)")
-    print(f"{'plant':32s} {'server':>13s} {'numbers shown':>15s} {'all redrawn':>15s} "
-          f"{'baseline PNG':>15s} {'PNG/redrawn':>11s}")
+    print(f"design page update after a rho change, {args.rounds} rounds, ms (min / median); "
+          f"load average {load_average()}")
+    print(f"{'plant':32s} {'server CPU':>13s} {'server wall':>13s} {'numbers shown':>15s} "
+          f"{'all redrawn':>15s} {'baseline CPU':>15s} {'baseline wall':>15s} "
+          f"{'PNG/redrawn':>11s}")
     nan2 = (math.nan, math.nan)
     for i, (label, *_rest) in enumerate(PLANTS):
         s, bs = srv[i], base[i]
         seen, drawn = brw[i] if brw else (nan2, nan2)
-        print(f"{label:32s} {s[0] * 1e3:5.1f} / {s[1] * 1e3:5.1f} {seen[0] * 1e3:6.1f} / "
+        print(f"{label:32s} {s.cpu_min * 1e3:5.1f} / {s.cpu_med * 1e3:5.1f} "
+              f"{s.wall_min * 1e3:5.1f} / {s.wall_med * 1e3:5.1f} {seen[0] * 1e3:6.1f} / "
               f"{seen[1] * 1e3:6.1f} {drawn[0] * 1e3:6.1f} / {drawn[1] * 1e3:6.1f} "
-              f"{bs[0] * 1e3:6.1f} / {bs[1] * 1e3:6.1f} {bs[1] / drawn[1]:10.1f}x")
-    print("ms, min / median. server: Page.update() alone; numbers shown: key press on the rho "
-          "slider until the frame\nwith the new evaluation's numbers; all redrawn: until the "
-          "last canvas drawing call of the plots.\ntarget: <= 150 ms per update (issue 14)")
+              f"{bs.cpu_min * 1e3:6.1f} / {bs.cpu_med * 1e3:6.1f} {bs.wall_min * 1e3:6.1f} / "
+              f"{bs.wall_med * 1e3:6.1f} {bs.wall_med / drawn[1]:10.1f}x")
+    print("ms, min / median. server: Page.update() alone, this process's CPU time and wall "
+          "time; numbers shown: key\npress on the rho slider until the frame with the new "
+          "evaluation's numbers; all redrawn: until the\nlast canvas drawing call of the plots "
+          "(both wall time in the browser: the page's own update signal,\nthen every plot "
+          "painted); baseline: lqr_2dof, analysis and a matplotlib PNG in this process.\n"
+          "target: <= 150 ms per update (issue 14)")
 
 
 if __name__ == "__main__":
