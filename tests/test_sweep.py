@@ -111,14 +111,13 @@ def test_without_corners_the_variants_are_the_samples(tmp_path):
     assert u.shape == (12, 4) and not np.any(np.all((u == 0) | (u == 1), axis=1))
 
 
-def test_a_chunk_file_with_missing_rows_is_run_again(tmp_path):
-    """A chunk counts as done only with its 8 variants x 2 controllers rows."""
+def test_a_chunk_holds_its_variants_times_the_controllers_rows(tmp_path):
+    """8 variants x 2 controllers rows a chunk, the last one short (28 variants); a chunk
+    file with other rows is refused when the store opens
+    (test_an_edited_or_truncated_chunk_is_refused_naming_it)."""
     spec = load_sweep(sweep_file(tmp_path, samples=12, chunk=8))
     store = SweepStore(tmp_path / "out", spec).open()
     assert store.rows_expected(0) == 16 and store.rows_expected(3) == 8   # 28 variants
-    pq.write_table(pa.table({"variant": np.arange(15)}), store.chunk_path(0))
-    pq.write_table(pa.table({"variant": np.arange(16)}), store.chunk_path(1))
-    assert store.done() == [1]
 
 
 def test_an_output_directory_with_other_files_is_refused(tmp_path, capsys):
@@ -130,7 +129,7 @@ def test_an_output_directory_with_other_files_is_refused(tmp_path, capsys):
 
 
 def test_meets_needs_stability_and_every_bound_with_nan_outside():
-    from twodof.sweep.run import meets
+    from twodof.sweep.spec import meets
     cols = {"stable": np.array([True, False, True, True]),
             "ss_end.q1": np.array([1e-5, 1e-5, np.nan, 1e-5]),
             "ss_end.q2": np.array([1e-5, 1e-5, 1e-5, 2e-4])}

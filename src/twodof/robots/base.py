@@ -159,9 +159,15 @@ class RigidRobot:
     FLEXIBLE: ClassVar[bool] = False
 
     def engine_rows(self, nb: int):
-        """(P, K, J): parameter rows for nb batch members; K, J are empty for rigid joints."""
-        return (_rows(self.param_matrix(self.batch_shape).reshape(-1, len(self.PARAMETERS)), nb),
-                np.zeros((nb, 0)), np.zeros((nb, 0)))
+        """(P, K, J): parameter rows for nb batch members; K, J are empty for rigid joints.
+        New arrays at every call (a caller may write into them), copied from the rows
+        made once per robot and nb."""
+        memo = self.__dict__.setdefault("_rows", {})
+        P = memo.get(nb)
+        if P is None:
+            P = memo[nb] = _rows(self.param_matrix(self.batch_shape).reshape(
+                -1, len(self.PARAMETERS)), nb)
+        return P.copy(), np.zeros((nb, 0)), np.zeros((nb, 0))
 
     def param_matrix(self, shape=None) -> np.ndarray:
         """Parameters as rows in kernel order, shape (*shape, P) (default: batch_shape)."""
@@ -270,15 +276,32 @@ class RigidRobot:
 
     # ------------------------------------------------------------- variants
     def with_params(self, **changes) -> "RigidRobot":
-        """A copy with some parameters replaced (arrays make a batch)."""
+        """A copy with some parameters replaced (arrays make a batch). The same changes
+        of numbers give the same robot object (robots are immutable): an event that
+        attaches a load builds it once, not at every run."""
         unknown = [k for k in changes if k not in self.params]
         if unknown:
             raise RobotError(f"{self.name}: unknown parameters {unknown}; known: "
                              f"{sorted(self.params)}")
+        key = None
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in
+               changes.values()):
+            key = tuple(sorted((k, float(v)) for k, v in changes.items()))
+            hit = self.__dict__.setdefault("_variants", {}).get(key)
+            if hit is not None:
+                return hit
         p = dict(self.params)
         p.update(changes)
-        return type(self)(params=p, joint_types=self.joint_types, joint_names=self.joint_names,
-                          joint_limits=self.joint_limits, name=self.name, source=self.source)
+        out = self._made(p)
+        if key is not None and len(self._variants) < 64:
+            self._variants[key] = out
+        return out
+
+    def _made(self, params) -> "RigidRobot":
+        """This robot with other parameters (a subclass with more fields overrides it)."""
+        return type(self)(params=params, joint_types=self.joint_types,
+                          joint_names=self.joint_names, joint_limits=self.joint_limits,
+                          name=self.name, source=self.source)
 
     def with_load(self, mL: float, JL: float) -> "RigidRobot":
         """The robot carrying a load of mass mL (kg) and inertia JL (kg m²) at the end effector."""

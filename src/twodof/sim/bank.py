@@ -142,7 +142,7 @@ def control_for(robot, controllers, free, umax, dt, error):
     return ctrl, {"T": T, "mode": "rigid" if flexible else "per joint"}
 
 
-def rest_states(ctrl, q0, u_target):
+def rest_states(ctrl, q0, u_target, basis=None):
     """Controller states of bank 0 at rest: every joint held at q0 (its reference at q0 as
     well, speeds zero) with output u_target (N m), as if the controllers had held the
     robot there before t = 0. q0, u_target: (nb, n); returns (nb, number of states).
@@ -151,12 +151,23 @@ def rest_states(ctrl, q0, u_target):
     sampled (x = A x + B w), with u = x_0 + D w. With integral action (A, or I − A,
     singular) the fixed points form a line and the one with u = u_target is taken;
     without, the fixed point is unique and u is what it gives. Linear in (w, u_target):
-    solved once per joint for unit inputs, then applied to every batch member."""
-    BO, BF, BD = ctrl.BO, ctrl.BF, ctrl.BD
+    solved once per joint for unit inputs (:func:`rest_basis`, or `basis` if given),
+    then applied to every batch member."""
     q0 = np.asarray(q0, float)
     u_target = np.asarray(u_target, float)
     nb, n = q0.shape
-    out = np.zeros((nb, int(BO[0, n])))
+    out = np.zeros((nb, int(ctrl.BO[0, n])))
+    for i, s0, s1, xq, xu in (rest_basis(ctrl) if basis is None else basis):
+        out[:, s0:s1] = q0[:, i:i + 1] * xq[None, :] + u_target[:, i:i + 1] * xu[None, :]
+    return out
+
+
+def rest_basis(ctrl) -> list:
+    """(joint, first state, end state, x per unit q0, x per unit u_target) of every joint
+    with states: :func:`rest_states`' solutions for unit inputs (a bank's constant)."""
+    BO, BF, BD = ctrl.BO, ctrl.BF, ctrl.BD
+    n = BO.shape[1] - 1
+    basis = []
     for i in range(n):
         s0, s1 = int(BO[0, i]), int(BO[0, i + 1])
         m = s1 - s0
@@ -180,5 +191,5 @@ def rest_states(ctrl, q0, u_target):
             K = np.vstack([M, C])
             xq = np.linalg.lstsq(K, np.concatenate([sign * Bw, [-Dw]]), rcond=None)[0]
             xu = np.linalg.lstsq(K, np.concatenate([np.zeros(m), [1.0]]), rcond=None)[0]
-        out[:, s0:s1] = q0[:, i:i + 1] * xq[None, :] + u_target[:, i:i + 1] * xu[None, :]
-    return out
+        basis.append((i, s0, s1, xq, xu))
+    return basis

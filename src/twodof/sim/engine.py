@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import TwoDOFError
 from . import layout
-from .bank import rest_states, control_for
+from .bank import control_for, rest_basis, rest_states
 from .events import Event
 from .friction import FrictionError, no_friction
 from .sensors import SensorError, exact
@@ -383,7 +383,8 @@ def _initial_states(plan, ctrl, REF, nb, free, flexible) -> np.ndarray:
         rigid = getattr(robot, "rigid", robot)     # a flexible robot: K (qM - q) = G(q)
         u_hold = np.broadcast_to(rigid.terms(q0, np.zeros_like(q0))[1], (nb, n))
         u_hold = u_hold - REF[0, layout.UFF][None, :]
-        xc[:, :int(ctrl.BO[0, n])] = rest_states(ctrl, q0, u_hold * free[None, :])
+        basis = _memo("rest", (id(ctrl),), (ctrl,), lambda: rest_basis(ctrl))
+        xc[:, :int(ctrl.BO[0, n])] = rest_states(ctrl, q0, u_hold * free[None, :], basis)
     return np.ascontiguousarray(np.concatenate([x0, xc], axis=1))
 
 
