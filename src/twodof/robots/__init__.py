@@ -84,6 +84,40 @@ def load(name: str, params="real") -> RigidRobot:
         name = os.fspath(name)
     if not isinstance(name, str):
         raise RobotError(f"robot name must be a string, got {name!r}")
+    key = _load_key(name, params)
+    hit = _LOADED.get(key) if key is not None else None
+    if hit is None:
+        hit = _load(name, params)
+        if key is not None:
+            if len(_LOADED) >= 64:
+                _LOADED.pop(next(iter(_LOADED)))
+            _LOADED[key] = hit
+    return hit
+
+
+#: robots loaded by name and parameter set: robots are immutable, so one object serves
+#: every call (a scenario run loads its plant and its design model; reading the parameter
+#: file and validating the robot again each time was a tenth of a simulation)
+_LOADED: dict = {}
+
+
+def _load_key(name, params):
+    """The cache key of load(name, params), or None when it is not cached (a dict of
+    parameters); a robot file's key holds its modification time and size."""
+    if not isinstance(params, str):
+        return None
+    if name.lower().endswith(".toml"):
+        try:
+            st = os.stat(name)
+        except OSError:
+            return None                   # load names the problem
+        return (os.path.realpath(name), st.st_mtime_ns, st.st_size, params)
+    # a kind registered anew (an edited model) is another robot
+    kind = registry.get(name).key if name in registry.kinds() else None
+    return (name, params, kind)
+
+
+def _load(name, params):
     if name.lower().endswith(".toml"):
         return _load_file(name, params)
     if name in ARMS:
