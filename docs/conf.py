@@ -34,6 +34,7 @@ extensions = [
     "cli_reference",
     "optional_include",
     "plain_docstrings",
+    "reexports",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -59,6 +60,18 @@ numpydoc_attributes_as_param_list = True
 numpydoc_xref_param_type = False
 
 intersphinx_mapping = {}             # no network at build time
+
+# every cross-reference must resolve (-n with -W: a broken one fails the build), except
+# those to private names (a docstring may point at a helper by name) and to the standard
+# library and numpy, which this site does not document (no intersphinx: no network)
+nitpicky = True
+nitpick_ignore_regex = [
+    (r"py:.*", r"(.*\.)?_[A-Za-z]\w*(\..*)?"),
+    (r"py:class", r"(ValueError|TypeError|RuntimeError|KeyError|IndexError|OSError|Warning|"
+                  r"UserWarning|Exception|ArithmeticError|object|dict|tuple|list|str|float|"
+                  r"int|bool|enum\.Enum|typing\..*|numpy\..*|np\..*|abc\.ABC|"
+                  r"argparse\..*|threading\..*|pathlib\..*|collections\..*)"),
+]
 
 
 
