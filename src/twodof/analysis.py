@@ -41,7 +41,19 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class Loop:
-    """The closed loop of a plant c/a with a 2DOF (or 1DOF) controller."""
+    """The closed loop of a plant c/a with a 2DOF (or 1DOF) controller.
+
+    Made by :func:`loop`; its properties are the transfer functions of (3.7)–(3.12).
+
+    Parameters
+    ----------
+    c, a : ndarray
+        The plant c(s)/a(s), highest power first.
+    h, q, k : ndarray
+        The controller of (3.3).
+    name : str
+        The label in tables and plots.
+    """
 
     c: np.ndarray
     a: np.ndarray
@@ -62,6 +74,7 @@ class Loop:
 
     @property
     def stable(self) -> bool:
+        """Whether every root of δ (3.5) has a negative real part."""
         return bool(np.all(self.poles.real < 0))
 
     @property
@@ -113,6 +126,33 @@ def loop(controller, plant=None, name: str | None = None) -> Loop:
 
     `plant` is (num, den); it defaults to ``controller.plant`` for designed
     2DOF controllers. PD/PID objects need it given.
+
+    Parameters
+    ----------
+    controller : Controller2DOF, PD, PID or PolynomialController
+        Anything with polynomials h, q, k.
+    plant : (num, den), optional
+        c(s), a(s); required unless the controller carries its plant.
+    name : str, optional
+        The label; default the controller's name.
+
+    Returns
+    -------
+    Loop
+
+    Raises
+    ------
+    DesignError
+        No plant given for a controller that carries none.
+    PlantError
+        A plant :func:`twodof.design.check_plant` refuses.
+
+    Examples
+    --------
+    >>> import twodof
+    >>> lp = twodof.loop(twodof.lqr_2dof([1], [1, 0, 0], rho=1e11, sigma=1e4))
+    >>> round(lp.S_inf, 6)        # Table 3.1 prints the grid value 1.7382
+    1.740391
     """
     if plant is None:
         plant = getattr(controller, "plant", None)
@@ -128,7 +168,15 @@ def loop(controller, plant=None, name: str | None = None) -> Loop:
 
 @dataclass(frozen=True)
 class Peak:
-    """A supremum of |G(jω)|: its value and the frequency (rad/s) where it occurs."""
+    """A supremum of |G(jω)|: its value and the frequency (rad/s) where it occurs.
+
+    Parameters
+    ----------
+    value : float
+        The supremum.
+    omega : float
+        Where it is reached, rad/s (inf for a supremum approached as ω → ∞).
+    """
 
     value: float
     omega: float
@@ -182,6 +230,25 @@ def hinf_norm(G: TransferFunction) -> Peak:
     sit 1e-4 apart); a log grid; ω = 0 and ω → ∞. Every local maximum of the
     candidate sequence is then zoomed into (three levels of 41-point grids
     between its neighbours) and polished by a bounded scalar search.
+
+    Parameters
+    ----------
+    G : TransferFunction
+        Stable and proper.
+
+    Returns
+    -------
+    Peak
+
+    Raises
+    ------
+    DesignError
+        G is unstable (the norm is not defined).
+
+    Notes
+    -----
+    Checked against 40-digit arithmetic (mpmath) in the tests, where python-control's
+    Hamiltonian bisection is off by up to 1e-3 on heavily weighted loops.
     """
     if not G.is_stable():
         raise DesignError("the H-infinity norm of an unstable transfer function is infinite")
@@ -229,6 +296,22 @@ class Margins:
     smallest angle between L(jω_c) and −1 over the gain crossovers ω_c, the
     phase change that would put a closed-loop pole on the jω axis; where
     the standard 180° + ∠L is positive it is the same number.
+
+    Parameters
+    ----------
+    gm, w_gm : float
+        Upper gain margin (factor) and its phase crossover, rad/s.
+    gm_lower, w_gm_lower : float
+        Gain reduction margin (factor) and its phase crossover, rad/s.
+    pm, w_pm : float
+        Phase margin, degrees, and its gain crossover, rad/s.
+    S_inf, w_S : float
+        ‖S‖∞ (3.17) and where it is reached, rad/s.
+    gm_bound, gm_lower_bound, pm_bound : float
+        The bounds ‖S‖∞ implies (3.18): gm ≥ gm_bound, gm_lower ≤ gm_lower_bound,
+        pm ≥ pm_bound (degrees).
+    phase_crossovers, gain_crossovers : ndarray, optional
+        Every crossover found, rad/s.
     """
 
     gm: float
@@ -246,6 +329,7 @@ class Margins:
     gain_crossovers: np.ndarray = field(repr=False, default=None)
 
     def as_dict(self) -> dict:
+        """The margins as a dict of floats (JSON-ready: inf and NaN as None)."""
         d = {k: getattr(self, k) for k in ("gm", "w_gm", "gm_lower", "w_gm_lower", "pm", "w_pm",
                                            "S_inf", "w_S", "gm_bound", "gm_lower_bound",
                                            "pm_bound")}
@@ -253,7 +337,24 @@ class Margins:
 
 
 def margin_bounds(S_inf: float) -> tuple[float, float, float]:
-    """(3.18): gm ≥ S̄/(S̄−1), gm_lower ≤ S̄/(S̄+1), pm ≥ 2 asin(1/(2S̄)) (degrees)."""
+    """(3.18): gm ≥ S̄/(S̄−1), gm_lower ≤ S̄/(S̄+1), pm ≥ 2 asin(1/(2S̄)) (degrees).
+
+    Parameters
+    ----------
+    S_inf : float
+        ‖S‖∞ = S̄ > 1.
+
+    Returns
+    -------
+    gm_bound, gm_lower_bound, pm_bound : float
+        Factor, factor, degrees.
+
+    Examples
+    --------
+    >>> from twodof.analysis import margin_bounds
+    >>> [round(b, 4) for b in margin_bounds(2.0)]      # S̄ = 2: GM ≥ 2, PM ≥ 28.96°
+    [2.0, 0.6667, 28.955]
+    """
     gm_b = S_inf / (S_inf - 1.0) if S_inf > 1 else math.inf
     pm_b = math.degrees(2 * math.asin(min(1.0, 1.0 / (2 * S_inf))))
     return gm_b, S_inf / (S_inf + 1.0), pm_b
@@ -261,7 +362,23 @@ def margin_bounds(S_inf: float) -> tuple[float, float, float]:
 
 def margins(lp: Loop) -> Margins:
     """Gain and phase margins of L = c h/(a k), from the polynomial crossing
-    equations Im[N(jω) D(−jω)] = 0 and |N(jω)|² = |D(jω)|²."""
+    equations Im[N(jω) D(−jω)] = 0 and |N(jω)|² = |D(jω)|².
+
+    Parameters
+    ----------
+    lp : Loop
+        A stable loop.
+
+    Returns
+    -------
+    Margins
+        With the bounds of (3.18).
+
+    Raises
+    ------
+    DesignError
+        The loop is unstable.
+    """
     N, D = poly.mul(lp.c, lp.h), poly.mul(lp.a, lp.k)
     w0 = poly.natural_frequency(lp.delta)
     Ns, Ds = poly.scale(N, w0), poly.scale(D, w0)
@@ -299,7 +416,20 @@ def margins(lp: Loop) -> Margins:
 # --------------------------------------------------------------------------- loop conditions
 
 def default_omega(lp: Loop, n: int = 2000) -> np.ndarray:
-    """Log-spaced ω (rad/s) three decades either side of the loop's natural frequencies."""
+    """Log-spaced ω (rad/s) three decades either side of the loop's natural frequencies.
+
+    Parameters
+    ----------
+    lp : Loop
+        The loop.
+    n : int
+        Number of points.
+
+    Returns
+    -------
+    ndarray
+        rad/s.
+    """
     r = np.concatenate([poly.roots(lp.delta), poly.roots(lp.a), poly.roots(lp.k)])
     m = np.abs(r[np.abs(r) > 0])
     lo = (m.min() if m.size else 1.0) / 1e3
@@ -314,6 +444,23 @@ class LoopCheck:
     `margin` is the ratio (allowed / actual) at each ω; the condition holds
     where it is > 1. `failing` lists the ω intervals (rad/s) where it fails,
     crossings refined by root finding.
+
+    Parameters
+    ----------
+    name : str
+        "disturbance", "unmodelled" or "noise".
+    equation : str
+        The condition checked, with its equation number.
+    omega : ndarray
+        The frequency grid, rad/s.
+    margin : ndarray
+        allowed / actual at each ω.
+    failing : tuple of (float, float)
+        The intervals where the condition fails, rad/s.
+    worst : float
+        The smallest margin on the grid.
+    w_worst : float
+        Where it is, rad/s.
     """
 
     name: str
@@ -326,6 +473,7 @@ class LoopCheck:
 
     @property
     def holds(self) -> bool:
+        """Whether the condition holds at every frequency checked (no failing interval)."""
         return not self.failing
 
 
@@ -361,6 +509,24 @@ def disturbance_weight(num, den, amplitude: float) -> TransferFunction:
 
     A step T_d = A/s at the plant input gives the output disturbance
     d = (c/a)(A/s), the impulse response of W_s = A c / (s a).
+
+    Parameters
+    ----------
+    num, den : array_like
+        The plant c(s), a(s).
+    amplitude : float
+        The step's amplitude A, N m (N for a prismatic joint), > 0.
+
+    Returns
+    -------
+    TransferFunction
+        W_s(s).
+
+    Examples
+    --------
+    >>> from twodof.analysis import disturbance_weight
+    >>> disturbance_weight([1], [1, 0, 0], 2.0)       # (3.69): W_s = 2/s³
+    TransferFunction(W_s: num=[2.0], den=[1.0, 0.0, 0.0, 0.0])
     """
     c, a = check_plant(num, den)
     return TransferFunction(float(amplitude) * c, poly.mul(a, [1.0, 0.0]), "W_s")
@@ -383,6 +549,21 @@ def check_disturbance(lp: Loop, W_s: TransferFunction, omega=None, exact: bool =
     Default: |L| > |W_s| (3.30), the low-frequency form, checked where
     |W_s| ≥ 1 (where the disturbance has energy, (3.27)). With `exact`:
     |S W_s| < 1 (3.28) at every ω.
+
+    Parameters
+    ----------
+    lp : Loop
+        The loop.
+    W_s : TransferFunction
+        The disturbance weight (:func:`disturbance_weight`).
+    omega : array_like, optional
+        Frequencies to check, rad/s (default :func:`default_omega`).
+    exact : bool
+        Check (3.28) instead of (3.30).
+
+    Returns
+    -------
+    LoopCheck
     """
     omega = default_omega(lp) if omega is None else omega
     if exact:
@@ -393,7 +574,21 @@ def check_disturbance(lp: Loop, W_s: TransferFunction, omega=None, exact: bool =
 
 
 def check_unmodelled(lp: Loop, W_c: TransferFunction, omega=None) -> LoopCheck:
-    """Robust stability to unmodelled dynamics: |L W_c| < |1 + L| (3.23), every ω."""
+    """Robust stability to unmodelled dynamics: |L W_c| < |1 + L| (3.23), every ω.
+
+    Parameters
+    ----------
+    lp : Loop
+        The loop.
+    W_c : TransferFunction
+        The multiplicative uncertainty weight of (3.20)–(3.21).
+    omega : array_like, optional
+        Frequencies to check, rad/s.
+
+    Returns
+    -------
+    LoopCheck
+    """
     omega = default_omega(lp) if omega is None else omega
 
     def ratio(w):
@@ -408,6 +603,21 @@ def check_noise(lp: Loop, W_eta: TransferFunction, omega=None, exact: bool = Fal
     Default: |L| < |W_η|⁻¹ (3.33), the high-frequency form, checked where
     |W_η| ≥ 1 (where the noise has energy, (3.32)). With `exact`:
     |C W_η| < 1 (from 3.31) at every ω.
+
+    Parameters
+    ----------
+    lp : Loop
+        The loop.
+    W_eta : TransferFunction
+        The noise weight of (3.31)–(3.32).
+    omega : array_like, optional
+        Frequencies to check, rad/s.
+    exact : bool
+        Check |C W_η| < 1 instead of (3.33).
+
+    Returns
+    -------
+    LoopCheck
     """
     omega = default_omega(lp) if omega is None else omega
     if exact:
@@ -418,5 +628,18 @@ def check_noise(lp: Loop, W_eta: TransferFunction, omega=None, exact: bool = Fal
 
 
 def error_response(lp: Loop, omega) -> np.ndarray:
-    """Error frequency response e/r at jω (3.11); zero at the reference modes."""
+    """Error frequency response e/r at jω (3.11); zero at the reference modes.
+
+    Parameters
+    ----------
+    lp : Loop
+        The loop.
+    omega : array_like
+        rad/s.
+
+    Returns
+    -------
+    ndarray
+        Complex e/r(jω).
+    """
     return lp.E.freqresp(omega)

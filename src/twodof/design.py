@@ -49,6 +49,19 @@ class PolynomialController:
 
     1DOF controllers (PD, PID) are the special case q = h. Arrays are
     read-only; the object is immutable.
+
+    Parameters
+    ----------
+    h, q, k : array_like
+        The polynomials h(s), q(s), k(s) of (3.3), highest power first (or of z for a
+        digital controller); deg q, deg h ≤ deg k for a proper controller (3.4).
+    name : str
+        The label in tables and plots.
+
+    Raises
+    ------
+    PolynomialError
+        A polynomial that is empty, not numeric or not finite.
     """
 
     h: np.ndarray
@@ -77,7 +90,49 @@ class PolynomialController:
 
 @dataclass(frozen=True, eq=False)
 class DesignData:
-    """Intermediate polynomials and choices of a 2DOF design (3.52)–(3.61)."""
+    """Intermediate polynomials and choices of a 2DOF design (3.52)–(3.61).
+
+    Kept on every :class:`Controller2DOF` as ``ctrl.data``; the controller file stores
+    them, and loading it checks the design identity with them.
+
+    Parameters
+    ----------
+    method : {"lqr", "placement", "robust-placement"}
+        "lqr": the robust LQR procedure (3.6.3); "placement": (3.38)–(3.43) (3.6.1);
+        "robust-placement": given poles with the robust steps (3.57)–(3.59).
+    rho, sigma : float or None
+        The weights of (3.44) and (3.51); None for a placement.
+    reference : str
+        "step", "ramp", "sine", "custom" or "none".
+    p_r : ndarray
+        The reference modes p_r(s) (3.52), monic.
+    p_r_bar : ndarray
+        The modes not in a: ā = a·p̄_r (3.53).
+    a_bar : ndarray
+        ā(s) of (3.53).
+    delta_F_bar : ndarray
+        The desired closed-loop polynomial δ̄F of degree n̄, (3.55) or (3.56).
+    q_hat : ndarray
+        The observer polynomial q̂, monic, degree n − 1 (3.51).
+    k_bar : ndarray
+        k̄ of (3.57), monic, degree n − 1.
+    q_bar, h_hat : ndarray
+        q̄ and ĥ of (3.58).
+    delta : ndarray
+        δ = a k + c h = δ̄F q̂ (3.5), (3.57).
+    poles : {"extended", "separate", "placed"}
+        How δ̄F was chosen: (3.55), (3.56) or given.
+    a_bar_method : {"product", "lcm"}
+        ā = a p_r, or the least common multiple of a and p_r.
+    h_hat_choice : {"monic", "minimal"}
+        How the free constant of (3.58) was fixed.
+    delta_r : ndarray, optional
+        δ_r of (3.56).
+    w0 : float, optional
+        The sine reference's frequency, rad/s.
+    residuals : dict
+        Identity name -> its relative residual (:func:`twodof.poly.relative_residual`).
+    """
 
     method: str                    #: "lqr" (3.6.3), "placement" (3.6.1) or "robust-placement"
     rho: float | None              #: output-error weight of (3.44)
@@ -110,18 +165,28 @@ class DesignData:
 class Controller2DOF(PolynomialController):
     """A designed 2DOF controller with its plant and design data.
 
-    Attributes
+    Made by :func:`lqr_2dof`, :func:`place_2dof` and :func:`robust_2dof`; immutable.
+
+    Parameters
     ----------
     h, q, k : ndarray
-        Controller polynomials of (3.3), (3.59).
+        Controller polynomials of (3.3), (3.59), highest power first.
+    name : str
+        The label in tables and plots.
     num, den : ndarray
         Plant c(s), a(s) the design used (den normalized to a positive
         leading coefficient).
     closed_loop_poles : ndarray
-        Roots of δ̄F, the poles of T = c q̄ / δ̄F (3.61).
+        Roots of δ̄F, the poles of T = c q̄ / δ̄F (3.61), rad/s.
     observer_poles : ndarray
-        Roots of q̂, cancelled in T, present in S and C.
+        Roots of q̂, cancelled in T, present in S and C, rad/s.
     data : DesignData
+        The intermediate polynomials and choices.
+
+    See Also
+    --------
+    twodof.analysis.loop : the closed loop of this controller and its plant.
+    twodof.ctrlfile.save_controller : write it to a controller file.
     """
 
     num: np.ndarray = None
@@ -152,8 +217,16 @@ class Controller2DOF(PolynomialController):
 def check_plant(num, den) -> tuple[np.ndarray, np.ndarray]:
     """Validate a plant c/a against (3.2): strictly proper and coprime.
 
-    Returns (c, a) with a normalized to a positive leading coefficient (both
-    polynomials multiplied by −1 if needed: the transfer function is unchanged).
+    Parameters
+    ----------
+    num, den : array_like
+        c(s) and a(s), highest power first.
+
+    Returns
+    -------
+    c, a : ndarray
+        The plant with a normalized to a positive leading coefficient (both
+        polynomials multiplied by −1 if needed: the transfer function is unchanged).
 
     Raises
     ------
@@ -161,6 +234,13 @@ def check_plant(num, den) -> tuple[np.ndarray, np.ndarray]:
         deg c ≥ deg a, or c and a share a root.
     PolynomialError
         Empty, non-numeric or non-finite coefficients.
+
+    Examples
+    --------
+    >>> from twodof.design import check_plant
+    >>> c, a = check_plant([1], [-1, 0, 0])       # -1/(-s^2) is 1/s^2, a made positive
+    >>> print(c, a[0])
+    [-1.] 1.0
     """
     c = poly.as_poly(num, "plant numerator")
     a = poly.as_poly(den, "plant denominator")
@@ -177,7 +257,28 @@ def check_plant(num, den) -> tuple[np.ndarray, np.ndarray]:
 
 
 def check_positive(value, name: str, error=DesignError, unit: str = "") -> float:
-    """`value` as a float, or `error` naming it unless it is a finite number > 0."""
+    """`value` as a float, or `error` naming it unless it is a finite number > 0.
+
+    Parameters
+    ----------
+    value : object
+        What was given.
+    name : str
+        Its name in the message.
+    error : type
+        The exception class raised (a :class:`~twodof.errors.TwoDOFError`).
+    unit : str
+        The unit shown in the message, e.g. "s".
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    TwoDOFError
+        Of class `error`: `value` is not a finite real number > 0 (a bool is not a number).
+    """
     try:
         v = float(value)
     except (TypeError, ValueError) as e:
@@ -188,15 +289,55 @@ def check_positive(value, name: str, error=DesignError, unit: str = "") -> float
 
 
 def check_weight(value, name: str) -> float:
-    """A weight ρ or σ must be a finite number > 0 (3.47)."""
+    """A weight ρ or σ must be a finite number > 0 (3.47).
+
+    Parameters
+    ----------
+    value : float
+        The weight.
+    name : str
+        "rho" or "sigma", for the message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    WeightError
+        The weight is not a finite number > 0.
+    """
     return check_positive(value, name, WeightError)
 
 
 def reference_modes(reference="step", w0: float | None = None) -> tuple[np.ndarray, str]:
     """Reference modes p_r(s) of (3.52): step s, ramp s², sine s² + ω0².
 
-    `reference` may be an explicit monic-able coefficient array whose roots
-    lie on the imaginary axis. Returns (p_r monic, label).
+    Parameters
+    ----------
+    reference : {"step", "ramp", "sine"} or array_like
+        A named reference, or explicit coefficients of a polynomial whose roots lie on the
+        imaginary axis (made monic).
+    w0 : float, optional
+        The sine's frequency ω0, rad/s (required for "sine").
+
+    Returns
+    -------
+    p_r : ndarray
+        Monic, highest power first.
+    label : str
+        "step", "ramp", "sine" or "custom".
+
+    Raises
+    ------
+    DesignError
+        An unknown name, a sine without w0, or modes off the imaginary axis.
+
+    Examples
+    --------
+    >>> from twodof.design import reference_modes
+    >>> reference_modes("sine", w0=2.0)
+    (array([1., 0., 4.]), 'sine')
     """
     if isinstance(reference, str):
         ref = reference.lower()
@@ -249,6 +390,27 @@ def lqr_factor(num, den, rho) -> np.ndarray:
 
     Its roots are the closed-loop poles of the LQR minimizing
     ∫ ρ (y − r)² + u² dt (3.44). Leading coefficient = that of a.
+
+    Parameters
+    ----------
+    num, den : array_like
+        The plant c(s), a(s) (checked by :func:`check_plant`).
+    rho : float
+        The output-error weight ρ > 0 of (3.44).
+
+    Returns
+    -------
+    ndarray
+        δF*(s), degree n = deg a.
+
+    Raises
+    ------
+    PlantError, WeightError
+        A plant or weight that :func:`check_plant` or :func:`check_weight` refuses.
+
+    References
+    ----------
+    Bisso (1999), (3.47)–(3.50); Anderson and Moore (1989).
     """
     c, a = check_plant(num, den)
     rho = check_weight(rho, "rho")
@@ -257,12 +419,55 @@ def lqr_factor(num, den, rho) -> np.ndarray:
 
 
 def lqr_poles(num, den, rho) -> np.ndarray:
-    """LQR optimal closed-loop poles, the n stable roots of (3.49)–(3.50)."""
+    """LQR optimal closed-loop poles, the n stable roots of (3.49)–(3.50).
+
+    Parameters
+    ----------
+    num, den : array_like
+        The plant c(s), a(s).
+    rho : float
+        The output-error weight ρ > 0 of (3.44).
+
+    Returns
+    -------
+    ndarray
+        n complex roots, rad/s.
+
+    Raises
+    ------
+    PlantError, WeightError
+        A bad plant or weight.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from twodof.design import lqr_poles
+    >>> np.round(lqr_poles([1], [1, 0, 0], rho=1e4), 4)     # 1/s^2: 10 (-1 ± j)/sqrt(2)
+    array([-7.0711+7.0711j, -7.0711-7.0711j])
+    """
     return poly.roots(lqr_factor(num, den, rho))
 
 
 def observer_factor(num, den, sigma) -> np.ndarray:
-    """Stable spectral factor δH* of a a* + σ c c*, (3.51)."""
+    """Stable spectral factor δH* of a a* + σ c c*, (3.51).
+
+    Parameters
+    ----------
+    num, den : array_like
+        The plant c(s), a(s).
+    sigma : float
+        The observer weight σ > 0 of (3.51).
+
+    Returns
+    -------
+    ndarray
+        δH*(s), degree n.
+
+    Raises
+    ------
+    PlantError, WeightError
+        A bad plant or weight.
+    """
     c, a = check_plant(num, den)
     sigma = check_weight(sigma, "sigma")
     return poly.spectral_factor(poly.add(poly.mul(a, poly.mirror(a)),
@@ -274,6 +479,25 @@ def observer_poles(num, den, sigma, reduced: bool = False) -> np.ndarray:
 
     With `reduced`, the n − 1 poles of a reduced-order observer, chosen by
     :func:`twodof.poly.real_part_reduction`.
+
+    Parameters
+    ----------
+    num, den : array_like
+        The plant c(s), a(s).
+    sigma : float
+        The observer weight σ > 0.
+    reduced : bool
+        n − 1 poles (the fastest mode reduced by one order) instead of n.
+
+    Returns
+    -------
+    ndarray
+        The poles, rad/s.
+
+    Raises
+    ------
+    PlantError, WeightError
+        A bad plant or weight.
     """
     r = poly.roots(observer_factor(num, den, sigma))
     return poly.real_part_reduction(r) if reduced else r
@@ -328,6 +552,36 @@ def robust_2dof(num, den, p_r, delta_F_bar, q_hat, *, a_bar: str = "product",
 
     Then h − q = p_r ĥ and a k = ā k̄ contain the modes of p_r (3.60), so the
     steady-state error is zero for any plant the loop keeps stable.
+
+    Parameters
+    ----------
+    num, den : array_like
+        The plant c(s), a(s).
+    p_r : array_like
+        The reference modes (3.52), e.g. from :func:`reference_modes`.
+    delta_F_bar : array_like
+        δ̄F, stable, of degree n̄.
+    q_hat : array_like
+        q̂, monic, stable, of degree n − 1.
+    a_bar : {"product", "lcm"}
+        ā = a p_r, or the least common multiple of a and p_r (3.53).
+    h_hat : {"monic", "minimal"}
+        How the free constant of (3.58) is fixed.
+
+    Returns
+    -------
+    Controller2DOF
+
+    Raises
+    ------
+    PlantError
+        A plant :func:`check_plant` refuses, or c and ā not coprime.
+    DesignError
+        Polynomials of the wrong degree, or unstable.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.6.3, (3.57)–(3.61); Wolovich (1995).
     """
     meta = dict(_meta or {})
     c, a = check_plant(num, den)
@@ -488,6 +742,40 @@ def place_2dof(num, den, poles, observer_roots, alpha: float | None = None, *,
 
     With `reference` (as in :func:`lqr_2dof`): `poles` are the n̄ roots of
     δ̄F and the robust procedure (3.57)–(3.59) is applied.
+
+    Parameters
+    ----------
+    num, den : array_like
+        The plant c(s), a(s).
+    poles : array_like
+        The desired closed-loop poles, rad/s (n of them, or n̄ with `reference`).
+    observer_roots : array_like
+        The n − 1 stable roots of q̂, rad/s.
+    alpha : float, optional
+        The gain α of (3.42) (without `reference`).
+    reference : {"step", "ramp", "sine"} or array_like, optional
+        Reference modes for the robust form.
+    w0 : float, optional
+        A sine reference's frequency, rad/s.
+    a_bar : {"product", "lcm"}
+        ā of (3.53), for the robust form.
+    h_hat : {"monic", "minimal"}
+        The free constant of (3.58), for the robust form.
+
+    Returns
+    -------
+    Controller2DOF
+
+    Raises
+    ------
+    PlantError
+        A bad plant.
+    DesignError
+        Wrong number of poles, unstable poles, or complex poles without their conjugates.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.6.1, (3.38)–(3.43).
     """
     c, a = check_plant(num, den)
     n = poly.degree(a)

@@ -9,7 +9,7 @@ joint (a term is a trigonometric polynomial of degree 2 in a revolute angle, a
 parabola in a prismatic travel) over only the joints the term depends on (H_jj
 on the joints after j), each step one vectorized evaluation of all starts. The
 sinusoid's H̄ij and h̄ijk (all n² and n³ of them, the Christoffel symbols from
-the mass matrix, :meth:`RigidRobot.christoffel`) come from :func:`maximize`, a
+the mass matrix, :meth:`~twodof.robots.base.RigidRobot.christoffel`) come from :func:`maximize`, a
 pattern search in which every step evaluates all candidate points and all terms
 in one call.
 
@@ -41,6 +41,27 @@ class JointModel:
     """q_i(s) = (u_i − Td_i)/(H̄ii s² + M2 s + M4): the (num, den) a design takes.
 
     Unpacks as ``num, den = model``. For regulation M2 = 0 and M4 = Ḡi (2.8).
+
+    Parameters
+    ----------
+    joint : int
+        The joint, 0-based.
+    num, den : ndarray
+        c(s) = [1] and a(s) = H̄ii s² + M2 s + M4.
+    mode : {"regulation", "sinusoid"}
+        (2.8) or (2.12).
+    H_bar : float
+        H̄ii = max H_ii(q), kg m² (kg for a prismatic joint).
+    G_bar : float
+        Ḡi = max |G_i(q)|, N m (N).
+    M : dict
+        M1..M4 of (2.10)–(2.11) for "sinusoid".
+    at : dict
+        The configurations where H̄ii ("H") and Ḡi ("G") peak.
+
+    References
+    ----------
+    Bisso (1999), sec. 2.2, (2.5)–(2.12).
     """
 
     joint: int
@@ -88,6 +109,23 @@ def maximize(f, lim, n_grid: int = 9, n_random: int = 4096, refine: int = 16, se
     halved when none improves) down to steps of `rtol` times the box.
 
     Returns (best (F,), at (F, n)): each maximum and the configuration reaching it.
+
+    Parameters
+    ----------
+    f : callable
+        Q (M, n) -> values (M, F).
+    lim : array_like, shape (n, 2)
+        The box, rad or m.
+    n_grid : int
+        Grid points per joint when the grid is small enough.
+    n_random : int
+        Sobol samples otherwise.
+    refine : int
+        Best samples each function's search starts from.
+    seed : int
+        The Sobol scramble's seed.
+    rtol : float
+        The smallest step, relative to the box.
     """
     lim = np.asarray(lim, float)
     n = lim.shape[0]
@@ -126,7 +164,21 @@ def maximize(f, lim, n_grid: int = 9, n_random: int = 4096, refine: int = 16, se
 
 def bound(f, robot, n_grid: int = 9, refine: int = 16) -> float:
     """max over the joint ranges of |f(q)| (f vectorized over leading axes): the scalar
-    case of :func:`maximize`."""
+    case of :func:`maximize`.
+
+    Parameters
+    ----------
+    f : callable
+        q (..., n) -> values (...).
+    robot : RigidRobot
+        Whose joint ranges bound the search.
+    n_grid, refine : int
+        As in :func:`maximize`.
+
+    Returns
+    -------
+    float
+    """
     best, _ = maximize(lambda Q: np.asarray(f(Q), float)[:, None], robot.joint_limits,
                        n_grid=n_grid, refine=refine)
     return float(best[0])
@@ -303,7 +355,7 @@ def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 16384,
     gets :func:`maximize` instead), so 5 (or 3) evaluations give the whole line and its
     maximum. Only the joints a function depends on are searched (H_jj: the joints after
     j). One step for all functions and starts is one evaluation batch of 2n·refine·5
-    configurations, each O(n) for a chain (:meth:`ChainRobot.diag_and_gravity`): O(n²)
+    configurations, each O(n) for a chain (:meth:`~twodof.robots.chain.ChainRobot.diag_and_gravity`): O(n²)
     per batch, n batches per sweep. A start ends when a sweep gains less than `rtol`
     (relative, or 1e-13 of the function's size); every value evaluated in the box
     counts, so each bound is attained at the configuration returned with it. A
@@ -320,6 +372,30 @@ def bound_terms(robot, progress=None, n_grid: int = 9, n_random: int = 16384,
         Called after the samples and after every sweep with the fraction of starts done.
 
     Returns (best (2n,), at (2n, n)): H̄_11..H̄_nn, Ḡ_1..Ḡ_n and where each is attained.
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        A single robot (not a batch).
+    progress : callable(fraction), optional
+        Told the search's progress, 0 to 1.
+    n_grid : int
+        Grid points per joint for few joints.
+    n_random : int
+        Sobol samples.
+    refine : int
+        Best samples each ascent starts from.
+    seed : int
+        The Sobol scramble's seed.
+    rtol : float
+        Relative improvement below which an ascent stops.
+    max_sweeps : int
+        Most coordinate sweeps per start.
+
+    Returns
+    -------
+    H_bar, G_bar : ndarray, shape (n,)
+        The bounds, kg m² (kg) and N m (N).
     """
     lim = np.asarray(robot.joint_limits, float)
     n = lim.shape[0]
@@ -467,12 +543,33 @@ def joint_models(robot, mode: str = "regulation", amplitudes=None, frequencies=N
         More joints than this are refused (:data:`MAX_JOINTS`; for "sinusoid"
         :data:`MAX_SINUSOID_JOINTS`; None: any).
 
-    H̄ii and Ḡi are found by :func:`bound_terms`; the sinusoid's H̄ij and h̄ijk by
-    :func:`maximize` (all n² and n³ of them: that search does not scale with joints).
-
     Returns
     -------
     list of JointModel
+        One per joint; each unpacks as ``num, den``.
+
+    Raises
+    ------
+    LinearizeError
+        A batch of robots, too many joints, an unknown mode, or sinusoid amplitudes and
+        frequencies missing, of the wrong shape or not finite.
+
+    Notes
+    -----
+    H̄ii and Ḡi are found by :func:`bound_terms`; the sinusoid's H̄ij and h̄ijk by
+    :func:`maximize` (all n² and n³ of them: that search does not scale with joints).
+
+    References
+    ----------
+    Bisso (1999), sec. 2.2, (2.8), (2.12).
+
+    Examples
+    --------
+    >>> from twodof import robots
+    >>> from twodof.linearize import joint_models
+    >>> m = joint_models(robots.load("scara4", "nominal"))[0]     # Table 4.4, joint 1
+    >>> round(m.H_bar, 7), m.G_bar
+    (4.2358756, 0.0)
     """
     n = robot.n
     if robot.batch_shape:

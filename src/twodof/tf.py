@@ -18,7 +18,22 @@ __all__ = ["TransferFunction"]
 
 @dataclass(frozen=True, eq=False)
 class TransferFunction:
-    """N(s)/D(s), coefficients highest power first. Time unit s, ω in rad/s."""
+    """N(s)/D(s), coefficients highest power first. Time unit s, ω in rad/s.
+
+    Parameters
+    ----------
+    num, den : array_like
+        N(s) and D(s).
+    name : str
+        A label ("T", "S", ...).
+
+    Examples
+    --------
+    >>> from twodof.tf import TransferFunction
+    >>> G = TransferFunction([1.0], [1.0, 1.0])
+    >>> round(float(abs(G.freqresp([1.0])[0])), 6)   # |1/(j + 1)| = 1/sqrt(2)
+    0.707107
+    """
 
     num: np.ndarray
     den: np.ndarray
@@ -39,17 +54,40 @@ class TransferFunction:
             return poly.polyval(self.num, s) / poly.polyval(self.den, s)
 
     def freqresp(self, omega) -> np.ndarray:
-        """G(jω) for ω in rad/s."""
+        """G(jω) for ω in rad/s.
+
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray
+            Complex values.
+        """
         return self(1j * np.asarray(omega, dtype=float))
 
     def mag(self, omega) -> np.ndarray:
-        """|G(jω)|."""
+        """|G(jω)|.
+
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray
+        """
         return np.abs(self.freqresp(omega))
 
     def poles(self) -> np.ndarray:
+        """Roots of D(s), rad/s."""
         return poly.roots(self.den)
 
     def zeros(self) -> np.ndarray:
+        """Roots of N(s), rad/s."""
         return poly.roots(self.num) if np.any(self.num) else np.zeros(0, dtype=complex)
 
     def is_stable(self) -> bool:
@@ -57,6 +95,7 @@ class TransferFunction:
         return bool(np.all(self.poles().real < 0))
 
     def dcgain(self) -> float:
+        """G(0) (inf for a pole at s = 0)."""
         with np.errstate(divide="ignore", invalid="ignore"):
             return float(self.num[-1] / self.den[-1]) if self.den[-1] != 0 else np.inf
 
