@@ -49,7 +49,7 @@ def _flexible_sets() -> tuple:
 
 def available() -> list[str]:
     """Names accepted by :func:`load`: the registered kinds with a parameter set, the
-    flexible sets, and the arms of example-robot-data (:data:`ARMS`)."""
+    flexible sets, and the arms of example-robot-data (``ARMS``)."""
     kinds = [k for k in registry.kinds() if registry.get(k).data is not None]
     return sorted([*kinds, *_flexible_sets(), *ARMS])
 
@@ -65,7 +65,30 @@ def _data(name: str) -> dict:
 
 def flexible(robot: RigidRobot, K, J) -> FlexibleRobot:
     """Spong's flexible-joint model (2.17)–(2.19) over any rigid model: stiffness K
-    (N m/rad) and rotor inertia J (kg m²) per joint."""
+    (N m/rad) and rotor inertia J (kg m²) per joint.
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        The links' model.
+    K : float or array_like, shape (n,)
+        Joint stiffness, N m/rad.
+    J : float or array_like, shape (n,)
+        Rotor inertia (link side), kg m².
+
+    Returns
+    -------
+    FlexibleRobot
+
+    Raises
+    ------
+    RobotError
+        K or J not finite and > 0, or of the wrong shape.
+
+    References
+    ----------
+    Spong (1987); Bisso (1999), (2.17)–(2.19).
+    """
     return FlexibleRobot(robot, K, J)
 
 
@@ -74,11 +97,37 @@ def load(name: str, params="real") -> RigidRobot:
 
     Parameters
     ----------
-    name : {"planar2", "scara4", "ch3-plant", "planar2-flexible"}
+    name : str or path
+        A robot of :func:`available`: the dissertation's ("planar2", "scara4",
+        "ch3-plant", "planar2-flexible"), an arm of example-robot-data ("ur3", "ur5",
+        "ur10", "panda"; ``pip install "twodof[urdf]"``), or the path of a robot file
+        (``*.toml``, e.g. one ``twodof identify`` wrote).
     params : "real", "nominal" or dict
         "real" is the simulated plant, "nominal" the design values. A dict
         overrides entries of the nominal set (unknown keys are an error);
         array values make a batch of robot variants.
+
+    Returns
+    -------
+    RigidRobot or FlexibleRobot
+
+    Raises
+    ------
+    RobotError
+        An unknown name, a parameter set or value the model refuses, or a malformed
+        robot file.
+
+    References
+    ----------
+    Bisso (1999), Table 4.1 (planar2), Tables A.1, A.2 (scara4), Table 5.1
+    (planar2-flexible).
+
+    Examples
+    --------
+    >>> from twodof import robots
+    >>> arm = robots.load("planar2", params={"m2": 1.5})
+    >>> arm.n, arm.params["m2"]
+    (2, 1.5)
     """
     if isinstance(name, os.PathLike):
         name = os.fspath(name)

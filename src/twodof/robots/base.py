@@ -35,7 +35,17 @@ PARALLEL_TERMS = 512
 
 def terms_for(kind):
     """The compiled evaluator of H and C q' + G of a robot kind (robots/terms.py
-    specialized for it)."""
+    specialized for it).
+
+    Parameters
+    ----------
+    kind : RobotKind
+        The registered kind.
+
+    Returns
+    -------
+    callable
+    """
     from ..specialize import specialized
     return specialized(_TERMS, kind, role="terms", entry="eval_terms",
                        what="the robot's dynamics")
@@ -46,7 +56,22 @@ class RobotError(TwoDOFError, ValueError):
 
 
 def read_parameter_file(name: str) -> dict:
-    """The parameter file ``robots/data/<name>.toml`` as a dict (a fresh copy)."""
+    """The parameter file ``robots/data/<name>.toml`` as a dict (a fresh copy).
+
+    Parameters
+    ----------
+    name : str
+        The file's stem ("planar2", "scara4", ...).
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    RobotError
+        No such file.
+    """
     return copy.deepcopy(_parameter_file(name))
 
 
@@ -61,17 +86,48 @@ def _parameter_file(name: str) -> dict:
 
 @dataclass(frozen=True, eq=False)
 class RigidRobot:
-    """Base of the rigid robot models (2.1). Subclasses give H, C q', G.
+    """Base of the rigid robot models (2.1): H(q) q'' + C(q, q') q' + G(q) + Td = u.
 
-    Attributes
+    Subclasses give H, C q', G through a compiled kernel registered with
+    :func:`twodof.robots.registry.robot_kind`; everything else (energies, inverse and
+    forward dynamics, Christoffel symbols, batches of variants) is computed here from it.
+    Use :func:`twodof.robots.load` or :func:`twodof.robots.from_urdf` to make one.
+
+    Parameters
     ----------
-    params : Mapping[str, float | ndarray]
-        Physical parameters in SI units (read-only), including gravity ``g``.
-    joint_types : tuple of "R" | "P"
+    params : Mapping[str, float or ndarray]
+        Physical parameters in SI units (kg, m, kg m², m/s²), including gravity ``g``;
+        arrays make a batch of robot variants. Read-only once made.
+    joint_types : tuple of {"R", "P"}
+        Revolute or prismatic, per joint.
     joint_names : tuple of str
-    joint_limits : ndarray, shape (n, 2)
+        The joints' names.
+    joint_limits : array_like, shape (n, 2)
         Joint ranges (rad or m) over which configuration-dependent terms are
         bounded for the linear models (2.3).
+    name : str
+        The model's name.
+    source : str
+        Where the parameter values come from.
+
+    Raises
+    ------
+    RobotError
+        A parameter missing, not a finite number, or negative where it is a mass, length
+        or inertia.
+
+    References
+    ----------
+    Bisso (1999), (2.1)–(2.3).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from twodof import robots
+    >>> arm = robots.load("planar2", "nominal")
+    >>> H = arm.mass_matrix(np.zeros(2))
+    >>> bool(np.allclose(H, H.T))
+    True
     """
 
     params: Mapping
@@ -147,19 +203,54 @@ class RigidRobot:
     FLEXIBLE: ClassVar[bool] = False
 
     def engine_rows(self, nb: int):
-        """(P, K, J): parameter rows for nb batch members; K, J are empty for rigid joints."""
+        """(P, K, J): parameter rows for nb batch members; K, J are empty for rigid joints.
+
+        Parameters
+        ----------
+        nb : int
+            Batch members.
+
+        Returns
+        -------
+        P, K, J : ndarray
+        """
         return (_rows(self.param_matrix(self.batch_shape).reshape(-1, len(self.PARAMETERS)), nb),
                 np.zeros((nb, 0)), np.zeros((nb, 0)))
 
     def param_matrix(self, shape=None) -> np.ndarray:
-        """Parameters as rows in kernel order, shape (*shape, P) (default: batch_shape)."""
+        """Parameters as rows in kernel order, shape (*shape, P) (default: batch_shape).
+
+        Parameters
+        ----------
+        shape : tuple, optional
+            The batch shape to broadcast to.
+
+        Returns
+        -------
+        ndarray
+        """
         shape = self.batch_shape if shape is None else shape
         return np.stack([np.broadcast_to(np.asarray(self.params[k], float), shape)
                          for k in self.PARAMETERS], -1)
 
     def terms(self, q, qd=None, t=0.0):
         """H(q) and b = C(q, q') q' + G(q) from the compiled kernel, broadcast over
-        the leading axes of q, q', t and the parameter batch."""
+        the leading axes of q, q', t and the parameter batch.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Positions (rad or m) and speeds (rad/s or m/s); qd defaults to zero.
+        t : float or array_like
+            Time, s (for time-varying models).
+
+        Returns
+        -------
+        H : ndarray, shape (..., n, n)
+            kg m² (kg).
+        b : ndarray, shape (..., n)
+            N m (N).
+        """
         q = np.asarray(q, float)
         qd = np.zeros_like(q) if qd is None else np.asarray(qd, float)
         n = self.n
@@ -181,25 +272,90 @@ class RigidRobot:
         return H.reshape(shape + (n, n)), b.reshape(shape + (n,))
 
     def mass_matrix(self, q, t=0.0) -> np.ndarray:
-        """H(q), symmetric positive definite, shape (..., n, n)."""
+        """H(q), symmetric positive definite, shape (..., n, n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Positions, rad or m.
+        t : float
+            Time, s (for time-varying models).
+
+        Returns
+        -------
+        ndarray
+        """
         return self.terms(q, None, t)[0]
 
     def gravity(self, q, t=0.0) -> np.ndarray:
-        """G(q) = b(q, 0), shape (..., n)."""
+        """G(q) = b(q, 0), shape (..., n).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Positions, rad or m.
+        t : float
+            Time, s (for time-varying models).
+
+        Returns
+        -------
+        ndarray
+        """
         return self.terms(q, None, t)[1]
 
     def coriolis(self, q, qd, t=0.0) -> np.ndarray:
-        """The vector C(q, q') q' of Coriolis and centrifugal torques = b(q, q') − G(q)."""
+        """The vector C(q, q') q' of Coriolis and centrifugal torques = b(q, q') − G(q).
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Positions (rad or m) and speeds (rad/s or m/s).
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        ndarray, shape (..., n)
+            N m (N).
+        """
         H, b = self.terms(q, qd, t)
         return b - self.gravity(q, t)
 
     def potential_energy(self, q) -> np.ndarray:
-        """V(q) with G = ∂V/∂q, J."""
+        """V(q) with G = ∂V/∂q, J.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Positions, rad or m.
+
+        Returns
+        -------
+        ndarray
+            J, zero at the kernel's reference configuration.
+        """
         raise NotImplementedError
 
     # --------------------------------------------------------------- derived
     def forward_dynamics(self, q, qd, u, td=0.0, t=0.0) -> np.ndarray:
-        """q'' = H⁻¹ (u − Td − C q' − G), (2.1). Torques in N m (N for prismatic joints)."""
+        """q'' = H⁻¹ (u − Td − C q' − G), (2.1). Torques in N m (N for prismatic joints).
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            State: rad or m, rad/s or m/s.
+        u : array_like, shape (..., n)
+            Applied torques, N m (N).
+        td : array_like
+            Disturbance torques Td of (2.1), N m (N).
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        ndarray
+            Accelerations, rad/s² (m/s²).
+        """
         H, b = self.terms(q, qd, t)
         rhs = np.asarray(u, float) - np.asarray(td, float) - b
         rhs = np.broadcast_to(rhs, np.broadcast_shapes(rhs.shape, b.shape))
@@ -207,17 +363,50 @@ class RigidRobot:
         return np.linalg.solve(H, rhs[..., None])[..., 0]
 
     def inverse_dynamics(self, q, qd, qdd, t=0.0) -> np.ndarray:
-        """u = H q'' + C q' + G."""
+        """u = H q'' + C q' + G.
+
+        Parameters
+        ----------
+        q, qd, qdd : array_like, shape (..., n)
+            Positions, speeds and accelerations.
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        ndarray
+            Torques, N m (N).
+        """
         H, b = self.terms(q, qd, t)
         return (H @ np.asarray(qdd, float)[..., None])[..., 0] + b
 
     def kinetic_energy(self, q, qd) -> np.ndarray:
-        """½ q'ᵀ H(q) q', J."""
+        """½ q'ᵀ H(q) q', J.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Positions and speeds.
+
+        Returns
+        -------
+        ndarray
+        """
         qd = np.asarray(qd, float)
         return 0.5 * np.einsum("...i,...ij,...j->...", qd, self.mass_matrix(q), qd)
 
     def energy(self, q, qd) -> np.ndarray:
-        """Total mechanical energy T + V, J."""
+        """Total mechanical energy T + V, J.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Positions and speeds.
+
+        Returns
+        -------
+        ndarray
+        """
         return self.kinetic_energy(q, qd) + self.potential_energy(q)
 
     def christoffel(self, q, eps: float = 1e-3) -> np.ndarray:
@@ -228,6 +417,17 @@ class RigidRobot:
         central differences with one Richardson step (error O(ε⁴) + rounding,
         about 1e-13 relative), so any robot that gives H gets its Christoffel
         symbols without hand-derived terms.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Positions.
+        eps : float
+            Difference step, rad or m.
+
+        Returns
+        -------
+        ndarray, shape (..., n, n, n)
         """
         q = np.asarray(q, float)
         n = self.n
@@ -242,12 +442,37 @@ class RigidRobot:
         return 0.5 * (dH + np.swapaxes(dH, -1, -2) - np.moveaxis(dH, -1, -3))
 
     def coriolis_matrix(self, q, qd) -> np.ndarray:
-        """C(q, q') with C_ij = Σ_k h_ijk q'_k; Ḣ − 2C is skew-symmetric."""
+        """C(q, q') with C_ij = Σ_k h_ijk q'_k; Ḣ − 2C is skew-symmetric.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Positions and speeds.
+
+        Returns
+        -------
+        ndarray, shape (..., n, n)
+        """
         return np.einsum("...ijk,...k->...ij", self.christoffel(q), np.asarray(qd, float))
 
     # ------------------------------------------------------------- variants
     def with_params(self, **changes) -> "RigidRobot":
-        """A copy with some parameters replaced (arrays make a batch)."""
+        """A copy with some parameters replaced (arrays make a batch).
+
+        Parameters
+        ----------
+        **changes : float or array_like
+            Parameter name = new value; array values make a batch.
+
+        Returns
+        -------
+        RigidRobot
+
+        Raises
+        ------
+        RobotError
+            An unknown parameter or an invalid value.
+        """
         unknown = [k for k in changes if k not in self.params]
         if unknown:
             raise RobotError(f"{self.name}: unknown parameters {unknown}; known: "
@@ -258,7 +483,19 @@ class RigidRobot:
                           joint_limits=self.joint_limits, name=self.name, source=self.source)
 
     def with_load(self, mL: float, JL: float) -> "RigidRobot":
-        """The robot carrying a load of mass mL (kg) and inertia JL (kg m²) at the end effector."""
+        """The robot carrying a load of mass mL (kg) and inertia JL (kg m²) at the end effector.
+
+        Parameters
+        ----------
+        mL : float
+            Mass, kg.
+        JL : float
+            Inertia about its centre, kg m².
+
+        Returns
+        -------
+        RigidRobot
+        """
         for v, nm in ((mL, "mL"), (JL, "JL")):
             if np.any(np.asarray(v, float) < 0) or not np.all(np.isfinite(v)):
                 raise RobotError(f"load {nm} must be finite and >= 0, got {v!r}")

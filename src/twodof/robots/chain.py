@@ -51,7 +51,17 @@ _LINK = ["m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"]
 
 
 def chain_parameters(n: int) -> tuple:
-    """The parameter names of an n-joint chain, in kernel order."""
+    """The parameter names of an n-joint chain, in kernel order.
+
+    Parameters
+    ----------
+    n : int
+        Joints.
+
+    Returns
+    -------
+    tuple of str
+    """
     out = []
     for i in range(1, n + 1):
         out += [f"j{i}_{k}" for k in _JOINT]
@@ -64,7 +74,17 @@ def inertia_problem(I) -> str | None:
     """Why I (kg m², about the centre of mass, (3, 3) or a batch (..., 3, 3)) is not the
     rotational inertia of a rigid body with mass, or None: it must be positive definite,
     and each principal moment at most the sum of the other two (the triangle inequality:
-    I_xx = ∫ y² + z² dm, and so on). For a batch, the first member that fails."""
+    I_xx = ∫ y² + z² dm, and so on). For a batch, the first member that fails.
+
+    Parameters
+    ----------
+    I : array_like, shape (3, 3) or (..., 3, 3)
+        Inertia tensor(s), kg m².
+
+    Returns
+    -------
+    str or None
+    """
     ev = np.linalg.eigvalsh(np.asarray(I, float).reshape(-1, 3, 3))
     bad = ~(ev[:, 0] > 0)
     if bad.any():
@@ -80,6 +100,17 @@ def inertia_problem(I) -> str | None:
 
 
 def const_size(n: int) -> int:
+    """Length of the compiled kernel's constants vector of an n-joint chain.
+
+    Parameters
+    ----------
+    n : int
+        Joints.
+
+    Returns
+    -------
+    int
+    """
     return _G + n * (NC + NW)
 
 
@@ -485,9 +516,42 @@ def chain_diag_gravity(c, Q, out):
 class ChainRobot(RigidRobot):
     """A serial chain of revolute and prismatic joints (a robot from a URDF).
 
-    Attributes beyond :class:`~twodof.robots.base.RigidRobot`: ``link_names`` (the link
-    each joint moves, its fixed children merged in), ``effort_limits`` (N m or N, from
-    the URDF; inf where none), ``flange`` (the frame the payload sits at).
+    Made by :func:`twodof.robots.from_urdf` or :func:`twodof.robots.load` ("ur5", "panda",
+    ...); its dynamics (composite rigid bodies for H, recursive Newton–Euler for C q' + G)
+    are compiled like the dissertation's robots.
+
+    Parameters
+    ----------
+    params : Mapping[str, float or ndarray]
+        Physical parameters in SI units (kg, m, kg m², m/s²), including gravity ``g``;
+        arrays make a batch of robot variants. Read-only once made.
+    joint_types : tuple of {"R", "P"}
+        Revolute or prismatic, per joint.
+    joint_names : tuple of str
+        The joints' names.
+    joint_limits : array_like, shape (n, 2)
+        Joint ranges (rad or m) over which configuration-dependent terms are
+        bounded for the linear models (2.3).
+    name : str
+        The model's name.
+    source : str
+        Where the parameter values come from.
+    link_names : tuple of str
+        The link each joint moves, its fixed children merged in.
+    effort_limits : tuple of float
+        N m or N, from the URDF; inf where none.
+    flange : str
+        The frame the payload sits at.
+
+    Raises
+    ------
+    RobotError
+        A parameter missing or invalid, a joint type other than "R" or "P".
+
+    References
+    ----------
+    Featherstone (2008) for the recursive algorithms; Carpentier et al. (2019),
+    Pinocchio, which parses the URDF and against which the tests check the dynamics.
     """
 
     link_names: tuple = ()
@@ -551,7 +615,22 @@ class ChainRobot(RigidRobot):
     def scaled(self, mass_scale) -> "ChainRobot":
         """The arm with link i's mass and rotational inertia multiplied by mass_scale[i]
         (its centre of mass kept): a link made denser or lighter, for a "real" plant
-        that differs from the URDF. Entries may be arrays of shape (B,) for a batch."""
+        that differs from the URDF. Entries may be arrays of shape (B,) for a batch.
+
+        Parameters
+        ----------
+        mass_scale : sequence of float or ndarray
+            One factor per link (> 0), or arrays (B,) for a batch.
+
+        Returns
+        -------
+        ChainRobot
+
+        Raises
+        ------
+        RobotError
+            Wrong number of factors or a factor that is not > 0.
+        """
         s = list(mass_scale)
         if len(s) != self.n:
             raise RobotError(f"{self.name}: mass_scale needs {self.n} factors, one per link, "
@@ -568,7 +647,22 @@ class ChainRobot(RigidRobot):
 
     def diag_and_gravity(self, q) -> np.ndarray:
         """(H_11 .. H_nn, G_1 .. G_n) at q, shape (..., 2n), by :func:`chain_diag_gravity`
-        (O(n) per configuration): what the joint models (2.3) bound. One robot only."""
+        (O(n) per configuration): what the joint models (2.3) bound. One robot only.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint positions, rad or m.
+
+        Returns
+        -------
+        ndarray, shape (..., 2n)
+
+        Raises
+        ------
+        RobotError
+            A batch of robots.
+        """
         q = np.asarray(q, float)
         if q.shape[-1:] != (self.n,):
             raise RobotError(f"{self.name}: q needs a last axis of length {self.n}, got "
@@ -594,7 +688,17 @@ class ChainRobot(RigidRobot):
         return evaluate
 
     def potential_energy(self, q):
-        """V(q) = −Σ m_i gᵀ x_ci (the payload with the last link), J."""
+        """V(q) = −Σ m_i gᵀ x_ci (the payload with the last link), J.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint positions, rad or m.
+
+        Returns
+        -------
+        ndarray
+        """
         q = np.asarray(q, float)
         g = np.asarray(self.params["g"], float)
         V = 0.0
@@ -638,6 +742,16 @@ class ChainRobot(RigidRobot):
         return o + np.einsum("...ij,j->...i", R, np.asarray(point, float))
 
     def forward_kinematics(self, q):
-        """Position of the flange (the payload's point) in the base frame, m, shape (..., 3)."""
+        """Position of the flange (the payload's point) in the base frame, m, shape (..., 3).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint positions, rad or m.
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+        """
         p = self.params
         return self._world_point(q, self.n, [p["pLx"], p["pLy"], p["pLz"]])

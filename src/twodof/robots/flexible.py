@@ -41,7 +41,28 @@ def _vec(v, n, name):
 
 @dataclass(frozen=True, eq=False)
 class FlexibleRobot:
-    """A rigid model plus per-joint stiffness K and rotor inertia J (arrays (n,) or (B, n))."""
+    """Spong's flexible-joint model (2.17)–(2.19) over a rigid model of the library.
+
+    Parameters
+    ----------
+    rigid : RigidRobot
+        The links' model (H, C q', G from its kernel).
+    K : array_like, shape (n,) or (B, n)
+        Joint stiffness, N m/rad, > 0.
+    J : array_like, shape (n,) or (B, n)
+        Rotor inertia, link side (J = N² Jm of (2.19)), kg m², > 0.
+    name : str
+        Default: the rigid model's name + "-flexible".
+
+    Raises
+    ------
+    RobotError
+        K or J of the wrong shape, not finite or not > 0.
+
+    References
+    ----------
+    Spong (1987); Bisso (1999), (2.17)–(2.19), (5.1)–(5.7), Table 5.1.
+    """
 
     rigid: RigidRobot
     K: np.ndarray
@@ -57,14 +78,17 @@ class FlexibleRobot:
 
     @property
     def n(self) -> int:
+        """Number of joints (links)."""
         return self.rigid.n
 
     @property
     def joint_names(self):
+        """The rigid model's joint names."""
         return self.rigid.joint_names
 
     @property
     def batch_shape(self) -> tuple:
+        """Broadcast shape of the rigid parameters, K and J (() for one robot)."""
         return np.broadcast_shapes(self.rigid.batch_shape, self.K.shape[:-1], self.J.shape[:-1])
 
     # ------------------------------------------------------------- engine protocol
@@ -78,16 +102,46 @@ class FlexibleRobot:
 
     @property
     def nconst(self) -> int:
+        """Length of the rigid kernel's constants vector."""
         return self.rigid.nconst
 
     def engine_rows(self, nb: int):
-        """(P, K, J) rows for nb batch members."""
+        """(P, K, J) rows for nb batch members.
+
+        Parameters
+        ----------
+        nb : int
+            Batch members.
+
+        Returns
+        -------
+        P, K, J : ndarray
+        """
         P = self.rigid.engine_rows(nb)[0]
         return P, _rows(self.K.reshape(-1, self.n), nb), _rows(self.J.reshape(-1, self.n), nb)
 
     # ------------------------------------------------------------------ dynamics
     def forward_dynamics(self, q, qd, qM, qMd, u, td=0.0, t=0.0):
-        """(q'', qM'') of (2.17)–(2.18)."""
+        """(q'', qM'') of (2.17)–(2.18).
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Link positions (rad) and speeds (rad/s).
+        qM, qMd : array_like, shape (..., n)
+            Rotor positions (rad) and speeds (rad/s).
+        u : array_like, shape (..., n)
+            Motor torques, N m.
+        td : array_like
+            Disturbance torques Td of (2.18), N m.
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        qdd, qMdd : ndarray
+            rad/s².
+        """
         H, b = self.rigid.terms(q, qd, t)
         z = np.asarray(qM, float) - np.asarray(q, float)
         rhs = self.K * z - b
@@ -98,7 +152,22 @@ class FlexibleRobot:
         return qdd, qMdd
 
     def z_terms(self, q, qd, z, t=0.0):
-        """B_z (5.6) and G_z (5.7) of the rotor subsystem in z = qM − q."""
+        """B_z (5.6) and G_z (5.7) of the rotor subsystem in z = qM − q.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Link positions (rad) and speeds (rad/s).
+        z : array_like, shape (..., n)
+            qM − q, rad.
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        B_z, G_z : ndarray
+            N m.
+        """
         H, b = self.rigid.terms(q, qd, t)
         G = self.rigid.gravity(q, t)
         Cqd = b - G
@@ -108,17 +177,57 @@ class FlexibleRobot:
         return Bz, Gz
 
     def rigid_limit_forward_dynamics(self, q, qd, u, t=0.0):
-        """q'' of the K → ∞ limit, (H + J) q'' + C q' + G = u."""
+        """q'' of the K → ∞ limit, (H + J) q'' + C q' + G = u.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Link positions (rad) and speeds (rad/s).
+        u : array_like, shape (..., n)
+            Torques, N m.
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        ndarray
+            rad/s².
+        """
         H, b = self.rigid.terms(q, qd, t)
         Hj = H + np.einsum("...i,ij->...ij", np.broadcast_to(self.J, H.shape[:-1]), np.eye(self.n))
         return np.linalg.solve(Hj, (np.asarray(u, float) - b)[..., None])[..., 0]
 
     def equilibrium_rotor(self, q, t=0.0):
-        """qM at rest at link position q: K (qM − q) = G(q)."""
+        """qM at rest at link position q: K (qM − q) = G(q).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Link positions, rad.
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        ndarray
+            rad.
+        """
         return np.asarray(q, float) + self.rigid.gravity(q, t) / self.K
 
     def energy(self, q, qd, qM, qMd):
-        """Kinetic energy of links and rotors, spring energy and gravity, J."""
+        """Kinetic energy of links and rotors, spring energy and gravity, J.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (..., n)
+            Link positions (rad) and speeds (rad/s).
+        qM, qMd : array_like, shape (..., n)
+            Rotor positions and speeds.
+
+        Returns
+        -------
+        ndarray
+        """
         z = np.asarray(qM, float) - np.asarray(q, float)
         qMd = np.asarray(qMd, float)
         return (self.rigid.energy(q, qd) + 0.5 * np.sum(self.J * qMd ** 2, -1)
@@ -126,10 +235,33 @@ class FlexibleRobot:
 
     # ------------------------------------------------------------------ variants
     def with_load(self, mL, JL) -> FlexibleRobot:
+        """The robot carrying a load at the end effector (the rigid model's :meth:`with_load`).
+
+        Parameters
+        ----------
+        mL : float
+            Mass, kg.
+        JL : float
+            Inertia about its centre, kg m².
+
+        Returns
+        -------
+        FlexibleRobot
+        """
         return FlexibleRobot(self.rigid.with_load(mL, JL), self.K, self.J, self.name)
 
     def with_params(self, **changes) -> FlexibleRobot:
-        """Replace rigid parameters, or K and J (per joint, arrays for a batch)."""
+        """Replace rigid parameters, or K and J (per joint, arrays for a batch).
+
+        Parameters
+        ----------
+        **changes : float or array_like
+            Rigid parameters, or ``K``, ``J``.
+
+        Returns
+        -------
+        FlexibleRobot
+        """
         K = changes.pop("K", self.K)
         J = changes.pop("J", self.J)
         rigid = self.rigid.with_params(**changes) if changes else self.rigid

@@ -8,7 +8,21 @@ __all__ = ["dh_transform", "dh_chain"]
 
 
 def dh_transform(alpha, a, d, theta) -> np.ndarray:
-    """A_i = Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α), shape (..., 4, 4). Angles rad, lengths m."""
+    """A_i = Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α), shape (..., 4, 4). Angles rad, lengths m.
+
+    Parameters
+    ----------
+    alpha, a, d, theta : array_like
+        The DH parameters: rad, m, m, rad (broadcast together).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+
+    References
+    ----------
+    Denavit and Hartenberg (1955); Bisso (1999), Table A.1.
+    """
     alpha, a, d, theta = np.broadcast_arrays(*(np.asarray(x, float) for x in (alpha, a, d, theta)))
     ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
     z, o = np.zeros_like(ct), np.ones_like(ct)
@@ -20,7 +34,17 @@ def dh_transform(alpha, a, d, theta) -> np.ndarray:
 
 
 def dh_chain(table) -> np.ndarray:
-    """T_0^n = A_1 A_2 … A_n for rows (alpha, a, d, theta) of a DH table."""
+    """T_0^n = A_1 A_2 … A_n for rows (alpha, a, d, theta) of a DH table.
+
+    Parameters
+    ----------
+    table : iterable of (alpha, a, d, theta)
+        The DH rows, base to tip.
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+    """
     T = None
     for alpha, a, d, theta in table:
         A = dh_transform(alpha, a, d, theta)

@@ -56,7 +56,37 @@ def planar2_dynamics(c, t, x, H, b):
             data="planar2")
 @dataclass(frozen=True, eq=False)
 class Planar2(RigidRobot):
-    """Dynamics in :func:`planar2_dynamics`."""
+    """Dynamics in :func:`planar2_dynamics`.
+
+    The two-link planar robot of sec. 4.3 (Table 4.1) in a vertical plane.
+
+    Parameters
+    ----------
+    params : Mapping[str, float or ndarray]
+        Physical parameters in SI units (kg, m, kg m², m/s²), including gravity ``g``;
+        arrays make a batch of robot variants. Read-only once made.
+    joint_types : tuple of {"R", "P"}
+        Revolute or prismatic, per joint.
+    joint_names : tuple of str
+        The joints' names.
+    joint_limits : array_like, shape (n, 2)
+        Joint ranges (rad or m) over which configuration-dependent terms are
+        bounded for the linear models (2.3).
+    name : str
+        The model's name.
+    source : str
+        Where the parameter values come from.
+
+    Raises
+    ------
+    RobotError
+        A parameter missing, not a finite number, or negative where it is a mass, length
+        or inertia.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.3, (4.1)–(4.6), Table 4.1.
+    """
 
     PARAMETERS = ("m1", "m2", "l1", "l2", "lc1", "lc2", "J1", "J2", "mL", "JL", "g")
 
@@ -68,7 +98,17 @@ class Planar2(RigidRobot):
                          + k12 * np.sin(q[..., 0] + q[..., 1]))
 
     def forward_kinematics(self, q):
-        """End-effector position (x, y), m, shape (..., 2)."""
+        """End-effector position (x, y), m, shape (..., 2).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint positions, rad or m.
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+        """
         q = np.asarray(q, float)
         p = self.params
         x = p["l1"] * np.cos(q[..., 0]) + p["l2"] * np.cos(q[..., 0] + q[..., 1])

@@ -43,7 +43,25 @@ class RobotKindError(TwoDOFError, ValueError):
 
 @dataclass(frozen=True, eq=False)
 class RobotKind:
-    """A registered robot model: its class, compiled kernel functions and data."""
+    """A registered robot model: its class, compiled kernel functions and data.
+
+    Parameters
+    ----------
+    name : str
+        The kind's name.
+    cls : type
+        The robot class (a :class:`~twodof.robots.base.RigidRobot` subclass).
+    prepare : numba function
+        ``prepare(p, c)``: the constants c of parameter row p.
+    dynamics : numba function
+        ``dynamics(c, t, x, H, b)``: H(q) and b = C q' + G into H and b.
+    nconst : int
+        Length of the constants vector c (per robot: see const_size).
+    data : str, dict or None
+        Parameter-file name under robots/data, a dict, or None.
+    key : str
+        The literal dispatch key "name@hash".
+    """
 
     name: str
     cls: type
@@ -116,6 +134,22 @@ def kinds() -> list[str]:
 
 
 def get(name: str) -> RobotKind:
+    """The registered robot kind called `name`.
+
+    Parameters
+    ----------
+    name : str
+        A kind's name ("planar2", "scara4", "chain", ...).
+
+    Returns
+    -------
+    RobotKind
+
+    Raises
+    ------
+    RobotKindError
+        No kind of that name (the message names the registered ones).
+    """
     try:
         return _KINDS[name]
     except KeyError:
@@ -124,7 +158,22 @@ def get(name: str) -> RobotKind:
 
 
 def kind_of(robot) -> RobotKind:
-    """The registered kind of a robot instance (an error for unregistered classes)."""
+    """The registered kind of a robot instance (an error for unregistered classes).
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        A robot instance.
+
+    Returns
+    -------
+    RobotKind
+
+    Raises
+    ------
+    RobotKindError
+        Its class is not registered.
+    """
     kind = getattr(type(robot), "KIND", None)
     if not isinstance(kind, RobotKind):
         raise RobotKindError(f"{type(robot).__name__} is not a registered robot kind: decorate "
@@ -133,7 +182,22 @@ def kind_of(robot) -> RobotKind:
 
 
 def key_of(robot) -> str:
-    """The key (name@source hash) of a robot instance's kind."""
+    """The key (name@source hash) of a robot instance's kind.
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        A robot instance.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    RobotKindError
+        Its class is not registered.
+    """
     return kind_of(robot).key
 
 

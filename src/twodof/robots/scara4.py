@@ -68,7 +68,37 @@ def scara4_dynamics(c, t, x, H, b):
 @robot_kind("scara4", prepare=scara4_prepare, dynamics=scara4_dynamics, nconst=6, data="scara4")
 @dataclass(frozen=True, eq=False)
 class Scara4(RigidRobot):
-    """Dynamics in :func:`scara4_dynamics`."""
+    """Dynamics in :func:`scara4_dynamics`.
+
+    The four-joint SCARA of sec. 4.4 and appendix A (DH Table A.1, parameters Table A.2).
+
+    Parameters
+    ----------
+    params : Mapping[str, float or ndarray]
+        Physical parameters in SI units (kg, m, kg m², m/s²), including gravity ``g``;
+        arrays make a batch of robot variants. Read-only once made.
+    joint_types : tuple of {"R", "P"}
+        Revolute or prismatic, per joint.
+    joint_names : tuple of str
+        The joints' names.
+    joint_limits : array_like, shape (n, 2)
+        Joint ranges (rad or m) over which configuration-dependent terms are
+        bounded for the linear models (2.3).
+    name : str
+        The model's name.
+    source : str
+        Where the parameter values come from.
+
+    Raises
+    ------
+    RobotError
+        A parameter missing, not a finite number, or negative where it is a mass, length
+        or inertia.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.4, appendix A, Tables A.1, A.2.
+    """
 
     PARAMETERS = ("J1", "J2", "J3", "J4", "m1", "m2", "m3", "m4", "l1", "l2", "lc1", "lc2",
                   "d0", "mL", "JL", "g")
@@ -90,7 +120,18 @@ class Scara4(RigidRobot):
         return ma * self.params["g"] * q[..., 2]
 
     def dh_table(self, q):
-        """Rows (α, a, d, θ) of Table A.1 at q."""
+        """Rows (α, a, d, θ) of Table A.1 at q.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint positions, rad or m.
+
+        Returns
+        -------
+        ndarray
+            The DH rows (alpha, a, d, theta) of Table A.1 at q.
+        """
         q = np.asarray(q, float)
         p = self.params
         zero = np.zeros(q.shape[:-1])
@@ -100,5 +141,15 @@ class Scara4(RigidRobot):
                 (zero, zero, zero, q[..., 3])]
 
     def forward_kinematics(self, q) -> np.ndarray:
-        """T_0^4 (A.1), the end-effector pose in the base frame, shape (..., 4, 4)."""
+        """T_0^4 (A.1), the end-effector pose in the base frame, shape (..., 4, 4).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint positions, rad or m.
+
+        Returns
+        -------
+        ndarray
+        """
         return dh_chain(self.dh_table(q))

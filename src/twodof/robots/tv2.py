@@ -39,12 +39,54 @@ def tv2_dynamics(c, t, x, H, b):
 @robot_kind("ch3-plant", prepare=tv2_prepare, dynamics=tv2_dynamics, nconst=2, data="ch3-plant")
 @dataclass(frozen=True, eq=False)
 class TimeVarying2(RigidRobot):
-    """Dynamics in :func:`tv2_dynamics`. Parameters wr, wa in rad/s."""
+    """Dynamics in :func:`tv2_dynamics`. Parameters wr, wa in rad/s.
+
+    The plant of chapter 3's example (3.67) as a robot kind: a second-order joint whose
+    open-loop poles move with time (sec. 3.7.1, fig. 3.9).
+
+    Parameters
+    ----------
+    params : Mapping[str, float or ndarray]
+        Physical parameters in SI units (kg, m, kg m², m/s²), including gravity ``g``;
+        arrays make a batch of robot variants. Read-only once made.
+    joint_types : tuple of {"R", "P"}
+        Revolute or prismatic, per joint.
+    joint_names : tuple of str
+        The joints' names.
+    joint_limits : array_like, shape (n, 2)
+        Joint ranges (rad or m) over which configuration-dependent terms are
+        bounded for the linear models (2.3).
+    name : str
+        The model's name.
+    source : str
+        Where the parameter values come from.
+
+    Raises
+    ------
+    RobotError
+        A parameter missing, not a finite number, or negative where it is a mass, length
+        or inertia.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.7.1, (3.66)–(3.67), fig. 3.9.
+    """
 
     PARAMETERS = ("wr", "wa")
 
     def open_loop_poles(self, t) -> np.ndarray:
-        """The two poles at time t (s), shape (..., 2), fig. 3.9."""
+        """The two poles at time t (s), shape (..., 2), fig. 3.9.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time, s.
+
+        Returns
+        -------
+        ndarray
+            The poles, rad/s.
+        """
         t = np.asarray(t, float)
         rad = np.sin(self.params["wr"] * t)
         ang = self.params["wa"] * t

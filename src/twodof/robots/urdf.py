@@ -83,7 +83,22 @@ def _erd_root() -> Path:
 
 
 def shipped_path(name: str) -> Path:
-    """The URDF file of a shipped arm."""
+    """The URDF file of a shipped arm.
+
+    Parameters
+    ----------
+    name : str
+        "ur3", "ur5", "ur10" or "panda".
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    RobotError
+        Not a shipped arm, or example-robot-data lacks the file.
+    """
     if name not in SHIPPED:
         raise RobotError(f"no shipped arm {name!r}; shipped: {', '.join(SHIPPED)}")
     p = _erd_root() / SHIPPED[name][0]
@@ -344,6 +359,11 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
               g: float = 9.81, name: str | None = None) -> ChainRobot:
     """A rigid robot model from a URDF (a path or the text).
 
+    Any serial arm of revolute, continuous and prismatic joints about any axis. The
+    description is checked before Pinocchio reads it (every joint's ``<limit>``, finite
+    numbers, one parent per link, masses and lengths within :data:`MAX_MASS` and
+    :data:`MAX_LENGTH`); fixed links are merged into the link they hang from.
+
     Parameters
     ----------
     source : str or Path
@@ -361,7 +381,23 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
         The frame the payload sits at (default: "flange", "tool0", a frame ending in
         "tcp", "ee_link", else the deepest link fixed to the last joint).
     g : float
-        Gravity (m/s²) along −z of the base.
+        Gravity (m/s²) along −z of the base (9.81: Pinocchio's and ROS's standard).
+    name : str, optional
+        The model's name (default: the URDF's robot name).
+
+    Returns
+    -------
+    ChainRobot
+
+    Raises
+    ------
+    RobotError
+        A description that fails a check (the message names the joint or link and what
+        it needs), or one Pinocchio cannot build.
+
+    References
+    ----------
+    Carpentier et al. (2019), Pinocchio; the URDF format of ROS.
     """
     pin = _need_pin()
     text, where = _read(source)
@@ -528,6 +564,17 @@ def _flange(model, n, flange, where):
 
 
 def pin_frame_type(name):
+    """Pinocchio's ``FrameType`` member called `name` (Pinocchio imported on first use).
+
+    Parameters
+    ----------
+    name : str
+        "BODY", "FIXED_JOINT", ...
+
+    Returns
+    -------
+    pinocchio.FrameType
+    """
     return getattr(_need_pin().FrameType, name)
 
 
@@ -536,7 +583,21 @@ def mujoco_model(name: str, dt: float = 1e-3, g: float = 9.81):
     meshes removed (MuJoCo cannot resolve package:// paths), no joint damping or friction
     and no joint limits (twodof's rigid model has neither, and limits would add constraint
     forces), RK4 at `dt` (s), gravity `g` (m/s^2) along -z. Needs the `mujoco` package
-    (a tests/bench extra)."""
+    (a tests/bench extra).
+
+    Parameters
+    ----------
+    name : str
+        A shipped arm.
+    dt : float
+        Time step, s.
+    g : float
+        Gravity, m/s².
+
+    Returns
+    -------
+    mujoco.MjModel
+    """
     import re
 
     import mujoco
@@ -561,7 +622,21 @@ def random_chain_urdf(n: int, seed: int = 0, name: str | None = None) -> str:
     joint type has both), placements 0.05-0.3 m away with
     random rpy; links of 0.2-3 kg with their centre of mass off the joint and a full
     inertia tensor (random principal moments that satisfy the triangle inequality,
-    randomly rotated). The same (n, seed) gives the same text."""
+    randomly rotated). The same (n, seed) gives the same text.
+
+    Parameters
+    ----------
+    n : int
+        Joints.
+    seed : int
+        The random generator's seed.
+    name : str, optional
+        The robot's name in the URDF.
+
+    Returns
+    -------
+    str
+    """
     if not (isinstance(n, int) and 1 <= n <= 1000):
         raise RobotError(f"random_chain_urdf: n must be an integer in 1..1000, got {n!r}")
     rng = np.random.default_rng(seed)

@@ -41,7 +41,29 @@ class ControllerKindError(TwoDOFError, ValueError):
 
 class ControllerKind:
     """Base of the controller kinds: every method names what is missing unless a kind
-    offers it. Subclasses set the class attributes and override what they support."""
+    offers it. Subclasses set the class attributes and override what they support.
+
+    A kind is one module of :mod:`twodof.control.kinds` with a subclass instance given to
+    :func:`register`; scenarios, controller files, the C export, the command line, plots
+    and the report ask the registry (:func:`get`, :func:`of`), so a new kind needs no other
+    module changed (``tests/test_control_kinds.py`` adds a toy kind from the test module).
+
+    Attributes
+    ----------
+    name : str
+        The name in scenario files, controller files and the command line.
+    label, color : str
+        The label in figures and tables, and a matplotlib colour.
+    code : int
+        Code of the active controller in the run-time loop's log (0 is "none").
+    per_joint : bool
+        True: one controller per joint (a linear bank in the engine); False: one for the
+        whole robot (a cascade).
+    robots : {"rigid", "flexible", "any"}
+        The robots it controls.
+    c_arrays : tuple of str
+        The coefficient arrays its C code uses.
+    """
 
     #: the name in scenario files, controller files and the CLI
     name: str = ""
@@ -61,51 +83,247 @@ class ControllerKind:
 
     # ---- scenarios
     def parse(self, table, n: int):
-        """The typed spec of a ``[controllers.<entry>]`` table (a TableReader)."""
+        """The typed spec of a ``[controllers.<entry>]`` table.
+
+        Parameters
+        ----------
+        table : TableReader
+            The table, read key by key (unknown keys are an error when it is done).
+        n : int
+            The robot's joint count (per-joint values have n entries).
+
+        Returns
+        -------
+        object
+            The kind's spec, given to :meth:`build`.
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no scenario table.
+        """
         raise self._missing("scenario table")
 
     def build(self, spec, ctx):
-        """The controllers of a scenario: a list with one per joint (None where locked),
-        or one object for the whole robot. `ctx` is the scenario's DesignContext."""
+        """The controllers of a scenario from the spec :meth:`parse` made.
+
+        Parameters
+        ----------
+        spec : object
+            What :meth:`parse` returned.
+        ctx : DesignContext
+            The scenario's design context: its joint models, free joints and design cache.
+
+        Returns
+        -------
+        list or object
+            One controller per joint (None where locked), or one object for the whole robot.
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no scenario builder.
+        """
         raise self._missing("scenario builder")
 
     # ---- digital forms
     def discretize(self, ctrl, T: float, method: str, prewarp=None):
-        """The DigitalController of an analog controller of this kind (Table B.1)."""
+        """The DigitalController of an analog controller of this kind (Table B.1).
+
+        Parameters
+        ----------
+        ctrl : controller
+            An analog controller of this kind.
+        T : float
+            Sampling period, s.
+        method : str
+            A method of Table B.1 ("tustin", "zoh", ...).
+        prewarp : float, optional
+            Tustin's prewarping frequency, rad/s.
+
+        Returns
+        -------
+        DigitalController
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no digital form.
+        """
         raise self._missing("digital form")
 
     def sampled(self, ctrl, T: float, method: str):
-        """The digital form this kind runs at period T in a scenario (default: the
-        Table B.1 `method`)."""
+        """The digital form this kind runs at period T in a scenario.
+
+        Default: :meth:`discretize` with the scenario's Table B.1 `method`; a PD runs (B.4) and
+        a PID (B.6) whatever the method.
+
+        Parameters
+        ----------
+        ctrl : controller
+            An analog controller of this kind.
+        T : float
+            Sampling period, s.
+        method : str
+            The scenario's ``[simulation] discretization``.
+
+        Returns
+        -------
+        DigitalController
+        """
         return self.discretize(ctrl, T, method)
 
     def check_digital(self, h, q, k):
-        """(h, q, k) of a digital controller of this kind, checked (and normalized where
-        the kind's difference equation needs it); an error if they do not have its
-        layout. Default: any proper k(z) u = q(z) r − h(z) y."""
+        """Check (and normalize) a digital controller's coefficients for this kind.
+
+        Default: any proper k(z) u = q(z) r − h(z) y.
+
+        Parameters
+        ----------
+        h, q, k : ndarray
+            The polynomials in z, highest power first.
+
+        Returns
+        -------
+        h, q, k : ndarray
+            Normalized where the kind's difference equation needs it (k monic for (B.4), (B.6)).
+
+        Raises
+        ------
+        DesignError
+            The coefficients do not have the kind's layout.
+        """
         return h, q, k
 
     def runner(self, dc, umax: float, form: str = "B.3"):
-        """The run-time step object of a DigitalController of this kind."""
+        """The run-time step object of a DigitalController of this kind.
+
+        Parameters
+        ----------
+        dc : DigitalController
+            The controller.
+        umax : float
+            Saturation, N m (inf: none).
+        form : {"B.3", "direct"}
+            The difference equations of a 2DOF.
+
+        Returns
+        -------
+        object
+            With ``step(r, y, r_dot, y_dot)`` and ``reset(y0, r0, u0)``
+            (:mod:`twodof.control.digital`).
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no run-time controller.
+        """
         raise self._missing("run-time controller")
 
     # ---- controller files
     def file_tables(self, ctrl) -> dict:
-        """The tables (name -> dict; nested dicts for subtables) of an analog controller."""
+        """The controller-file tables of an analog controller.
+
+        Parameters
+        ----------
+        ctrl : controller
+            An analog controller of this kind.
+
+        Returns
+        -------
+        dict
+            Table name -> dict (nested dicts for subtables), written by :mod:`twodof.ctrlfile`.
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no controller-file form.
+        """
         raise self._missing("controller-file form")
 
     def from_file(self, tables: dict, name: str, read):
-        """The analog controller from its file tables; ``read(table, where)`` gives a
-        TableReader raising ControllerFileError."""
+        """The analog controller from its controller-file tables.
+
+        Parameters
+        ----------
+        tables : dict
+            The file's tables.
+        name : str
+            The controller's name.
+        read : callable
+            ``read(table, where)`` gives a TableReader raising ControllerFileError.
+
+        Returns
+        -------
+        controller
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no controller-file form.
+        """
         raise self._missing("controller-file form")
 
     # ---- C export
     def c_step(self, P: str, form: str) -> str:
-        """The C body of ``<P>_step`` (coefficient arrays H, Q, K in scope)."""
+        """The C body of ``<P>_step`` (coefficient arrays H, Q, K in scope).
+
+        Parameters
+        ----------
+        P : str
+            The prefix, a validated C identifier.
+        form : {"B.3", "direct"}
+            The difference equations.
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no C code.
+        """
         raise self._missing("C code")
 
     def c_reset(self, P: str, form: str) -> str:
-        """The C body of ``<P>_reset``."""
+        """The C body of ``<P>_reset``.
+
+        Parameters
+        ----------
+        P : str
+            The prefix, a validated C identifier.
+        form : {"B.3", "direct"}
+            The difference equations.
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no C code.
+        """
+        raise self._missing("C code")
+
+    def c_what(self, form: str) -> str:
+        """What the generated files say they hold, e.g. "PD controller (B.4)".
+
+        Parameters
+        ----------
+        form : {"B.3", "direct"}
+            The difference equations.
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        ControllerKindError
+            The kind has no C code.
+        """
         raise self._missing("C code")
 
     #: coefficient arrays the C code uses
@@ -117,7 +335,24 @@ class ControllerKind:
 
 def per_joint(ctx, make) -> list:
     """[make(j) for every free joint j, None for the locked ones]; an error names the
-    joint (numbered from 1, as in scenario files)."""
+    joint (numbered from 1, as in scenario files).
+
+    Parameters
+    ----------
+    ctx : DesignContext
+        The scenario's design context (``n``, ``free``).
+    make : callable
+        ``make(j)`` -> the controller of joint j (0-based).
+
+    Returns
+    -------
+    list
+
+    Raises
+    ------
+    TwoDOFError
+        Of the class `make` raised, its message prefixed with "joint <j+1>: ".
+    """
     out = []
     for j in range(ctx.n):
         if j not in ctx.free:
@@ -134,7 +369,23 @@ _KINDS: dict[str, ControllerKind] = {}
 
 
 def register(kind: ControllerKind) -> ControllerKind:
-    """Add a kind to the registry (its name must be new)."""
+    """Add a kind to the registry (its name must be new).
+
+    Parameters
+    ----------
+    kind : ControllerKind
+        A named instance.
+
+    Returns
+    -------
+    ControllerKind
+        `kind`, so that a module can write ``KIND = register(MyKind())``.
+
+    Raises
+    ------
+    ControllerKindError
+        Not a named ControllerKind, or another class already has the name.
+    """
     if not isinstance(kind, ControllerKind) or not kind.name:
         raise ControllerKindError("register() takes a named ControllerKind instance")
     if kind.name in _KINDS and type(_KINDS[kind.name]) is not type(kind):
@@ -149,11 +400,33 @@ def names() -> list[str]:
 
 
 def per_joint_names() -> list[str]:
+    """The registered kinds that run one controller per joint."""
     return [k for k, v in _KINDS.items() if v.per_joint]
 
 
 def get(name) -> ControllerKind:
-    """The kind called `name` (an error naming the registered ones otherwise)."""
+    """The kind called `name`.
+
+    Parameters
+    ----------
+    name : str
+        A registered kind's name.
+
+    Returns
+    -------
+    ControllerKind
+
+    Raises
+    ------
+    ControllerKindError
+        No kind of that name (the message names the registered ones).
+
+    Examples
+    --------
+    >>> from twodof.control import kinds
+    >>> kinds.get("pid").label
+    'PID'
+    """
     try:
         return _KINDS[name]
     except (KeyError, TypeError):
@@ -162,7 +435,22 @@ def get(name) -> ControllerKind:
 
 
 def of(ctrl) -> ControllerKind:
-    """The kind of a controller object (by its ``kind`` attribute)."""
+    """The kind of a controller object (by its ``kind`` attribute).
+
+    Parameters
+    ----------
+    ctrl : object
+        A controller: Controller2DOF, PD, PID, DigitalController, ...
+
+    Returns
+    -------
+    ControllerKind
+
+    Raises
+    ------
+    ControllerKindError
+        The object names no registered kind.
+    """
     return get(getattr(ctrl, "kind", None))
 
 
@@ -174,6 +462,31 @@ class DigitalController:
     the coefficient layout its difference equation needs: any proper h, q, k
     for "2dof" and "polynomial"; (B.4) for "pd" and (B.6) for "pid", whose
     coefficients are stored normalized (k monic). Arrays read-only.
+
+    Parameters
+    ----------
+    h, q, k : array_like
+        The polynomials in z of (B.2), highest power first; deg h, deg q ≤ deg k.
+    T : float
+        Sampling period, s.
+    method : str
+        How it was made: a method of Table B.1, "B.4" or "B.6" (or "" if unknown).
+    name : str
+        The label.
+    kind : str
+        The controller kind.
+    source : dict, optional
+        Provenance: the analog polynomials, plant and weights.
+    umax : float, optional
+        Torque limit |u| ≤ umax, N m (N); None: none.
+
+    Raises
+    ------
+    DesignError
+        An improper controller, an unknown method or kind, T or umax not a finite number
+        > 0, or coefficients without the kind's layout.
+    ControllerKindError
+        An unknown kind.
     """
 
     h: np.ndarray

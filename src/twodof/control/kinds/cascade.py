@@ -23,6 +23,19 @@ __all__ = ["Cascade2DOFKind", "CascadePDKind"]
 
 @dataclass(frozen=True)
 class Cascade2DOFSpec:
+    """The ``[controllers.<entry>]`` table of kind "cascade-2dof".
+
+    Parameters
+    ----------
+    rigid_rho, rigid_sigma : float
+        ρ and σ of the link stage (5.12).
+    rotor_rho, rotor_sigma : float
+        ρ and σ of the rotor stage (5.15).
+    poles : {"separate", "extended"}
+        (3.56) (the default) or (3.55), both stages.
+    delta_r : tuple of float
+        δ_r of (3.56), highest power first; default s + 10.
+    """
     rigid_rho: float
     rigid_sigma: float
     rotor_rho: float
@@ -33,11 +46,26 @@ class Cascade2DOFSpec:
 
 @dataclass(frozen=True)
 class CascadePDSpec:
+    """The ``[controllers.<entry>]`` table of kind "cascade-pd".
+
+    Parameters
+    ----------
+    rigid_w, rotor_w : float
+        Each stage's bandwidth w, rad/s: Kp = w², Kd = 2 w (sec. 5.3.3).
+    """
     rigid_w: float
     rotor_w: float
 
 
 class Cascade2DOFKind(ControllerKind):
+    """The controller kind "cascade-2dof": the cascade of chapter 5 with 2DOF stages.
+
+    Controls flexible robots only; one controller object for the whole robot, analog.
+
+    References
+    ----------
+    Bisso (1999), ch. 5, (5.8)–(5.15); Spong (1987) for the model.
+    """
     name = "cascade-2dof"
     label = "2DOF cascade"
     color = "C0"
@@ -63,6 +91,12 @@ class Cascade2DOFKind(ControllerKind):
 
 
 class CascadePDKind(ControllerKind):
+    """The controller kind "cascade-pd": the cascade of chapter 5 with PD stages.
+
+    References
+    ----------
+    Bisso (1999), sec. 5.3.3.
+    """
     name = "cascade-pd"
     label = "PD cascade"
     color = "C3"

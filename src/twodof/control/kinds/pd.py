@@ -25,6 +25,15 @@ __all__ = ["PDKind", "PDSpec"]
 
 @dataclass(frozen=True)
 class PDSpec:
+    """The ``[controllers.pd]`` table of a scenario.
+
+    Parameters
+    ----------
+    Kp : ndarray, shape (n,)
+        Proportional gains, N m/rad (N/m).
+    Kd : ndarray, shape (n,)
+        Derivative gains, N m s/rad (N s/m).
+    """
     Kp: np.ndarray
     Kd: np.ndarray
 
@@ -43,6 +52,15 @@ def _normalized(h, q, k, order, what):
 
 
 class PDKind(ControllerKind):
+    """The controller kind "pd": the PD baseline Kp + Kd s (sec. 3.7.1, 4.3.2, Table 4.8).
+
+    Its digital form is (B.4) whatever the scenario's method; the module docstring says
+    the rest. Registered on import.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.7.1, 4.3.2, (B.4), Table 4.8.
+    """
     name = "pd"
     label = "PD"
     color = "C3"
@@ -66,7 +84,22 @@ class PDKind(ControllerKind):
                                  kind="polynomial", source=provenance(ctrl, prewarp))
 
     def sampled(self, ctrl, T, method):
-        """(B.4), whatever the scenario's method."""
+        """(B.4), whatever the scenario's method.
+
+        Parameters
+        ----------
+        ctrl : PD
+            The analog PD.
+        T : float
+            Sampling period, s.
+        method : str
+            The scenario's method, not used: a PD runs (B.4).
+
+        Returns
+        -------
+        DigitalController
+            Kind "pd", method "backward".
+        """
         h, q, k = pd_b4(ctrl.Kp, ctrl.Kd, T)
         return DigitalController(h=h, q=q, k=k, T=T, method="backward", name=ctrl.name,
                                  kind="pd", source=provenance(ctrl))

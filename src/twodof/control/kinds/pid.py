@@ -29,6 +29,20 @@ N_DEFAULT = 3.0
 
 @dataclass(frozen=True)
 class PIDSpec:
+    """The ``[controllers.pid]`` table of a scenario.
+
+    Parameters
+    ----------
+    Kp : ndarray, shape (n,)
+        Proportional gains, N m/rad.
+    Ki : ndarray, shape (n,)
+        Integral gains, N m/(rad s).
+    Kd : ndarray, shape (n,)
+        Derivative gains, N m s/rad.
+    N : float, optional
+        Derivative filter ratio of (B.5); None: ideal (its digital form takes N = 3,
+        appendix C).
+    """
     Kp: np.ndarray
     Ki: np.ndarray
     Kd: np.ndarray
@@ -36,6 +50,15 @@ class PIDSpec:
 
 
 class PIDKind(ControllerKind):
+    """The controller kind "pid": Kp + Ki/s + Kd s, or with the filter of (B.5).
+
+    Its digital form is (B.6)–(B.8), method "B.6"; the module docstring says the rest.
+    Registered on import.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.7.1, 4.3.2, (B.5)–(B.8), Table 4.8, appendix C.
+    """
     name = "pid"
     label = "PID"
     color = "C2"
@@ -62,7 +85,22 @@ class PIDKind(ControllerKind):
                                  kind="polynomial", source=provenance(ctrl, prewarp))
 
     def sampled(self, ctrl, T, method):
-        """(B.6), whatever the scenario's method (N = 3 when the PID has none)."""
+        """(B.6), whatever the scenario's method.
+
+        Parameters
+        ----------
+        ctrl : PID
+            The analog PID (an ideal one gets N = 3, appendix C).
+        T : float
+            Sampling period, s.
+        method : str
+            The scenario's method, not used: a PID runs (B.6).
+
+        Returns
+        -------
+        DigitalController
+            Kind "pid", method "B.6".
+        """
         N = N_DEFAULT if ctrl.N is None else ctrl.N
         h, q, k = pid_b6(ctrl.Kp, ctrl.Ki, ctrl.Kd, N, T)
         return DigitalController(h=h, q=q, k=k, T=T, method="B.6", name=ctrl.name,

@@ -24,6 +24,16 @@ def _check_form(form):
 
 
 class PolynomialKind(ControllerKind):
+    """The controller kind "polynomial": any u = (q r − h y) / k of (3.3).
+
+    Digital, any proper k(z) u = q(z) r − h(z) y, run by the difference equations (B.3)
+    or their direct form (:class:`~twodof.control.digital.Digital2DOF`). Registered on
+    import; the 2DOF kind specializes it.
+
+    References
+    ----------
+    Bisso (1999), (3.3), (B.2)–(B.3).
+    """
     name = "polynomial"
     label = "polynomial"
     color = "C4"
