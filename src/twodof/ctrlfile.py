@@ -162,7 +162,23 @@ def _text(ctrl) -> str:
 
 
 def dumps(ctrl) -> str:
-    """The file text of a controller (any registered kind, analog or digital)."""
+    """The file text of a controller (any registered kind, analog or digital).
+
+    Parameters
+    ----------
+    ctrl : controller or DigitalController
+        What to write.
+
+    Returns
+    -------
+    str
+        TOML, with its ``[check] sha256`` over every other field.
+
+    Raises
+    ------
+    ControllerFileError
+        A name that is not allowed in a file, or a value that is not finite.
+    """
     body = _text(ctrl)
     digest = _digest(tomllib.loads(body))
     head = ("# twodof controller file. Edits are refused unless accepted: "
@@ -174,7 +190,42 @@ def save_controller(ctrl, path, *, user_path: bool = False) -> Path:
     """Write a controller file (atomically: an interrupted save leaves the old file).
 
     With `user_path` (a path the user named) the directory must exist and a file there
-    is replaced only if twodof wrote it (see :func:`twodof._io.check_user_target`).
+    is replaced only if twodof wrote it (see ``twodof._io.check_user_target``).
+
+    Parameters
+    ----------
+    ctrl : controller or DigitalController
+        Any registered kind, analog or digital.
+    path : str or Path
+        The file.
+    user_path : bool
+        The path came from the user (the command line, the design page).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ControllerFileError
+        A value the file cannot hold.
+    OutputError
+        The target is a directory, device, FIFO or symbolic link, its directory does not
+        exist, or (with `user_path`) it is a file twodof did not write.
+
+    See Also
+    --------
+    load_controller : read it back, checked.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, twodof
+    >>> from twodof.ctrlfile import load_controller, save_controller
+    >>> ctrl = twodof.lqr_2dof([1], [1, 0, 0], rho=1e11, sigma=1e4)
+    >>> path = save_controller(ctrl, pathlib.Path(tempfile.mkdtemp()) / "j1.toml")
+    >>> back = load_controller(path)
+    >>> bool((back.h == ctrl.h).all() and (back.k == ctrl.k).all())   # bit for bit
+    True
     """
     return atomic_write_text(path, dumps(ctrl), user_path=user_path)
 
@@ -216,7 +267,29 @@ def _parse(text: str, origin: str) -> dict:
 
 
 def loads(text: str, origin: str = "controller file", accept_edit: bool = False):
-    """Parse and check a controller file; returns the controller object."""
+    """Parse and check a controller file; returns the controller object.
+
+    Parameters
+    ----------
+    text : str
+        The file's text.
+    origin : str
+        What to call it in messages (the path).
+    accept_edit : bool
+        Accept a file whose ``[check]`` does not match (after every other check):
+        what ``twodof accept`` does.
+
+    Returns
+    -------
+    controller or DigitalController
+
+    Raises
+    ------
+    ControllerFileError
+        Any check fails: TOML, schema (tables, keys, types, ranges), version, the hash,
+        the kind's coefficient layout, the design identity, the round trip. The message
+        names the file and the field.
+    """
     data = _parse(text, origin)
     top = _R(data, "the top level", origin)
     if top.string("format") != FORMAT:
@@ -311,7 +384,27 @@ def _first_difference(a, b, path=""):
 
 
 def load_controller(path, accept_edit: bool = False):
-    """Read a controller file written by :func:`save_controller`."""
+    """Read a controller file written by :func:`save_controller`.
+
+    Every field is checked as in :func:`loads`; nothing in the file is executed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (a regular file of at most 1 MiB).
+    accept_edit : bool
+        As in :func:`loads`.
+
+    Returns
+    -------
+    controller or DigitalController
+
+    Raises
+    ------
+    ControllerFileError
+        The file cannot be read (missing, a FIFO, a directory, too large, not UTF-8) or a
+        check fails.
+    """
     path = Path(path)
     return loads(read_limited(path, MAX_BYTES, ControllerFileError), str(path),
                  accept_edit=accept_edit)
@@ -383,7 +476,22 @@ def _check_claims(ctrl, origin):
 def accept_edit(path) -> Path:
     """Check a hand-edited controller file like any other and write it back with a new
     [check] (its values kept as edited). The design it claims is computed again and must
-    give its coefficients (:func:`_check_claims`)."""
+    give its coefficients.
+
+    Parameters
+    ----------
+    path : str or Path
+        The edited file.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ControllerFileError
+        A check fails (the file is left as it is).
+    """
     ctrl = load_controller(path, accept_edit=True)
     _check_claims(ctrl, str(path))
     return save_controller(ctrl, path, user_path=True)

@@ -45,6 +45,33 @@ def export_c(dc: DigitalController, out, prefix: str | None = None, form: str = 
     The step and reset code come from the controller's kind
     (:mod:`twodof.control.kinds`); only validated identifiers, numbers and the
     kind's own text reach the generated files.
+
+    Parameters
+    ----------
+    dc : DigitalController
+        The controller (``twodof discretize`` or :func:`twodof.discretize` makes one).
+    out : str or Path
+        An existing directory.
+    prefix : str, optional
+        The C identifier the names start with (default ``twodof_<kind>``).
+    form : {"B.3", "direct"}
+        A 2DOF's difference equations: (B.3) or k u = q r − h y.
+
+    Returns
+    -------
+    header, source : Path
+
+    Raises
+    ------
+    ExportError
+        Not a digital controller, a prefix that is not a C identifier of at most 63
+        characters, an unknown form or method, or a kind without C code.
+    OutputError
+        A target that is not a regular file, or a file there that twodof did not write.
+
+    References
+    ----------
+    Bisso (1999), appendix C (the listing the generated code follows), (B.3)–(B.6).
     """
     if not isinstance(dc, DigitalController):
         raise ExportError("C export needs a digital controller (run `twodof discretize` first)")

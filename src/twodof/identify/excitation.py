@@ -61,7 +61,19 @@ DEFAULT_QDD = {"R": 5.0, "P": 0.5}
 
 @dataclass(frozen=True)
 class Limits:
-    """Per joint: the position box [lo, hi] (rad or m), speed and acceleration bounds."""
+    """Per joint: the position box [lo, hi] (rad or m), speed and acceleration bounds.
+
+    Parameters
+    ----------
+    lo, hi : ndarray, shape (n,)
+        Position box, rad or m.
+    qd : ndarray, shape (n,)
+        Speed bounds, rad/s or m/s.
+    qdd : ndarray, shape (n,)
+        Acceleration bounds, rad/s² or m/s².
+    source : str
+        Where the bounds come from.
+    """
 
     lo: np.ndarray
     hi: np.ndarray
@@ -71,6 +83,7 @@ class Limits:
 
     @property
     def center(self) -> np.ndarray:
+        """The middle of the position box, rad or m."""
         return 0.5 * (self.lo + self.hi)
 
 
@@ -109,7 +122,23 @@ def limits_for(robot, safety=None, qd_max=None, qdd_max=None, span: float = 0.5)
     """The excitation's bounds: positions within the middle `span` of each joint's range
     (the robot's limits, or a scenario's [safety] q_min/q_max), speed within qd_max
     (default the [safety] qd_max, else half the URDF's velocity limit, at most
-    DEFAULT_QD), acceleration within qdd_max (default DEFAULT_QDD)."""
+    DEFAULT_QD), acceleration within qdd_max (default DEFAULT_QDD).
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        The robot.
+    safety : dict, optional
+        A scenario's ``[safety]`` table.
+    qd_max, qdd_max : array_like, optional
+        Speed and acceleration bounds per joint.
+    span : float
+        The fraction of each joint's range used.
+
+    Returns
+    -------
+    Limits
+    """
     n = robot.n
     if not (0 < span <= 1):
         raise IdentifyError(f"--range must be in (0, 1] (a fraction of each joint's range), "
@@ -144,7 +173,25 @@ def limits_for(robot, safety=None, qd_max=None, qdd_max=None, span: float = 0.5)
 
 @dataclass(frozen=True, eq=False)
 class Excitation:
-    """An optimized excitation and how it came out."""
+    """An optimized excitation and how it came out.
+
+    Parameters
+    ----------
+    reference : Fourier
+        The trajectory (a reference kind of scenarios).
+    cond : float
+        The condition number reached.
+    cond_start : float
+        The condition number of the starting point.
+    seconds : float
+        The optimization's time, s.
+    iterations : int
+        SLSQP iterations.
+    peak : dict
+        The largest |q'|, |q''| reached per joint.
+    limits : Limits
+        The bounds it keeps.
+    """
 
     reference: Fourier
     cond: float              #: of the scaled base regressor over one period
@@ -166,7 +213,40 @@ def _basis(omega, N, t):
 def design_excitation(robot, harmonics: int = 5, period: float = 10.0, limits=None,
                       seed: int = 0, maxiter: int = 200, progress=None) -> Excitation:
     """The coefficients of an N-harmonic excitation of base period `period` (s) for
-    `robot` within `limits` (:func:`limits_for` by default)."""
+    `robot` within `limits` (:func:`limits_for` by default).
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        The description.
+    harmonics : int
+        N, harmonics of the Fourier series.
+    period : float
+        The base period, s.
+    limits : Limits, optional
+        The bounds (default :func:`limits_for`).
+    seed : int
+        The starting point's seed.
+    maxiter : int
+        SLSQP iterations at most.
+    progress : callable, optional
+        Told the optimization's progress.
+
+    Returns
+    -------
+    Excitation
+
+    Raises
+    ------
+    IdentifyError
+        Bounds that leave no room to move, or an optimization that finds no trajectory
+        within them.
+
+    References
+    ----------
+    Swevers, Ganseman, Tükel, De Schutter and Van Brussel (1997), the Fourier trajectory;
+    Gautier and Khalil (1992), the condition-number criterion.
+    """
     t_start = time.perf_counter()
     n = robot.n
     if not (isinstance(harmonics, int) and 1 <= harmonics <= 20):
@@ -302,7 +382,29 @@ def scenario_text(robot_line: str, robot, exc: Excitation, periods: int, rate: f
                   design, origin: str) -> str:
     """The scenario that runs an excitation: the reference, a 2DOF and its PD baseline
     (twodof design-robot's), digital at `rate`, [safety] at the position box widened by
-    a tenth of its width and 1.5 times the speed bound, holding on a fault."""
+    a tenth of its width and 1.5 times the speed bound, holding on a fault.
+
+    Parameters
+    ----------
+    robot_line : str
+        The scenario's ``[robot]`` line naming the robot.
+    robot : RigidRobot
+        The robot.
+    exc : Excitation
+        The excitation.
+    periods : int
+        Periods to run.
+    rate : float
+        The loop rate, Hz.
+    design : RobotDesign
+        The 2DOF and PD per joint.
+    origin : str
+        What the file's first line says it came from.
+
+    Returns
+    -------
+    str
+    """
     ref = exc.reference
     lim = exc.limits
     T = 1.0 / rate

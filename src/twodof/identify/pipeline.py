@@ -31,7 +31,35 @@ SWAP_GAIN = 3.0
 
 @dataclass(frozen=True, eq=False)
 class Identification:
-    """Everything one identification found (see :func:`identify`)."""
+    """Everything one identification found (see :func:`identify`).
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        The description identified from.
+    reg : Regressor
+        Its regressor.
+    log : Log
+        The run's log.
+    options : Options
+        The estimation's options.
+    prep : Prepared
+        The filtered, differentiated, decimated samples.
+    B : BaseParameters
+        The base parameters.
+    est : Estimate
+        The weighted least-squares estimate with its covariance.
+    fit : Consistent
+        The physically consistent robot nearest to it.
+    fit_log : TorqueFit
+        Measured against predicted torque on the log.
+    validation : TorqueFit, optional
+        The same on a second log.
+    validation_log : Log, optional
+        That log.
+    seconds : dict
+        Stage -> s it took.
+    """
 
     robot: object            #: the description given (nominal parameters, kinematics)
     reg: Regressor
@@ -48,6 +76,7 @@ class Identification:
 
     @property
     def identified(self):
+        """The identified, physically consistent robot (``fit.robot``)."""
         return self.fit.robot
 
     @property
@@ -88,7 +117,42 @@ def identify(log, robot, *, columns=None, options: Options = Options(), validate
     """Identify `robot` (its kinematics and nominal inertia: a robot object) from `log`
     (a path, read by :func:`twodof.identify.logs.read_log` with `columns`, or a Log);
     `validate`: a second log (path or Log) to predict; `period` (s): the excitation's,
-    which the log must cover. `progress(stage, seconds)` is called after each stage."""
+    which the log must cover. `progress(stage, seconds)` is called after each stage.
+
+    Parameters
+    ----------
+    log : str, Path or Log
+        The run's log.
+    robot : RigidRobot
+        The description: its kinematics and nominal inertia.
+    columns : str, optional
+        Which CSV columns hold t, q and tau (``"t=time; q=pos1,pos2; tau=trq1,trq2"``).
+    options : Options
+        Filters, decimation, how the torque was held, the slow-sample weighting.
+    validate : str, Path or Log, optional
+        A second log to predict.
+    progress : callable, optional
+        ``progress(stage, seconds)``.
+    period : float, optional
+        The excitation's period, s.
+
+    Returns
+    -------
+    Identification
+
+    Raises
+    ------
+    IdentifyError
+        A malformed log (a column missing or duplicated, NaN, time not increasing at a
+        fixed rate), another robot's joint count, a log shorter than the period or the
+        filters' start-up, or a run that leaves a base parameter unresolved (named).
+
+    References
+    ----------
+    Gautier (1990) for the base parameters; Gautier and Khalil (1992) for the excitation
+    criterion; Swevers et al. (1997) for the Fourier trajectories; Rucker and Wensing (2022)
+    for the consistent robot.
+    """
     t0 = time.perf_counter()
     times = {}
 

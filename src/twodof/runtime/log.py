@@ -119,7 +119,17 @@ class StreamLog:
                                        f"{e.strerror or e}")
 
     def put(self, t, r, q, qd, u, codes):
-        """Hand a block of rows to the writer (packed now: the caller reuses its buffers)."""
+        """Hand a block of rows to the writer (packed now: the caller reuses its buffers).
+
+        Parameters
+        ----------
+        t : ndarray, shape (m,)
+            Loop times, s.
+        r, q, qd, u : ndarray, shape (m, n)
+            Set-points, positions, speeds (rad, m; rad/s, m/s) and commands (N m, N).
+        codes : ndarray, shape (m, n)
+            The active controllers' codes.
+        """
         m = len(t)
         rows = np.empty((m, self.cols), "<f8")
         n = len(self.names)
@@ -142,7 +152,22 @@ class StreamLog:
             raise self._error
 
     def finish(self, codes: dict) -> tuple:
-        """The .csv and .mat from the stream; the stream is removed once both exist."""
+        """The .csv and .mat from the stream; the stream is removed once both exist.
+
+        Parameters
+        ----------
+        codes : dict
+            Controller name -> code, stored in the .mat.
+
+        Returns
+        -------
+        csv, mat : Path
+
+        Raises
+        ------
+        LogError
+            A file cannot be written.
+        """
         paths = convert(self.stream, codes=codes)
         self.stream.unlink(missing_ok=True)
         return paths
@@ -150,7 +175,22 @@ class StreamLog:
 
 def read_stream(path) -> dict:
     """A streamed log as arrays: t (N,), r, q, qd, u (N, n), controller (N, n) int, with
-    its joint names and period T. A block cut short by a crash is dropped to whole rows."""
+    its joint names and period T. A block cut short by a crash is dropped to whole rows.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.stream`` file.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    LogError
+        Not a regular file, unreadable, or not a twodof run log.
+    """
     path = Path(path)
     try:
         with open_regular(path, LogError) as f:
@@ -192,7 +232,25 @@ def controller_codes() -> dict:
 
 
 def convert(stream_path, codes: dict | None = None) -> tuple:
-    """Write ``<log>.csv`` and ``<log>.mat`` from a ``<log>.stream``; returns their paths."""
+    """Write ``<log>.csv`` and ``<log>.mat`` from a ``<log>.stream``; returns their paths.
+
+    Parameters
+    ----------
+    stream_path : str or Path
+        The ``<log>.stream``.
+    codes : dict, optional
+        Controller name -> code (default: the registered kinds', :func:`controller_codes`).
+
+    Returns
+    -------
+    csv, mat : Path
+
+    Raises
+    ------
+    LogError
+        The stream cannot be read, or ``<log>.csv`` or ``<log>.mat`` exists (never
+        overwritten).
+    """
     d = read_stream(stream_path)
     base = _base(stream_path)
     csv, mat = _ext(base, ".csv"), _ext(base, ".mat")

@@ -28,7 +28,20 @@ def _batch(values: dict, n: int) -> dict:
 
 def metric_columns(res, names) -> dict:
     """Columns of a batch result's metrics: stable, diverged_at and, per joint,
-    max_abs_e, ss_end, peak_u, iae, at_limit, ss_before.<event>, settling.<phase>."""
+    max_abs_e, ss_end, peak_u, iae, at_limit, ss_before.<event>, settling.<phase>.
+
+    Parameters
+    ----------
+    res : SimResult
+        A metrics-only batch result.
+    names : sequence of str
+        The joints' names, for the column names.
+
+    Returns
+    -------
+    dict
+        Column name -> ndarray, one value per variant.
+    """
     m = res.metrics_data
     cols = {"stable": ~np.asarray(m.diverged, bool),
             "diverged_at": np.asarray(m.diverged_at, float)}
@@ -45,7 +58,19 @@ def metric_columns(res, names) -> dict:
 
 def run_chunk(spec: SweepSpec, k: int) -> dict:
     """Columns (numpy arrays) of chunk k: variant, controller, the parameters, the
-    metrics, and `meets` (stable and within every requirement of the sweep)."""
+    metrics, and `meets` (stable and within every requirement of the sweep).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    k : int
+        The chunk, 0-based.
+
+    Returns
+    -------
+    dict
+    """
     from ..sim.scenario import load_scenario, simulate
     lo = k * spec.chunk
     hi = min(lo + spec.chunk, spec.n_variants)
@@ -132,7 +157,40 @@ def run_sweep(spec: SweepSpec, out, *, dask: bool = False, scheduler: str | None
               workers: int = 2, progress: bool = True, on_chunk=None) -> SweepStore:
     """Run every chunk not yet in `out` (resuming a sweep killed before); returns the
     store, still holding the folder's lock: read it (`tables()`), then `close()` it.
-    `on_chunk(k)` is called after chunk k is stored (tests kill from there)."""
+    `on_chunk(k)` is called after chunk k is stored (tests kill from there).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep (:func:`twodof.sweep.spec.load_sweep`).
+    out : str or Path
+        The sweep's folder (created if absent; one that holds another sweep is refused).
+    dask : bool
+        Run the chunks as Dask tasks.
+    scheduler : str, optional
+        An existing Dask scheduler's address; default: a LocalCluster.
+    workers : int
+        The LocalCluster's workers.
+    progress : bool
+        A progress bar on a terminal (tqdm).
+    on_chunk : callable, optional
+        ``on_chunk(k)`` after chunk k is stored.
+
+    Returns
+    -------
+    SweepStore
+
+    Raises
+    ------
+    SweepError
+        A folder that holds another sweep or that another sweep is writing into, a chunk
+        or manifest that is not this sweep's own (named), or a scheduler that cannot be
+        reached.
+
+    See Also
+    --------
+    twodof.sweep.summary : the summary and its page.
+    """
     # the cluster first: a scheduler that cannot be reached leaves no directory behind
     client = _client(scheduler, workers) if (dask or scheduler) else None
     try:

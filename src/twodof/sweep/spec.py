@@ -77,7 +77,23 @@ class SweepError(TwoDOFError, ValueError):
 class Parameter:
     """One uncertain parameter: its name (a robot parameter, or ``event<i>.<key>``) and
     its distribution: "uniform" (lo, hi), "normal" (mean, std, truncated to lo..hi) or
-    "values" (a discrete set)."""
+    "values" (a discrete set).
+
+    Parameters
+    ----------
+    name : str
+        The parameter.
+    dist : {"uniform", "normal", "values"}
+        The distribution.
+    lo, hi : float
+        The range (a normal's truncation).
+    mean, std : float
+        A normal's.
+    values : tuple of float
+        A discrete set's values.
+    points : int
+        Grid points for ``sampling = "grid"``.
+    """
 
     name: str
     dist: str
@@ -89,7 +105,17 @@ class Parameter:
     points: int = 0             #: grid sampling: points on this axis
 
     def quantile(self, u: np.ndarray) -> np.ndarray:
-        """The values at unit-interval points u (the distribution's quantile function)."""
+        """The values at unit-interval points u (the distribution's quantile function).
+
+        Parameters
+        ----------
+        u : ndarray
+            Points in [0, 1].
+
+        Returns
+        -------
+        ndarray
+        """
         if self.dist == "uniform":
             # u = 1 is the upper corner itself (lo + (hi − lo) may miss it by an ulp)
             return np.where(u >= 1.0, self.hi, self.lo + u * (self.hi - self.lo))
@@ -101,6 +127,7 @@ class Parameter:
         return truncnorm.ppf(u, a, b, loc=self.mean, scale=self.std)
 
     def grid(self) -> np.ndarray:
+        """The values of a full grid: `points` from lo to hi, or the discrete set."""
         if self.dist == "values":
             return np.asarray(self.values, float)
         return self.quantile(np.linspace(0.0, 1.0, self.points))
@@ -108,7 +135,35 @@ class Parameter:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated sweep file."""
+    """A validated sweep file.
+
+    Parameters
+    ----------
+    origin : str
+        The file it came from.
+    scenario : str
+        The scenario (a shipped name or a resolved path).
+    controllers : tuple of str
+        The scenario's controller entries to compare.
+    parameters : tuple of Parameter
+        The uncertain parameters.
+    samples : int
+        Sampled variants (besides the corners).
+    sampling : {"sobol", "lhs", "random", "grid"}
+        How they are drawn.
+    seed : int
+        The generator's seed.
+    chunk : int
+        Variants per chunk.
+    corners : bool
+        Whether the 2^d corners of the box come first.
+    requirements : dict
+        Metric -> bound (:data:`REQUIREMENTS`).
+    text, scenario_text : str
+        The sweep file's and the scenario file's text (hashed into the sweep's digest).
+    joints : tuple of str
+        The plant's joint names.
+    """
 
     origin: str
     scenario: str                  #: a shipped name or an absolute path
@@ -126,6 +181,7 @@ class SweepSpec:
 
     @property
     def names(self) -> tuple:
+        """The parameters' names, in the file's order."""
         return tuple(p.name for p in self.parameters)
 
     @property
@@ -146,7 +202,17 @@ class SweepSpec:
         """(hi - lo, d) points of the unit cube of variants lo..hi-1: corners first, then
         the samples. Generated for that range only (Sobol fast-forwarded, the random
         stream advanced, the grid indexed), so a chunk's memory is the chunk's; a Latin
-        hypercube is one design of all samples, made once per process and sliced."""
+        hypercube is one design of all samples, made once per process and sliced.
+
+        Parameters
+        ----------
+        lo, hi : int
+            Variant range (hi default: all).
+
+        Returns
+        -------
+        ndarray, shape (hi - lo, d)
+        """
         d = len(self.parameters)
         hi = self.n_variants if hi is None else min(hi, self.n_variants)
         nc = self._corners()
@@ -182,18 +248,30 @@ class SweepSpec:
 
     @property
     def n_variants(self) -> int:
+        """Corners plus samples."""
         d = len(self.parameters)
         body = (math.prod(p.points if p.dist != "values" else len(p.values)
                           for p in self.parameters) if self.sampling == "grid" else self.samples)
         return body + (2 ** d if self.corners else 0)
 
     def values(self, lo: int = 0, hi: int | None = None) -> dict:
-        """{parameter: values (hi - lo,)} of variants lo..hi-1."""
+        """{parameter: values (hi - lo,)} of variants lo..hi-1.
+
+        Parameters
+        ----------
+        lo, hi : int
+            Variant range (hi default: all).
+
+        Returns
+        -------
+        dict
+        """
         u = self.unit_points(lo, hi)
         return {p.name: p.quantile(u[:, i]) for i, p in enumerate(self.parameters)}
 
     @property
     def n_chunks(self) -> int:
+        """Chunks of `chunk` variants (the last may be shorter)."""
         return -(-self.n_variants // self.chunk)
 
 
@@ -287,7 +365,26 @@ def _base_value(scn, name):
 
 def variant_scenario(scn, values: dict):
     """(scenario with its event values replaced, robot parameters) for one variant or a
-    batch: `values` maps parameter names to scalars or arrays (B,)."""
+    batch: `values` maps parameter names to scalars or arrays (B,).
+
+    Parameters
+    ----------
+    scn : Scenario
+        The sweep's scenario.
+    values : dict
+        Parameter name -> value or array (B,).
+
+    Returns
+    -------
+    scenario : Scenario
+    params : dict
+        The robot parameters to apply.
+
+    Raises
+    ------
+    SweepError
+        A name that is neither a robot parameter nor an event value of the scenario.
+    """
     robot, events = {}, list(scn.events)
     for name, v in values.items():
         if name.startswith("event"):
@@ -354,7 +451,17 @@ def _check_support(scn, params, origin):
 
 
 def scn_joints(scn) -> tuple:
-    """The joint names of a scenario's plant (those of the metric columns)."""
+    """The joint names of a scenario's plant (those of the metric columns).
+
+    Parameters
+    ----------
+    scn : Scenario
+        A scenario.
+
+    Returns
+    -------
+    tuple of str
+    """
     from ..sim.scenario import build_plant
     return tuple(build_plant(scn).joint_names)
 
@@ -436,7 +543,23 @@ def shipped() -> list:
 
 
 def load_sweep(path) -> SweepSpec:
-    """Read and check a sweep file (see the module docstring), or a shipped one by name."""
+    """Read and check a sweep file (see the module docstring), or a shipped one by name.
+
+    Parameters
+    ----------
+    path : str or Path
+        A sweep file, or a shipped sweep's name ("planar-rigid", "scara-regulation").
+
+    Returns
+    -------
+    SweepSpec
+
+    Raises
+    ------
+    SweepError
+        The file cannot be read, fails a check (unknown keys, a distribution out of range,
+        a corner or variant that is not a physical plant), or names an unknown scenario.
+    """
     from ..sim.scenario import ScenarioError, load_scenario
     if isinstance(path, str) and path in shipped() and not Path(path).exists():
         from importlib import resources
@@ -516,7 +639,21 @@ def load_sweep(path) -> SweepSpec:
 
 def meets(cols, joints, requirements) -> np.ndarray:
     """Per row of a results table: stable and every joint's metric within the sweep's
-    requirements (a NaN metric, a diverged run, meets none)."""
+    requirements (a NaN metric, a diverged run, meets none).
+
+    Parameters
+    ----------
+    cols : dict
+        Column name -> array.
+    joints : sequence of str
+        Joint names.
+    requirements : dict
+        Metric -> bound.
+
+    Returns
+    -------
+    ndarray of bool
+    """
     ok = cols["stable"].copy()
     for req, bound in requirements.items():
         for jn in joints:
