@@ -53,7 +53,7 @@ autosummary_generate = True
 autosummary_imported_members = False
 autodoc_default_options = {"members": True, "member-order": "bysource"}
 autodoc_typehints = "none"           # numpydoc's Parameters carry the types and units
-autodoc_preserve_defaults = True     # signatures show `rho=1e11`, not its repr
+autodoc_preserve_defaults = False    # True fails on the engine's namedtuples (sim.layout)
 numpydoc_show_class_members = False  # members are documented by autodoc, once
 numpydoc_class_members_toctree = False
 numpydoc_attributes_as_param_list = True

@@ -82,7 +82,6 @@ PENDING_INTERNAL = {
     "twodof.sim.bank": "engine internals",
     "twodof.sim.layout": "engine internals",
     "twodof.sim.specialize": "engine internals",
-    "twodof.specialize": "engine internals",
     "twodof.runtime.hardware": "HardwareInterface and SimulatedRobot: prose docstrings",
     "twodof.runtime.safety": "SafetyPolicy: on the run-time page",
     "twodof.runtime.realtime": "real-time set-up internals",

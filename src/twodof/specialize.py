@@ -148,14 +148,33 @@ def specialized(template: Path, kind, *, role: str, entry: str, flexible: bool =
     ``dynamics`` in place of the template's ``SPECIALIZE`` imports), `flexible` plant
     form and `n` joints (0: not fixed).
 
-    role : name part of the generated module (``engine``, ``terms``, ``rt``).
-    entry : a function of the template whose compiled code in numba's cache tells that
+    Parameters
+    ----------
+    template : Path
+        The template module's file.
+    kind : RobotKind
+        The robot kind whose functions are put in.
+    role : str
+        Name part of the generated module (``engine``, ``terms``, ``rt``).
+    entry : str
+        A function of the template whose compiled code in numba's cache tells that
         this copy was compiled before (else `on_compile` is told).
-    depends : files the template inlines code from (their text is part of the copy's
+    flexible : bool
+        The flexible-joint plant form.
+    n : int
+        Joints (0: not fixed).
+    depends : sequence of Path
+        Files the template inlines code from (their text is part of the copy's
         identity: numba's cache does not follow callees into other files).
-    modules : {module in a ``# SPECIALIZE`` import line: module name to import
-        instead}, for a template that builds on another generated module.
-    what : words for the compile notice ("the simulation engine").
+    modules : dict, optional
+        Module in a ``# SPECIALIZE`` import line -> module name to import
+        instead, for a template that builds on another generated module.
+    what : str
+        Words for the compile notice ("the simulation engine").
+
+    Returns
+    -------
+    module
     """
     modules = dict(modules or {})
     key = (template, role, kind.key, bool(flexible), int(n), tuple(sorted(modules.items())))

@@ -1,5 +1,5 @@
-"""A controller made digital, and made to run: :func:`discretize` by a method of Table
-B.1 as its kind defines it (appendix B), and :func:`from_digital`, the running
+"""A controller made digital, and made to run: :func:`~twodof.control.digitize.discretize` by a method of Table
+B.1 as its kind defines it (appendix B), and :func:`~twodof.control.digitize.from_digital`, the running
 controller of a digital one. Both ask the kind registry (:mod:`twodof.control.kinds`),
 so they live above it; :mod:`twodof.discrete` holds the Table B.1 mathematics they use.
 """

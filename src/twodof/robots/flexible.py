@@ -235,7 +235,7 @@ class FlexibleRobot:
 
     # ------------------------------------------------------------------ variants
     def with_load(self, mL, JL) -> FlexibleRobot:
-        """The robot carrying a load at the end effector (the rigid model's :meth:`with_load`).
+        """The robot carrying a load at the end effector (:meth:`RigidRobot.with_load <twodof.robots.base.RigidRobot.with_load>` of its rigid model).
 
         Parameters
         ----------

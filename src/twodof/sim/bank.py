@@ -7,7 +7,7 @@ both stages of the chapter-5 cascade — is a state-space system per joint
 In observable canonical form a joint's m states cost m multiply-adds on x_0
 and the superdiagonal shift instead of a dense m x m product, so the core
 keeps only the first column of A, B and D (packed as in
-:mod:`twodof.sim.layout`).
+``twodof.sim.layout``).
 
 Controllers are recognized by what they offer, not by their class: a
 cascade has ``engine_form()``; a per-joint controller has polynomials
@@ -29,7 +29,7 @@ __all__ = ["canonical", "pack_banks", "open_loop", "control_for", "rest_states"]
 
 def canonical(js: JointSS) -> JointSS:
     """The same controller in observable canonical form (A companion with first column
-    −k(s)'s coefficients, ones above the diagonal, C = e1): what :func:`joint_ss` builds
+    −k(s)'s coefficients, ones above the diagonal, C = e1): what :func:`~twodof.control.linear.joint_ss` builds
     from polynomials. A JointSS given in another form is converted through its transfer
     functions (scipy.signal.ss2tf per input)."""
     m = js.order
@@ -50,7 +50,7 @@ def canonical(js: JointSS) -> JointSS:
 
 def pack_banks(*banks):
     """Up to two banks (each a list of one JointSS per joint) as the core's (BO, BF, BD)
-    of :mod:`twodof.sim.layout`; a missing bank is empty."""
+    of ``twodof.sim.layout``; a missing bank is empty."""
     n = len(banks[0])
     joints = [[canonical(j) for j in bk] for bk in banks]
     M = max([1] + [sum(j.order for j in bk) for bk in joints])

@@ -36,7 +36,7 @@ class Track:
     """One arm along the frames: ``poses`` (frames, bodies, 7) = position (m) and unit
     quaternion (x, y, z, w) of every body; ``q`` (frames, n) the joint values shown;
     ``role`` "robot", "reference" or "rotor"; ``of`` the robot track a rotor arm belongs
-    to; ``arm`` the index of its drawing in :attr:`Frames.arms`; ``until`` (s) the last
+    to; ``arm`` the index of its drawing in ``Frames.arms``; ``until`` (s) the last
     time with data (inf: the whole run); ``payload`` the
     (t, mL kg, JL kg m²) of each load event, ``disturbance`` the (t, Td per joint)."""
 

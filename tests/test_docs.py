@@ -1,0 +1,137 @@
+"""The documentation site (issue 22): it builds with warnings as errors, every gallery
+example runs in the build, and the code it shows runs.
+
+- ``test_the_site_builds_with_warnings_as_errors`` (slow) runs ``sphinx-build -W -n -b
+  html`` on a copy of ``docs/`` and ``examples/`` in a temporary folder, as a clean clone
+  would: a broken cross-reference, a malformed docstring or a failing example fails it.
+- ``test_docstring_examples_run`` runs the Examples sections of the public modules as
+  doctests (those converted to numpydoc; see tests/test_docstrings.py's PENDING).
+- ``test_a_guide_code_block_runs`` (slow) runs each ``python`` block of the site's
+  Markdown pages in a fresh interpreter, in an empty folder.
+"""
+
+from __future__ import annotations
+
+import doctest
+import importlib
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+
+
+def _env():
+    env = dict(os.environ)
+    env["MPLBACKEND"] = "Agg"
+    env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+@pytest.mark.slow
+def test_the_site_builds_with_warnings_as_errors(tmp_path):
+    pytest.importorskip("sphinx")
+    pytest.importorskip("sphinx_gallery")
+    pytest.importorskip("pydata_sphinx_theme")
+    src = tmp_path / "clone"
+    shutil.copytree(DOCS, src / "docs", ignore=shutil.ignore_patterns(
+        "_build", "generated", "auto_examples", "sg_execution_times.rst"))
+    shutil.copytree(ROOT / "examples", src / "examples")
+    for f in ("SECURITY.md", "README.md"):
+        shutil.copy(ROOT / f, src / f)
+    (src / "src").symlink_to(ROOT / "src")
+    out = tmp_path / "html"
+    p = subprocess.run([sys.executable, "-m", "sphinx", "-W", "-n", "--keep-going", "-j1",
+                        "-b", "html", str(src / "docs"), str(out)],
+                       capture_output=True, text=True, env=_env(), cwd=tmp_path)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-6000:]
+    # every gallery example ran and left its figures
+    examples = sorted((ROOT / "examples").glob("plot_*.py"))
+    assert examples
+    for ex in examples:
+        page = out / "auto_examples" / (ex.stem + ".html")
+        assert page.is_file(), page
+        assert list((out / "_images").glob(f"sphx_glr_{ex.stem}_*.png")), ex.stem
+    # the CLI reference is generated from the parser: every command is on the page
+    from twodof.cli import build_parser
+    cli = (out / "cli.html").read_text()
+    for action in build_parser()._subparsers._group_actions[0].choices:
+        assert f'id="cli-{action}"' in cli, action
+
+
+def _public_modules():
+    import pkgutil
+
+    import twodof
+    names = ["twodof"]
+    for m in pkgutil.walk_packages(twodof.__path__, "twodof."):
+        if not any(p.startswith("_") for p in m.name.split(".")[1:]):
+            names.append(m.name)
+    return sorted(names)
+
+
+def _modules_with_examples():
+    """Modules whose docstrings were written as numpydoc (not in test_docstrings.PENDING)
+    and have examples: those of the pending ones are prose, not yet doctests."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_docstrings import PENDING
+    out = []
+    for name in _public_modules():
+        if name in PENDING:
+            continue
+        path = importlib.util.find_spec(name).origin
+        if path and ">>>" in Path(path).read_text(encoding="utf-8"):
+            out.append(name)
+    return out
+
+
+@pytest.mark.parametrize("modname", _modules_with_examples())
+def test_docstring_examples_run(modname):
+    mod = importlib.import_module(modname)
+    tests = [t for t in doctest.DocTestFinder().find(mod, modname) if t.examples]
+    assert tests
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    for t in tests:
+        runner.run(t)
+    res = runner.summarize(verbose=False)
+    assert res.failed == 0, f"{res.failed} of {res.attempted} examples failed in {modname}"
+
+
+def test_a_docstring_example_that_is_wrong_fails():
+    """The doctest runner above can fail: an example with a wrong expected output."""
+    def f():
+        """
+        >>> 1 + 1
+        3
+        """
+    t = doctest.DocTestFinder().find(f, "f")[0]
+    runner = doctest.DocTestRunner()
+    runner.run(t, out=lambda s: None)
+    assert runner.summarize(verbose=False).failed == 1
+
+
+_BLOCK = re.compile(r"```python\n(.*?)```", re.S)
+
+
+def _guide_blocks():
+    for page in sorted(DOCS.rglob("*.md")):
+        if "_build" in page.parts or "auto_examples" in page.parts:
+            continue
+        text = page.read_text(encoding="utf-8")
+        for m in _BLOCK.finditer(text):
+            line = text.count("\n", 0, m.start(1)) + 1
+            yield pytest.param(m.group(1), id=f"{page.relative_to(DOCS)}:{line}")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("code", list(_guide_blocks()))
+def test_a_guide_code_block_runs(code, tmp_path):
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env=_env(), cwd=tmp_path, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
