@@ -42,6 +42,9 @@ exclude_patterns = ["_build", "develop.md", "auto_examples/*.ipynb", "auto_examp
                     "auto_examples/*.zip", "auto_examples/*.json", "auto_examples/*.md5",
                     "**/sg_execution_times.rst"]
 templates_path = ["_templates"]
+
+# MathJax 3 (the browser fetches it when a page with math is opened; nothing at build time)
+mathjax_path = "https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js"
 root_doc = "index"
 
 # MyST: $...$ and $$...$$ math, ::: fences, definition lists, and (3.50)-style labels

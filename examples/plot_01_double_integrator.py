@@ -2,8 +2,10 @@
 Table 3.1: the double integrator
 ================================
 
-The first design of the dissertation (sec. 3.7.1): the plant :math:`1/s^2`, a step
-reference, weights :math:`\\rho = 10^{11}` and :math:`\\sigma = 10^4`. The controller
+The first design of the dissertation (sec. 3.7.1), the double integrator with a step
+reference, and its step response.
+
+The plant :math:`1/s^2`, weights :math:`\\rho = 10^{11}` and :math:`\\sigma = 10^4`. The controller
 polynomials :math:`h, q, k` of (3.3) come out digit for digit as Table 3.1 prints them;
 the closed-loop poles are the roots of :math:`\\bar\\delta_F` (3.55), the observer poles
 those of :math:`\\hat q` (3.51).

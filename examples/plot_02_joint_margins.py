@@ -2,7 +2,10 @@
 S, T and the margins of a robot joint
 =====================================
 
-Table 4.6's design for joint 1 of the SCARA: the linear model :math:`\\bar H_{11} s^2`
+The sensitivity, the complementary sensitivity and the margins of Table 4.6's design
+for joint 1 of the SCARA.
+
+The linear model :math:`\\bar H_{11} s^2`
 (2.8) is derived from the robot's nominal parameters (Table A.2), not typed in. The
 loop's :math:`|S|`, :math:`|T|` and :math:`|L|` show what the robustness conditions of
 sec. 3.5 ask: :math:`\\|S\\|_\\infty` bounds the gain and phase margins (3.18), and the

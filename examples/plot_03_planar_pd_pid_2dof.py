@@ -2,7 +2,9 @@
 PD, PID and 2DOF on the planar robot
 ====================================
 
-The experiment of sec. 4.3.3 (figs. 4.4-4.6), the shipped scenario ``planar-rigid``: the
+The experiment of sec. 4.3.3 (figs. 4.4-4.6): three controllers on the planar robot.
+
+The shipped scenario ``planar-rigid``: the
 two-link planar robot with its real parameters (Table 4.1) follows a 2 s move, picks up
 a 0.6 kg load at 4 s and takes a 5 N m torque disturbance at 6 s. Each controller is
 designed on the nominal model without the load. The 2DOF's internal model of a step

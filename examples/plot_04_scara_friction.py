@@ -2,6 +2,8 @@
 The SCARA bench with friction (fig. 4.12)
 =========================================
 
+The SCARA bench of fig. 4.12 with joint friction: the PD sticks, the 2DOF does not.
+
 ``scara-bench`` is the dissertation's bench experiment (sec. 4.4.4) as a simulated
 stand-in: digital controllers at 1 ms, and joint friction on joints 1 and 2 (the PUMA
 560's Coulomb and viscous values, Corke and Armstrong-Hélouvry 1994, taken to the link

@@ -2,6 +2,9 @@
 Your own arm from its URDF
 ==========================
 
+A two-link arm written as a URDF, designed joint by joint and simulated in a scenario
+of your own.
+
 Any serial arm described by a URDF: Pinocchio reads it (``pip install "twodof[urdf]"``),
 its joint models (2.8) are bounded over the joint limits, and one 2DOF controller is
 designed per joint, with a PD and a PID baseline from the same models. Here a two-link

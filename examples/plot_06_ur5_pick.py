@@ -2,6 +2,9 @@
 A UR5 picks up a payload
 ========================
 
+A six-joint arm from its URDF moves, picks up 2 kg and rejects a disturbance, under
+2DOF, PD and PID control.
+
 ``ur5-pick``: the 6-joint UR5 of example-robot-data from its URDF (``pip install
 "twodof[urdf]"``), beyond the dissertation. The simulated arm is not its description:
 every link's mass and inertia differ by 5-10 %. It moves in 2 s, picks up 2 kg at the

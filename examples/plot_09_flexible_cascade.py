@@ -2,6 +2,8 @@
 Flexible joints: the cascade of chapter 5
 =========================================
 
+The cascade of chapter 5 on the planar robot with elastic joints.
+
 ``planar-flexible``: the planar robot with elastic joints (Spong's model (2.17)-(2.19),
 stiffness and rotor inertias of Table 5.1). The cascade on inverse dynamics (5.8)-(5.15)
 computes the desired elastic torque z_d (5.10) and the motor torque u (5.13) with the

@@ -2,6 +2,8 @@
 The run-time loop and its log
 =============================
 
+The SCARA bench run in the fixed-rate loop for 2 s, and its log plotted.
+
 ``twodof run`` runs a scenario's digital controllers in the fixed-rate loop of appendix
 C against the simulated robot (``SimulatedRobot``, a ros2_control-shaped hardware
 interface: ``read_state`` / ``write_command``), here the SCARA bench at 1 kHz for 2 s,

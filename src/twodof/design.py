@@ -681,6 +681,36 @@ def lqr_2dof(num, den, rho, sigma, reference="step", w0: float | None = None, *,
     Returns
     -------
     Controller2DOF
+
+    Raises
+    ------
+    PlantError
+        An improper plant, or c and a (or c and ā) not coprime.
+    WeightError
+        ρ or σ not a finite number > 0.
+    DesignError
+        An unknown option, a sine without w0, ``delta_r`` with ``poles="extended"``,
+        or observer roots that are not n − 1 stable values.
+
+    See Also
+    --------
+    twodof.analysis.loop : the loop it closes, with ‖S‖∞ and the margins.
+    twodof.control.digitize.discretize : its digital form (Table B.1).
+
+    References
+    ----------
+    Bisso (1999), sec. 3.6.3, (3.52)–(3.61), Table 3.1; Wolovich (1995).
+
+    Examples
+    --------
+    Table 3.1, the double integrator with ρ = 1e11, σ = 1e4:
+
+    >>> import numpy as np, twodof
+    >>> ctrl = twodof.lqr_2dof([1], [1, 0, 0], rho=1e11, sigma=1e4)
+    >>> np.round(ctrl.h, 2)
+    array([  10246.67,  381869.74, 2236067.98])
+    >>> np.round(ctrl.k, 4)
+    array([  1.    , 143.3295,   0.    ])
     """
     c, a = check_plant(num, den)
     rho = check_weight(rho, "rho")
