@@ -69,6 +69,10 @@ intersphinx_mapping = {}             # no network at build time
 # library and numpy, which this site does not document (no intersphinx: no network)
 nitpicky = True
 nitpick_ignore_regex = [
+    # modules not in the reference: the engine's named tuples (autodoc cannot sign them),
+    # and the real-time core, whose docstring is not reST; both are compiled templates,
+    # so an edit of their text recompiles every robot's engine
+    (r"py:mod", r"twodof\.sim\.layout|twodof\.runtime\.rt_core"),
     (r"py:.*", r"(.*\.)?_[A-Za-z]\w*(\..*)?"),
     (r"py:class", r"(ValueError|TypeError|RuntimeError|KeyError|IndexError|OSError|Warning|"
                   r"UserWarning|Exception|ArithmeticError|object|dict|tuple|list|str|float|"
@@ -86,7 +90,7 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "within_subsection_order": "FileNameSortKey",
     "matplotlib_animations": False,
-    "image_scrapers": ("matplotlib", "gallery_scraper"),   # _ext/gallery_scraper.py
+    "image_scrapers": ("gallery_scraper", "matplotlib"),   # ours first: pyplot's still open
     "reset_modules": ("matplotlib",),
     "show_memory": False,
     "min_reported_time": 1,

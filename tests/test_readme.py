@@ -4,7 +4,7 @@ interpreter's `twodof` on PATH.
 
 A block preceded by ``<!-- readme-test: skip (why) -->`` is not run (the quick start,
 which installs the package: .ci/run runs its test line on a clean clone, and the test
-below checks they agree); ``<!-- readme-test: slow -->`` marks a block as slow. ``<!-- readme-test: serves -->``
+below checks they agree; the documentation build, which tests/test_docs.py runs); ``<!-- readme-test: slow -->`` marks a block as slow. ``<!-- readme-test: serves -->``
 marks a command that serves a page until Ctrl-C (`twodof tune`): it runs as written with
 $BROWSER set to a script that records the URL it is asked to open; the test fetches
 that page, then sends Ctrl-C and expects exit 130.
@@ -122,8 +122,11 @@ def test_readme_example_runs_as_written(lang, code, tmp_path):
 def test_the_readme_has_python_and_sh_examples_and_only_the_install_is_skipped():
     langs = {lang for lang, *_ in BLOCKS}
     assert langs == {"python", "sh"}
+    # the skipped blocks install the package: the quick start (first; .ci/run runs its
+    # test line) and the documentation build (tests/test_docs.py runs that build)
     skipped = [code for _, code, mark, _ in BLOCKS if mark == "skip"]
-    assert len(skipped) == 1 and "pip install" in skipped[0]
+    assert len(skipped) == 2 and all("pip install" in code for code in skipped)
+    assert "sphinx-build" in skipped[1]
 
 
 def test_the_quick_start_test_command_is_what_ci_runs():

@@ -2,7 +2,9 @@
 
 twodof.plots makes matplotlib ``Figure`` objects without pyplot (no global state), so
 the matplotlib scraper, which asks pyplot for its figures, does not see them. This one
-shows each new ``Figure`` an example's code block leaves in its namespace.
+shows each new ``Figure`` an example's code block leaves in its namespace. It runs before
+the matplotlib scraper (conf.py), while pyplot's figures still have their manager, so a
+pyplot figure is shown once, by that scraper.
 """
 
 
@@ -13,8 +15,10 @@ def _figure_scraper(block, block_vars, gallery_conf):
     seen = block_vars.setdefault("twodof_seen_figures", set())
     paths = []
     for value in list(block_vars["example_globals"].values()):
-        if isinstance(value, Figure) and id(value) not in seen and value.canvas.manager is None:
-            seen.add(id(value))
+        if not isinstance(value, Figure) or id(value) in seen:
+            continue
+        seen.add(id(value))
+        if value.canvas.manager is None:          # not pyplot's: the matplotlib scraper's
             path = next(block_vars["image_path_iterator"])
             value.savefig(path, dpi=100)
             paths.append(path)

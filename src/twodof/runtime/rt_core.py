@@ -115,8 +115,7 @@ def rt_block(work, bank, io, ist, fst):
     timespec, ctl[0] != 0 when a change is requested. The robot's time fst[RT_THW]
     advances by fst[RT_PERIOD] a cycle, as SimulatedRobot.t does.
 
-    Returns, with ist[RT_K] the next cycle::
-
+    Returns, with ist[RT_K] the next cycle:
       0  after the last cycle asked for, a cycle with a safety code (ist[RT_CODE]), the
          `misses`-th missed deadline in a row (ist[RT_MISS_FAULT] = 1, flags set: the
          next cycle is safe), or the last row of a log block (k % B == B - 1);

@@ -31,7 +31,7 @@ the one held over the step ending at t_k (digital).
 The integrator is compiled without numba's reference counting
 (``_nrt=False``): every array it touches is allocated before it starts
 (:func:`_member`), and none is created or released inside, so passing the
-named tuples of ``twodof.sim.layout`` between its pieces costs nothing.
+named tuples of :mod:`twodof.sim.layout` between its pieces costs nothing.
 With reference counting, the atomic counter updates on the arrays of those
 tuples cost several times the step itself.
 """
