@@ -46,6 +46,8 @@ templates_path = ["_templates"]
 # MathJax 3 (the browser fetches it when a page with math is opened; nothing at build time)
 mathjax_path = "https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js"
 root_doc = "index"
+# no smart quotes: "--save" must stay two hyphens (the CLI reference, option names in prose)
+smartquotes = False
 
 # MyST: $...$ and $$...$$ math, ::: fences, definition lists, and (3.50)-style labels
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist", "attrs_inline"]

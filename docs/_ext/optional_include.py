@@ -22,10 +22,11 @@ class OptionalInclude(Directive):
         env = self.state.document.settings.env
         rel, path = env.relfn2path(self.arguments[0])
         path = Path(path)
+        # noted present or absent: the page is read again when the file appears or changes
+        env.note_dependency(rel)
         if not path.is_file():
             text = self.options.get("placeholder") or f"{self.arguments[0]} is not written yet."
             return [nodes.paragraph(text=text)]
-        env.note_dependency(rel)
         lines = path.read_text(encoding="utf-8").splitlines()
         container = nodes.section()
         container.document = self.state.document
