@@ -16,6 +16,10 @@ def absolute_pythonpath(value: str, cwd: str) -> str:
                            for p in value.split(os.pathsep))
 
 
+# the compile notices ("twodof: compiling ...", on any stream) are off: the tests' checks
+# of stderr are of the error contract's one line (tests/test_cli_faults.py turns them on)
+os.environ["TWODOF_COMPILE_NOTICES"] = "0"
+
 if os.environ.get("PYTHONPATH"):
     os.environ["PYTHONPATH"] = absolute_pythonpath(os.environ["PYTHONPATH"], os.getcwd())
 

@@ -661,3 +661,74 @@ def test_library_errors_are_value_errors():
     for exc in (twodof.DesignError, twodof.PlantError, twodof.robots.RobotError):
         assert issubclass(exc, ValueError) and issubclass(exc, TwoDOFError)
     assert np.isfinite(twodof.lqr_2dof([1], [1, 0, 0], 1e6, 1e3).h).all()
+
+
+def test_a_compile_is_announced_on_any_stream_and_never_silent_for_long(capsys, monkeypatch):
+    """Issue 24: the compile notice was printed only on a terminal, so a pipe or a CI log
+    saw minutes of silence. Now on any stream: the line, "still compiling" every
+    COMPILE_TICK s, and "compiled" once done() says so. The clock here is the test's
+    events: done() turns true once a "still compiling" line has been written."""
+    import twodof.cli as cli
+    from twodof import specialize
+    monkeypatch.setenv("TWODOF_COMPILE_NOTICES", "1")
+    monkeypatch.setattr(cli, "COMPILE_TICK", 0.5)
+    monkeypatch.setattr(specialize, "on_compile", None)
+    cli._notice_compiles()
+    seen = []
+
+    def done():
+        seen.append(capsys.readouterr().err)
+        return any("still compiling" in x for x in seen)
+    specialize.on_compile("compiling the simulation engine for toy (1 rigid joint)", done)
+    t0 = time.monotonic()
+    while not any("twodof: compiled " in x for x in seen) and time.monotonic() - t0 < 120:
+        time.sleep(0.05)
+        seen.append(capsys.readouterr().err)
+    text = "".join(seen)
+    lines = [x for x in text.splitlines() if x]
+    assert lines[0] == "twodof: compiling the simulation engine for toy (1 rigid joint)"
+    assert any(x.startswith("twodof: still compiling the simulation engine for toy (1 rigid "
+                            "joint) (") for x in lines[1:-1])
+    assert lines[-1].startswith("twodof: compiled the simulation engine for toy (1 rigid "
+                                "joint) in ") and "cached from now on" in lines[-1]
+
+
+def test_the_suite_and_a_user_can_turn_the_compile_notices_off(monkeypatch):
+    import twodof.cli as cli
+    from twodof import specialize
+    monkeypatch.setenv("TWODOF_COMPILE_NOTICES", "0")
+    monkeypatch.setattr(specialize, "on_compile", None)
+    cli._notice_compiles()
+    assert specialize.on_compile is None
+
+
+def test_warm_compiles_one_scenario_per_engine(tmp_path, monkeypatch, capsys):
+    """`twodof warm` plans one scenario per engine (robot kind, plant form, joint count)
+    and runs each: planar-rigid and its sweep's scenario share one engine, the flexible
+    robot has its own."""
+    from twodof import warm
+    planned = warm.plan(["planar-rigid", "planar-rigid", "planar-flexible", "ch3-example"])
+    assert [name for _, name in planned] == ["planar-rigid", "planar-flexible", "ch3-example"]
+    ran = []
+    monkeypatch.setattr(warm, "warm_one", ran.append)
+
+    class Inline:                       # the pool's processes, in this one
+        def __init__(self, max_workers):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *a):
+            return False
+
+        def submit(self, fn, arg):
+            import concurrent.futures
+            f = concurrent.futures.Future()
+            f.set_result(fn(arg) or 0.0)
+            return f
+    monkeypatch.setattr(warm, "ProcessPoolExecutor", Inline)
+    assert main(["warm", "planar-rigid", "ch3-example"]) == 0
+    assert ran == ["planar-rigid", "ch3-example"]
+    assert "compiled   2 engines" in capsys.readouterr().out
+    one_line(["warm", "--jobs", "0"], capsys, "--jobs must be >= 1")

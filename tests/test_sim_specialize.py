@@ -52,7 +52,7 @@ def test_a_first_compile_is_announced_once_and_a_cached_engine_is_not(tmp_path, 
     monkeypatch.setenv("TWODOF_CACHE_DIR", str(tmp_path / "c"))
     monkeypatch.setattr(specialize, "_LOADED", {})
     said = []
-    monkeypatch.setattr(specialize, "on_compile", said.append)
+    monkeypatch.setattr(specialize, "on_compile", lambda text, done: said.append(text))
     robot = robots.load("ch3-plant")
     kind = robot.kind
     robot.gravity([0.0])                       # the robot's own evaluator (robots/terms.py)

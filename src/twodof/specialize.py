@@ -43,8 +43,10 @@ import numba
 
 __all__ = ["specialized", "cache_dir", "on_compile", "PRUNE_AGE"]
 
-#: called with one line of text when a specialized module is about to be compiled (not
-#: found in the cache): the first run of a robot kind takes 10-30 s. The CLI prints it.
+#: called as on_compile(text, done) when a specialized module is about to be compiled (not
+#: found in the cache): the first run of a robot kind takes 10-30 s. `done()` tells
+#: whether its compiled code has reached the cache since (numba compiles it at the first
+#: call, after the module is handed back). The CLI prints it.
 on_compile = None
 
 _LOADED: dict = {}
@@ -198,12 +200,13 @@ def specialized(template: Path, kind, *, role: str, entry: str, flexible: bool =
                 f.write(src)
             os.replace(tmp, path)
             _prune(path.parent, name)
-        if on_compile is not None and not any(
-                (path.parent / "__pycache__").glob(f"{name}.{entry}-*.nbi")):
+        def compiled():
+            return any((path.parent / "__pycache__").glob(f"{name}.{entry}-*.nbi"))
+        if on_compile is not None and not compiled():
             form = "flexible" if flexible else "rigid"
             joints = f"{n} {form} joint{'' if n == 1 else 's'}" if n else f"{form} joints"
             on_compile(f"compiling {what or role} for {kind.name} ({joints}): first run "
-                       "only, 10-30 s")
+                       "only, 10-30 s", compiled)
         spec = importlib.util.spec_from_file_location(name, path)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod

@@ -54,7 +54,7 @@ __all__ = ["main", "build_parser", "CLIError", "Progress"]
 #: commands' descriptions) and add(sub, command) (their parsers and handlers)
 COMMANDS = ("design", "analyze", "design_robot", "excite", "identify", "robots", "scenarios",
             "simulate", "sweep", "tune", "discretize", "export", "accept", "run", "log",
-            "reproduce")
+            "reproduce", "warm")
 
 
 def _modules():
@@ -126,20 +126,40 @@ def _import_heavy():
     from .. import sim  # noqa: F401  (numba and the engine)
 
 
+#: seconds between two "still compiling" lines: a log or terminal is never silent longer
+COMPILE_TICK = 8.0
+
+
 def _notice_compiles():
-    """Say once, on stderr, when the first run of a robot kind compiles its engine.
-
-    Only on a terminal: a script or CI reading stderr gets errors alone, one line each.
-    """
+    """Say on stderr (any stream: a terminal, a pipe, a CI log) when the first run of a
+    robot kind compiles a module, a line every COMPILE_TICK s while it compiles, and when
+    it is done. TWODOF_COMPILE_NOTICES=0 turns them off (the test suite does: its checks
+    of stderr are of the error contract's one line)."""
     from .. import specialize
-    if not sys.stderr.isatty():
+    if os.environ.get("TWODOF_COMPILE_NOTICES", "1") == "0":
         return
-    said = []
+    import threading
+    import time
 
-    def notice(text):
-        if not said:
-            said.append(text)
-            print(f"twodof: {text}", file=sys.stderr, flush=True)
+    def notice(text, done):
+        t0 = time.monotonic()
+        what = text.removeprefix("compiling ").split(":")[0]
+        print(f"twodof: {text}", file=sys.stderr, flush=True)
+
+        def tick():
+            while True:
+                time.sleep(0.5)
+                el = time.monotonic() - t0
+                if done():
+                    print(f"twodof: compiled {what} in {el:.0f} s (cached from now on)",
+                          file=sys.stderr, flush=True)
+                    return
+                if el >= tick.next:
+                    tick.next += COMPILE_TICK
+                    print(f"twodof: still compiling {what} ({el:.0f} s)", file=sys.stderr,
+                          flush=True)
+        tick.next = COMPILE_TICK
+        threading.Thread(target=tick, name="twodof-compile-notice", daemon=True).start()
     specialize.on_compile = notice
 
 
