@@ -25,6 +25,7 @@ from tune_client import DocPage, change, click
 
 from twodof.design import lqr_2dof
 from twodof.tune import page as P
+from twodof.tune.layout import RIGID
 
 pytest.importorskip("bokeh", reason="the design page needs Bokeh")
 
@@ -161,7 +162,7 @@ def test_every_widget_fed_values_not_offered_gives_a_message_or_a_normal_design(
         for name, arg in read:
             if name == "load_scenario":
                 assert arg in shipped, what
-            elif not (name == "load_robot" and arg in P.RIGID):
+            elif not (name == "load_robot" and arg in RIGID):
                 assert inside(arg, work), (what, name, arg)
         assert set(ran) <= shipped, what
         texts = dp.page.error.text + dp.page.save_msg.text + dp.page.sim_msg.text
