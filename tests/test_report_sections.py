@@ -15,11 +15,12 @@ from twodof import robots
 from twodof.design import lqr_2dof
 from twodof.linearize import joint_models
 from twodof.report import render
+from twodof.report import chapter5 as C5
 from twodof.report import sections as S
 from twodof.report.html import overlap
 
 DIGITS = [S.linear_models, S.table_3_1, S.table_4_3, S.table_4_6, S.table_4_7, S.rounding,
-          S.chapter_5_design]
+          C5.chapter_5_design]
 
 
 def _render(tmp_path_factory, sections):
@@ -35,7 +36,7 @@ def report(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def ch5(tmp_path_factory):
-    return _render(tmp_path_factory, [S.chapter_5_design])
+    return _render(tmp_path_factory, [C5.chapter_5_design])
 
 
 def _claim(secs, sid, start):

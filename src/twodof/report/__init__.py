@@ -2,9 +2,9 @@
 each printed value beside ours, written as ``index.html`` plus PNG figures.
 
 To add a section, write a function ``(Context) -> Section`` (in
-:mod:`twodof.report.sections` for designs and tables,
-:mod:`twodof.report.experiments` for simulations) and put it in
-:data:`SECTIONS`, the one list that orders the report.
+:mod:`twodof.report.sections` for the designs and tables of chapters 3 and 4,
+:mod:`twodof.report.chapter5` for chapter 5's, :mod:`twodof.report.experiments` for
+simulations) and put it in :data:`SECTIONS`, the one list that orders the report.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .._html import stamp
 from .._io import atomic_write_text
+from . import chapter5 as C5
 from . import criteria
 from . import digital as D
 from . import experiments as X
@@ -28,7 +29,7 @@ __all__ = ["build", "render", "SECTIONS"]
 SECTIONS = [S.linear_models, S.table_3_1, S.table_4_3, S.table_4_6, S.table_4_7,
             D.table_b_1, D.table_4_8, S.rounding,
             X.ch3_example, X.planar_rigid, X.scara_regulation, X.scara_sine, X.scara_bench,
-            S.chapter_5_design, X.planar_flexible, R.robustness]
+            C5.chapter_5_design, X.planar_flexible, R.robustness]
 
 _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's data "
           "(C. J. V. Bisso, <i>Controle de posição de robôs manipuladores rígidos e com "

@@ -24,11 +24,11 @@ from ..sweep import summary as S
 from ..sweep.spec import variant_scenario
 from . import criteria as K
 from .html import Section, esc, table
-from .sections import OMEGA_CHECK
+from .loops import OMEGA_CHECK
 
 __all__ = ["robustness"]
 
-#: the frequency grid of every loop condition of the report (sections.OMEGA_CHECK)
+#: the frequency grid of every loop condition of the report (loops.OMEGA_CHECK)
 _OMEGA = np.logspace(np.log10(OMEGA_CHECK[0]), np.log10(OMEGA_CHECK[1]), OMEGA_CHECK[2])
 _GRID = f"{OMEGA_CHECK[0]:g}..{OMEGA_CHECK[1]:g} rad/s, {OMEGA_CHECK[2]} points"
 
