@@ -27,7 +27,10 @@ from dataclasses import replace
 import numpy as np
 
 from .. import analysis as A
-from .. import plots
+from .. import designer, plots, poly, robots
+from ..pid import PD
+from ..sim.engine import simulate_system
+from ..sim.references import Hold
 from ..sim.scenario import build_plant, load_scenario, simulate, with_controller, with_design
 from ..viz.embed import frame_file
 from . import criteria as K
@@ -131,7 +134,6 @@ def ch3_example(ctx) -> Section:
     """Sec. 3.7.2, figs. 3.9–3.12: the time-varying plant (3.67)."""
     s = Section("ch3-example", "Sec. 3.7.2, figs. 3.9–3.12 — 2DOF, PD, PID on a time-varying plant")
     scn, res = _run(ctx, s, "ch3-example", "fig3_10_12_ch3.png")
-    from .. import robots
     s.figure(ctx.save(plots.poles_figure(robots.load("ch3-plant"), np.linspace(0, 10, 2001)),
                       "fig3_9_poles.png"), "Figure 3.9: open-loop poles of (3.67) during the run.")
     pd, pid, tdof = (res[c].metrics()[0] for c in ("pd", "pid", "2dof"))
@@ -343,10 +345,6 @@ def _friction_sweep(scn, levels=np.linspace(0.0, 2.0, 21), duration=12.0):
 
 def planar_flexible(ctx) -> Section:
     """Sec. 5.3.4, figs. 5.4, 5.5: cascade control of the flexible-joint planar robot."""
-    from .. import designer, robots
-    from ..pid import PD
-    from ..sim.engine import simulate_system
-    from ..sim.references import Hold
     s = Section("planar-flexible", "Sec. 5.3.4, figs. 5.4, 5.5 — flexible joints, cascade "
                                    "control on inverse dynamics")
     scn, res = _run(ctx, s, "planar-flexible", "fig5_4_5_flexible.png")
@@ -366,6 +364,16 @@ def planar_flexible(ctx) -> Section:
                 "the disturbance (fig. 5.4)", _worst_steady(m) > TOL and
                 m.ss_end > m.ss_before["load@4s"], "sanity",
                 f"{_e(m.ss_before['load@4s'])} before the load, {_e(m.ss_end)} at the end")
+    _cascade_torque_in_move(s, scn, res)
+    _rigid_design_diverges(s, res)
+    _pd_on_links_fails(ctx, s)
+    _pole_variant_decides(ctx, s, scn, res)
+    return s
+
+
+def _cascade_torque_in_move(s: Section, scn, res):
+    """Sec. 5.3.4: during the polynomial move the 2DOF cascade's peak |u| is below the PD
+    cascade's, joint by joint (the whole run's peaks and where they fall beside it)."""
     r2, rp = res["2dof"], res["pd"]
     mv = (r2.t >= scn.reference.t0) & (r2.t <= scn.reference.tf)
     for j, jn in enumerate(r2.joint_names):
@@ -380,11 +388,14 @@ def planar_flexible(ctx) -> Section:
                 f"{scn.reference.t0:g}..{scn.reference.tf:g} s); over the whole run the 2DOF's "
                 f"peak is {ta / tb:.1f}× the PD's, {ta:.1f} vs {tb:.1f} N m, at t = {at:.3f} s "
                 f"({where})")
+
+
+def _rigid_design_diverges(s: Section, res):
+    """Sec. 5.2: the rigid-robot 2DOF design applied to the flexible links diverges, in
+    the simulation and in linear theory: on each joint's flexible model (2.17)-(2.19)
+    linearized about the rest pose, q/u = K / ((H s² + G + K)(J s² + K) − K²), its
+    closed loop has a right-half-plane pole."""
     rig = res["rigid-2dof"]
-    # the divergence checked against linear theory: the rigid design on each joint's
-    # linearized flexible model (2.17)-(2.19) about the rest pose, q/u =
-    # K / ((H s² + G + K)(J s² + K) − K²), must have closed-loop poles in the right half plane
-    from .. import poly
     rigid = res["rigid-2dof"].controllers
     flex = robots.load("planar2-flexible", "real")
     growth = []
@@ -402,9 +413,13 @@ def planar_flexible(ctx) -> Section:
             " s; the linearized loops (rigid design on q/u = K/((H̄s² + Ḡ + K)(Js² + K) − K²)) "
             "have right-half-plane poles, largest real parts "
             + ", ".join(f"{g:.3g}" for g in growth) + " 1/s")
+
+
+def _pd_on_links_fails(ctx, s: Section):
+    """Sec. 5.2: PD on link position and speed fails whatever the gains. "Whatever the
+    gains" cannot be simulated: a grid over three decades of Kp and two of the damping
+    ratio Kd/Kp stands for it, 10 s from rest each, and the claim says so."""
     real = robots.load("planar2-flexible", "real")
-    # "whatever the gains" cannot be simulated: a grid over three decades of Kp and two of
-    # the damping ratio Kd/Kp stands for it, and the claim says so
     KP, KD_RATIO = (50.0, 500.0, 5000.0, 50000.0), (0.01, 0.1, 1.0)
     fails, kept, ds = [], [], []
     ctx.progress(f"PD on the links: {len(KP) * len(KD_RATIO)} gain pairs")
@@ -432,6 +447,11 @@ def planar_flexible(ctx) -> Section:
             " diverge or let the arm fall by more than 1 rad in 10 s"
             + (f"; held: {'; '.join(kept)}" if kept else ""),
             reshaped="'whatever the gains' checked on a grid of 12 gain pairs")
+
+
+def _pole_variant_decides(ctx, s: Section, scn, res):
+    """The cascade with the (3.55) factorization in both stages (rotor poles no faster than
+    the link loop) diverges; with (3.56), δ_r = s + 10, it does not."""
     ctx.progress("the cascade with (3.55) in both stages")
     e = simulate(with_controller(scn, "2dof", poles="extended"), "2dof", on_diverge="mark")
     s.p("The pole variant decides: with the (3.55) factorization in both stages (rotor poles at "
@@ -445,4 +465,3 @@ def planar_flexible(ctx) -> Section:
                     "does not"), "behaviour",
             f"(3.55): diverged at {e.meta.get('diverged_at', [math.nan])[0]:.2f} s; (3.56): "
             "stable over 10 s")
-    return s
