@@ -62,6 +62,17 @@ def _linear_robust(scn, ctrls, values, amplitude) -> str:
 
 
 def _one(ctx, s: Section, name: str):
+    """One shipped sweep in the section: its runs and summary page, the claims on each
+    controller over the set, and the linear test against the simulation."""
+    spec, chunks, summ = _run_sweep(ctx, s, name)
+    _sweep_claims(s, name, spec, summ)
+    _linear_against_simulation(ctx, s, name, spec, chunks)
+
+
+def _run_sweep(ctx, s: Section, name: str) -> tuple:
+    """Run the sweep `name` chunk by chunk and add its summary page (figures renamed by
+    the sweep, so that two sweeps' do not overwrite each other); returns (spec, chunks,
+    summary)."""
     spec = load_sweep(name)
     chunks = []
     for k in range(spec.n_chunks):
@@ -79,6 +90,12 @@ def _one(ctx, s: Section, name: str):
         ctx.figures.append(f"{name}_{f}")
     s.add(f"<h3>{esc(name)}: {spec.n_variants} variants, {len(spec.names)} parameters</h3>")
     s.body.extend(body.body)
+    return spec, chunks, summ
+
+
+def _sweep_claims(s: Section, name: str, spec, summ):
+    """What the text's controllers do over the whole set: the 2DOF design keeps zero
+    steady-state error (sec. 3.5), a PD leaves one, a PID nulls it within the text's 10 s."""
     cs = summ.controllers
     t = cs["2dof"]
     band = float(spec.requirements.get("ss_end", 1e-4))
@@ -104,7 +121,13 @@ def _one(ctx, s: Section, name: str):
         s.claim(f"{name}: PID nulls the error within the text's 10 s on every plant of the set",
                 K.less(o.worst["ss_end"][0], band, "worst final |e|", "the band"), "behaviour",
                 f"{o.meets} of {o.variants} variants within the band at 10 s", reshaped=box)
-    # the linear test against the simulation, on a subset
+
+
+def _linear_against_simulation(ctx, s: Section, name: str, spec, chunks):
+    """The linear robustness test (stable, ‖S‖∞ ≤ 2 (3.19), |S W_s| < 1 (3.28) on each
+    variant's loaded joint models) on a subset of LINEAR_SUBSET variants, tabulated
+    against the nonlinear simulation's verdict on the same variants, and the claim that
+    they agree where the test says robust."""
     scn = load_scenario(spec.scenario)
     ctrls = build_controllers(scn, "2dof")
     dist = next((e for e in scn.events if e.kind == "disturbance"), None)
