@@ -6,17 +6,11 @@ The arms shipped by ``example-robot-data`` load by name (:data:`SHIPPED`): the
 package installs its URDFs as data files and no importable module, so they are
 found through the installed distribution's file list.
 
-The description is checked before Pinocchio sees it, so that a bad one is refused
-with one line naming the link or joint: malformed XML, an unsupported or mimic
-joint, a negative mass, an inertia that is not positive definite or not physical,
-a description with no inertial at all (meshes only), a moving link without mass,
-a tree that is not a chain (lock the joints of the other branches); and what
-Pinocchio's parser (urdfdom) would refuse with lines of its own on stderr: a
-revolute or prismatic joint without ``<limit>``, a limit, effort or velocity that
-is not a finite number (or negative), a missing parent or child, names given
-twice, a link with two parents; and numbers past :data:`MAX_MASS`,
-:data:`MAX_INERTIA`, :data:`MAX_LENGTH`, :data:`MAX_LIMIT`. What the parser still
-writes to stderr (an unreadable ``<visual>``, which it skips) becomes one warning.
+The description is checked before Pinocchio sees it (:mod:`.urdf_checks`), so that a
+bad one is refused with one line naming the link or joint; on Pinocchio's model,
+a moving link without mass and a tree that is not a chain (lock the joints of the
+other branches). What the parser still writes to stderr (an unreadable ``<visual>``,
+which it skips) becomes one warning.
 """
 
 from __future__ import annotations
@@ -29,14 +23,14 @@ import re
 import sys
 import tempfile
 import warnings
-import xml.etree.ElementTree as ET
 from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 
 from .base import RobotError
-from .chain import ChainRobot, chain_parameters, inertia_problem
+from .chain import ChainRobot, chain_parameters
+from .urdf_checks import check_urdf, read_urdf
 
 __all__ = ["from_urdf", "SHIPPED", "shipped_path", "mujoco_model", "random_chain_urdf"]
 
@@ -48,15 +42,6 @@ SHIPPED = {
     "panda": ("panda_description/urdf/panda.urdf",
               {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}),
 }
-
-MAX_BYTES = 20_000_000   #: a URDF larger than this is refused (meshes are not read)
-#: the largest numbers a description may hold: beyond them it is a typo, not an arm
-MAX_MASS = 1e6           #: kg, per link
-MAX_INERTIA = 1e6        #: kg m^2, per inertia component
-MAX_LENGTH = 1e3         #: m: joint origins and centres of mass
-MAX_LIMIT = 1e3          #: rad or m: revolute and prismatic joint limits
-
-_SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
 
 
 def _need_pin():
@@ -91,198 +76,6 @@ def shipped_path(name: str) -> Path:
         raise RobotError(f"{name}: {p} is missing from example-robot-data")
     return p
 
-
-def _read(source) -> tuple[str, str]:
-    """(text, where) of a URDF given as a path or as its text."""
-    if isinstance(source, Path) or (isinstance(source, str) and not source.lstrip().startswith("<")):
-        p = Path(source)
-        if not p.is_file():
-            raise RobotError(f"URDF {source}: no such file" if not p.exists() else
-                             f"URDF {source}: not a regular file")
-        if p.stat().st_size > MAX_BYTES:
-            raise RobotError(f"URDF {source}: larger than {MAX_BYTES} bytes")
-        try:
-            return p.read_text(encoding="utf-8"), str(p)
-        except (OSError, UnicodeDecodeError) as e:
-            raise RobotError(f"URDF {source}: cannot read it ({e})") from None
-    if not isinstance(source, str):
-        raise RobotError(f"from_urdf needs a path or the URDF text, got {type(source).__name__}")
-    if len(source) > MAX_BYTES:
-        raise RobotError(f"URDF text larger than {MAX_BYTES} bytes")
-    return source, "URDF"
-
-
-def _floats(text, n, where):
-    try:
-        v = [float(x) for x in (text or "").split()]
-    except ValueError:
-        raise RobotError(f"{where}: {text!r} is not {n} numbers") from None
-    if len(v) != n or not all(math.isfinite(x) for x in v):
-        raise RobotError(f"{where}: {text!r} is not {n} finite numbers")
-    return v
-
-
-def _number(el, key, where, what, required=False, lo=-math.inf, unit=""):
-    """The attribute `key` of `el` as a finite number (None if absent and not required)."""
-    text = el.get(key)
-    if text is None:
-        if required:
-            raise RobotError(f"{where}: {what} needs {key}=" + (f" ({unit})" if unit else ""))
-        return None
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not math.isfinite(v):
-        raise RobotError(f"{where}: {what} {key}={text!r} is not a finite number")
-    if v < lo:
-        raise RobotError(f"{where}: {what} {key}={text} must be >= {lo:g}")
-    return v
-
-
-def _check_joint(j, where, locked, links):
-    """One <joint>: what urdfdom (Pinocchio's parser) would refuse with lines of its own on
-    stderr, and what twodof cannot model, each one line naming the joint."""
-    name, typ = j.get("name"), j.get("type", "?")
-    if not name:
-        raise RobotError(f"{where}: a <joint> has no name")
-    at = f"{where}: joint {name}"
-    for tag in ("parent", "child"):
-        el = j.find(tag)
-        if el is None or not el.get("link"):
-            raise RobotError(f"{at}: needs <{tag} link=\"...\"/>")
-        if el.get("link") not in links:
-            raise RobotError(f"{at}: {tag} link {el.get('link')!r} is not a <link> of the "
-                             "description")
-    if name not in locked:
-        if typ not in _SUPPORTED:
-            raise RobotError(f"{at}: type {typ!r} is not supported (a serial chain of "
-                             "revolute, continuous and prismatic joints; lock= it to hold it "
-                             "fixed)")
-        if j.find("mimic") is not None:
-            raise RobotError(f"{at}: mimic joints are not supported (lock= it)")
-    for tag in ("origin", "axis"):
-        el = j.find(tag)
-        if el is not None:
-            for k in ("xyz", "rpy"):
-                if el.get(k) is not None:
-                    v = _floats(el.get(k), 3, f"{at} {tag} {k}")
-                    if tag == "origin" and k == "xyz" and max(map(abs, v)) > MAX_LENGTH:
-                        raise RobotError(f"{at}: origin xyz {el.get(k)!r} is more than "
-                                         f"{MAX_LENGTH:g} m away")
-            if tag == "axis" and typ in ("revolute", "continuous", "prismatic") and \
-                    el.get("xyz") is not None and \
-                    math.hypot(*_floats(el.get("xyz"), 3, at)) < 1e-9:
-                raise RobotError(f"{at}: axis xyz {el.get('xyz')!r} has no direction "
-                                 "(its length is below 1e-9)")
-    unit = {"prismatic": ("m", "N", "m/s")}.get(typ, ("rad", "N m", "rad/s"))
-    lim = j.find("limit")
-    if lim is None:
-        if typ in ("revolute", "prismatic"):
-            raise RobotError(f"{at}: a {typ} joint needs <limit lower= upper= effort= "
-                             f"velocity=>: its range ({unit[0]}), which the joint models are "
-                             f"bounded over, and its effort ({unit[1]}) and velocity "
-                             f"({unit[2]}) limits")
-    else:
-        what = "<limit>"
-        lo = _number(lim, "lower", at, what)
-        hi = _number(lim, "upper", at, what)
-        _number(lim, "effort", at, what, required=True, lo=0.0, unit=unit[1])
-        _number(lim, "velocity", at, what, required=True, lo=0.0, unit=unit[2])
-        for k, v in (("lower", lo), ("upper", hi)):
-            if v is not None and abs(v) > MAX_LIMIT and typ in ("revolute", "prismatic"):
-                raise RobotError(f"{at}: <limit> {k}={v:g} is beyond +-{MAX_LIMIT:g} "
-                                 f"{unit[0]}: give a finite range (or joint_limits=)")
-    for tag, keys in (("dynamics", ("damping", "friction")),
-                      ("safety_controller", ("soft_lower_limit", "soft_upper_limit",
-                                             "k_position", "k_velocity")),
-                      ("calibration", ("rising", "falling")),
-                      ("mimic", ("multiplier", "offset"))):
-        el = j.find(tag)
-        if el is not None:
-            for k in keys:
-                _number(el, k, at, f"<{tag}>")
-
-
-def _check_xml(text: str, where: str, locked) -> ET.Element:
-    """The checks of the module docstring that the XML alone decides."""
-    if "<!ENTITY" in text or "<!DOCTYPE" in text:
-        raise RobotError(f"{where}: DOCTYPE and entity declarations are not accepted")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as e:
-        raise RobotError(f"{where}: not well-formed XML ({e})") from None
-    if root.tag != "robot":
-        raise RobotError(f"{where}: the root element must be <robot>, got <{root.tag}>")
-    links = root.findall("link")
-    if not links:
-        raise RobotError(f"{where}: no <link> elements")
-    names = set()
-    for link in links:
-        name = link.get("name")
-        if not name:
-            raise RobotError(f"{where}: a <link> has no name")
-        if name in names:
-            raise RobotError(f"{where}: two links are named {name!r}")
-        names.add(name)
-    any_inertial = False
-    for link in links:
-        name = link.get("name")
-        ine = link.find("inertial")
-        if ine is None:
-            continue
-        any_inertial = True
-        m_el, i_el = ine.find("mass"), ine.find("inertia")
-        if m_el is None or i_el is None:
-            raise RobotError(f"{where}: link {name}: <inertial> needs <mass> and <inertia>")
-        o_el = ine.find("origin")
-        if o_el is not None:
-            for k in ("xyz", "rpy"):
-                if o_el.get(k) is not None:
-                    v = _floats(o_el.get(k), 3, f"{where}: link {name} inertial origin {k}")
-                    if k == "xyz" and max(map(abs, v)) > MAX_LENGTH:
-                        raise RobotError(f"{where}: link {name}: centre of mass "
-                                         f"{o_el.get(k)!r} is more than {MAX_LENGTH:g} m away")
-        mass = _floats(m_el.get("value"), 1, f"{where}: link {name} mass")[0]
-        comps = [_floats(i_el.get(k, "0"), 1, f"{where}: link {name} inertia {k}")[0]
-                 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")]
-        if mass < 0:
-            raise RobotError(f"{where}: link {name}: mass must be >= 0, got {mass:g} kg")
-        if mass > MAX_MASS:
-            raise RobotError(f"{where}: link {name}: mass {mass:g} kg is more than "
-                             f"{MAX_MASS:g} kg")
-        if max(map(abs, comps)) > MAX_INERTIA:
-            raise RobotError(f"{where}: link {name}: an inertia component is more than "
-                             f"{MAX_INERTIA:g} kg m^2")
-        I = np.array([[comps[0], comps[1], comps[2]], [comps[1], comps[3], comps[4]],
-                      [comps[2], comps[4], comps[5]]])
-        if mass == 0:
-            if np.any(I != 0):
-                raise RobotError(f"{where}: link {name}: zero mass with a nonzero inertia")
-            continue
-        why = inertia_problem(I)
-        if why:
-            raise RobotError(f"{where}: link {name}: {why}")
-    if not any_inertial:
-        raise RobotError(f"{where}: no link has an <inertial>: twodof needs masses and "
-                         "inertias, not only geometry (a mesh-only description)")
-    joint_names, parent_of = set(), {}
-    for j in root.findall("joint"):
-        _check_joint(j, where, locked, names)
-        name = j.get("name")
-        if name in joint_names:
-            raise RobotError(f"{where}: two joints are named {name!r}")
-        joint_names.add(name)
-        child = j.find("child").get("link")
-        if child in parent_of:
-            raise RobotError(f"{where}: link {child} is the child of two joints, "
-                             f"{parent_of[child]} and {name}")
-        parent_of[child] = name
-    roots = [nm for nm in names if nm not in parent_of]
-    if len(roots) != 1:
-        raise RobotError(f"{where}: the links form a loop or more than one tree (links "
-                         f"without a parent joint: {', '.join(sorted(roots)) or 'none'})")
-    return root
 
 
 _PARSER_LINE = re.compile(r"^(Error|Warning|Info|Debug):\s+(.*)$|^\s+at line \d+ in ")
@@ -364,9 +157,9 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
         Gravity (m/s²) along −z of the base.
     """
     pin = _need_pin()
-    text, where = _read(source)
+    text, where = read_urdf(source)
     locked = dict(lock) if isinstance(lock, dict) else {k: None for k in lock}
-    root = _check_xml(text, where, locked)
+    root = check_urdf(text, where, locked)
     child_of = {j.get("name"): (j.find("child").get("link", "?") if j.find("child") is not None
                                 else "?") for j in root.findall("joint")}
     model = _build(pin, text, where)
@@ -374,20 +167,43 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
     if unknown:
         raise RobotError(f"{where}: lock: no joint {unknown[0]!r}")
     if locked:
-        q0 = pin.neutral(model)
-        ids = []
-        for nm, val in locked.items():
-            jid = model.getJointId(nm)
-            if jid >= model.njoints:            # a fixed joint: already merged
-                continue
-            jm = model.joints[jid]
-            if val is not None:
-                if jm.nq != 1:
-                    raise RobotError(f"{where}: lock: joint {nm} has {jm.nq} coordinates; it "
-                                     "can be held at its neutral position only")
-                q0[jm.idx_q] = float(val)
-            ids.append(jid)
-        model = pin.buildReducedModel(model, sorted(ids), q0)
+        model = _locked(pin, model, locked, where)
+    n = _chain_length(model, where)
+    params, types, names, lims, links, effort = _chain(pin, model, n, child_of, where)
+    lims = _limits(lims, names, types, joint_limits, where)
+    fl_name, pL = _flange(model, n, flange, where)
+    mL, JL = (0.0, 0.0) if payload is None else _payload(payload, where)
+    params.update(mL=mL, JL=JL, pLx=float(pL[0]), pLy=float(pL[1]), pLz=float(pL[2]),
+                  g=float(g))
+    assert tuple(params) == chain_parameters(n)
+    robot_name = name or root.get("name") or "urdf-robot"
+    return ChainRobot(params=params, joint_types=tuple(types), joint_names=tuple(names),
+                      joint_limits=lims, name=robot_name, source=where, link_names=tuple(links),
+                      effort_limits=tuple(e if e > 0 else math.inf for e in effort),
+                      flange=fl_name)
+
+
+def _locked(pin, model, locked: dict, where):
+    """Pinocchio's model with the `locked` joints held (at their neutral position, or at
+    the one given) and their links merged into the link they hang from."""
+    q0 = pin.neutral(model)
+    ids = []
+    for nm, val in locked.items():
+        jid = model.getJointId(nm)
+        if jid >= model.njoints:            # a fixed joint: already merged
+            continue
+        jm = model.joints[jid]
+        if val is not None:
+            if jm.nq != 1:
+                raise RobotError(f"{where}: lock: joint {nm} has {jm.nq} coordinates; it "
+                                 "can be held at its neutral position only")
+            q0[jm.idx_q] = float(val)
+        ids.append(jid)
+    return pin.buildReducedModel(model, sorted(ids), q0)
+
+
+def _chain_length(model, where) -> int:
+    """The number of moving joints, each hanging from the one before it (a serial chain)."""
     n = model.njoints - 1
     if n < 1:
         raise RobotError(f"{where}: no moving joints left")
@@ -397,6 +213,15 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
                              f"{model.names[model.parents[i]]}, not from "
                              f"{model.names[i - 1]}: the robot is a tree, not a chain; lock= "
                              "the joints of the other branches")
+    return n
+
+
+def _chain(pin, model, n: int, child_of: dict, where) -> tuple:
+    """The chain's parameters from Pinocchio's model, joint by joint in the order of
+    :func:`~twodof.robots.chain.chain_parameters`: its type and unit axis, its placement
+    in the previous joint's frame (R, p), its link's mass m, centre of mass c and inertia
+    I about it; with the joints' types ("R", "P"), names, ranges (rad or m; continuous
+    -pi..pi), links and effort limits (N m or N; inf if the URDF gives none)."""
     params, types, names, lims, links, effort = {}, [], [], [], [], []
     q_neutral = pin.neutral(model)
     for i in range(1, n + 1):
@@ -431,17 +256,7 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
         lims.append((float(lo), float(hi)))
         links.append(link)
         effort.append(float(model.effortLimit[jm.idx_v]) if model.effortLimit.size else math.inf)
-    lims = _limits(lims, names, types, joint_limits, where)
-    fl_name, pL = _flange(model, n, flange, where)
-    mL, JL = (0.0, 0.0) if payload is None else _payload(payload, where)
-    params.update(mL=mL, JL=JL, pLx=float(pL[0]), pLy=float(pL[1]), pLz=float(pL[2]),
-                  g=float(g))
-    assert tuple(params) == chain_parameters(n)
-    robot_name = name or root.get("name") or "urdf-robot"
-    return ChainRobot(params=params, joint_types=tuple(types), joint_names=tuple(names),
-                      joint_limits=lims, name=robot_name, source=where, link_names=tuple(links),
-                      effort_limits=tuple(e if e > 0 else math.inf for e in effort),
-                      flange=fl_name)
+    return params, types, names, lims, links, effort
 
 
 def _axis(jm, q, where, name):
