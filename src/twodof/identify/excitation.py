@@ -170,16 +170,117 @@ def design_excitation(robot, harmonics: int = 5, period: float = 10.0, limits=No
     """The coefficients of an N-harmonic excitation of base period `period` (s) for
     `robot` within `limits` (:func:`limits_for` by default)."""
     t_start = time.perf_counter()
-    n = robot.n
     if not (isinstance(harmonics, int) and 1 <= harmonics <= 20):
         raise IdentifyError(f"--harmonics must be a whole number in 1..20, got {harmonics!r}")
     if not (math.isfinite(period) and period > 0):
         raise IdentifyError(f"--period must be > 0 (s), got {period!r}")
     lim = limits or limits_for(robot)
-    reg = regressor(robot)
-    B = base_parameters(reg)
     N = harmonics
     omega = 2 * math.pi / period
+    crit = _criterion(robot, lim, N, omega, period)
+    cons, M, ub, E = _constraints(crit, lim)
+    x0 = _start(M, ub, E, seed)
+    cond0 = crit.cond_of(x0)
+    it = [0]
+
+    def step(xk):
+        it[0] += 1
+        if progress:
+            progress(min(it[0] / maxiter, 0.99))
+    sol = scipy.optimize.minimize(crit.fun_grad, x0, jac=True, method="SLSQP",
+                                  constraints=cons, callback=step,
+                                  options={"maxiter": maxiter, "ftol": 1e-4})
+    x, (q, qd, qdd) = _inside_bounds(crit, sol.x, lim, omega, period)
+    a, b = crit.unpack(x)
+    center = crit.center
+    ref = Fourier(omega=omega, offset=center, a=a, b=b)
+    if progress:
+        progress(1.0)
+    return Excitation(reference=ref, cond=crit.cond_of(x), cond_start=cond0,
+                      seconds=time.perf_counter() - t_start, iterations=int(sol.nit),
+                      peak={"q": np.max(np.abs(q - center), axis=0),
+                            "qd": np.max(np.abs(qd), axis=0), "qdd": np.max(np.abs(qdd), axis=0)},
+                      limits=lim)
+
+
+@dataclass(frozen=True, eq=False)
+class _Criterion:
+    """The criterion of the module docstring for an N-harmonic excitation of n joints, on a
+    grid of `rows` points of one period: x = (a, b), the coefficients joint by joint;
+    `bas` the grid's basis (:func:`_basis`), D the base columns' scaling, `fric_c` the
+    base columns of Coulomb friction (smoothed by tanh(q'/0.01))."""
+
+    n: int
+    N: int
+    rows: int
+    bas: tuple
+    center: np.ndarray
+    reg: object
+    B: object
+    D: np.ndarray
+    ni: int
+    fric_c: list
+
+    def unpack(self, x):
+        """(a, b), each (n, N), of the coefficient vector x."""
+        n, N = self.n, self.N
+        a = x[:n * N].reshape(n, N)
+        b = x[n * N:].reshape(n, N)
+        return a, b
+
+    def states(self, x, basis):
+        """q, q', q'' (rad or m, /s, /s²) of the trajectory x on the grid of `basis`."""
+        a, b = self.unpack(x)
+        out = [self.center + basis[0][0] @ a.T + basis[0][1] @ b.T]
+        out += [basis[k][0] @ a.T + basis[k][1] @ b.T for k in (1, 2)]
+        return out
+
+    def conds(self, X):
+        """log10 cond of the scaled base regressor for each row of X (one vectorized
+        regressor call for all of them)."""
+        n, N, rows, bas, B, ni = self.n, self.N, self.rows, self.bas, self.B, self.ni
+        m = X.shape[0]
+        a = X[:, :n * N].reshape(m, n, N)
+        b = X[:, n * N:].reshape(m, n, N)
+        qs = [np.einsum("gl,mjl->mgj", bas[k][0], a) + np.einsum("gl,mjl->mgj", bas[k][1], b)
+              for k in range(3)]
+        qs[0] = qs[0] + self.center
+        Y = self.reg.matrix(*(v.reshape(m * rows, n) for v in qs))
+        W = B.columns(Y)
+        if self.fric_c:
+            smooth = np.tanh(qs[1].reshape(m * rows, n) / 0.01)
+            for k in self.fric_c:
+                j = (B.base[k] - ni) // 3
+                W[:, j, k] = smooth[:, j]
+        sv = np.linalg.svd(W.reshape(m, rows * n, B.b) * self.D, compute_uv=False)
+        smin = np.maximum(sv[:, -1], 1e-300 * sv[:, 0])
+        return np.log10(sv[:, 0] / smin) + WEIGHT * np.log10(np.sqrt(rows * n) / smin)
+
+    def cond_of(self, x):
+        """The condition number of the scaled base regressor of the trajectory x."""
+        B, ni = self.B, self.ni
+        q, qd, qdd = self.states(x, self.bas)
+        W = B.columns(self.reg.matrix(q, qd, qdd))
+        for k in self.fric_c:
+            j = (B.base[k] - ni) // 3
+            W[:, j, k] = np.tanh(qd[:, j] / 0.01)
+        sv = np.linalg.svd(W.reshape(self.rows * self.n, B.b) * self.D, compute_uv=False)
+        return float(sv[0] / sv[-1])
+
+    def fun_grad(self, x):
+        """The objective and its forward-difference gradient, in one batch."""
+        h = 1e-7 * max(1.0, float(np.abs(x).max()))
+        f = self.conds(np.vstack([x, x + h * np.eye(x.size)]))
+        return float(f[0]), (f[1:] - f[0]) / h
+
+
+def _criterion(robot, lim: Limits, N: int, omega: float, period: float) -> _Criterion:
+    """The criterion for `robot` on a grid of 12 points per period of the highest
+    harmonic: the base regressor, and D scaling each base column by its RMS over 300
+    random states of the whole joint space (module docstring)."""
+    n = robot.n
+    reg = regressor(robot)
+    B = base_parameters(reg)
     rows = 12 * N
     t = np.arange(rows) * period / rows
     bas = _basis(omega, N, t)
@@ -188,55 +289,16 @@ def design_excitation(robot, harmonics: int = 5, period: float = 10.0, limits=No
     D = 1.0 / np.maximum(np.sqrt(np.mean(Wr ** 2, axis=0)), 1e-300)
     ni = reg.n_inertial
     fric_c = [k for k, col in enumerate(B.base) if col >= ni and (col - ni) % 3 == 1]
-    center = lim.center
+    return _Criterion(n=n, N=N, rows=rows, bas=bas, center=lim.center, reg=reg, B=B, D=D,
+                      ni=ni, fric_c=fric_c)
 
-    def unpack(x):
-        a = x[:n * N].reshape(n, N)
-        b = x[n * N:].reshape(n, N)
-        return a, b
 
-    def states(x, basis):
-        a, b = unpack(x)
-        out = [center + basis[0][0] @ a.T + basis[0][1] @ b.T]
-        out += [basis[k][0] @ a.T + basis[k][1] @ b.T for k in (1, 2)]
-        return out
-
-    def conds(X):
-        """log10 cond of the scaled base regressor for each row of X (one vectorized
-        regressor call for all of them)."""
-        m = X.shape[0]
-        a = X[:, :n * N].reshape(m, n, N)
-        b = X[:, n * N:].reshape(m, n, N)
-        qs = [np.einsum("gl,mjl->mgj", bas[k][0], a) + np.einsum("gl,mjl->mgj", bas[k][1], b)
-              for k in range(3)]
-        qs[0] = qs[0] + center
-        Y = reg.matrix(*(v.reshape(m * rows, n) for v in qs))
-        W = B.columns(Y)
-        if fric_c:
-            smooth = np.tanh(qs[1].reshape(m * rows, n) / 0.01)
-            for k in fric_c:
-                j = (B.base[k] - ni) // 3
-                W[:, j, k] = smooth[:, j]
-        sv = np.linalg.svd(W.reshape(m, rows * n, B.b) * D, compute_uv=False)
-        smin = np.maximum(sv[:, -1], 1e-300 * sv[:, 0])
-        return np.log10(sv[:, 0] / smin) + WEIGHT * np.log10(np.sqrt(rows * n) / smin)
-
-    def cond_of(x):
-        q, qd, qdd = states(x, bas)
-        W = B.columns(reg.matrix(q, qd, qdd))
-        for k in fric_c:
-            j = (B.base[k] - ni) // 3
-            W[:, j, k] = np.tanh(qd[:, j] / 0.01)
-        sv = np.linalg.svd(W.reshape(rows * n, B.b) * D, compute_uv=False)
-        return float(sv[0] / sv[-1])
-
-    def fun_grad(x):
-        """The objective and its forward-difference gradient, in one batch."""
-        h = 1e-7 * max(1.0, float(np.abs(x).max()))
-        f = conds(np.vstack([x, x + h * np.eye(x.size)]))
-        return float(f[0]), (f[1:] - f[0]) / h
-
-    # the constraints: rows for every grid point, joint and order; x -> M x + m0
+def _constraints(crit: _Criterion, lim: Limits) -> tuple:
+    """SLSQP's constraints, linear in x: |M x| <= ub, one row for every grid point, joint
+    and order (the position box about its centre, the speed and acceleration bounds), and
+    E x = 0, the start at rest r'(0) = Σ a_l = 0, r''(0) = ω_f Σ l b_l = 0; with their
+    exact Jacobians. Returns (constraints, M, ub, E)."""
+    n, N, rows, bas = crit.n, crit.N, crit.rows, crit.bas
     blocks, bounds = [], []
     half = 0.5 * (lim.hi - lim.lo)
     for order, bound in ((0, half), (1, lim.qd), (2, lim.qdd)):
@@ -256,40 +318,35 @@ def design_excitation(robot, harmonics: int = 5, period: float = 10.0, limits=No
     cons = [{"type": "ineq", "fun": lambda x: ub - M @ x, "jac": lambda x: -M},
             {"type": "ineq", "fun": lambda x: ub + M @ x, "jac": lambda x: M},
             {"type": "eq", "fun": lambda x: E @ x, "jac": lambda x: E}]
+    return cons, M, ub, E
+
+
+def _start(M, ub, E, seed: int):
+    """The seeded random start: projected onto r'(0) = r''(0) = 0, then scaled inside the
+    bounds |M x| <= ub with room to move."""
     rng = np.random.default_rng(seed)
-    x0 = rng.standard_normal(2 * n * N)
-    # onto r'(0) = r''(0) = 0, then inside the bounds with room to move
+    x0 = rng.standard_normal(M.shape[1])
     x0 = x0 - E.T @ np.linalg.lstsq(E @ E.T, E @ x0, rcond=None)[0]
     x0 *= 0.5 / max(np.max(np.abs(M @ x0) / ub), 1e-300)
-    cond0 = cond_of(x0)
-    it = [0]
+    return x0
 
-    def step(xk):
-        it[0] += 1
-        if progress:
-            progress(min(it[0] / maxiter, 0.99))
-    sol = scipy.optimize.minimize(fun_grad, x0, jac=True, method="SLSQP", constraints=cons,
-                                  callback=step, options={"maxiter": maxiter, "ftol": 1e-4})
-    x = sol.x
-    # the bounds between the grid points: check on a 20 times finer grid, shrink if needed
+
+def _inside_bounds(crit: _Criterion, x, lim: Limits, omega: float, period: float) -> tuple:
+    """The bounds between the grid points: x checked on a 20 times finer grid and shrunk
+    to 1 − MARGIN of the bounds if it exceeds that there; returns (x, its q, q', q'' on
+    the finer grid)."""
+    N, rows, center = crit.N, crit.rows, crit.center
+    half = 0.5 * (lim.hi - lim.lo)
     fine = np.arange(20 * rows) * period / (20 * rows)
-    q, qd, qdd = states(x, _basis(omega, N, fine))
+    q, qd, qdd = crit.states(x, _basis(omega, N, fine))
     over = max(np.max(np.abs(q - center) / half), np.max(np.abs(qd) / lim.qd),
                np.max(np.abs(qdd) / lim.qdd))
     # on that grid (240 points per period of the highest harmonic) a peak between two
     # points is at most (2π/240)²/8 = 9e-5 above them: a margin of 1e-3 keeps the bounds
     if over > 1.0 - MARGIN:
         x = x * (1.0 - MARGIN) / over
-        q, qd, qdd = states(x, _basis(omega, N, fine))
-    a, b = unpack(x)
-    ref = Fourier(omega=omega, offset=center, a=a, b=b)
-    if progress:
-        progress(1.0)
-    return Excitation(reference=ref, cond=cond_of(x), cond_start=cond0,
-                      seconds=time.perf_counter() - t_start, iterations=int(sol.nit),
-                      peak={"q": np.max(np.abs(q - center), axis=0),
-                            "qd": np.max(np.abs(qd), axis=0), "qdd": np.max(np.abs(qdd), axis=0)},
-                      limits=lim)
+        q, qd, qdd = crit.states(x, _basis(omega, N, fine))
+    return x, (q, qd, qdd)
 
 
 def _toml_list(v, fmt="{:.17g}"):
