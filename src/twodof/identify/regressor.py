@@ -34,6 +34,7 @@ compiled inverse dynamics. planar2's and scara4's are written from their equatio
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -249,6 +250,8 @@ def _chain_joints(robot):
 
 
 def _chain(robot) -> Regressor:
+    """The regressor of an arm from a URDF (kind "chain"): ten standard parameters per
+    link, Y by Newton–Euler in regressor form (:func:`_chain_Y`)."""
     n = robot.n
     joints = _chain_joints(robot)
     g = float(robot.params["g"])
@@ -261,82 +264,106 @@ def _chain(robot) -> Regressor:
             meaning[f"{ax}{j}"] = f"I{j}{ax.lower()} about joint {j}'s origin"
     if n:
         meaning[f"M{n}"] += " (+ mL)"
-
-    def Y(q, qd, qdd):
-        N = q.shape[0]
-        w = np.zeros((N, 3))
-        v = np.zeros((N, 3))
-        aw = np.zeros((N, 3))
-        av = np.zeros((N, 3))
-        av[:, 2] = g                              # the base accelerates up: gravity
-        frames, blocks = [], []
-        for i, (rev, R0, p0, a) in enumerate(joints):
-            if rev:
-                R = R0 @ _rodrigues(a, q[:, i])
-                r = np.broadcast_to(p0, (N, 3))
-            else:
-                R = np.broadcast_to(R0, (N, 3, 3))
-                r = p0 + np.outer(q[:, i], R0 @ a)
-            frames.append((R, r))
-            Rt = np.swapaxes(R, 1, 2)
-            # motion into frame i: (Rᵀ ω, Rᵀ (v − r × ω)), as chain_dynamics
-            w_i = np.einsum("nab,nb->na", Rt, w)
-            v_i = np.einsum("nab,nb->na", Rt, v - np.cross(r, w))
-            aw_i = np.einsum("nab,nb->na", Rt, aw)
-            av_i = np.einsum("nab,nb->na", Rt, av - np.cross(r, aw))
-            s, sd = np.outer(qd[:, i], a), np.outer(qdd[:, i], a)
-            if rev:                                # S = (a, 0)
-                w_i = w_i + s
-                aw_i = aw_i + sd + np.cross(w_i, s)
-                av_i = av_i + np.cross(v_i, s)
-            else:                                  # S = (0, a)
-                v_i = v_i + s
-                av_i = av_i + sd + np.cross(w_i, s)
-            w, v, aw, av = w_i, v_i, aw_i, av_i
-            # A_i: the link's force (n, f) = I a + v ×* I v, linear in its ten parameters
-            A = np.zeros((N, 6, 10))
-            lin = av + np.cross(w, v)
-            W = _skew(w)
-            A[:, 0:3, 1:4] = -_skew(lin)
-            A[:, 0:3, 4:10] = _sym_op(aw) + W @ _sym_op(w)
-            A[:, 3:6, 0] = lin
-            A[:, 3:6, 1:4] = _skew(aw) + W @ W
-            blocks.append(A)
-        out = np.zeros((N, n, 10 * n))
-        for i in range(n):
-            F = blocks[i]
-            for j in range(i, -1, -1):
-                rev, a = joints[j][0], joints[j][3]
-                out[:, j, 10 * i:10 * i + 10] = a @ (F[:, 0:3] if rev else F[:, 3:6])
-                if j:
-                    # to the parent's frame: (R n + r × R f, R f) for all ten columns
-                    R, r = frames[j]
-                    RF = R @ np.concatenate([F[:, 0:3], F[:, 3:6]], axis=2)
-                    nn, f = RF[:, :, :10], RF[:, :, 10:]
-                    F = np.concatenate([nn + _skew(r) @ f, f], axis=1)
-        return out
-
-    def pi(rob):
-        p = rob.params
-        out = []
-        for j in range(1, n + 1):
-            m = p[f"m{j}"]
-            c = np.array([p[f"c{j}x"], p[f"c{j}y"], p[f"c{j}z"]])
-            Ic = np.array([[p[f"I{j}xx"], p[f"I{j}xy"], p[f"I{j}xz"]],
-                           [p[f"I{j}xy"], p[f"I{j}yy"], p[f"I{j}yz"]],
-                           [p[f"I{j}xz"], p[f"I{j}yz"], p[f"I{j}zz"]]])
-            h, IO = m * c, Ic + m * (c @ c * np.eye(3) - np.outer(c, c))
-            if j == n:                              # the payload, as chain_prepare adds it
-                mL, JL = p["mL"], p["JL"]
-                pL = np.array([p["pLx"], p["pLy"], p["pLz"]])
-                m, h = m + mL, h + mL * pL
-                IO = IO + JL * np.eye(3) + mL * (pL @ pL * np.eye(3) - np.outer(pL, pL))
-            out += [m, *h, IO[0, 0], IO[0, 1], IO[0, 2], IO[1, 1], IO[1, 2], IO[2, 2]]
-        return out
     link = tuple(j for j in range(1, n + 1) for _ in CHAIN_LINK)
     axis = tuple(int(np.argmax(np.abs(a))) if np.isclose(np.abs(a).max(), 1.0) else 2
                  for _, _, _, a in joints)
-    return Regressor(robot, names, meaning, link, Y, pi, axis)
+    return Regressor(robot, names, meaning, link, partial(_chain_Y, joints, g),
+                     partial(_chain_pi, n), axis)
+
+
+def _chain_Y(joints, g, q, qd, qdd):
+    """Y (N, n, 10 n) of the chain `joints` (:func:`_chain_joints`) under gravity g
+    (m/s²): joint j ≤ i feels S_jᵀ X_{j..i}ᵀ A_i π_i [Atkeson, An and Hollerbach 1986]."""
+    frames, blocks = _chain_links(joints, g, q, qd, qdd)
+    return _chain_joint_rows(joints, frames, blocks, q.shape[0])
+
+
+def _chain_links(joints, g, q, qd, qdd) -> tuple:
+    """The outward pass: per link i its frame (R, r) in its parent's and A_i (N, 6, 10),
+    the force (n, f) = I_i a_i + v_i ×* I_i v_i that its motion asks, linear in its ten
+    parameters; the motion propagated as :func:`twodof.robots.chain.chain_dynamics` does,
+    the base accelerating up by g for gravity."""
+    N = q.shape[0]
+    w = np.zeros((N, 3))
+    v = np.zeros((N, 3))
+    aw = np.zeros((N, 3))
+    av = np.zeros((N, 3))
+    av[:, 2] = g                              # the base accelerates up: gravity
+    frames, blocks = [], []
+    for i, (rev, R0, p0, a) in enumerate(joints):
+        if rev:
+            R = R0 @ _rodrigues(a, q[:, i])
+            r = np.broadcast_to(p0, (N, 3))
+        else:
+            R = np.broadcast_to(R0, (N, 3, 3))
+            r = p0 + np.outer(q[:, i], R0 @ a)
+        frames.append((R, r))
+        Rt = np.swapaxes(R, 1, 2)
+        # motion into frame i: (Rᵀ ω, Rᵀ (v − r × ω)), as chain_dynamics
+        w_i = np.einsum("nab,nb->na", Rt, w)
+        v_i = np.einsum("nab,nb->na", Rt, v - np.cross(r, w))
+        aw_i = np.einsum("nab,nb->na", Rt, aw)
+        av_i = np.einsum("nab,nb->na", Rt, av - np.cross(r, aw))
+        s, sd = np.outer(qd[:, i], a), np.outer(qdd[:, i], a)
+        if rev:                                # S = (a, 0)
+            w_i = w_i + s
+            aw_i = aw_i + sd + np.cross(w_i, s)
+            av_i = av_i + np.cross(v_i, s)
+        else:                                  # S = (0, a)
+            v_i = v_i + s
+            av_i = av_i + sd + np.cross(w_i, s)
+        w, v, aw, av = w_i, v_i, aw_i, av_i
+        # A_i: the link's force (n, f) = I a + v ×* I v, linear in its ten parameters
+        A = np.zeros((N, 6, 10))
+        lin = av + np.cross(w, v)
+        W = _skew(w)
+        A[:, 0:3, 1:4] = -_skew(lin)
+        A[:, 0:3, 4:10] = _sym_op(aw) + W @ _sym_op(w)
+        A[:, 3:6, 0] = lin
+        A[:, 3:6, 1:4] = _skew(aw) + W @ W
+        blocks.append(A)
+    return frames, blocks
+
+
+def _chain_joint_rows(joints, frames, blocks, N: int):
+    """The inward pass: each link's A_i carried to every joint j ≤ i through the frames,
+    (R n + r × R f, R f), and projected on the joint's motion S_j (its axis on n for a
+    revolute joint, on f for a prismatic one)."""
+    n = len(joints)
+    out = np.zeros((N, n, 10 * n))
+    for i in range(n):
+        F = blocks[i]
+        for j in range(i, -1, -1):
+            rev, a = joints[j][0], joints[j][3]
+            out[:, j, 10 * i:10 * i + 10] = a @ (F[:, 0:3] if rev else F[:, 3:6])
+            if j:
+                # to the parent's frame: (R n + r × R f, R f) for all ten columns
+                R, r = frames[j]
+                RF = R @ np.concatenate([F[:, 0:3], F[:, 3:6]], axis=2)
+                nn, f = RF[:, :, :10], RF[:, :, 10:]
+                F = np.concatenate([nn + _skew(r) @ f, f], axis=1)
+    return out
+
+
+def _chain_pi(n, rob):
+    """π of a chain robot `rob`: per link m, m c and the inertia about the joint frame's
+    origin, I_c + m (|c|² 1 − c cᵀ); the payload (mL, JL at pL) folded into link n."""
+    p = rob.params
+    out = []
+    for j in range(1, n + 1):
+        m = p[f"m{j}"]
+        c = np.array([p[f"c{j}x"], p[f"c{j}y"], p[f"c{j}z"]])
+        Ic = np.array([[p[f"I{j}xx"], p[f"I{j}xy"], p[f"I{j}xz"]],
+                       [p[f"I{j}xy"], p[f"I{j}yy"], p[f"I{j}yz"]],
+                       [p[f"I{j}xz"], p[f"I{j}yz"], p[f"I{j}zz"]]])
+        h, IO = m * c, Ic + m * (c @ c * np.eye(3) - np.outer(c, c))
+        if j == n:                              # the payload, as chain_prepare adds it
+            mL, JL = p["mL"], p["JL"]
+            pL = np.array([p["pLx"], p["pLy"], p["pLz"]])
+            m, h = m + mL, h + mL * pL
+            IO = IO + JL * np.eye(3) + mL * (pL @ pL * np.eye(3) - np.outer(pL, pL))
+        out += [m, *h, IO[0, 0], IO[0, 1], IO[0, 2], IO[1, 1], IO[1, 2], IO[2, 2]]
+    return out
 
 
 _KINDS = {"planar2": _planar2, "scara4": _scara4, "chain": _chain}
