@@ -9,6 +9,10 @@ import math
 
 import numpy as np
 
+from .._html import CSS as _CSS
+from .._html import esc, table
+from .._html import stamp as _stamp
+
 __all__ = ["page", "figures", "SIGNATURE"]
 
 SIGNATURE = "<!-- twodof identify page -->"
@@ -71,15 +75,53 @@ def figures(ident, motion=None) -> dict:
 
 def page(ident, commands: list, files: list, motion=None, notes=()) -> str:
     """The page's HTML (figures as in :func:`figures`, next to it)."""
-    from .._html import CSS as _CSS
-    from .._html import esc, table
-    from .._html import stamp as _stamp
     stamp = _stamp()
-    est, B, fit = ident.est, ident.B, ident.fit
     nom = ident.robot
     names = nom.joint_names
+    parts = [f"{SIGNATURE}\n<!doctype html><html><head><meta charset='utf-8'>"
+             f"<title>twodof identify: {esc(nom.name)}</title><style>{_CSS}</style></head><body>",
+             f"<h1>twodof identify: {esc(nom.name)}</h1><p class='stamp'>{esc(stamp)}</p>",
+             "<table><tbody>" + "".join(f'<tr><td class="text">{a}</td><td class="text">{b}'
+                                        "</td></tr>" for a, b in _summary(ident))
+             + "</tbody></table>"]
+    for note in notes:
+        parts.append(f"<p>{esc(note)}</p>")
+    parts += ["<h2>Torques: measured and predicted</h2>",
+              "<p>Both through the same filters; the prediction is Y(q̂, q̂', q̂'') β̂ of the "
+              "measured motion.</p>", _torque_table(ident),
+              '<figure><img src="identify_torques.png" alt="torques"></figure>',
+              '<figure><img src="identify_residuals.png" alt="residuals"></figure>']
+    if motion is not None:
+        parts += ["<h2>The identified robot simulated along the run</h2>",
+                  f"<p>{esc(motion.scenario)}, controller {esc(motion.controller)}: "
+                  "positions of the identified robot (the engine) beside the log's.</p>",
+                  table(["joint", "RMS difference"],
+                        [[esc(nm), _n(motion.rms[j], ".3g")] for j, nm in enumerate(names)]),
+                  '<figure><img src="identify_motion.png" alt="motion"></figure>']
+    meaning = "".join(f"<li><code>{esc(k)}</code> = {esc(v)}</li>"
+                      for k, v in ident.reg.meaning.items())
+    parts += ["<h2>Base parameters</h2>",
+              "<p>The combinations of the standard parameters the torques determine (Gautier "
+              "1990), weighted least squares; std from the sandwich covariance (Newey–West, "
+              "prewhitened). The consistent robot is the rigid-body robot nearest to them "
+              "(log-Cholesky least squares).</p>", _base_table(ident),
+              f"<details><summary>standard parameters</summary><ul>{meaning}</ul></details>",
+              "<h2>Identified robot</h2>", _robot_table(ident), "<h3>Friction</h3>",
+              _friction_table(ident),
+              "<h2>Use the result</h2><ul>"
+              + "".join(f"<li><code>{esc(c)}</code></li>" for c in commands) + "</ul>",
+              "<p>Files: " + ", ".join(f"<code>{esc(f)}</code>" for f in files) + "</p>",
+              "</body></html>"]
+    return "\n".join(parts)
+
+
+def _summary(ident) -> list:
+    """(what, value) rows, HTML: the description, the log, the filters and decimation, the
+    rows used per joint, the joints held, the run's condition number and the time taken."""
+    est, nom = ident.est, ident.robot
+    names = nom.joint_names
     held = ", ".join(names[j] for j in sorted(ident.prep.held)) or "none"
-    summary = [
+    return [
         ["robot (description)", esc(f"{nom.name}: {nom.n} joints ({', '.join(names)})")],
         ["log", esc(f"{ident.log.origin}: {ident.log.t.size} samples at "
                     f"{1 / ident.log.T:.6g} Hz, {ident.log.duration:.4g} s")],
@@ -93,61 +135,50 @@ def page(ident, commands: list, files: list, motion=None, notes=()) -> str:
          esc(f"{est.deficiency.cond:.4g}")],
         ["time", esc(", ".join(f"{k} {v:.2f} s" for k, v in ident.seconds.items()))],
     ]
+
+
+def _base_table(ident) -> str:
+    """The base parameters: the description's, identified, their std (absolute and %), the
+    consistent robot's and its misfit in stds."""
+    est, B, fit = ident.est, ident.B, ident.fit
     nominal_beta = ident.beta_nominal
     rows = []
     for k, nm in enumerate(B.names):
         rows.append([f'<span class="text">{esc(nm)}</span>', _n(nominal_beta[k]),
                      _n(est.beta[k]), _n(est.std[k], ".3g"), _n(est.rel_std[k], ".3g"),
                      _n(fit.beta[k]), _n(fit.misfit[k], ".2g")])
-    base_tab = table(["base parameter", "description", "identified", "std", "std %",
-                      "consistent robot", "(robot − identified)/std"], rows)
-    meaning = "".join(f"<li><code>{esc(k)}</code> = {esc(v)}</li>"
-                      for k, v in ident.reg.meaning.items())
+    return table(["base parameter", "description", "identified", "std", "std %",
+                  "consistent robot", "(robot − identified)/std"], rows)
+
+
+def _robot_table(ident) -> str:
+    """The identified (consistent) robot's parameters beside the description's, with the
+    std of each, the others held (or that the torques do not see it)."""
+    fit, nom = ident.fit, ident.robot
     prow = []
     for k in fit.params:
         s = fit.sigma_params.get(k, math.nan)
         prow.append([esc(k), _n(float(nom.params[k])), _n(fit.params[k]),
                      _n(s, ".3g") if np.isfinite(s) else "not seen by the torques"])
-    par_tab = table(["parameter", "description", "identified (consistent)",
-                     "std, the others held"], prow)
+    return table(["parameter", "description", "identified (consistent)",
+                  "std, the others held"], prow)
+
+
+def _friction_table(ident) -> str:
+    """The identified friction per joint: viscous, Coulomb and the torque offset."""
+    fit = ident.fit
     frow = [[esc(nm), _n(fit.viscous[j], ".4g"), _n(fit.coulomb[j], ".4g"),
-             _n(fit.offset[j], ".4g")] for j, nm in enumerate(names)]
-    fr_tab = table(["joint", "viscous (N m s/rad)", "Coulomb (N m)", "offset (N m)"], frow)
+             _n(fit.offset[j], ".4g")] for j, nm in enumerate(ident.robot.joint_names)]
+    return table(["joint", "viscous (N m s/rad)", "Coulomb (N m)", "offset (N m)"], frow)
+
+
+def _torque_table(ident) -> str:
+    """Torque RMS error and R² per joint on the identification log (and the validation
+    log, if any)."""
     trow = []
     for label, f in [("identification", ident.fit_log), ("validation", ident.validation)]:
         if f is None:
             continue
-        for j, nm in enumerate(names):
+        for j, nm in enumerate(ident.robot.joint_names):
             trow.append([esc(label), esc(nm), _n(f.rms[j], ".4g"), _n(f.r2[j], ".5f")])
-    t_tab = table(["log", "joint", "torque RMS error (N m)", "R²"], trow)
-    parts = [f"{SIGNATURE}\n<!doctype html><html><head><meta charset='utf-8'>"
-             f"<title>twodof identify: {esc(nom.name)}</title><style>{_CSS}</style></head><body>",
-             f"<h1>twodof identify: {esc(nom.name)}</h1><p class='stamp'>{esc(stamp)}</p>",
-             "<table><tbody>" + "".join(f'<tr><td class="text">{a}</td><td class="text">{b}'
-                                        "</td></tr>" for a, b in summary) + "</tbody></table>"]
-    for note in notes:
-        parts.append(f"<p>{esc(note)}</p>")
-    parts += ["<h2>Torques: measured and predicted</h2>",
-              "<p>Both through the same filters; the prediction is Y(q̂, q̂', q̂'') β̂ of the "
-              "measured motion.</p>", t_tab,
-              '<figure><img src="identify_torques.png" alt="torques"></figure>',
-              '<figure><img src="identify_residuals.png" alt="residuals"></figure>']
-    if motion is not None:
-        parts += ["<h2>The identified robot simulated along the run</h2>",
-                  f"<p>{esc(motion.scenario)}, controller {esc(motion.controller)}: "
-                  "positions of the identified robot (the engine) beside the log's.</p>",
-                  table(["joint", "RMS difference"],
-                        [[esc(nm), _n(motion.rms[j], ".3g")] for j, nm in enumerate(names)]),
-                  '<figure><img src="identify_motion.png" alt="motion"></figure>']
-    parts += ["<h2>Base parameters</h2>",
-              "<p>The combinations of the standard parameters the torques determine (Gautier "
-              "1990), weighted least squares; std from the sandwich covariance (Newey–West, "
-              "prewhitened). The consistent robot is the rigid-body robot nearest to them "
-              "(log-Cholesky least squares).</p>", base_tab,
-              f"<details><summary>standard parameters</summary><ul>{meaning}</ul></details>",
-              "<h2>Identified robot</h2>", par_tab, "<h3>Friction</h3>", fr_tab,
-              "<h2>Use the result</h2><ul>"
-              + "".join(f"<li><code>{esc(c)}</code></li>" for c in commands) + "</ul>",
-              "<p>Files: " + ", ".join(f"<code>{esc(f)}</code>" for f in files) + "</p>",
-              "</body></html>"]
-    return "\n".join(parts)
+    return table(["log", "joint", "torque RMS error (N m)", "R²"], trow)
