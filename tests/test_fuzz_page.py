@@ -25,7 +25,7 @@ from tune_client import DocPage, change, click
 
 from twodof.design import lqr_2dof
 from twodof.tune import page as P
-from twodof.tune.layout import RIGID
+from twodof.tune.browser import RIGID
 
 pytest.importorskip("bokeh", reason="the design page needs Bokeh")
 

@@ -20,6 +20,12 @@ from . import model as M
 
 #: the longest text a field is read with (a file name may be 4096 bytes on Linux)
 MAX_TEXT = 4096
+#: choices the page offers beyond its widgets' own: robots whose joints the page can
+#: model (rigid kinds and the URDF arms), the robot choice that reads a URDF file, the
+#: digital methods of Table B.1
+RIGID = ("scara4", "planar2", "ur3", "ur5", "ur10", "panda")
+URDF_CHOICE = "URDF file…"
+DIGITAL_METHODS = ("tustin", "zoh", "backward", "forward", "matched", "impulse")
 #: the page's one logger (every module of the page writes to it, under the name a
 #: logging configuration knows it by)
 log = logging.getLogger("twodof.tune.page")

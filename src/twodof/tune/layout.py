@@ -1,16 +1,18 @@
 """The design page's widgets, plots and their layout (Bokeh models, built once per page).
 
 Each widget is named and classed by its key (``tune-<key>``): the tests and the browser
-find it so. Bokeh (the ``tune`` extra) is imported where a page is built, so that the page's
-modules import without it.
+find it so. This is the page's one module that imports Bokeh (the ``tune`` extra) as it
+loads: :class:`twodof.tune.page.Page` imports it when it builds a page.
 """
 
 from __future__ import annotations
 
-#: robots whose joints the page can model (rigid kinds and the URDF arms)
-RIGID = ("scara4", "planar2", "ur3", "ur5", "ur10", "panda")
-URDF_CHOICE = "URDF file…"
-DIGITAL_METHODS = ("tustin", "zoh", "backward", "forward", "matched", "impulse")
+from bokeh.layouts import column, row
+from bokeh.models import (Button, CheckboxGroup, DataRange1d, Div, Select, Slider,
+                          TextInput)
+from bokeh.plotting import figure
+
+from .browser import DIGITAL_METHODS, RIGID, URDF_CHOICE
 
 #: the page's roots: the controls and the readout (the message of a bad input right above
 #: it) side by side, the plots below
@@ -26,7 +28,6 @@ TEMPLATE = """{% block contents %}
 def controls() -> dict:
     """The page's input widgets by key: the plant, the design choices (ρ (3.44), σ (3.51),
     δ_r (3.56), ā), the baseline, the controller files and the simulation."""
-    from bokeh.models import Button, CheckboxGroup, Select, Slider, TextInput
     w = {}
     w["source"] = Select(title="Plant", value="transfer function",
                          options=["transfer function", "robot joint"], name="source")
@@ -77,7 +78,6 @@ def offered(w: dict) -> dict:
     """What the server offers each choice widget of `w` at first: a value from the browser
     is read only if it is one of these (the browser can change a widget's options as
     well)."""
-    from bokeh.models import Select
     out = {key: tuple(w[key].options) for key in w if isinstance(w[key], Select)}
     out["digital"] = tuple(range(len(w["digital"].labels)))
     return out
@@ -86,7 +86,6 @@ def offered(w: dict) -> dict:
 def messages() -> tuple:
     """The page's texts, (error, plant_label, readout, save_msg, sim_msg, sim_anim), of
     fixed sizes, so that the page does not jump as their text changes."""
-    from bokeh.models import Div
     # the message of a bad input sits right above the readout, where the user looks after
     # a change
     error = Div(text="", name="error", styles={"color": "#b00020"}, width=600, height=75)
@@ -104,7 +103,6 @@ def messages() -> tuple:
 def pole_zero(cl, obs, zero):
     """The s-plane: closed-loop poles δ̄F (×, source `cl`), observer poles q̂ (○, `obs`) and
     the plant's zeros c (□, `zero`)."""
-    from bokeh.plotting import figure
     pz = figure(title="Closed-loop poles (×), observer poles (○), plant zeros (□)",
                 width=420, height=320, name="pz")
     pz.scatter("x", "y", source=cl, marker="x", size=11, line_width=2,
@@ -120,8 +118,6 @@ def pole_zero(cl, obs, zero):
 def bode(freq, base):
     """|S|, |T|, |u/r|, |L| in dB (source `freq`) with the bounds of (3.28) and (3.30),
     and the baseline's |S|, |L| (source `base`): (figure, the baseline's lines)."""
-    from bokeh.models import DataRange1d
-    from bokeh.plotting import figure
     # magnitudes in dB: a linear y axis (a log one would span the bounds' 30 decades),
     # scaled to the loop's own curves, not to the weights'
     fig = figure(title="|S|, |T|, |u/r|, |L| (dB) and the bounds of (3.28), (3.30)",
@@ -153,7 +149,6 @@ def responses(time, base):
     """The linear loop's reference response y, its control effort u and its output for an
     input-disturbance step (source `time`), with the baseline's (source `base`):
     (resp, effort, dist figures, the baseline's lines)."""
-    from bokeh.plotting import figure
     base_lines = []
     resp = figure(title="Reference response y (linear loop)", width=420, height=260,
                   name="resp")
@@ -189,7 +184,6 @@ def baseline_items(figures, base_lines) -> list:
 
 def simulation() -> tuple:
     """The nonlinear simulation's tracking error and torque per joint, on one time axis."""
-    from bokeh.plotting import figure
     sim_err = figure(title="Nonlinear simulation: tracking error per joint (rad or m)",
                      width=620, height=260, name="sim_err")
     sim_tau = figure(title="Nonlinear simulation: torque per joint (N m or N)",
@@ -202,8 +196,6 @@ def arrange(doc, w, *, plant_label, save_msg, sim_msg, error, readout, sim_anim,
     """Place the widgets `w`, the texts and the plots (`design`: pole-zero, Bode,
     response, effort, disturbance; `simulated`: error and torque) in `doc`'s three roots,
     laid out by TEMPLATE."""
-    from bokeh.layouts import column, row
-    from bokeh.models import Div
     pz, bode_fig, resp, effort, dist = design
     plant_box = column(w["source"], w["num"], w["den"], w["robot"], w["urdf"], w["joint"],
                        plant_label, w["reference"], w["w0"], w["poles"],

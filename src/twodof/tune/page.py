@@ -24,11 +24,9 @@ import numpy as np
 
 from .. import poly
 from ..errors import TwoDOFError
-from . import layout as L
 from . import model as M
-from .browser import MAX_TEXT, guarded, log
+from .browser import MAX_TEXT, URDF_CHOICE, guarded, log
 from .files import Files
-from .layout import URDF_CHOICE
 from .readout import readout_html
 from .simulation import NO_SCENARIO, Simulation, scenarios_for
 
@@ -49,6 +47,8 @@ class Page(Files, Simulation):
 
     def __init__(self, doc, workdir: Path):
         from bokeh.models import ColumnDataSource
+
+        from . import layout as L        # Bokeh, the tune extra: loaded when a page is built
 
         self.doc, self.workdir = doc, Path(workdir).resolve()
         self.view = None
