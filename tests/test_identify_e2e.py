@@ -2,12 +2,13 @@
 README's block "From a run to an identified robot", with its numbers checked."""
 
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from twodof import robots
-from twodof.cli import main
 
 #: the true robot: Table A.2's masses and inertias changed by -20..+20 % (lengths kept)
 TRUE = {"J1": 0.184, "J2": 0.192, "J3": 0.09, "J4": 0.12, "m1": 13.68, "m2": 15.6,
@@ -53,10 +54,14 @@ def test_run_log_identify_design_verify_on_a_true_scara(tmp_path, capsys, monkey
     monkeypatch.chdir(tmp_path)
 
     def cli(*argv):
-        code = main([str(a) for a in argv])
-        out, err = capsys.readouterr()
-        assert code == 0, err
-        return out
+        # a process of its own, as the README's block runs it: the command line sets one
+        # BLAS thread before numpy loads, which in this process (numpy loaded by earlier
+        # tests, with its threads) it could not, and the optimized excitation's digits
+        # depend on the threads' order of summation
+        r = subprocess.run([sys.executable, "-m", "twodof", *map(str, argv)], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=1800)
+        assert r.returncode == 0, r.stderr
+        return r.stdout
     cli("excite", "scara4", "--out", "excite.toml", "--qd-max", "1 1 0.3 1", "--qdd-max",
         "5 5 2 5")
     text = _first_params((tmp_path / "excite.toml").read_text(), PARAMS)
