@@ -122,3 +122,71 @@ def test_only_the_designer_designs():
                 if name in ("lqr_2dof", "joint_models"):
                     calls.append(f"{p.relative_to(SRC)}:{node.lineno} {name}")
     assert not calls, calls
+
+
+#: the functions over 80 lines that stay whole, each with its reason (at most 5)
+LONG_FUNCTIONS = {
+    "robots/chain.py:chain_dynamics": "a numba kernel: the recursive Newton-Euler and "
+                                      "composite-rigid-body passes as one compiled body, "
+                                      "inlined into every engine of a chain robot",
+    "robots/chain.py:chain_diag_gravity": "a numba kernel: H_jj and G_j of every joint in "
+                                          "one O(n) pass (the joint-model search's batch)",
+}
+#: the modules over 600 lines (of code: docstrings do not count), each with its reason
+LONG_MODULES: dict[str, str] = {}
+
+
+def _docstring_lines(tree):
+    """Lines that are docstrings (the numpydoc sections of issue 22 are not code)."""
+    lines = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef,
+                             ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if (isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant)
+                    and isinstance(first.value.value, str)):
+                lines.update(range(first.lineno, first.end_lineno + 1))
+    return lines
+
+
+def _sizes():
+    modules, functions = {}, {}
+    for p in sorted(SRC.rglob("*.py")):
+        rel = p.relative_to(SRC).as_posix()
+        text = p.read_text()
+        tree = ast.parse(text)
+        doc = _docstring_lines(tree)
+        modules[rel] = text.count("\n") - len(doc)
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                span = set(range(node.lineno, node.end_lineno + 1))
+                functions[f"{rel}:{node.name}"] = len(span - doc)
+    return modules, functions
+
+
+def test_no_module_over_600_lines_nor_function_over_80_but_the_listed_ones():
+    """Issue 21: rooms small enough to hold in one's head; the exceptions are listed
+    with a reason, at most 5 in all, and each is still over its limit (else the entry
+    goes)."""
+    modules, functions = _sizes()
+    assert len(LONG_FUNCTIONS) + len(LONG_MODULES) <= 5
+    long_m = {m: n for m, n in modules.items() if n > 600}
+    long_f = {f: n for f, n in functions.items() if n > 80}
+    assert set(long_m) == set(LONG_MODULES), long_m
+    assert set(long_f) == set(LONG_FUNCTIONS), long_f
+
+
+def test_the_developer_guide_names_only_modules_that_exist():
+    """docs/develop.md is kept true: every module or folder it names in `code` (a.py,
+    a/b.py, a/) is one of src/twodof/ (or the repository's tests/ and docs/)."""
+    import re
+    root = SRC.parents[1]
+    text = (root / "docs" / "develop.md").read_text()
+    names = set(re.findall(r"`([A-Za-z_][\w/]*\.py|[A-Za-z_][\w]*/)`", text))
+    names |= set(re.findall(r"(?<![\w/.`])([a-z_]+/[a-z_]+\.py|[a-z_]+\.py)(?![\w])", text))
+    assert len(names) > 20, names
+    missing = [n for n in sorted(names)
+               if not any((base / n).exists() for base in (SRC, SRC.parent, root, SRC / "sim",
+                                                          SRC / "runtime", SRC / "robots",
+                                                          SRC / "control"))]
+    assert not missing, missing
