@@ -356,8 +356,7 @@ def run(plan: RunPlan) -> SimResult:
     if np.any(st.status[:, 0]):
         meta["diverged_at"] = (st.status[:, 1] * dt).tolist()
     metrics = finish_metrics(met, st.status, phases, event_labels, dt)
-    return _result(plan, ctrl, st.status, rec, REF if whole else None, phases, meta, metrics,
-                   flexible)
+    return _result(plan, ctrl, st.status, rec, REF if whole else None, phases, meta, metrics)
 
 
 def _free_joints(locked, n) -> np.ndarray:
@@ -473,10 +472,11 @@ def _segments(plan, runner, state, events, REF, rows, nb):
                     f"left the bound {layout.QMAX:g}")
 
 
-def _result(plan, ctrl, status, rec, REF, phases, meta, metrics, flexible) -> SimResult:
+def _result(plan, ctrl, status, rec, REF, phases, meta, metrics) -> SimResult:
     """The SimResult of a finished run: the recorded trajectories (NaN from a marked
     divergence on), the reference at the recorded times, the metrics."""
     n, dt, every = plan.n, plan.dt, rec.every
+    flexible = bool(plan.robot.FLEXIBLE)
     shape = plan.robot.batch_shape
     nrec = rec.q.shape[1]
     t = np.arange(nrec) * dt * every if every else np.zeros(0)
