@@ -47,8 +47,10 @@ def server(tmp_path_factory):
     work = tmp_path_factory.mktemp("tune")
     # the server's log goes to a file: a pipe nobody reads would fill and block it
     err = open(tmp_path_factory.mktemp("tune-log") / "server.err", "w+")
+    # the bound on live pages is test_tune_server's: here pages follow each other faster
+    # than a closed one is let go (10 s), and the 9th would be answered "busy"
     p = subprocess.Popen([sys.executable, "-m", "twodof.cli", "tune", "--no-browser",
-                          "--port", "0", "--dir", str(work)], stdout=subprocess.PIPE,
+                          "--port", "0", "--dir", str(work), "--max-sessions", "200"], stdout=subprocess.PIPE,
                          stderr=err, text=True)
     line = p.stdout.readline()
     m = re.search(r"(http://\S+/)", line)
