@@ -11,7 +11,7 @@ once per process:
 - :func:`plant`: the robust LQR 2DOF controller (3.52)–(3.61) of one plant c(s)/a(s)
   (:func:`twodof.design.lqr_2dof`);
 - :func:`joints`: one controller per free joint of a robot, from its models;
-- :func:`per_joint`: one value or one per joint, the door every per-joint weight passes.
+- :func:`~twodof._tables.per_joint`: one value or one per joint, the door every per-joint weight passes.
 
 Designs are pure functions of their inputs and immutable, so a cached one is the
 object itself, never a copy. The cache holds the last :data:`CACHE_SIZE` results.
@@ -127,7 +127,7 @@ def plant(num, den, rho: float, sigma: float, **choices):
 def joints(plants, rho, sigma, *, names=None, reference="step", w0=None, **choices) -> list:
     """One 2DOF controller per joint: `plants` a (num, den) per joint (None for a locked
     joint: no controller), `rho`, `sigma`, `reference` and `w0` one or one per joint
-    (:func:`per_joint`); a joint's failed design names the joint."""
+    (:func:`~twodof._tables.per_joint`); a joint's failed design names the joint."""
     n = len(plants)
     rho, sigma = per_joint(rho, n, "rho"), per_joint(sigma, n, "sigma")
     refs = [reference] * n if isinstance(reference, str) else list(reference)

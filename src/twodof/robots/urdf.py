@@ -154,8 +154,8 @@ def from_urdf(source, *, lock=(), payload=None, joint_limits=None, flange=None,
 
     Any serial arm of revolute, continuous and prismatic joints about any axis. The
     description is checked before Pinocchio reads it (every joint's ``<limit>``, finite
-    numbers, one parent per link, masses and lengths within :data:`MAX_MASS` and
-    :data:`MAX_LENGTH`); fixed links are merged into the link they hang from.
+    numbers, one parent per link, masses and lengths within :data:`~twodof.robots.urdf_checks.MAX_MASS` and
+    :data:`~twodof.robots.urdf_checks.MAX_LENGTH`); fixed links are merged into the link they hang from.
 
     Parameters
     ----------

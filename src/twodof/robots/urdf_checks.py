@@ -5,8 +5,8 @@ description with no inertial at all (meshes only), links that form a loop or mor
 one tree; and what Pinocchio's parser (urdfdom) would refuse with lines of its own on
 stderr: a revolute or prismatic joint without ``<limit>``, a limit, effort or velocity
 that is not a finite number (or negative), a missing parent or child, names given twice,
-a link with two parents; and numbers past :data:`MAX_MASS`, :data:`MAX_INERTIA`,
-:data:`MAX_LENGTH`, :data:`MAX_LIMIT`. What only Pinocchio's model tells (a moving link
+a link with two parents; and numbers past the bounds below (``MAX_MASS`` and
+the others: a typo, not an arm). What only Pinocchio's model tells (a moving link
 without mass once the fixed joints' links are merged, a tree that is not a chain once
 the locked joints are) :func:`twodof.robots.urdf.from_urdf` checks on that model.
 """

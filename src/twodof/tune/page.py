@@ -7,7 +7,7 @@ evaluation that fails shows its message and leaves the last good design drawn.
 Every value the browser sends is untrusted (:mod:`.browser` reads it: a choice only if
 the page offered it, text only up to a length, a file name only inside the working
 folder); whatever else goes wrong in a callback is a message on the page, never an
-exception in the server's loop. The widgets and plots are built by :mod:`.layout`, the
+exception in the server's loop. The widgets and plots are built by :mod:`twodof.tune.layout`, the
 numbers shown by :mod:`.readout`, Save and Load are :mod:`.files`, Simulate
 :mod:`.simulation`.
 """
