@@ -189,7 +189,11 @@ class RigidRobot:
     @property
     def batch_shape(self) -> tuple:
         """Broadcast shape of the array-valued parameters (() for one robot)."""
-        return np.broadcast_shapes(*(np.shape(v) for v in self.params.values()))
+        shape = self.__dict__.get("_batch_shape")
+        if shape is None:           # the parameters are read-only: computed once
+            shape = np.broadcast_shapes(*(np.shape(v) for v in self.params.values()))
+            object.__setattr__(self, "_batch_shape", shape)
+        return shape
 
     #: the registered kind (:func:`twodof.robots.registry.robot_kind`); None: unregistered
     KIND: ClassVar[object] = None
@@ -247,9 +251,15 @@ class RigidRobot:
         -------
         ndarray
         """
+        own = shape is None or tuple(shape) == self.batch_shape
+        if own and "_param_matrix" in self.__dict__:
+            return self.__dict__["_param_matrix"].copy()
         shape = self.batch_shape if shape is None else shape
-        return np.stack([np.broadcast_to(np.asarray(self.params[k], float), shape)
-                         for k in self.PARAMETERS], -1)
+        P = np.stack([np.broadcast_to(np.asarray(self.params[k], float), shape)
+                      for k in self.PARAMETERS], -1)
+        if own:
+            object.__setattr__(self, "_param_matrix", P.copy())
+        return P
 
     def design_key(self) -> tuple:
         """A hashable identity of what a design from this robot depends on (its class and
