@@ -50,13 +50,48 @@ _INTRO = ("<p>Every number below is recomputed by twodof from the dissertation's
 
 def build(out="report", progress=None, sections=None) -> Path:
     """Compute every section and write ``out/index.html``; returns its path.
-    `progress(i, n, title, elapsed_s)` is called before each section, and again at each
-    sub-step of a long one with title "<section title>: <sub-step>"."""
+
+    Parameters
+    ----------
+    out : str or path-like, optional
+        The report's directory, created if missing (with its parents); the PNG figures
+        and ``index.html`` are written into it.
+    progress : callable, optional
+        ``progress(i, n, title, elapsed_s)``, called before section i of n (counted from
+        1) with its title (the first line of the section function's docstring) and the
+        seconds since the first section began; called again at each sub-step of a long
+        section with title ``"<section title>: <sub-step>"``. None: no progress.
+    sections : list of callable, optional
+        The section functions ``(Context) -> Section`` to compute, in order; None (or an
+        empty list) computes :data:`SECTIONS`, the whole report.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out/index.html``.
+    """
     return render(out, progress, sections)[0]
 
 
 def render(out="report", progress=None, sections=None):
-    """As :func:`build`, returning (path, the computed sections with their claims)."""
+    """As :func:`build`, returning (path, the computed sections with their claims).
+
+    Parameters
+    ----------
+    out : str or path-like, optional
+        The report's directory, created if missing.
+    progress : callable, optional
+        ``progress(i, n, title, elapsed_s)``, as for :func:`build`.
+    sections : list of callable, optional
+        The section functions to compute; None (or empty) computes :data:`SECTIONS`.
+
+    Returns
+    -------
+    path : pathlib.Path
+        ``out/index.html``, written atomically once every section is computed.
+    sections : list of Section
+        The computed sections in order, each with its claims.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(out=out)

@@ -17,7 +17,27 @@ __all__ = ["chapter_5_design"]
 
 
 def chapter_5_design(ctx: Context) -> Section:
-    """Sec. 5.3.3: the rigid- and rotor-stage designs on 1/s², figure 5.3."""
+    """Sec. 5.3.3: the rigid- and rotor-stage designs on 1/s², figure 5.3.
+
+    Both stages (rigid ρ = 10⁹, rotor ρ = 10¹¹, σ = 10⁴) designed with the (3.55) and
+    the (3.56) pole variants (δ_r = s + 10, the report's choice: the text states none),
+    the printed rigid-stage design beside them, and the rigid-stage PD.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go.
+
+    Returns
+    -------
+    Section
+        The stage designs' poles and ‖S‖∞, the printed values beside them, figure 5.3,
+        and their claims.
+
+    References
+    ----------
+    Bisso (1999), sec. 5.3.3, (3.55), (3.56), (5.12), (5.15), fig. 5.3.
+    """
     s = Section("ch5-design", "Sec. 5.3.3 and figure 5.3 — cascade stage designs")
     pr = ctx.printed["chapter_5"]
     plant = ([1.0], [1.0, 0.0, 0.0])                                       # (5.12), (5.15)

@@ -25,7 +25,21 @@ def _unit(text: str) -> Decimal:
 
 @dataclass(frozen=True)
 class Comparison:
-    """A computed value beside a printed one."""
+    """A computed value beside a printed one (made by :func:`compare`).
+
+    Attributes
+    ----------
+    printed : str
+        The printed number as the dissertation prints it ("0.01024667E6").
+    value : float
+        The computed value.
+    rel_diff : float
+        |value − printed| / |printed| (the absolute difference if printed is 0).
+    truncated : bool
+        The value truncated to the printed digits equals the printed number.
+    rounded : bool
+        The value rounded (half to even) to the printed digits equals the printed number.
+    """
 
     printed: str
     value: float
@@ -35,6 +49,7 @@ class Comparison:
 
     @property
     def agrees(self) -> bool:
+        """The value gives every printed digit, truncated or rounded (the text uses both)."""
         return self.truncated or self.rounded
 
 
@@ -49,7 +64,28 @@ def compare(value: float, printed_text: str) -> Comparison:
 
     A value printed as an integer (the monic 1 of k, the 0 of k(0), Tustin's −8) is
     structurally exact, not rounded: it agrees only if it equals the integer to
-    rounding (1e-12 relative), so compare(1.9, "1") disagrees.
+    rounding (1e-12 relative), so compare(1.9, "1") disagrees. Otherwise the value is
+    truncated and rounded (half to even) at the place of the last printed digit, and
+    its sign must match the printed one (unless that is 0).
+
+    Parameters
+    ----------
+    value : float
+        The computed value.
+    printed_text : str
+        The printed number, a decimal with an optional exponent ("52.9512",
+        "0.01024667E6", "-8").
+
+    Returns
+    -------
+    Comparison
+        The value, the printed text, their relative difference and whether truncation
+        or rounding gives the printed digits.
+
+    Raises
+    ------
+    decimal.InvalidOperation
+        `printed_text` is not a decimal number.
     """
     p = Decimal(printed_text.strip().upper().replace("E+", "E"))
     v = Decimal(repr(float(value)))
@@ -70,7 +106,22 @@ def compare(value: float, printed_text: str) -> Comparison:
 def in_notation(value: float, printed_text: str, extra: int = 5) -> str:
     """`value` written in the notation of `printed_text` (its exponent, its decimals and
     `extra` more), so the digits can be read side by side: 10246.6701512 beside
-    "0.01024667E6" is "0.0102466701512E6"."""
+    "0.01024667E6" is "0.0102466701512E6".
+
+    Parameters
+    ----------
+    value : float
+        The computed value.
+    printed_text : str
+        The printed number whose notation is copied. Printed as an integer, the value is
+        written as an integer if it is one, else by its shortest repr.
+    extra : int, optional
+        Decimals written beyond the printed ones.
+
+    Returns
+    -------
+    str
+    """
     t = printed_text.strip().upper()
     mant, _, exp = t.partition("E")
     decimals = len(mant.split(".")[1]) if "." in mant else 0

@@ -30,7 +30,21 @@ RESULTS = ("holds", "does not hold", "inconclusive")
 
 @dataclass(frozen=True)
 class Decision:
-    """The result of a claim and the rule, with its numbers, that gave it."""
+    """The result of a claim and the rule, with its numbers, that gave it.
+
+    Attributes
+    ----------
+    result : str
+        One of :data:`RESULTS`: "holds", "does not hold" or "inconclusive".
+    criterion : str
+        The rule that decided it, with its numbers ("time to the 0.0001 band: 2DOF 0.41 s
+        vs PD 1.2 s: 66 % apart, beyond the 10 % margin").
+
+    Raises
+    ------
+    ValueError
+        `result` is not one of :data:`RESULTS`.
+    """
 
     result: str
     criterion: str
@@ -41,12 +55,25 @@ class Decision:
 
     @property
     def holds(self) -> bool:
+        """The result is "holds" (inconclusive is not)."""
         return self.result == "holds"
 
 
 def num(v, spec: str = ".4g") -> str:
     """A number in format `spec`, ∞ for infinities, — for NaN (a diverged run) and 0 for
-    a magnitude below ZERO (rounding noise, said once in the report's introduction)."""
+    a magnitude below ZERO (rounding noise, said once in the report's introduction).
+
+    Parameters
+    ----------
+    v : float
+        The number (anything ``float()`` takes), in its own unit.
+    spec : str, optional
+        A format specification of :func:`format`.
+
+    Returns
+    -------
+    str
+    """
     v = float(v)
     if math.isnan(v):
         return "—"
@@ -65,7 +92,18 @@ def _n(v: float, unit: str) -> str:
 
 def separation(a: float, b: float) -> float:
     """|a − b| relative to the larger magnitude; 1 when exactly one is infinite, 0 when
-    both are (two runs that never settle are not told apart)."""
+    both are (two runs that never settle are not told apart).
+
+    Parameters
+    ----------
+    a, b : float
+        The two numbers, in one unit.
+
+    Returns
+    -------
+    float
+        In [0, 2] (2 for opposite signs of equal size); 0 when both are 0.
+    """
     if math.isinf(a) and math.isinf(b):
         return 0.0
     if math.isinf(a) or math.isinf(b):
@@ -92,25 +130,86 @@ def _compare(a, b, what_a, what_b, unit, margin, a_first_smaller: bool) -> Decis
 def less(a: float, b: float, what_a: str = "", what_b: str = "", unit: str = "",
          margin: float = MARGIN) -> Decision:
     """"a < b", decided only when a and b differ by more than `margin` of the larger
-    (a NaN, a diverged run, does not hold)."""
+    (a NaN, a diverged run, does not hold).
+
+    Parameters
+    ----------
+    a, b : float
+        The numbers compared, in one unit (an infinite time: a run that never settles).
+    what_a, what_b : str, optional
+        What each number is, for the criterion's text ("time to the band: 2DOF", "PD").
+    unit : str, optional
+        Their unit, for the criterion's text ("s", "rad", "N m").
+    margin : float, optional
+        The relative :func:`separation` at or below which the claim is inconclusive.
+
+    Returns
+    -------
+    Decision
+        "holds" if a < b beyond the margin, "does not hold" if a > b beyond it or either
+        is NaN, else "inconclusive"; its criterion states both numbers and their
+        separation.
+    """
     return _compare(a, b, what_a, what_b, unit, margin, True)
 
 
 def greater(a: float, b: float, what_a: str = "", what_b: str = "", unit: str = "",
             margin: float = MARGIN) -> Decision:
-    """"a > b", decided only when they differ by more than `margin` of the larger."""
+    """"a > b", decided only when they differ by more than `margin` of the larger.
+
+    Parameters
+    ----------
+    a, b : float
+        The numbers compared, in one unit.
+    what_a, what_b : str, optional
+        What each number is, for the criterion's text.
+    unit : str, optional
+        Their unit, for the criterion's text.
+    margin : float, optional
+        The relative :func:`separation` at or below which the claim is inconclusive.
+
+    Returns
+    -------
+    Decision
+        "holds" if a > b beyond the margin, "does not hold" if a < b beyond it or either
+        is NaN, else "inconclusive".
+    """
     return _compare(a, b, what_a, what_b, unit, margin, False)
 
 
 def event(happened: bool, criterion: str) -> Decision:
     """A claim decided by an event that has no size (a run diverges, a bound is a
-    theorem): holds if it happened; the criterion says what was looked for."""
+    theorem): holds if it happened; the criterion says what was looked for.
+
+    Parameters
+    ----------
+    happened : bool
+        Whether the event happened.
+    criterion : str
+        What was looked for.
+
+    Returns
+    -------
+    Decision
+        "holds" or "does not hold", never inconclusive.
+    """
     return Decision("holds" if happened else "does not hold", criterion)
 
 
 def every(*decisions: Decision) -> Decision:
     """All of several decisions: does not hold if one does not, inconclusive if one is,
-    else holds."""
+    else holds.
+
+    Parameters
+    ----------
+    *decisions : Decision
+        The decisions combined.
+
+    Returns
+    -------
+    Decision
+        Its criterion is theirs, joined by "; ". With no decisions: holds.
+    """
     results = [d.result for d in decisions]
     result = ("does not hold" if "does not hold" in results else
               "inconclusive" if "inconclusive" in results else "holds")

@@ -115,7 +115,27 @@ def _check(method: str, num, den, num_z, den_z) -> float:
 
 
 def table_b_1(ctx: Context) -> Section:
-    """Table B.1: the six transformations on the Table 4.6 joint-1 controller."""
+    """Table B.1: the six transformations on the Table 4.6 joint-1 controller.
+
+    Each of :data:`twodof.discrete.METHODS` discretizes the SCARA joint-1 design at
+    T = 1 ms; h(z)/k(z) and q(z)/k(z) are checked against the method's definition computed
+    here without twodof's discretization code (tolerance :data:`TOL_DEFINITION`), and the
+    sampled loop's stability is shown.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go.
+
+    Returns
+    -------
+    Section
+        The table of the six digital controllers and one quantitative claim per method.
+
+    References
+    ----------
+    Bisso (1999), appendix B, Table B.1; Table 4.6.
+    """
     s = Section("table-b-1", "Table B.1 — the six transformations to a digital controller")
     models = designer.models(robots.load("scara4", "nominal"))
     ctrl = designer.plant(*models[0], RHO, SIGMA)
@@ -168,7 +188,33 @@ def table_b_1(ctx: Context) -> Section:
 
 def init_pid(Kp: float, Kd: float, Ki: float, N: float, Ts: float) -> dict:
     """Appendix C, StateCtrl.Mod, InitPID: the robot program's digital PID gains,
-    transcribed statement by statement (one joint)."""
+    transcribed statement by statement (one joint).
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain, N·m/rad (N/m for a prismatic joint).
+    Kd : float
+        Derivative gain, N·m·s/rad.
+    Ki : float
+        Integral gain, N·m/(rad·s).
+    N : float
+        The derivative filter's N of (B.5) (dimensionless; the text puts it between 3
+        and 10).
+    Ts : float
+        Sampling period, s.
+
+    Returns
+    -------
+    dict
+        ``alfa1`` ... ``alfa5``, the coefficients of (B.6): u(k) = −α4 u(k−1) − α5 u(k−2)
+        + α1 e(k) + α2 e(k−1) + α3 e(k−2), with β = Td/(Td + N Ts), γ = N β, Td = Kd/Kp
+        (B.7), (B.8).
+
+    References
+    ----------
+    Bisso (1999), appendix C (InitPID), (B.6)–(B.8).
+    """
     Td = Kd / Kp
     beta = Td / (Td + N * Ts)
     gamma = N * beta
@@ -197,7 +243,27 @@ def pid_b5_exact(Kp: str, Ki: str, Kd: str, N: str, T_: str):
     """(B.5) G(s) = Kp (1 + 1/(Ti s) + Td s/(1 + Td s/N)), Ti = Kp/Ki, Td = Kd/Kp, in exact
     rational arithmetic from the printed decimals: the integral by the forward difference
     s = (z − 1)/T, the derivative by the backward difference s = (z − 1)/(T z), summed over
-    one common denominator. Returns (num, den), powers of z highest first, den monic."""
+    one common denominator. Returns (num, den), powers of z highest first, den monic.
+
+    Parameters
+    ----------
+    Kp, Ki, Kd : str
+        The printed gains as decimal text (anything :class:`fractions.Fraction` takes):
+        N·m/rad, N·m/(rad·s), N·m·s/rad.
+    N : str
+        The derivative filter's N (dimensionless), as text.
+    T_ : str
+        Sampling period, s, as text.
+
+    Returns
+    -------
+    num, den : list of fractions.Fraction
+        C(z) = num(z)/den(z), powers of z highest first, den monic (degree 2).
+
+    References
+    ----------
+    Bisso (1999), (B.5)–(B.8).
+    """
     Kp, Ki, Kd, N, T_ = (Fraction(x) for x in (Kp, Ki, Kd, N, T_))
     Ti, Td = Kp / Ki, Kd / Kp
     zm1 = [Fraction(1), Fraction(-1)]                       # z − 1
@@ -213,7 +279,26 @@ def pid_b5_exact(Kp: str, Ki: str, Kd: str, N: str, T_: str):
 
 
 def table_4_8(ctx: Context) -> Section:
-    """Table 4.8, (B.4), (B.6)–(B.8) and appendix C's InitPID: the bench's PD and PID."""
+    """Table 4.8, (B.4), (B.6)–(B.8) and appendix C's InitPID: the bench's PD and PID.
+
+    The gains of Table 4.8 are shown beside those the scenario ``scara-bench`` runs (they
+    are its inputs); the digital PD's h(z) beside (B.4); the digital PID's coefficients
+    beside :func:`init_pid` and :func:`pid_b5_exact` (tolerance 1e-12 relative).
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go.
+
+    Returns
+    -------
+    Section
+        Its tables and two quantitative claims per joint.
+
+    References
+    ----------
+    Bisso (1999), Table 4.8, (B.4)–(B.8), appendix C.
+    """
     s = Section("table-4-8", "Table 4.8, (B.4), (B.6)–(B.8) and appendix C — the bench's digital "
                              "PD and PID")
     pr = ctx.printed["table_4_8"]

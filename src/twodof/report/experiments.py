@@ -131,7 +131,24 @@ def _settles(s, a, b, joint, phase, label_a, label_b, reshaped="", cls="behaviou
 
 
 def ch3_example(ctx) -> Section:
-    """Sec. 3.7.2, figs. 3.9–3.12: the time-varying plant (3.67)."""
+    """Sec. 3.7.2, figs. 3.9–3.12: the time-varying plant (3.67).
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go, the progress
+        callback (each simulation is a sub-step).
+
+    Returns
+    -------
+    Section
+        The run of scenario ``ch3-example`` (2DOF, PD, PID), figure 3.9's open-loop poles,
+        the metrics, and the claims on peak torque, steady-state error and settling.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.7.2, (3.67), figs. 3.9–3.12.
+    """
     s = Section("ch3-example", "Sec. 3.7.2, figs. 3.9–3.12 — 2DOF, PD, PID on a time-varying plant")
     scn, res = _run(ctx, s, "ch3-example", "fig3_10_12_ch3.png")
     s.figure(ctx.save(plots.poles_figure(robots.load("ch3-plant"), np.linspace(0, 10, 2001)),
@@ -189,7 +206,25 @@ def _pid_slower(ctx, s, scn, res, tdof, ev, note="", assumed=""):
 
 
 def planar_rigid(ctx) -> Section:
-    """Sec. 4.3.3, figs. 4.4–4.6: the planar robot with load and disturbance."""
+    """Sec. 4.3.3, figs. 4.4–4.6: the planar robot with load and disturbance.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go, the progress
+        callback (each simulation is a sub-step).
+
+    Returns
+    -------
+    Section
+        The run of scenario ``planar-rigid``, its metrics, the claims on each controller's
+        steady-state error and settling, and a run with the Table 4.3 (loaded-model)
+        designs.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.3.3, Table 4.3, figs. 4.4–4.6.
+    """
     s = Section("planar-rigid", "Sec. 4.3.3, figs. 4.4–4.6 — planar robot, rigid joints")
     scn, res = _run(ctx, s, "planar-rigid", "fig4_4_6_planar.png")
     _zero_error_2dof(s, res["2dof"], "4.6")
@@ -212,7 +247,24 @@ def planar_rigid(ctx) -> Section:
 
 
 def scara_regulation(ctx) -> Section:
-    """Sec. 4.4.3, figs. 4.8, 4.9: SCARA regulation."""
+    """Sec. 4.4.3, figs. 4.8, 4.9: SCARA regulation.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go, the progress
+        callback (each simulation is a sub-step).
+
+    Returns
+    -------
+    Section
+        The run of scenario ``scara-regulation`` and the claims on zero error, on which
+        joint the load disturbs, and on the PD's and PID's (assumed gains) errors.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.4.3, figs. 4.8, 4.9.
+    """
     s = Section("scara-regulation", "Sec. 4.4.3, figs. 4.8, 4.9 — SCARA regulation")
     scn, res = _run(ctx, s, "scara-regulation", "fig4_8_9_scara.png")
     r2 = res["2dof"]
@@ -236,7 +288,25 @@ def scara_regulation(ctx) -> Section:
 
 
 def scara_sine(ctx) -> Section:
-    """Sec. 4.4.3, figs. 4.10, 4.11: sinusoidal tracking."""
+    """Sec. 4.4.3, figs. 4.10, 4.11: sinusoidal tracking.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go, the progress
+        callback (each simulation is a sub-step).
+
+    Returns
+    -------
+    Section
+        The run of scenario ``scara-sine``, figure 4.10 (e/r of joint 1), and per joint the
+        claims that e/r is zero at ω0 and that the robot tracks within 1 % of the
+        amplitude after 20 s.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.4.3, (2.12), figs. 4.10, 4.11.
+    """
     s = Section("scara-sine", "Sec. 4.4.3, figs. 4.10, 4.11 — SCARA sinusoidal tracking")
     scn, res = _run(ctx, s, "scara-sine", "fig4_11_sine.png")
     r2 = res["2dof"]
@@ -266,7 +336,24 @@ def scara_sine(ctx) -> Section:
 
 
 def scara_bench(ctx) -> Section:
-    """Sec. 4.4.4, figs. 4.12–4.14: the bench run with digital controllers and friction."""
+    """Sec. 4.4.4, figs. 4.12–4.14: the bench run with digital controllers and friction.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go, the progress
+        callback (each simulation is a sub-step).
+
+    Returns
+    -------
+    Section
+        The run of scenario ``scara-bench`` (simulated, with assumed friction), runs
+        extended to 12 s, a friction sweep figure and the simulated stand-in claims.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.4.4, Tables 4.7, 4.8, figs. 4.12–4.14.
+    """
     s = Section("scara-bench", "Sec. 4.4.4, figs. 4.12–4.14 — SCARA bench run, digital "
                                "controllers at 1 ms, joint friction (simulated)")
     scn, res = _run(ctx, s, "scara-bench", "fig4_12_14_bench.png")
@@ -344,7 +431,26 @@ def _friction_sweep(scn, levels=np.linspace(0.0, 2.0, 21), duration=12.0):
 
 
 def planar_flexible(ctx) -> Section:
-    """Sec. 5.3.4, figs. 5.4, 5.5: cascade control of the flexible-joint planar robot."""
+    """Sec. 5.3.4, figs. 5.4, 5.5: cascade control of the flexible-joint planar robot.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go, the progress
+        callback (each simulation is a sub-step).
+
+    Returns
+    -------
+    Section
+        The run of scenario ``planar-flexible`` and the claims on the cascades' errors and
+        torques, the rigid design's divergence, the PD on the links, and the pole
+        variant (3.55) against (3.56).
+
+    References
+    ----------
+    Bisso (1999), sec. 5.2, 5.3.4, (2.17)–(2.19), (3.55), (3.56), (5.8)–(5.15), figs. 5.4,
+    5.5.
+    """
     s = Section("planar-flexible", "Sec. 5.3.4, figs. 5.4, 5.5 — flexible joints, cascade "
                                    "control on inverse dynamics")
     scn, res = _run(ctx, s, "planar-flexible", "fig5_4_5_flexible.png")

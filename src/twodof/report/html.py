@@ -62,7 +62,22 @@ DECIDED = ("behaviour", "simulated stand-in")
 
 def fmt(v, digits: int = 10) -> str:
     """A float with `digits` significant digits (∞ for infinities, 0 below ZERO);
-    complex as a ± bj."""
+    complex as a ± bj.
+
+    Parameters
+    ----------
+    v : float, complex or object
+        The value; a complex one with a negligible imaginary part (below 1e-12 of its
+        magnitude, or of 1) is written as its real part; anything not a float or
+        complex (an int, a numpy float32) by ``str``.
+    digits : int, optional
+        Significant digits.
+
+    Returns
+    -------
+    str
+        Plain text (not escaped).
+    """
     if isinstance(v, complex):
         if abs(v.imag) < 1e-12 * max(abs(v), 1.0):
             return fmt(v.real, digits)
@@ -96,7 +111,36 @@ class Claim:
     `holds` is a bool or a :class:`~twodof.report.criteria.Decision` (required for the
     DECIDED classes: their result may be "inconclusive"). `inputs` are the numbers the
     claim's computation starts from (weights, a chosen pole, parameters), `compared` the
-    outputs set against the text: a compared value equal to an input is no evidence."""
+    outputs set against the text: a compared value equal to an input is no evidence.
+
+    Attributes
+    ----------
+    text : str
+        The statement checked.
+    holds : bool or Decision
+        Its result; after construction a bool (a Decision's result and criterion are
+        moved to `result` and `criterion`).
+    cls : str
+        Its evidence class, a key of :data:`CLASSES`.
+    detail : str, optional
+        The numbers behind it, as text.
+    reshaped : str, optional
+        How the run differs from the text's, if it does.
+    inputs : dict, optional
+        Name -> number (or list of numbers) the claim's computation starts from.
+    compared : dict, optional
+        Name -> number (or list) of the outputs set against the text.
+    result : str, optional
+        "holds", "does not hold" or "inconclusive"; set from `holds`.
+    criterion : str, optional
+        The stated margin criterion and its numbers; set from a Decision.
+
+    Raises
+    ------
+    ValueError
+        `cls` is not a class of :data:`CLASSES`, or a claim of a :data:`DECIDED` class
+        is given a bare bool instead of a Decision.
+    """
 
     text: str
     holds: object
@@ -126,7 +170,21 @@ class Claim:
 def overlap(claim: Claim, rel: float = 1e-9) -> list:
     """(compared, input) name pairs whose values are equal in magnitude (to `rel`): a
     compared value that is one of the claim's inputs. Zeros are left out: a zero input
-    is an absence (no load, no offset), not a number a result could copy."""
+    is an absence (no load, no offset), not a number a result could copy.
+
+    Parameters
+    ----------
+    claim : Claim
+        The claim whose `compared` and `inputs` are set against each other (lists
+        flattened, complex numbers as their real and imaginary parts).
+    rel : float, optional
+        Relative tolerance of "equal".
+
+    Returns
+    -------
+    list of tuple of str
+        (compared name, input name) pairs; empty when no compared value is an input.
+    """
     ins = [(k, v) for k, v in _values(claim.inputs) if v != 0]
     return [(kc, ki) for kc, c in _values(claim.compared) if c != 0 for ki, v in ins
             if abs(abs(c) - abs(v)) <= rel * max(abs(c), abs(v))]
@@ -135,12 +193,47 @@ def overlap(claim: Claim, rel: float = 1e-9) -> list:
 @dataclass
 class Section(_Section):
     """One part of the report: a table or figure group of the dissertation, and the
-    claims it checks."""
+    claims it checks.
+
+    Attributes
+    ----------
+    id : str
+        The HTML anchor of the section.
+    title : str
+        Its heading.
+    body : list of str, optional
+        HTML fragments in order.
+    claims : list of Claim, optional
+        The claims it checks, in order.
+    """
 
     claims: list = field(default_factory=list)
 
     def claim(self, text: str, holds, cls: str, detail: str = "", reshaped: str = "",
               inputs: dict | None = None, compared: dict | None = None):
+        """Add a claim (:class:`Claim` of these fields) to the section.
+
+        Parameters
+        ----------
+        text : str
+            The statement checked.
+        holds : bool or Decision
+            Its result; a Decision for the :data:`DECIDED` classes.
+        cls : str
+            Its evidence class, a key of :data:`CLASSES`.
+        detail : str, optional
+            The numbers behind it.
+        reshaped : str, optional
+            How the run differs from the text's, if it does.
+        inputs, compared : dict, optional
+            The numbers the computation starts from, and the outputs set against the
+            text (copied).
+
+        Raises
+        ------
+        ValueError
+            As :class:`Claim`: an unknown class, or a bare bool for a DECIDED class.
+        """
         self.claims.append(Claim(text, holds, cls, detail, reshaped, dict(inputs or {}),
                                  dict(compared or {})))
 
@@ -189,7 +282,18 @@ def _count(cs, cls) -> str:
 
 
 def headline(sections) -> str:
-    """Counts of claims per class and result, never one 'N of N'."""
+    """Counts of claims per class and result, never one 'N of N'.
+
+    Parameters
+    ----------
+    sections : list of Section
+        The computed sections.
+
+    Returns
+    -------
+    str
+        An HTML table, one row per class of :data:`CLASSES`.
+    """
     rows = []
     for cls, what in CLASSES.items():
         cs = [c for s in sections for c in s.claims if c.cls == cls]
@@ -198,7 +302,25 @@ def headline(sections) -> str:
 
 
 def page(title: str, intro: str, sections: list, stamp: str = "") -> str:
-    """The whole report: the counts per class, then the sections."""
+    """The whole report: the counts per class, then the sections.
+
+    Parameters
+    ----------
+    title : str
+        The page's title and heading (escaped here).
+    intro : str
+        HTML placed after the title, as given.
+    sections : list of Section
+        The computed sections, in order; each gets a link in the table of contents and
+        its claims table.
+    stamp : str, optional
+        What made the page (:func:`twodof._html.stamp`); none if empty.
+
+    Returns
+    -------
+    str
+        The complete HTML document.
+    """
     nav = "".join(f'<li><a href="#{esc(s.id)}">{esc(s.title)}</a></li>' for s in sections)
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{esc(title)}</title>"
              f"<style>{_CSS}</style></head><body><h1>{esc(title)}</h1>",

@@ -12,7 +12,22 @@ from .html import Section, esc, fmt, num, table
 
 
 def margins_table(loops: dict) -> str:
-    """A table of each loop's ‖S‖∞ (3.17), gain and phase margins and their bounds (3.18)."""
+    """A table of each loop's ‖S‖∞ (3.17), gain and phase margins and their bounds (3.18).
+
+    Parameters
+    ----------
+    loops : dict
+        Row label -> :class:`~twodof.analysis.Loop`, in the table's order.
+
+    Returns
+    -------
+    str
+        The HTML table and a note on how GM ∞ and GM lower read.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.4, (3.17), (3.18).
+    """
     rows = []
     for label, lp in loops.items():
         m = A.margins(lp)
@@ -40,7 +55,34 @@ def disturbance_checks(s: Section, loops: dict, W_s, where: str, text_says_pd=Fa
     (3.28) |S W_s| < 1 at every frequency of OMEGA_CHECK. With integral action (2DOF, PID)
     both can hold everywhere; a PD's |L|/|W_s| -> 0 as ω -> 0, so any PD fails at low
     enough frequency. `text_says_pd`: the text claims (3.30) for the PD too (sec. 3.7.1),
-    a claim that depends on the range, and the row says which."""
+    a claim that depends on the range, and the row says which.
+
+    Adds to `s` the table of both conditions for every loop and, per loop, a claim: for
+    a loop labelled "PD..." a sanity claim that (3.28) fails at low frequency (and, with
+    `text_says_pd`, the text's (3.30) claim as not reproduced); for any other a behaviour
+    claim that (3.28) holds everywhere.
+
+    Parameters
+    ----------
+    s : Section
+        The section the table and the claims are added to.
+    loops : dict
+        Label -> :class:`~twodof.analysis.Loop`; a label starting with "PD" marks a PD.
+    W_s : TransferFunction
+        The disturbance weight (:func:`twodof.analysis.disturbance_weight`).
+    where : str
+        Where the loops are, for the claims' text ("on 1/s²", "on SCARA joint 1").
+    text_says_pd : bool, optional
+        Add the claim that the PD meets (3.30) on the band |W_s| ≥ 1, as the text says.
+
+    Returns
+    -------
+    None
+
+    References
+    ----------
+    Bisso (1999), sec. 3.4, (3.26)–(3.30).
+    """
     omega = np.logspace(np.log10(OMEGA_CHECK[0]), np.log10(OMEGA_CHECK[1]), OMEGA_CHECK[2])
     band = omega[W_s.mag(omega) >= 1.0]
     top = float(band.max()) if band.size else float("nan")
@@ -84,7 +126,22 @@ def _spans(c) -> str:
 
 
 def bounds_hold(lp) -> bool:
-    """The margins meet the bounds (3.18) their ‖S‖∞ implies (a theorem for a stable loop)."""
+    """The margins meet the bounds (3.18) their ‖S‖∞ implies (a theorem for a stable loop).
+
+    Parameters
+    ----------
+    lp : Loop
+        The loop (:func:`twodof.analysis.loop`).
+
+    Returns
+    -------
+    bool
+        GM ≥ S̄/(S̄ − 1), PM ≥ 2 asin(1/(2S̄)) and GM lower ≤ S̄/(S̄ + 1), each to 1e-9.
+
+    References
+    ----------
+    Bisso (1999), (3.17), (3.18).
+    """
     m = A.margins(lp)
     return m.gm >= m.gm_bound * (1 - 1e-9) and m.pm >= m.pm_bound - 1e-9 and \
         m.gm_lower <= m.gm_lower_bound * (1 + 1e-9)

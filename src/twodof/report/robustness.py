@@ -171,7 +171,29 @@ def _linear_against_simulation(ctx, s: Section, name: str, spec, chunks):
 
 
 def robustness(ctx) -> Section:
-    """Robustness over uncertainty sets: the shipped sweeps (issue 12)."""
+    """Robustness over uncertainty sets: the shipped sweeps (issue 12).
+
+    For the sweeps ``planar-rigid`` and ``scara-regulation``: every controller of the
+    text, designed on the nominal model, over the sweep's box (its corners and a Sobol
+    sample), counted by the zero-error criterion (largest |e| in the final 0.1 s below
+    1e-4 rad or m); then the linear robustness test on a subset of variants against the
+    simulation.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context (its progress callback: each sweep is a sub-step).
+
+    Returns
+    -------
+    Section
+        Per sweep, the counts per controller and the linear test against the
+        simulation, with their claims.
+
+    References
+    ----------
+    Bisso (1999), Tables 4.1, A.2 (the boxes), (2.8), (3.19), (3.28).
+    """
     s = Section("robustness", "Robustness over uncertainty sets — planar robot and SCARA "
                 "(sweeps)")
     s.p("Each controller of the text, designed on the nominal model, over every plant of "

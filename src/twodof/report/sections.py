@@ -36,7 +36,23 @@ RHO, SIGMA = 1e11, 1e4  # Tables 4.2, 4.5 (rho of SCARA joint 3 is 1e13)
 
 @dataclass
 class Context:
-    """What a section needs: where to write figures, the printed values."""
+    """What a section needs: where to write figures, the printed values.
+
+    Attributes
+    ----------
+    out : pathlib.Path
+        The report's directory; figures are written into it.
+    printed : dict, optional
+        The dissertation's printed values (:func:`~twodof.report.compare.load_printed`).
+    figures : list of str, optional
+        The file names of the figures written so far.
+    digits : dict, optional
+        Table label -> (its :class:`~twodof.report.digits.Entry` list, its design
+        inputs), left by the digit tables for :func:`rounding`.
+    step : callable, optional
+        ``step(text)``, called at each sub-step of a long section (progress); None:
+        none.
+    """
 
     out: Path
     printed: dict = field(default_factory=load_printed)
@@ -47,12 +63,33 @@ class Context:
     step: object = None
 
     def save(self, fig, name: str) -> str:
+        """Write a figure into the report's directory and record its name.
+
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure
+            The figure (PNG at 120 dpi for a ``.png`` name).
+        name : str
+            Its file name inside :attr:`out`.
+
+        Returns
+        -------
+        str
+            `name`, for :meth:`Section.figure`.
+        """
         plots.save(fig, self.out / name)
         self.figures.append(name)
         return name
 
     def progress(self, text: str):
-        """Report a sub-step of the section being computed."""
+        """Report a sub-step of the section being computed.
+
+        Parameters
+        ----------
+        text : str
+            What the sub-step does ("simulating planar-rigid: 2dof, pd, pid"); passed to
+            :attr:`step`, if there is one.
+        """
         if self.step is not None:
             self.step(text)
 
@@ -89,7 +126,23 @@ def _model_kind(params: dict):
 
 
 def linear_models(ctx: Context) -> Section:
-    """(4.5), (4.6), Table 4.4: joint models derived from the parameter files (2.8)."""
+    """(4.5), (4.6), Table 4.4: joint models derived from the parameter files (2.8).
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go.
+
+    Returns
+    -------
+    Section
+        The models' coefficients beside the printed ones, the loaded planar models Table 4.3
+        needs, and the digit claim.
+
+    References
+    ----------
+    Bisso (1999), (2.5)–(2.8), (4.5), (4.6), Tables 4.1, 4.4, A.2.
+    """
     s = Section("models", "Linear joint models (4.5), (4.6), Table 4.4")
     pr = ctx.printed["models"]
     s.p("Each model is derived by <code>twodof.joint_models(robot, mode='regulation')</code> "
@@ -131,10 +184,27 @@ def linear_models(ctx: Context) -> Section:
 
 
 def table_3_1(ctx: Context) -> Section:
-    """Table 3.1 and figure 3.8: the double-integrator design of sec. 3.7.1."""
+    """Table 3.1 and figure 3.8: the double-integrator design of sec. 3.7.1.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go.
+
+    Returns
+    -------
+    Section
+        Table 3.1 beside the design, ‖S‖∞, the margins of 2DOF, PD and PID, figure 3.8 and
+        the disturbance conditions, with their claims.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.7.1, (3.17)–(3.19), (3.28), (3.30), (3.66), (3.69), Table 3.1,
+    fig. 3.8.
+    """
     s = Section("table-3-1", "Table 3.1 and figure 3.8 — 2DOF design on 1/s² (sec. 3.7.1)")
     pr = ctx.printed["table_3_1"]
-    ctrl = designer.plant([1.0], [1.0, 0.0, 0.0], RHO, SIGMA, reference="step")     # (3.66), sec. 3.7.1
+    ctrl = designer.plant([1.0], [1.0, 0.0, 0.0], RHO, SIGMA, reference="step")  # (3.66), 3.7.1
     inputs = {"c": [1.0], "a": [1.0, 0.0, 0.0], "rho": RHO, "sigma": SIGMA}
     s.p("Plant (3.66) c = 1, a = s², step reference, ρ = 10¹¹, σ = 10⁴; extended factorization "
         "(3.55), ā = a·s, q̂ = s − Re λ of the observer pair, ĥ monic in (3.58).")
@@ -148,7 +218,7 @@ def table_3_1(ctx: Context) -> Section:
     ctx.digits["Table 3.1"] = (entries, inputs)
     lp = A.loop(ctrl, name="2DOF")
     pd = A.loop(pd_from_bandwidth(30.0), plant=ctrl.plant, name="PD")        # Kp = 30², Kd = 60
-    pid = A.loop(PID(900.0, 900.0, 60.0), plant=ctrl.plant, name="PID")      # Kp = Ki = 30², Kd = 60
+    pid = A.loop(PID(900.0, 900.0, 60.0), plant=ctrl.plant, name="PID")  # Kp = Ki = 30², Kd = 60
     S_row, S_cmp = value_row("‖S‖∞ (S̄)", lp.S_inf, pr["S_inf"])
     grid10 = float(lp.S.mag(np.arange(10.0, 1000.0, 10.0)).max())
     s.add(table(CMP_HEAD[:1] + ["printed", "twodof", "rel. diff.", "digits"], [S_row]))
@@ -267,7 +337,23 @@ def _figure_4_3(ctx: Context, s: Section, unloaded) -> tuple:
 
 
 def table_4_3(ctx: Context) -> Section:
-    """Table 4.3 and figure 4.3: the planar robot's designs (sec. 4.3.2)."""
+    """Table 4.3 and figure 4.3: the planar robot's designs (sec. 4.3.2).
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go.
+
+    Returns
+    -------
+    Section
+        Table 4.3 beside the designs on the unloaded and the loaded models, the printed S̄,
+        figure 4.3, the margins and the disturbance conditions, with their claims.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.3.2, (4.5)–(4.7), Tables 4.2, 4.3, fig. 4.3.
+    """
     s = Section("table-4-3", "Table 4.3 and figure 4.3 — planar robot designs (sec. 4.3.2)")
     pr = ctx.printed["table_4_3"]
     nominal = robots.load("planar2", "nominal")
@@ -311,7 +397,24 @@ def table_4_3(ctx: Context) -> Section:
 
 
 def table_4_6(ctx: Context) -> Section:
-    """Table 4.6 and figure 4.7: the SCARA designs (sec. 4.4.2)."""
+    """Table 4.6 and figure 4.7: the SCARA designs (sec. 4.4.2).
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go.
+
+    Returns
+    -------
+    Section
+        Table 4.6 beside the designs on the unrounded models, what the rounded Table 4.4
+        models miss, joints 3 and 4, the margins, figure 4.7 and the disturbance
+        conditions, with their claims.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.4.2, Tables 4.4–4.6, A.2, fig. 4.7.
+    """
     s = Section("table-4-6", "Table 4.6 and figure 4.7 — SCARA designs (sec. 4.4.2)")
     pr = ctx.printed["table_4_6"]
     models = designer.models(robots.load("scara4", "nominal"))
@@ -385,7 +488,23 @@ def table_4_6(ctx: Context) -> Section:
 
 
 def table_4_7(ctx: Context) -> Section:
-    """Table 4.7 and appendix C: the digital SCARA controllers (Tustin, T = 1 ms)."""
+    """Table 4.7 and appendix C: the digital SCARA controllers (Tustin, T = 1 ms).
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context: the printed values, where the figures go.
+
+    Returns
+    -------
+    Section
+        Table 4.7 and appendix C's 15 digits beside the Tustin discretizations of the Table
+        4.6 designs, with their digit claims.
+
+    References
+    ----------
+    Bisso (1999), (B.2), Tables 4.6, 4.7, appendix C.
+    """
     from ..control.digitize import discretize
     s = Section("table-4-7", "Table 4.7 and appendix C — digital 2DOF controllers, Tustin at 1 ms")
     models = designer.models(robots.load("scara4", "nominal"))
@@ -420,7 +539,19 @@ def rounding(ctx: Context) -> Section:
     """How the text rounds: per printed table, the values that tell the two rules apart.
 
     Reads the Entries the digit tables left in ctx.digits: they come before it in
-    SECTIONS."""
+    SECTIONS.
+
+    Parameters
+    ----------
+    ctx : Context
+        The report's context, its :attr:`~Context.digits` filled by the digit tables.
+
+    Returns
+    -------
+    Section
+        Per table, the values only truncation or only rounding gives, and a claim per
+        table that has any.
+    """
     s = Section("rounding", "How the text rounds its printed digits")
     s.p("A printed value agrees when its computed value, truncated <i>or</i> rounded to the "
         "printed digits, gives it. Most values cannot tell the two rules apart; the ones "
