@@ -68,7 +68,7 @@ def num(v, spec: str = ".4g") -> str:
     v : float
         The number (anything ``float()`` takes), in its own unit.
     spec : str, optional
-        A format specification of :func:`format`.
+        A format specification of ``format()``.
 
     Returns
     -------

@@ -117,7 +117,7 @@ def _check(method: str, num, den, num_z, den_z) -> float:
 def table_b_1(ctx: Context) -> Section:
     """Table B.1: the six transformations on the Table 4.6 joint-1 controller.
 
-    Each of :data:`twodof.discrete.METHODS` discretizes the SCARA joint-1 design at
+    Each of ``twodof.discrete.METHODS`` discretizes the SCARA joint-1 design at
     T = 1 ms; h(z)/k(z) and q(z)/k(z) are checked against the method's definition computed
     here without twodof's discretization code (tolerance :data:`TOL_DEFINITION`), and the
     sampled loop's stability is shown.
@@ -248,7 +248,7 @@ def pid_b5_exact(Kp: str, Ki: str, Kd: str, N: str, T_: str):
     Parameters
     ----------
     Kp, Ki, Kd : str
-        The printed gains as decimal text (anything :class:`fractions.Fraction` takes):
+        The printed gains as decimal text (anything ``fractions.Fraction`` takes):
         N·m/rad, N·m/(rad·s), N·m·s/rad.
     N : str
         The derivative filter's N (dimensionless), as text.

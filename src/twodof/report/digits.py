@@ -201,6 +201,7 @@ def compared_values(entries) -> dict:
     return {e.label: e.c.value for e in entries if e.counted}
 
 
+#: the columns of a digit table
 CMP_HEAD = ["coefficient", "printed", "twodof (in the printed notation)", "rel. diff.", "digits"]
 
 

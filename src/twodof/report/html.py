@@ -38,6 +38,7 @@ from .criteria import MARGIN, ZERO, Decision, num
 __all__ = ["Claim", "Section", "CLASSES", "DECIDED", "table", "page", "esc", "fmt", "num",
            "overlap"]
 
+#: the evidence classes of a claim, each with what counts as one
 CLASSES = {
     "reproduced": "printed digits of the dissertation come out of the method; the values "
                   "compared are outputs, never inputs, and entries exact by construction are "

@@ -70,12 +70,12 @@ class Context:
         fig : matplotlib.figure.Figure
             The figure (PNG at 120 dpi for a ``.png`` name).
         name : str
-            Its file name inside :attr:`out`.
+            Its file name inside ``out``.
 
         Returns
         -------
         str
-            `name`, for :meth:`Section.figure`.
+            `name`, for ``Section.figure``.
         """
         plots.save(fig, self.out / name)
         self.figures.append(name)

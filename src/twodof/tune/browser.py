@@ -34,7 +34,19 @@ log = logging.getLogger("twodof.tune.page")
 def guarded(method):
     """A callback of the page that cannot raise into Bokeh's loop (Bokeh would log a
     traceback and the browser would get an error reply): an exception no check of the page
-    caught is shown on the page as an internal error, to be reported."""
+    caught is shown on the page as an internal error, to be reported.
+
+    Parameters
+    ----------
+    method : callable
+        A method of the page, ``method(self, *args)``.
+
+    Returns
+    -------
+    callable
+        The method wrapped: an :class:`Exception` it raises is logged (warning, on the
+        page's logger) and shown by ``self._show_error``; the call then returns None.
+    """
     @functools.wraps(method)
     def call(self, *args):
         try:

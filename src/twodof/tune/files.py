@@ -25,6 +25,14 @@ class Files(Browser):
 
     @guarded
     def save(self):
+        """Save the design drawn to the file named, in the working folder (Save).
+
+        With "also save the digital controller" checked, its digital equivalent by the
+        chosen method of Table B.1 at the sample time T (s) goes beside it, to
+        ``<stem>-digital<suffix>``. Nothing is saved while the page shows an error. The outcome,
+        or why nothing (or only part) was saved, is shown under the button; a bad input
+        or a file that cannot be written is a message there, never an exception.
+        """
         from ..ctrlfile import save_controller
         from ..control.digitize import discretize
         if self.view is None or self._failed:
@@ -59,6 +67,13 @@ class Files(Browser):
 
     @guarded
     def load(self):
+        """Load the controller file named, in the working folder (Load).
+
+        An LQR 2DOF design's plant and choices are put on the page and designed again, and
+        the message says whether the page then shows the file's controller; any other
+        controller's h, q, k are shown, not redesigned. A file that cannot be read is a
+        message under the button, never an exception.
+        """
         from ..ctrlfile import load_controller
         try:
             ctrl = load_controller(self._target(self._text("load_path")))

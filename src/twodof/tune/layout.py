@@ -77,7 +77,19 @@ def controls() -> dict:
 def offered(w: dict) -> dict:
     """What the server offers each choice widget of `w` at first: a value from the browser
     is read only if it is one of these (the browser can change a widget's options as
-    well)."""
+    well).
+
+    Parameters
+    ----------
+    w : dict
+        The widgets of :func:`controls`, by key.
+
+    Returns
+    -------
+    dict
+        Key -> tuple of the options of each Select, and ``"digital"`` -> the indices of
+        its checkboxes.
+    """
     out = {key: tuple(w[key].options) for key in w if isinstance(w[key], Select)}
     out["digital"] = tuple(range(len(w["digital"].labels)))
     return out
@@ -102,7 +114,18 @@ def messages() -> tuple:
 
 def pole_zero(cl, obs, zero):
     """The s-plane: closed-loop poles δ̄F (×, source `cl`), observer poles q̂ (○, `obs`) and
-    the plant's zeros c (□, `zero`)."""
+    the plant's zeros c (□, `zero`).
+
+    Parameters
+    ----------
+    cl, obs, zero : bokeh.models.ColumnDataSource
+        Columns ``x`` (real part, 1/s) and ``y`` (imaginary part, rad/s) of the
+        closed-loop poles, the observer poles and the plant's zeros.
+
+    Returns
+    -------
+    bokeh.plotting.figure
+    """
     pz = figure(title="Closed-loop poles (×), observer poles (○), plant zeros (□)",
                 width=420, height=320, name="pz")
     pz.scatter("x", "y", source=cl, marker="x", size=11, line_width=2,
@@ -117,7 +140,23 @@ def pole_zero(cl, obs, zero):
 
 def bode(freq, base):
     """|S|, |T|, |u/r|, |L| in dB (source `freq`) with the bounds of (3.28) and (3.30),
-    and the baseline's |S|, |L| (source `base`): (figure, the baseline's lines)."""
+    and the baseline's |S|, |L| (source `base`): (figure, the baseline's lines).
+
+    Parameters
+    ----------
+    freq : bokeh.models.ColumnDataSource
+        Columns ``w`` (rad/s) and, in dB, ``S``, ``T``, ``U``, ``L``, ``Ws`` (|W_s|) and
+        ``Sb`` (1/|W_s|).
+    base : bokeh.models.ColumnDataSource
+        Columns ``w`` (rad/s) and the baseline's ``bS``, ``bL`` in dB.
+
+    Returns
+    -------
+    fig : bokeh.plotting.figure
+        Log ω axis; the y range follows the loop's own curves, not the weights'.
+    base_lines : list
+        The baseline's two line renderers.
+    """
     # magnitudes in dB: a linear y axis (a log one would span the bounds' 30 decades),
     # scaled to the loop's own curves, not to the weights'
     fig = figure(title="|S|, |T|, |u/r|, |L| (dB) and the bounds of (3.28), (3.30)",
@@ -148,7 +187,23 @@ def bode(freq, base):
 def responses(time, base):
     """The linear loop's reference response y, its control effort u and its output for an
     input-disturbance step (source `time`), with the baseline's (source `base`):
-    (resp, effort, dist figures, the baseline's lines)."""
+    (resp, effort, dist figures, the baseline's lines).
+
+    Parameters
+    ----------
+    time : bokeh.models.ColumnDataSource
+        Columns ``t`` (s), ``r``, ``y``, ``u``, ``yd``.
+    base : bokeh.models.ColumnDataSource
+        The baseline's columns ``t`` (s), ``by``, ``bu``, ``byd``.
+
+    Returns
+    -------
+    resp, effort, dist : bokeh.plotting.figure
+        The reference response, the control effort (sharing resp's t axis) and the
+        disturbance response.
+    base_lines : list
+        The baseline's line renderers that have a legend entry (of resp and dist).
+    """
     base_lines = []
     resp = figure(title="Reference response y (linear loop)", width=420, height=260,
                   name="resp")
@@ -174,7 +229,20 @@ def responses(time, base):
 
 def baseline_items(figures, base_lines) -> list:
     """The legend entries of the baseline's lines in `figures`, hidden: they are shown
-    only while a baseline is drawn."""
+    only while a baseline is drawn.
+
+    Parameters
+    ----------
+    figures : iterable of bokeh.plotting.figure
+        Figures with a legend.
+    base_lines : list
+        The baseline's line renderers.
+
+    Returns
+    -------
+    list
+        The legend items that show one of `base_lines`, each set invisible.
+    """
     items = [it for f in figures for it in f.legend.items
              if any(r in base_lines for r in it.renderers)]
     for it in items:
@@ -195,7 +263,21 @@ def arrange(doc, w, *, plant_label, save_msg, sim_msg, error, readout, sim_anim,
             design, simulated):
     """Place the widgets `w`, the texts and the plots (`design`: pole-zero, Bode,
     response, effort, disturbance; `simulated`: error and torque) in `doc`'s three roots,
-    laid out by TEMPLATE."""
+    laid out by TEMPLATE.
+
+    Parameters
+    ----------
+    doc : bokeh.document.Document
+        The session's document; its roots, template and title are set.
+    w : dict
+        The widgets of :func:`controls`, by key.
+    plant_label, save_msg, sim_msg, error, readout, sim_anim : bokeh.models.Div
+        The texts of :func:`messages`.
+    design : tuple
+        The figures (pole-zero, Bode, response, effort, disturbance).
+    simulated : tuple
+        The simulation's figures (error, torque).
+    """
     pz, bode_fig, resp, effort, dist = design
     plant_box = column(w["source"], w["num"], w["den"], w["robot"], w["urdf"], w["joint"],
                        plant_label, w["reference"], w["w0"], w["poles"],

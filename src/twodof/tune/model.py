@@ -33,19 +33,74 @@ class TuneInputError(TwoDOFError, ValueError):
 
 
 def parse_numbers(text: str, what: str, *, allow_empty: bool = False) -> tuple:
-    """'1, 0 0' or '[1, 0, 0]' -> (1.0, 0.0, 0.0); an error names the field."""
+    """'1, 0 0' or '[1, 0, 0]' -> (1.0, 0.0, 0.0); an error names the field.
+
+    Parameters
+    ----------
+    text : str
+        Numbers separated by spaces, commas or semicolons, optionally in brackets.
+    what : str
+        The field's name, for the message.
+    allow_empty : bool, optional
+        Empty text gives () instead of an error.
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    TuneInputError
+        No number (unless `allow_empty`), more than 21, one that is not a number or not
+        finite.
+    """
     from .._text import parse_numbers
     return tuple(parse_numbers(text, what, TuneInputError, allow_empty=allow_empty))
 
 
 def parse_polynomial(text: str, what: str) -> tuple:
-    """A typed polynomial, with the command line's parser and limits (twodof._text)."""
+    """A typed polynomial, with the command line's parser and limits (twodof._text).
+
+    Parameters
+    ----------
+    text : str
+        Coefficients, highest power first ("4.2359 0 0", "[1, 10]").
+    what : str
+        The field's name, for the message ("c(s)", "δ_r").
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    TuneInputError
+        As :func:`parse_numbers` (empty text too), a coefficient other than 0 outside
+        1e-150..1e150 in magnitude, or all coefficients zero.
+    """
     from .._text import parse_coefficients
     return tuple(parse_coefficients(text, what, TuneInputError))
 
 
 def parse_one(text: str, what: str) -> float:
-    """Exactly one finite number."""
+    """Exactly one finite number.
+
+    Parameters
+    ----------
+    text : str
+        The field's text.
+    what : str
+        The field's name, for the message ("ω0", "T").
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    TuneInputError
+        As :func:`parse_numbers`, or more than one number.
+    """
     v = parse_numbers(text, what)
     if len(v) != 1:
         raise TuneInputError(f"{what}: give one number, got {len(v)}")
@@ -53,7 +108,27 @@ def parse_one(text: str, what: str) -> float:
 
 
 def parse_roots(text: str, what: str) -> tuple:
-    """'-30, -40+5j, -40-5j' (or -40+5i) -> complex roots (empty text: none)."""
+    """'-30, -40+5j, -40-5j' (or -40+5i) -> complex roots (empty text: none).
+
+    Parameters
+    ----------
+    text : str
+        Roots separated by spaces or commas, optionally in brackets or parentheses; a
+        complex one as -3+4j or -3+4i, without spaces.
+    what : str
+        The field's name, for the message.
+
+    Returns
+    -------
+    tuple of complex
+        The roots as given, rad/s (not checked for stability or conjugate pairs here:
+        the design checks them).
+
+    Raises
+    ------
+    TuneInputError
+        More than 21 roots, or one that is not a number or not finite.
+    """
     from .._text import MAX_COEFFICIENTS
     t = str(text).strip().strip("[]()").replace(",", " ")
     toks = t.split()
@@ -76,7 +151,29 @@ def parse_roots(text: str, what: str) -> tuple:
 
 def load_robot(robot: str):
     """A shipped robot's nominal model by name, or a rigid robot from a URDF file path
-    (anything ending in .urdf) or a robot file (.toml, e.g. one twodof identify wrote)."""
+    (anything ending in .urdf) or a robot file (.toml, e.g. one twodof identify wrote).
+
+    Cached: a shipped robot by name, a file by its resolved path until its modification
+    time or size changes.
+
+    Parameters
+    ----------
+    robot : str
+        A shipped robot's name ("scara4"), or the path of a ``.urdf`` or ``.toml`` file
+        (the case of the suffix is ignored).
+
+    Returns
+    -------
+    Robot
+        The robot with its nominal parameters.
+
+    Raises
+    ------
+    TuneInputError
+        A ``.urdf`` or ``.toml`` path that is not a file.
+    RobotError
+        An unknown name, or a file the robot loader refuses.
+    """
     if str(robot).lower().endswith((".urdf", ".toml")):
         from pathlib import Path
         p = Path(robot)
@@ -102,7 +199,22 @@ def _urdf(path, mtime_ns, size):
 
 
 def robot_joints(robot: str) -> int:
-    """Number of joints of `robot` (a name or a URDF path)."""
+    """Number of joints of `robot` (a name or a URDF path).
+
+    Parameters
+    ----------
+    robot : str
+        As for :func:`load_robot`.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    TuneInputError, RobotError
+        As :func:`load_robot`.
+    """
     return load_robot(robot).n
 
 
@@ -110,7 +222,38 @@ def robot_plant(robot: str, joint: int, mode: str = "regulation") -> tuple:
     """(num, den, label) of joint `joint` (0-based) of a robot's nominal model (a shipped
     name, or a URDF path: :func:`load_robot`), the linear decoupled model (2.8)
     ("regulation"). Cached per model (a URDF until its file changes): a Panda's models
-    take ~1 s."""
+    take ~1 s.
+
+    Parameters
+    ----------
+    robot : str
+        As for :func:`load_robot`.
+    joint : int
+        The joint, counted from 0.
+    mode : str, optional
+        The model of :func:`twodof.designer.models`; "regulation", the decoupled model
+        (2.8), is the one that needs no more data (the sinusoid's (2.12) needs the sine's
+        amplitudes and frequencies, which this function does not pass).
+
+    Returns
+    -------
+    num, den : tuple of float
+        c(s) = 1 and a(s) = H̄ s² + Ḡ of (2.8), highest power first (H̄ in kg m², Ḡ
+        in N m; kg and N for a prismatic joint).
+    label : str
+        The joint and its model, for the page.
+
+    Raises
+    ------
+    TuneInputError
+        `joint` outside the robot's joints, or as :func:`load_robot`.
+    RobotError
+        As :func:`load_robot`.
+
+    References
+    ----------
+    Bisso (1999), (2.5)–(2.8).
+    """
     rb = load_robot(robot)
     if not 0 <= joint < rb.n:
         raise TuneInputError(f"{robot} has joints 1..{rb.n}, got {joint + 1}")
@@ -122,7 +265,40 @@ def robot_plant(robot: str, joint: int, mode: str = "regulation") -> tuple:
 
 @dataclass(frozen=True)
 class Inputs:
-    """Everything the page's controls set. rho, sigma as in (3.44), (3.51)."""
+    """Everything the page's controls set. rho, sigma as in (3.44), (3.51).
+
+    Attributes
+    ----------
+    num, den : tuple of float
+        The plant c(s), a(s), highest power first.
+    rho : float
+        Output-error weight ρ > 0 of (3.44).
+    sigma : float
+        Observer weight σ > 0 of (3.51).
+    reference : str, optional
+        The reference modes: "step", "ramp" or "sine".
+    w0 : float, optional
+        The sine reference's frequency, rad/s.
+    poles : str, optional
+        "extended" (3.55) or "separate" (3.56).
+    delta_r : tuple of float, optional
+        δ_r of "separate", highest power first.
+    a_bar : str, optional
+        ā = a·p_r ("product") or lcm(a, p_r) ("lcm"), (3.53).
+    observer_roots : tuple of complex, optional
+        n − 1 observer roots instead of those from σ, rad/s.
+    disturbance : float, optional
+        Amplitude of the input-disturbance step, N m (N for a prismatic joint); sets
+        W_s (3.69) and the disturbance response; 0: no W_s (and a zero response).
+    baseline : str, optional
+        "none", "pd" or "pid": a baseline tuned to the 2DOF's slowest closed-loop pole.
+    horizon : float, optional
+        Length of the time axis, s; None: from the poles (:func:`responses`).
+
+    References
+    ----------
+    Bisso (1999), (3.44), (3.51), (3.53), (3.55), (3.56), (3.69).
+    """
 
     num: tuple
     den: tuple
@@ -141,7 +317,30 @@ class Inputs:
 
 @dataclass(frozen=True, eq=False)
 class View:
-    """One evaluated design: the controller, its loop, its numbers and its curves."""
+    """One evaluated design: the controller, its loop, its numbers and its curves.
+
+    Attributes
+    ----------
+    inputs : Inputs
+        What it was evaluated from.
+    ctrl : Controller2DOF
+        The design of :func:`twodof.design.lqr_2dof`.
+    loop : twodof.analysis.Loop
+        Its loop on the plant.
+    margins : twodof.analysis.Margins
+        ‖S‖∞ (3.17), the margins and their bounds (3.18).
+    bandwidth : float
+        Closed-loop bandwidth, rad/s (:func:`bandwidth`).
+    freq : dict
+        ``omega`` (rad/s) and the magnitudes ``S``, ``T``, ``U``, ``L`` on it, with
+        ``W_s`` and ``S_bound`` = 1/|W_s| (3.28) when there is a disturbance.
+    time : dict
+        The linear responses of :func:`responses`: ``t`` (s), ``r``, ``y``, ``u``,
+        ``yd``, ``note``.
+    baseline : dict, optional
+        The baseline PD or PID: ``ctrl``, ``loop``, ``margins``, ``freq``, ``time`` (None
+        where it has none) and a ``note`` when it cannot be drawn; None: no baseline.
+    """
 
     inputs: Inputs
     ctrl: object
@@ -155,7 +354,19 @@ class View:
 
 def bandwidth(lp: A.Loop) -> float:
     """Closed-loop bandwidth (rad/s): the first ω where |T(jω)| = |T(0)|/√2, found on a
-    log grid and refined by brentq; inf if |T| never falls that far."""
+    log grid and refined by brentq; inf if |T| never falls that far.
+
+    Parameters
+    ----------
+    lp : twodof.analysis.Loop
+        The loop.
+
+    Returns
+    -------
+    float
+        rad/s; inf if |T| stays above |T(0)|/√2 on the grid, NaN if T(0) is 0 or not
+        finite, the grid's first frequency if |T| is already below there.
+    """
     T = lp.T
     g0 = abs(T.dcgain())
     if not math.isfinite(g0) or g0 == 0:
@@ -213,6 +424,32 @@ def responses(lp: A.Loop, reference: str, w0, disturbance: float, horizon=None) 
     All share δ, so one state-space simulation gives them (scipy.signal.lsim, linear
     interpolation of the input, exact for steps and ramps): y and u from the state
     driven by r, y_d from a second copy driven by d_in.
+
+    Parameters
+    ----------
+    lp : twodof.analysis.Loop
+        The loop (a 2DOF design's, or a PD's or PID's on the plant).
+    reference : str
+        "step", "ramp" (r = t) or "sine" (r = sin(w0 t)); anything else is a step.
+    w0 : float or None
+        The sine's frequency, rad/s.
+    disturbance : float
+        Amplitude of the input-disturbance step d_in, N m (N for a prismatic joint).
+    horizon : float, optional
+        t_end, s; None: 8 over the slowest pole's |Re| (three periods of a sine at
+        least). Either is capped so that 2000 samples resolve the fastest pole (5 per
+        1/|p|).
+
+    Returns
+    -------
+    dict
+        ``t`` (s), ``r``, ``y``, ``u``, ``yd`` (arrays on t; a response whose transfer
+        function is improper, a PD's u for a step, is NaN) and ``note``: why the axis
+        ends before the slowest mode settles, or "".
+
+    References
+    ----------
+    Bisso (1999), (3.7), (3.10).
     """
     p = lp.poles
     slow = float(np.min(np.abs(p.real))) if p.size else 1.0
@@ -267,7 +504,34 @@ def _baseline(kind: str, lp: A.Loop, wc: float):
 
 
 def evaluate(inp: Inputs) -> View:
-    """Design (3.52)–(3.61) and analyse: the whole page in one pure call."""
+    """Design (3.52)–(3.61) and analyse: the whole page in one pure call.
+
+    Parameters
+    ----------
+    inp : Inputs
+        What the page's controls set.
+
+    Returns
+    -------
+    View
+        The design, its loop analysis, its curves and the baseline's.
+
+    Raises
+    ------
+    PlantError, PolynomialError
+        The plant is not a proper coprime c/a (3.2).
+    WeightError
+        ρ or σ is not a finite number > 0.
+    DesignError
+        A design choice the design refuses (:func:`twodof.design.lqr_2dof`), or a
+        designed loop that is unstable.
+    TuneInputError
+        `baseline` is not none, pd or pid.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.6.3, (3.52)–(3.61); the analysis (3.17), (3.18), (3.28).
+    """
     c, a = check_plant(inp.num, inp.den)
     ctrl = designer.plant(c, a, inp.rho, inp.sigma, reference=inp.reference, w0=inp.w0,
                           poles=inp.poles, delta_r=inp.delta_r, a_bar=inp.a_bar,

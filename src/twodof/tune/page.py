@@ -7,7 +7,7 @@ evaluation that fails shows its message and leaves the last good design drawn.
 Every value the browser sends is untrusted (:mod:`.browser` reads it: a choice only if
 the page offered it, text only up to a length, a file name only inside the working
 folder); whatever else goes wrong in a callback is a message on the page, never an
-exception in the server's loop. The widgets and plots are built by :mod:`.layout`, the
+exception in the server's loop. The widgets and plots are built by :mod:`twodof.tune.layout`, the
 numbers shown by :mod:`.readout`, Save and Load are :mod:`.files`, Simulate
 :mod:`.simulation`.
 """
@@ -43,7 +43,19 @@ def _db(x):
 
 
 class Page(Files, Simulation):
-    """One browser session's page (Bokeh builds one per connection)."""
+    """One browser session's page (Bokeh builds one per connection).
+
+    Building it builds the widgets and plots, connects their callbacks, lays them out in
+    `doc` and draws the first design.
+
+    Parameters
+    ----------
+    doc : bokeh.document.Document
+        The session's document.
+    workdir : path-like
+        The working folder: Save, Load and a URDF file name are read inside it only
+        (resolved here).
+    """
 
     def __init__(self, doc, workdir: Path):
         from bokeh.models import ColumnDataSource
@@ -224,6 +236,24 @@ class Page(Files, Simulation):
         return v        # lqr_2dof names rho <= 0, nan, inf itself
 
     def plant(self) -> tuple:
+        """The plant the page shows: typed c(s), a(s), or a robot joint's model (2.8).
+
+        Returns
+        -------
+        num, den : tuple of float
+            c(s), a(s), highest power first.
+        label : str
+            The robot joint's model as text (the working folder's path left out), or ""
+            for a typed plant.
+
+        Raises
+        ------
+        TuneInputError
+            A choice the page did not offer, a field that cannot be read, no URDF file
+            named, or as :func:`twodof.tune.model.robot_plant`.
+        RobotError
+            A robot or URDF file the loader refuses.
+        """
         if self._choice("source") == "robot joint":
             name = self._robot_name()
             if not name:
@@ -235,6 +265,23 @@ class Page(Files, Simulation):
         return num, den, ""
 
     def inputs(self) -> M.Inputs:
+        """What the page's controls set, read and checked (:mod:`.browser`).
+
+        Every choice widget is checked, the ones this plant does not use too; ω0 is read
+        only for a sine, δ_r only for the separate variant.
+
+        Returns
+        -------
+        Inputs
+
+        Raises
+        ------
+        TuneInputError
+            A choice the page did not offer, a field that cannot be read (ρ, σ not a
+            number, more than one disturbance), or as :meth:`plant`.
+        RobotError
+            As :meth:`plant`.
+        """
         # every choice is checked, the ones this plant does not use too: a value the page did
         # not offer is a message until it is put right, whatever the plant
         for key in ("source", "robot", "joint", "reference", "poles", "a_bar", "baseline"):
@@ -275,6 +322,12 @@ class Page(Files, Simulation):
 
     @guarded
     def update(self):
+        """Evaluate the page's inputs and draw the design; a failure is its message.
+
+        A failed evaluation shows its message above the readout and leaves the last good
+        design drawn (and Save saves nothing until a good one); the readout shows the
+        evaluation's number and its time, ms, server side.
+        """
         self._pending = False
         self.count += 1
         self._sim_ready()
@@ -308,6 +361,15 @@ class Page(Files, Simulation):
             self.doc.unhold()
 
     def draw(self, v: M.View):
+        """Put a design's poles, frequency and time responses, the baseline's curves and
+        the readout on the page's data sources.
+
+        Parameters
+        ----------
+        v : View
+            The design (:func:`twodof.tune.model.evaluate`); magnitudes are drawn in dB,
+            non-finite values as gaps.
+        """
         ctrl, lp = v.ctrl, v.loop
         cl, ob = np.asarray(ctrl.closed_loop_poles), np.asarray(ctrl.observer_poles)
         z = poly.roots(lp.c) if lp.c.size > 1 else np.zeros(0, complex)
@@ -348,19 +410,47 @@ class Sessions:
     and its build runs on the server's one loop (a burst of clients would stall every page
     already served). The server answers a page request past the bound with "busy" (HTTP
     503, :mod:`.server`); a session made another way (a WebSocket with an old token) gets
-    the busy text as its page."""
+    the busy text as its page.
+
+    Parameters
+    ----------
+    limit : int
+        The most pages alive at a time.
+
+    Attributes
+    ----------
+    live : int
+        The pages alive now (counted by :func:`build`).
+    """
 
     def __init__(self, limit: int):
         self.limit, self.live = int(limit), 0
 
     @property
     def full(self) -> bool:
+        """As many pages are alive as the limit allows."""
         return self.live >= self.limit
 
 
 def build(doc, workdir: Path, sessions: Sessions | None = None):
     """Bokeh application entry: one :class:`Page` per browser session (within the bound
-    of `sessions`; past it, a page that says busy)."""
+    of `sessions`; past it, a page that says busy).
+
+    Parameters
+    ----------
+    doc : bokeh.document.Document
+        The new session's document.
+    workdir : path-like
+        The working folder of the page (:class:`Page`).
+    sessions : Sessions, optional
+        The bound on live pages; a page built counts in it until its session is
+        destroyed. None: no bound.
+
+    Returns
+    -------
+    Page or None
+        The page; None when `sessions` is full (the document then holds the busy text).
+    """
     if sessions is not None and sessions.full:
         from bokeh.models import Div
         doc.add_root(Div(text=f"<p id='busy'>{html.escape(BUSY.format(limit=sessions.limit))}"

@@ -17,7 +17,19 @@ from . import model as M
 
 def fmt(v, digits=6) -> str:
     """A margin or bound for reading: `digits` significant digits, ∞ for +inf, 0 for -inf,
-    — for none or NaN."""
+    — for none or NaN.
+
+    Parameters
+    ----------
+    v : float or None
+        The number, in its own unit (a margin is a ratio, a phase margin degrees).
+    digits : int, optional
+        Significant digits.
+
+    Returns
+    -------
+    str
+    """
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "∞" if v is not None and v > 0 else ("—" if v is None or math.isnan(v) else "0")
     return f"{v:.{digits}g}"
@@ -25,7 +37,19 @@ def fmt(v, digits=6) -> str:
 
 def roots_text(r) -> str:
     """Roots in full digits, sorted by real part (then the upper of a pair first), a real
-    one without its rounding-level imaginary part."""
+    one without its rounding-level imaginary part.
+
+    Parameters
+    ----------
+    r : array_like
+        The roots, rad/s.
+
+    Returns
+    -------
+    str
+        The roots by repr(), comma-separated; a complex one as ``a+bj`` (an imaginary
+        part below 1e-12 of max(1, |z|) is dropped).
+    """
     out = []
     for z in sorted(np.asarray(r, complex), key=lambda z: (z.real, -z.imag)):
         out.append(repr(float(z.real)) if abs(z.imag) < 1e-12 * max(1.0, abs(z))
@@ -36,7 +60,22 @@ def roots_text(r) -> str:
 def readout_html(v: M.View) -> str:
     """The numbers of the design `v`: ‖S‖∞ (3.17), the margins against their bounds
     (3.18), the bandwidth, the peaks of u and of the disturbance's y, the baseline's, the
-    closed-loop and observer poles, and the controller u = (q r − h y)/k."""
+    closed-loop and observer poles, and the controller u = (q r − h y)/k.
+
+    Parameters
+    ----------
+    v : View
+        The evaluated design (:func:`twodof.tune.model.evaluate`).
+
+    Returns
+    -------
+    str
+        Two HTML tables, each number under its element id.
+
+    References
+    ----------
+    Bisso (1999), (3.17), (3.18).
+    """
     ctrl, mg, t, b = v.ctrl, v.margins, v.time, v.baseline or {}
     cl, ob = np.asarray(ctrl.closed_loop_poles), np.asarray(ctrl.observer_poles)
     rows = [("‖S‖∞ (3.17)", "S_inf", repr(float(mg.S_inf)), f"at ω = {fmt(mg.w_S)} rad/s"),

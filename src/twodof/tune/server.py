@@ -66,7 +66,20 @@ def _free_port(host: str) -> int:
 
 def allowed_hosts(host: str, port: int) -> list:
     """The Host values (and WebSocket origins) the server answers: the address it is bound
-    to, by number or as localhost."""
+    to, by number or as localhost.
+
+    Parameters
+    ----------
+    host : str
+        The address the server is bound to (an IPv6 one is written in brackets).
+    port : int
+        Its port.
+
+    Returns
+    -------
+    list of str
+        ``host:port``, ``localhost:port`` and ``127.0.0.1:port``, without repeats.
+    """
     shown = f"[{host}]" if ":" in host else host
     return list(dict.fromkeys([f"{shown}:{port}", f"localhost:{port}", f"127.0.0.1:{port}"]))
 
@@ -110,7 +123,34 @@ def _gate(sessions, hosts):
 def make_server(port: int = 5006, host: str = "127.0.0.1", workdir=".",
                 max_sessions: int = MAX_SESSIONS):
     """A started (not yet looping) Bokeh server with the page at '/'; port 0 picks a
-    free one. Returns (server, url)."""
+    free one. Returns (server, url).
+
+    Parameters
+    ----------
+    port : int, optional
+        The TCP port, 1..65535; 0 picks a free one.
+    host : str, optional
+        The address to listen on; requests must name it (or localhost, 127.0.0.1) in
+        their Host header (:func:`allowed_hosts`).
+    workdir : path-like, optional
+        The working folder of the page's Save and Load; must be a directory.
+    max_sessions : int, optional
+        The most pages served at a time, 1..1000; past it a page request is answered
+        busy (HTTP 503).
+
+    Returns
+    -------
+    server : bokeh.server.server.Server
+        Started, its loop not yet running.
+    url : str
+        The page's address, ``http://host:port/``.
+
+    Raises
+    ------
+    TuneServerError
+        Bokeh is not installed, `workdir` is not a directory, `max_sessions` or `port`
+        is out of range, or the address cannot be listened on.
+    """
     try:
         from bokeh.application import Application
         from bokeh.application.handlers.function import FunctionHandler
@@ -146,7 +186,33 @@ def serve(port: int = 5006, host: str = "127.0.0.1", open_browser: bool = True,
           workdir=".", max_sessions: int = MAX_SESSIONS) -> None:
     """Serve until interrupted: Ctrl-C ends it with KeyboardInterrupt, SIGTERM with
     :class:`Terminated`, both raised to the caller at once, even from inside a page being
-    built (a simulation under way is a daemon thread, not waited for)."""
+    built (a simulation under way is a daemon thread, not waited for).
+
+    Prints the page's address on standard output first. SIGTERM is handled only when
+    called from the main thread (the previous handler is restored on the way out).
+
+    Parameters
+    ----------
+    port : int, optional
+        The TCP port, 1..65535; 0 picks a free one.
+    host : str, optional
+        The address to listen on.
+    open_browser : bool, optional
+        Open the page in the default browser once the server runs.
+    workdir : path-like, optional
+        The working folder of the page's Save and Load.
+    max_sessions : int, optional
+        The most pages served at a time, 1..1000.
+
+    Raises
+    ------
+    TuneServerError
+        As :func:`make_server`.
+    KeyboardInterrupt
+        Ctrl-C.
+    Terminated
+        SIGTERM (a SystemExit of status 143).
+    """
     server, url = make_server(port, host, workdir, max_sessions)
     print(f"twodof tune: {url}  (files are saved under {Path(workdir).resolve()}; "
           "Ctrl-C stops)", flush=True)
