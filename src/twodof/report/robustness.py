@@ -192,7 +192,8 @@ def robustness(ctx) -> Section:
 
     References
     ----------
-    Bisso (1999), Tables 4.1, A.2 (the boxes), (2.8), (3.19), (3.28).
+    Bisso (1999), sec. 3.5; Table 4.1 (the planar box), Table A.2 (the SCARA's one
+    parameter set, around which the box is assumed); (2.8), (3.19), (3.28).
     """
     s = Section("robustness", "Robustness over uncertainty sets — planar robot and SCARA "
                 "(sweeps)")
