@@ -230,3 +230,16 @@ def test_past_the_bound_a_page_is_busy_and_the_pages_served_keep_working(served)
         extra.locator("#evaluation").wait_for(timeout=60_000)
         changed(extra, lambda: extra.locator(".tune-baseline select").select_option("pd"))
         b.close()
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"host": "no.such.host.invalid", "port": 0}, "cannot listen on no.such.host.invalid"),
+    ({"port": "5006"}, "--port must be a whole number, got '5006'"),
+    ({"max_sessions": 2.5}, "--max-sessions must be 1..1000, got 2.5"),
+])
+def test_make_server_names_a_bad_host_port_or_bound(tmp_path, kw, message):
+    """Library callers get the same one-line TuneServerError as the command line (a bad
+    host with port 0 was a bare socket.gaierror; a port given as text a ValueError)."""
+    from twodof.tune.server import TuneServerError, make_server
+    with pytest.raises(TuneServerError, match=re.escape(message)):
+        make_server(workdir=tmp_path, **kw)

@@ -59,9 +59,12 @@ class Terminated(SystemExit):
 
 
 def _free_port(host: str) -> int:
-    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
-        s.bind((host, 0))
-        return s.getsockname()[1]
+    try:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
+            s.bind((host, 0))
+            return s.getsockname()[1]
+    except OSError as e:            # an unknown name, an address not on this machine
+        raise TuneServerError(f"cannot listen on {host}: {e.strerror or e}") from None
 
 
 def allowed_hosts(host: str, port: int) -> list:
@@ -161,9 +164,11 @@ def make_server(port: int = 5006, host: str = "127.0.0.1", workdir=".",
     workdir = Path(workdir).resolve()
     if not workdir.is_dir():
         raise TuneServerError(f"working folder {workdir} is not a directory")
-    if not 1 <= int(max_sessions) <= 1000:
-        raise TuneServerError(f"--max-sessions must be 1..1000, got {max_sessions}")
-    port = _free_port(host) if port == 0 else int(port)
+    if not (isinstance(max_sessions, int) and 1 <= max_sessions <= 1000):
+        raise TuneServerError(f"--max-sessions must be 1..1000, got {max_sessions!r}")
+    if not isinstance(port, int) or isinstance(port, bool):
+        raise TuneServerError(f"--port must be a whole number, got {port!r}")
+    port = _free_port(host) if port == 0 else port
     if not 0 < port < 65536:
         raise TuneServerError(f"--port must be 1..65535 or 0 (any free one), got {port}")
     sessions = page.Sessions(max_sessions)
