@@ -60,7 +60,31 @@ def _freeze(x):
 
 
 def cached(fn, *args, **kwargs):
-    """fn(*args, **kwargs) computed once per distinct input (a pure function of them)."""
+    """fn(*args, **kwargs) computed once per distinct input (a pure function of them).
+
+    The key is `fn` with the arguments frozen to hashable stand-ins (arrays by their
+    values, a number by its exact binary value, 1 and 1.0 alike, a robot by its
+    ``design_key()``). The last :data:`CACHE_SIZE` results are kept, the least recently
+    used dropped first; the cache is shared by the process's threads.
+
+    Parameters
+    ----------
+    fn : callable
+        A pure function of its arguments: its result is returned as it is, never copied,
+        so it must be immutable.
+    *args, **kwargs
+        Its arguments: numbers, arrays, strings, sequences and dicts of them, robots.
+
+    Returns
+    -------
+    object
+        ``fn(*args, **kwargs)``, from the cache when an equal input was computed before.
+
+    Raises
+    ------
+    Exception
+        Whatever `fn` raises (a failed call is not cached).
+    """
     key = (fn, _freeze(args), _freeze(kwargs))
     with _LOCK:
         hit = _CACHE.get(key)
@@ -77,10 +101,39 @@ def cached(fn, *args, **kwargs):
 
 def models(robot, mode: str = "regulation", amplitudes=None, frequencies=None,
            progress=None) -> list:
-    """The joint models (2.8) (mode "regulation") or (2.12) ("sinusoid", with the sine
-    reference's `amplitudes` (rad) and `frequencies` (rad/s)) of `robot`, a rigid robot
-    (its nominal parameters: what the design knows). `progress(fraction)` hears how the
-    bounding search goes when it runs, or only 1.0 when the models are in the cache."""
+    """The joint models (2.8) (mode "regulation") or (2.12) ("sinusoid") of `robot`, cached.
+
+    :func:`twodof.linearize.joint_models` once per distinct robot and mode.
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        A rigid robot with its nominal parameters (what the design knows).
+    mode : {"regulation", "sinusoid"}
+        Regulation (2.8): H̄ii s² + Ḡi, bounded over the joint box; sinusoid (2.12):
+        the other joints following the sine reference.
+    amplitudes, frequencies : array_like, shape (n,), optional
+        For "sinusoid" only: the sine reference's amplitudes A_j, rad (m for a prismatic
+        joint), and frequencies w_j, rad/s. Ignored for "regulation".
+    progress : callable(fraction), optional
+        Told how the bounding search goes (0 to 1) when it runs, or only 1.0 when the
+        models are in the cache.
+
+    Returns
+    -------
+    list of JointModel
+        One per joint; each unpacks as ``num, den``.
+
+    Raises
+    ------
+    LinearizeError
+        Too many joints, an unknown mode, or sinusoid amplitudes and frequencies missing,
+        of the wrong shape or not finite.
+
+    References
+    ----------
+    Bisso (1999), sec. 2.2, (2.8), (2.12).
+    """
     kw = {} if mode == "regulation" else dict(amplitudes=amplitudes, frequencies=frequencies)
     told = []
 
@@ -117,17 +170,86 @@ class _Keyed:
 
 
 def plant(num, den, rho: float, sigma: float, **choices):
-    """The robust LQR 2DOF controller (3.52)–(3.61) of the plant c(s)/a(s) = num/den
-    with output-error weight `rho` and observer weight `sigma`; `choices` are
-    :func:`twodof.design.lqr_2dof`'s (reference, w0, poles, delta_r, a_bar,
-    observer_roots, h_hat, name)."""
+    """The robust LQR 2DOF controller (3.52)–(3.61) of the plant c(s)/a(s) = num/den, cached.
+
+    :func:`twodof.design.lqr_2dof` once per distinct input (:func:`cached`).
+
+    Parameters
+    ----------
+    num, den : array_like
+        The plant's c(s) and a(s), highest power first; deg c < deg a, coprime (3.2).
+    rho : float
+        Output-error weight ρ > 0 of (3.44): larger is a faster closed loop.
+    sigma : float
+        Observer weight σ > 0 of (3.51): sets the observer poles (the loop shape).
+    **choices
+        :func:`twodof.design.lqr_2dof`'s keyword arguments: ``reference``, ``w0``
+        (rad/s), ``poles``, ``delta_r``, ``a_bar``, ``observer_roots``, ``h_hat``.
+
+    Returns
+    -------
+    Controller2DOF
+        The design; the same object for the same input, immutable.
+
+    Raises
+    ------
+    PlantError
+        An improper plant, or c and a (or c and ā) not coprime.
+    WeightError
+        ρ or σ not a finite number > 0.
+    DesignError
+        An unknown choice, a sine reference without w0, or observer roots that are not
+        n − 1 stable values.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.6.3, (3.52)–(3.61); Wolovich (1995).
+    """
     return cached(lqr_2dof, num, den, rho, sigma, **choices)
 
 
 def joints(plants, rho, sigma, *, names=None, reference="step", w0=None, **choices) -> list:
-    """One 2DOF controller per joint: `plants` a (num, den) per joint (None for a locked
-    joint: no controller), `rho`, `sigma`, `reference` and `w0` one or one per joint
-    (:func:`per_joint`); a joint's failed design names the joint."""
+    """One robust LQR 2DOF controller (3.52)–(3.61) per joint, each by :func:`plant`.
+
+    Parameters
+    ----------
+    plants : sequence of (num, den) or None
+        Each joint's plant c(s)/a(s) (a JointModel unpacks as one), or None for a locked
+        joint: it gets no controller.
+    rho, sigma : float or array_like, shape (n,)
+        Output-error weight (3.44) and observer weight (3.51): one for every joint or
+        one per joint (:func:`per_joint`).
+    names : sequence of str, optional
+        The joints' names: each controller is named by its joint (the first 64
+        characters) and a failed design names the joint; default: joints by number
+        and controllers as :func:`plant` names them.
+    reference : str or sequence of str
+        The reference modes tracked with zero error, "step", "ramp" or "sine": one for
+        every joint or one per joint.
+    w0 : float or array_like, shape (n,), optional
+        The sine references' frequencies, rad/s: one or one per joint.
+    **choices
+        Passed to :func:`plant` for every joint (``poles``, ``a_bar``, ...).
+
+    Returns
+    -------
+    list of Controller2DOF or None
+        One per joint, None for a locked one.
+
+    Raises
+    ------
+    DesignError
+        `reference` neither one nor one per joint, or a joint's design failed (the
+        message names the joint).
+    ValueError
+        `rho`, `sigma` or `w0` neither one number nor one per joint.
+    PlantError, WeightError
+        A joint's plant or weight rejected by :func:`twodof.design.lqr_2dof`.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.6.3, (3.52)–(3.61).
+    """
     n = len(plants)
     rho, sigma = per_joint(rho, n, "rho"), per_joint(sigma, n, "sigma")
     refs = [reference] * n if isinstance(reference, str) else list(reference)

@@ -29,7 +29,27 @@ __all__ = ["JointDesign", "RobotDesign", "design_robot"]
 
 @dataclass(frozen=True, eq=False)
 class JointDesign:
-    """One joint's model, controllers and loop figures."""
+    """One joint's model, controllers and loop figures.
+
+    Attributes
+    ----------
+    joint : int
+        The joint's index in the robot, 0-based.
+    name : str
+        The joint's name.
+    model : JointModel
+        Its decoupled model H̄ s² + Ḡ (2.8), the plant of its designs.
+    ctrl : Controller2DOF
+        Its robust LQR 2DOF controller (3.52)–(3.61), named by the joint.
+    pd, pid : PD, PID
+        The baselines placed at `omega_c` (:func:`twodof.pid.baseline_gains`).
+    omega_c : float
+        rad/s: the magnitude of the slowest closed-loop pole of the 2DOF design.
+    loops : dict
+        "2dof", "pd", "pid" -> {"stable": bool, "S_inf": ‖S‖∞, "gm": gain margin
+        (a factor), "pm": phase margin (deg)} of the nominal loop; an unstable loop has
+        S_inf = inf, gm = pm = 0.
+    """
 
     joint: int                 #: 0-based
     name: str
@@ -41,6 +61,15 @@ class JointDesign:
     loops: dict                #: "2dof", "pd", "pid" -> dict(stable, S_inf, gm, pm)
 
     def as_dict(self) -> dict:
+        """The joint's design as a JSON-ready dict (design-robot's summary.json).
+
+        Returns
+        -------
+        dict
+            ``joint`` (its name), ``model`` (num, den, H_bar, G_bar), ``h``, ``q``,
+            ``k``, ``rho``, ``sigma``, ``omega_c`` (rad/s), ``pd`` (Kp, Kd), ``pid``
+            (Kp, Ki, Kd) and ``loops``. Infinities stay floats (``inf``).
+        """
         return {"joint": self.name, "model": {"num": self.model.num.tolist(),
                                                "den": self.model.den.tolist(),
                                                "H_bar": self.model.H_bar,
@@ -55,7 +84,17 @@ class JointDesign:
 
 @dataclass(frozen=True, eq=False)
 class RobotDesign:
-    """Every free joint's design (locked joints have none)."""
+    """Every free joint's design (locked joints have none).
+
+    Attributes
+    ----------
+    robot : str
+        The robot's name.
+    joints : tuple of JointDesign
+        One per free joint, in joint order.
+    locked : tuple of int
+        The locked joints' indices, 0-based, sorted.
+    """
 
     robot: str
     joints: tuple              #: JointDesign per free joint
@@ -63,9 +102,19 @@ class RobotDesign:
 
     @property
     def all_stable(self) -> bool:
+        """Whether every joint's nominal 2DOF, PD and PID loop is stable."""
         return all(j.loops[c]["stable"] for j in self.joints for c in j.loops)
 
     def as_dict(self) -> dict:
+        """The design as a JSON-ready dict (design-robot's summary.json, before its
+        infinities become null).
+
+        Returns
+        -------
+        dict
+            ``robot``, ``locked``, ``all_loops_stable`` and ``joints`` (each
+            :meth:`JointDesign.as_dict`).
+        """
         return {"robot": self.robot, "locked": list(self.locked),
                 "all_loops_stable": self.all_stable,
                 "joints": [j.as_dict() for j in self.joints]}
@@ -80,11 +129,55 @@ def _loop_figures(lp) -> dict:
 
 def design_robot(robot, rho, sigma, *, reference: str = "step", w0=None, locked=(),
                  models=None, progress=None) -> RobotDesign:
-    """Design every joint of `robot` (the nominal model) with weights `rho`, `sigma`
-    (one number or one per joint). Returns a :class:`RobotDesign`; the designs are
-    pure data, to save with :func:`twodof.ctrlfile.save_controller`. `progress`
-    (callable(fraction)) is told how the joint models' search goes
-    (:func:`twodof.linearize.joint_models`)."""
+    """Design every free joint of `robot`: its 2DOF controller, a PD and a PID baseline.
+
+    Each joint's model is its decoupled regulation model (2.8) of the nominal
+    parameters; its 2DOF controller the robust LQR design (3.52)–(3.61)
+    (:func:`twodof.designer.plant`); its baselines placed at ω_c (the module
+    docstring); each of the three nominal loops checked for stability, ‖S‖∞ and
+    margins. The designs are pure data, to save with
+    :func:`twodof.ctrlfile.save_controller`.
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        The robot, with its nominal parameters (the design model).
+    rho, sigma : float or array_like, shape (n,)
+        Output-error weight (3.44) and observer weight (3.51): one for every joint or
+        one per joint.
+    reference : {"step", "ramp", "sine"}
+        The reference modes every joint tracks with zero error.
+    w0 : float or array_like, shape (n,), optional
+        The sine references' frequencies, rad/s, one or one per joint; needed for
+        "sine", ignored otherwise.
+    locked : iterable of int
+        Joints held fixed (0-based): no design.
+    models : list of JointModel, optional
+        The joint models to design on, one per joint (default
+        :func:`twodof.designer.models` of `robot`, regulation (2.8)).
+    progress : callable(fraction), optional
+        Told how the joint models' search goes (:func:`twodof.linearize.joint_models`).
+
+    Returns
+    -------
+    RobotDesign
+
+    Raises
+    ------
+    DesignError
+        An unknown `reference`, a sine without `w0`, or a joint's design failed (the
+        message names the joint).
+    ValueError
+        `rho`, `sigma` or `w0` neither one number nor one per joint.
+    PlantError, WeightError
+        A joint's model or weight refused by :func:`twodof.design.lqr_2dof`.
+    LinearizeError
+        The joint models cannot be made (too many joints, a batch of robots).
+
+    References
+    ----------
+    Bisso (1999), sec. 2.2, (2.8), (3.52)–(3.61), sec. 4.3.2, Table 4.8.
+    """
     n = robot.n
     rho = designer.per_joint(rho, n, "rho")
     sigma = designer.per_joint(sigma, n, "sigma")
