@@ -23,7 +23,32 @@ CSV_CHUNK = 65536
 
 @dataclass(frozen=True)
 class JointMetrics:
-    """Per-joint figures of merit (rad or m for errors, N m or N for torques, s for times)."""
+    """Per-joint figures of merit (rad or m for errors, N m or N for torques, s for times).
+
+    Computed on every integration step while the run went (not on the recorded
+    samples); e = r − q.
+
+    Attributes
+    ----------
+    max_abs_e : float
+        max |e| over the run, rad (m for a prismatic joint).
+    iae : float
+        ∫ |e| dt over the whole run (trapezoid on the dt grid), rad s (m s); inf for a
+        run that diverged.
+    peak_u : float
+        max |u| of the applied torque, N m (N).
+    ss_before : dict
+        Event label -> max |e| in the steady-state window just before the event, rad
+        (m); NaN for an empty window or one past a divergence.
+    ss_end : float
+        max |e| in the final window, rad (m).
+    settling : dict
+        Phase label ("move": the end of the reference move, then each event) -> the time
+        from the phase's start until |e| stays within the band, s; inf if it never
+        does.
+    at_limit : int
+        Samples with |u| at the torque limit.
+    """
 
     max_abs_e: float
     iae: float                 #: ∫ |e| dt over the whole run (trapezoid on the dt grid)
@@ -34,6 +59,13 @@ class JointMetrics:
     at_limit: int = 0          #: samples with |u| at the torque limit
 
     def as_dict(self) -> dict:
+        """The metrics as a JSON-ready dict: the attributes by name, a value that is not
+        finite (a settling never reached, an empty window) as None.
+
+        Returns
+        -------
+        dict
+        """
         def clean(v):
             if isinstance(v, dict):
                 return {k: clean(x) for k, x in v.items()}
@@ -47,7 +79,22 @@ class JointMetrics:
 @dataclass(frozen=True, eq=False)
 class BatchMetrics:
     """The metrics of every variant as arrays (variants, joints), as the core computed
-    them on every step. ss_before and settling map labels to such arrays."""
+    them on every step. ss_before and settling map labels to such arrays.
+
+    Attributes
+    ----------
+    max_abs_e, iae, peak_u, ss_end : ndarray, shape (variants, n)
+        As the fields of :class:`JointMetrics` (rad or m, rad s or m s, N m or N).
+    ss_before, settling : dict of ndarray, shape (variants, n)
+        Event label -> the window's max |e| (rad or m), phase label -> the settling
+        time (s), as in :class:`JointMetrics`.
+    at_limit : ndarray of int, shape (variants, n)
+        Samples at the torque limit.
+    diverged : ndarray of bool, shape (variants,)
+        Whether each variant's run diverged.
+    diverged_at : ndarray, shape (variants,)
+        When it diverged, s; NaN where it did not.
+    """
 
     max_abs_e: np.ndarray
     iae: np.ndarray
@@ -60,6 +107,19 @@ class BatchMetrics:
     diverged_at: np.ndarray    #: (variants,) s, NaN where the run did not diverge
 
     def joint(self, v: int, j: int) -> JointMetrics:
+        """One variant's metrics of one joint.
+
+        Parameters
+        ----------
+        v : int
+            The variant (a flat index; 0 for a single run).
+        j : int
+            The joint, 0-based.
+
+        Returns
+        -------
+        JointMetrics
+        """
         return JointMetrics(max_abs_e=float(self.max_abs_e[v, j]), iae=float(self.iae[v, j]),
                             peak_u=float(self.peak_u[v, j]),
                             ss_before={k: float(a[v, j]) for k, a in self.ss_before.items()},
@@ -71,7 +131,29 @@ class BatchMetrics:
 def finish_metrics(met, status, phases: dict, event_labels, dt) -> BatchMetrics:
     """Turn the core's accumulators into :class:`BatchMetrics`. A variant that diverged
     at sample s has no data from s on: a window or phase reaching past s gives NaN (a
-    window) or inf (never settled), its IAE is inf."""
+    window) or inf (never settled), its IAE is inf.
+
+    Parameters
+    ----------
+    met : layout.Met
+        The engine's metric accumulators (:mod:`twodof.sim.layout`): ``ACC`` (variants,
+        n, 6) (max |e|, IAE, peak |u|, ..., samples at the limit), ``WIN`` and ``WB``
+        (each window's max |e| and its sample range), ``OVER`` and ``PB`` (each phase's
+        last sample outside the band and its sample range).
+    status : ndarray of int, shape (variants, 3)
+        Per variant: nonzero in column 0 if it diverged, the first invalid sample in
+        column 1.
+    phases : dict
+        Phase label -> its start time, s ("move", then each event's label).
+    event_labels : sequence of str
+        The events' labels, in the order of the windows before them.
+    dt : float
+        The integration step, s.
+
+    Returns
+    -------
+    BatchMetrics
+    """
     div = status[:, 0] != 0
     s = np.where(div, status[:, 1], np.iinfo(np.int64).max)      # first invalid sample
     windows = {}
@@ -109,6 +191,45 @@ class SimResult:
     e = r − q. `phases` maps a label to its start time (the end of the
     reference move, each event), `status` is 0 per variant, or 1 where it
     diverged. A metrics-only run has no trajectories (N = 0).
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        The recorded times, s (every ``record_every``-th integration step).
+    r : ndarray, shape (N, n)
+        The reference at those times, rad (m for a prismatic joint).
+    q, qd : ndarray, shape (N, n) or (B..., N, n)
+        Joint positions (rad or m) and speeds (rad/s or m/s); NaN from a marked
+        divergence on.
+    u : ndarray, shape (N, n) or (B..., N, n)
+        The applied torque, N m (N).
+    joint_names : tuple of str
+        The robot's joints.
+    phases : dict
+        Phase label -> its start time, s: "move" (the end of the reference move, if
+        it ends within the run) and each event's label.
+    scenario, controller : str
+        The labels of the run (the scenario's name, the controller entry).
+    window : float
+        The steady-state window of the metrics, s.
+    band : float
+        The settling band of the metrics, rad (m).
+    status : ndarray of int, shape (variants,)
+        0 per variant, 1 where it diverged.
+    meta : dict
+        The engine's notes: ``dt``, ``record_every``, ``locked``, ``metrics_only``,
+        ``diverged_at`` (s per variant, if one diverged); a scenario's run adds its
+        entry's ``kind`` and ``label``.
+    extra : dict
+        More trajectories of the same shape, e.g. a flexible robot's rotor positions
+        ``qM`` and the cascade's ``z_d``.
+    batch_shape : tuple
+        The variants' shape B (the plant's parameter arrays); () for a single run.
+    metrics_data : BatchMetrics
+        The metrics of every variant.
+    controllers : object
+        The controllers the run used, as given to the engine (one per joint, None for a
+        locked joint, or a cascade), with their designs.
     """
 
     t: np.ndarray
@@ -139,16 +260,35 @@ class SimResult:
 
     @property
     def batch(self) -> bool:
+        """Whether this is a batch of variants (``batch_shape`` not empty)."""
         return bool(self.batch_shape)
 
     @property
     def n(self) -> int:
+        """The number of joints."""
         return self.q.shape[-1]
 
     # ------------------------------------------------------------------ metrics
     def metrics(self, variant: int | None = None) -> list:
         """JointMetrics per joint (of one batch variant, by default the first), computed
-        on every integration step while the run went."""
+        on every integration step while the run went.
+
+        Parameters
+        ----------
+        variant : int, optional
+            The variant, a flat index into the batch (negative counts from the end);
+            default 0, the only one of a single run.
+
+        Returns
+        -------
+        list of JointMetrics
+            One per joint.
+
+        Raises
+        ------
+        IndexError
+            `variant` out of range.
+        """
         v = 0 if variant is None else int(variant)
         nv = self.metrics_data.max_abs_e.shape[0]
         if not -nv <= v < nv:
@@ -156,6 +296,15 @@ class SimResult:
         return [self.metrics_data.joint(v, j) for j in range(self.n)]
 
     def metrics_dict(self) -> dict:
+        """The first variant's metrics as a JSON-ready dict (``<controller>_metrics.json``).
+
+        Returns
+        -------
+        dict
+            ``scenario``, ``controller``, ``diverged_at``, ``settling_band`` (rad or m),
+            ``steady_state_window`` (s), ``phases`` and ``joints`` (joint name ->
+            :meth:`JointMetrics.as_dict`).
+        """
         return {"scenario": self.scenario, "controller": self.controller,
                 "diverged_at": self.meta.get("diverged_at"),
                 "settling_band": self.band, "steady_state_window": self.window,
@@ -179,7 +328,30 @@ class SimResult:
         return cols
 
     def save_csv(self, path, variant: int | None = None) -> Path:
-        """Columns t, r_*, q_*, qd_*, u_*, e_* (one batch variant)."""
+        """Columns t, r_*, q_*, qd_*, u_*, e_* (one batch variant).
+
+        A column per joint of each trajectory, named ``<name>_<joint>``, and of the
+        `extra` trajectories; written atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file.
+        variant : int, optional
+            The batch variant to write (default the first); ignored for a single run.
+
+        Returns
+        -------
+        Path
+
+        Raises
+        ------
+        ValueError
+            A metrics-only result (it has no trajectories).
+        OutputError
+            The target is a directory, device, FIFO or symbolic link (missing folders
+            are created).
+        """
         path = Path(path)
         cols = self._columns(0 if (self.batch and variant is None) else variant)
 
@@ -199,7 +371,28 @@ class SimResult:
         return path
 
     def save_mat(self, path) -> Path:
-        """MATLAB .mat (v5) with t, r, q, qd, u, e (batch arrays keep their variant axis)."""
+        """MATLAB .mat (v5) with t, r, q, qd, u, e (batch arrays keep their variant axis).
+
+        Also the `extra` trajectories, ``joint_names``, ``scenario`` and ``controller``;
+        compressed, written atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            The .mat file.
+
+        Returns
+        -------
+        Path
+
+        Raises
+        ------
+        ValueError
+            A metrics-only result (it has no trajectories).
+        OutputError
+            The target is a directory, device, FIFO or symbolic link (missing folders
+            are created).
+        """
         self._need_trajectories()
         path = Path(path)
         data = {"t": self.t, "r": self.r, "q": self.q, "qd": self.qd, "u": self.u, "e": self.e,
@@ -210,6 +403,23 @@ class SimResult:
         return path
 
     def save_metrics(self, path) -> Path:
+        """:meth:`metrics_dict` as JSON, written atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            The JSON file.
+
+        Returns
+        -------
+        Path
+
+        Raises
+        ------
+        OutputError
+            The target is a directory, device, FIFO or symbolic link (missing folders
+            are created).
+        """
         path = Path(path)
         text = json.dumps(self.metrics_dict(), indent=2)
         atomic_write(path, lambda tmp: Path(tmp).write_text(text))

@@ -46,7 +46,22 @@ def _pkg_dir():
 
 
 def shipped_text(name: str) -> str:
-    """The TOML text of a shipped scenario (a starting point for one's own)."""
+    """The TOML text of a shipped scenario (a starting point for one's own).
+
+    Parameters
+    ----------
+    name : str
+        A shipped scenario's name (:func:`available`).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    OSError
+        No shipped scenario of that name (FileNotFoundError).
+    """
     return _pkg_dir().joinpath(f"{name}.toml").read_text()
 
 
@@ -72,7 +87,28 @@ def available() -> list[str]:
 # ------------------------------------------------------------------ reading
 
 def load_scenario(spec) -> Scenario:
-    """A shipped scenario by name, or a scenario file by path."""
+    """A shipped scenario by name, or a scenario file by path.
+
+    A file is parsed once per version of it (path, mtime, size), a shipped scenario
+    once per process; the result is immutable.
+
+    Parameters
+    ----------
+    spec : str, path or Scenario
+        A shipped scenario's name (:func:`available`), the path of a scenario file
+        (.toml), or a Scenario (returned as it is).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Neither a name nor a path, an unknown name, a file that cannot be read (missing,
+        larger than MAX_BYTES, not UTF-8) or that is malformed
+        (:func:`twodof.sim.scenario_file.parse_scenario`).
+    """
     if isinstance(spec, Scenario):
         return spec
     if not isinstance(spec, (str, os.PathLike)):
@@ -128,13 +164,45 @@ def _from_file(path: str, mtime_ns: int, size: int) -> Scenario:
 # ------------------------------------------------------------------ building blocks
 
 def build_plant(scn: Scenario):
-    """The simulated robot."""
+    """The simulated robot: [robot] with its parameter set (``params``, "real" by default).
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario.
+
+    Returns
+    -------
+    RigidRobot or FlexibleRobot
+
+    Raises
+    ------
+    RobotError
+        The robot or its parameter set cannot be loaded.
+    """
     return scn.robot.load(scn.robot.params)
 
 
 class DesignContext:
     """What a controller kind needs to build a scenario's controllers: the joints, the
-    design model and its joint models (computed once), the reference."""
+    design model and its joint models (computed once), the reference.
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario.
+
+    Attributes
+    ----------
+    scn : Scenario
+        The scenario.
+    n : int
+        Its number of joints.
+    free : frozenset of int
+        The joints not locked, 0-based.
+    origin : str
+        The scenario's origin, for error messages.
+    """
 
     def __init__(self, scn: Scenario):
         self.scn = scn
@@ -143,7 +211,20 @@ class DesignContext:
         self.origin = scn.origin
 
     def design(self, fn, *args, **kwargs):
-        """fn(*args, **kwargs), a design, once per distinct input (twodof.designer)."""
+        """fn(*args, **kwargs), a design, once per distinct input (twodof.designer).
+
+        Parameters
+        ----------
+        fn : callable
+            A pure function of its arguments with an immutable result.
+        *args, **kwargs
+            Its arguments.
+
+        Returns
+        -------
+        object
+            :func:`twodof.designer.cached` of the call.
+        """
         return designer.cached(fn, *args, **kwargs)
 
     def design_robot(self):
@@ -153,6 +234,22 @@ class DesignContext:
         return rob.with_load(*d.load) if d.load else rob
 
     def reference_frequency(self, j: int) -> float:
+        """The sine reference's frequency of joint `j`, rad/s: w0 of p_r = s² + w0².
+
+        Parameters
+        ----------
+        j : int
+            The joint, 0-based.
+
+        Returns
+        -------
+        float
+
+        Raises
+        ------
+        ScenarioError
+            The scenario's [reference] is no sine.
+        """
         sine = self.scn.reference.sinusoid()
         if sine is None:
             raise ScenarioError(f"{self.origin}: a sine-reference design needs a sine "
@@ -160,7 +257,24 @@ class DesignContext:
         return float(sine[1][j])
 
     def plants(self) -> list:
-        """(num, den) of each joint's design model."""
+        """(num, den) of each joint's design model.
+
+        [design]'s explicit plant for every joint, or per joint its mode's model of the
+        design robot (its rigid model for a flexible robot): regulation (2.8) or
+        sinusoid (2.12) with the sine reference's amplitudes and frequencies.
+
+        Returns
+        -------
+        list of (ndarray, ndarray)
+            Highest power first, one per joint.
+
+        Raises
+        ------
+        ScenarioError
+            A "sinusoid" mode without a sine reference.
+        LinearizeError
+            The joint models cannot be made.
+        """
         d = self.scn.design
         if d.num is not None:
             return [(d.num, d.den)] * self.n
@@ -186,11 +300,51 @@ class DesignContext:
 
 def design_plants(scn: Scenario) -> list:
     """(num, den) of each joint's design model ([design]'s plant, or the joint models of
-    the design robot: twodof.designer's cache, computed once per process)."""
+    the design robot: twodof.designer's cache, computed once per process).
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario.
+
+    Returns
+    -------
+    list of (ndarray, ndarray)
+        One (c(s), a(s)) per joint, highest power first (:meth:`DesignContext.plants`).
+
+    Raises
+    ------
+    ScenarioError
+        A "sinusoid" mode without a sine reference.
+    LinearizeError
+        The joint models cannot be made.
+
+    References
+    ----------
+    Bisso (1999), sec. 2.2, (2.8), (2.12).
+    """
     return DesignContext(scn).plants()
 
 
 def entry_of(scn: Scenario, which: str) -> ControllerEntry:
+    """The scenario's controller entry `which`.
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario.
+    which : str
+        An entry's name, e.g. "2dof" ([controllers.2dof]).
+
+    Returns
+    -------
+    ControllerEntry
+
+    Raises
+    ------
+    ScenarioError
+        The scenario has no such entry (the message lists those it has).
+    """
     if which not in scn.controllers:
         raise ScenarioError(f"{scn.origin}: no [controllers.{which}] (has: "
                             f"{', '.join(scn.controllers)})")
@@ -200,7 +354,39 @@ def entry_of(scn: Scenario, which: str) -> ControllerEntry:
 def build_controllers(scn: Scenario, which: str = "2dof", sample_time: float | None = None):
     """The controllers of entry `which`: one per joint (None for locked joints), analog
     or digital as the scenario says, or digital at `sample_time` (s) when given; or one
-    controller for the whole robot (a cascade)."""
+    controller for the whole robot (a cascade).
+
+    Designed by the entry's controller kind on the design model; made digital by the
+    kind's own ``sampled`` (the scenario's discretization for a 2DOF, (B.4) for a PD,
+    (B.6) for a PID). Designs are cached (:func:`twodof.designer.cached`).
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario.
+    which : str
+        The controller entry, e.g. "2dof", "pd", "pid".
+    sample_time : float, optional
+        Make them digital at this period, s, whatever [simulation] says; default the
+        scenario's sample_time (0: analog).
+
+    Returns
+    -------
+    list or object
+        Per joint a controller (analog or digital) or None for a locked joint; or the
+        cascade controller of a flexible robot (analog only).
+
+    Raises
+    ------
+    ScenarioError
+        No such entry; a design that fails (the message names the entry and the
+        library's reason, and the period for a digital one); a digital period asked of a
+        kind that runs analog only.
+
+    References
+    ----------
+    Bisso (1999), appendix B, Table B.1, (B.4), (B.6).
+    """
     entry = entry_of(scn, which)
     kind = kinds.get(entry.kind)
     ctx = DesignContext(scn)
@@ -231,7 +417,50 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every=
     ...) or all of them ("all": a dict of results, in the file's order). `params`
     overrides plant parameters; arrays of shape (B,) simulate B variants in one call.
     `duration` (s) overrides the scenario's. Other friction (a sim.friction.Friction,
-    per joint or per variant and joint): ``simulate(replace(scn, friction=f), ...)``."""
+    per joint or per variant and joint): ``simulate(replace(scn, friction=f), ...)``.
+
+    The simulated plant (:func:`build_plant`, with `params`) runs in closed loop with
+    the entry's controllers (:func:`build_controllers`), the scenario's reference,
+    events, torque limits, locked joints, friction and sensors
+    (:func:`twodof.sim.engine.run`).
+
+    Parameters
+    ----------
+    scenario : str, path or Scenario
+        As :func:`load_scenario` takes it.
+    controller : str
+        A controller entry of the scenario, or "all".
+    progress : callable(fraction), optional
+        Told the fraction of the run done.
+    record_every : int, optional
+        Keep every k-th integration step of the trajectories (default: [simulation]'s).
+    params : dict, optional
+        Plant parameters overriding the simulated plant's (``with_params`` of the
+        robot); arrays of shape (B,) make B variants.
+    on_diverge : {"raise", "mark"}
+        A variant whose state leaves its bounds: raise SimulationDiverged, or mark it
+        in ``result.status`` (its trajectories NaN from there on).
+    duration : float, optional
+        Simulated time, s (default the scenario's).
+    metrics_only : bool
+        Keep no trajectories, only the metrics (computed on every step).
+
+    Returns
+    -------
+    SimResult or dict
+        The run's result (its ``meta`` with the entry's ``kind`` and ``label``); for
+        "all", entry name -> SimResult in the file's order.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown scenario or entry, `params` the plant refuses, or a design that
+        fails.
+    SimulationDiverged
+        With ``on_diverge="raise"``: the closed loop diverged.
+    SimulationError
+        A run the engine refuses (e.g. analog and digital controllers mixed).
+    """
     scn = load_scenario(scenario)
     if controller == "all":
         return {c: simulate(scn, c, progress=progress, record_every=record_every, params=params,
@@ -261,12 +490,53 @@ def simulate(scenario, controller: str = "2dof", *, progress=None, record_every=
 
 
 def with_design(scn: Scenario, **changes) -> Scenario:
-    """A copy of the scenario with [design] fields replaced (e.g. load=(0.6, 3.0))."""
+    """A copy of the scenario with [design] fields replaced (e.g. load=(0.6, 3.0)).
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario.
+    **changes
+        Fields of :class:`DesignSpec` (params, mode, load, num, den) and their new
+        values; not validated here.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    TypeError
+        A name that is not a field of DesignSpec.
+    """
     return replace(scn, design=replace(scn.design, **changes))
 
 
 def with_controller(scn: Scenario, entry: str, **changes) -> Scenario:
-    """A copy with fields of one controller entry's spec replaced."""
+    """A copy with fields of one controller entry's spec replaced.
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario.
+    entry : str
+        The controller entry, e.g. "2dof".
+    **changes
+        Fields of the entry's spec (its kind's, e.g. ``rho``, ``sigma`` of
+        :class:`twodof.control.kinds.tdof.TwoDOFSpec`) and their new values; not
+        validated here.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        The scenario has no such entry.
+    TypeError
+        A name that is not a field of the spec.
+    """
     e = entry_of(scn, entry)
     new = replace(e, spec=replace(e.spec, **changes))
     return replace(scn, controllers={**scn.controllers, entry: new})

@@ -28,6 +28,24 @@ def _reader(table, where, origin):
 
 
 def read_toml(text, origin):
+    """The tables of a scenario file's text (:mod:`tomllib`).
+
+    Parameters
+    ----------
+    text : str
+        The file's text.
+    origin : str
+        Where it came from (a path, or ``scenario 'NAME'``), for the error message.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ScenarioError
+        Not valid TOML (the first line of tomllib's message), or nested too deeply.
+    """
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -208,6 +226,39 @@ def _controllers(r: TableReader, n: int, flexible: bool) -> dict:
 
 
 def parse_scenario(data: dict, origin: str, stem: str) -> Scenario:
+    """A :class:`~twodof.sim.scenario_spec.Scenario` of a scenario file's tables, each
+    validated.
+
+    The tables in their order of dependence: [robot] (which fixes the joint count n),
+    [design], [simulation], [reference], [[events]], [controllers.*] (each parsed by its
+    controller kind), then the optional [friction], [sensors] and [safety]. An unknown
+    key is an error; the file's format is on the documentation's formats
+    page.
+
+    Parameters
+    ----------
+    data : dict
+        The file's tables (:func:`read_toml`).
+    origin : str
+        Where it came from: an absolute path (relative paths in [robot] are resolved
+        against its folder), or ``scenario 'NAME'`` for a shipped one; every error names
+        it.
+    stem : str
+        The directory name its results go under.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        A missing, unknown or malformed table or key, naming the file, the table and the
+        key: e.g. [robot] with neither or both of model and urdf, a robot it cannot load,
+        a duration that is not a multiple of dt or of more than MAX_STEPS steps, an event
+        after the end, a controller kind for another kind of robot, [sensors] without a
+        sample_time, or sample_time with a flexible robot.
+    """
     top = _reader(data, "the top level", origin)
     name = top.string("name")
     title = top.string("title", "")
