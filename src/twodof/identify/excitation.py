@@ -533,7 +533,25 @@ def scenario_text(robot_line: str, robot, exc: Excitation, periods: int, rate: f
 
 def robot_lines(text: str, robot, lock=()) -> str:
     """The [robot] lines of a written scenario for the robot named as `text` was (a robot
-    file, a URDF, or a shipped robot's name)."""
+    file, a URDF, or a shipped robot's name).
+
+    Parameters
+    ----------
+    text : str
+        The robot as the command line named it: a robot file (``.toml``), a URDF file
+        (``.urdf`` or a path) or a shipped robot's name.
+    robot : Robot
+        The robot loaded from it: its name is the line of a shipped robot.
+    lock : sequence of str
+        The URDF joints held fixed (written as ``lock`` for a URDF only).
+
+    Returns
+    -------
+    str
+        ``model = "<robot file, absolute>"`` and ``params = "nominal"`` for a robot
+        file; ``urdf = "<URDF file, absolute>"`` (and ``lock = [...]``) for a URDF;
+        ``model = "<name>"`` and ``params = "nominal"`` for a shipped robot.
+    """
     import json
     import os
     from pathlib import Path
@@ -547,7 +565,31 @@ def robot_lines(text: str, robot, lock=()) -> str:
 
 def torque_check(robot, exc, limit) -> np.ndarray:
     """The peak |τ| per joint of the description's inverse dynamics along the excitation,
-    each within `limit` (N m or N), else an IdentifyError naming the joint."""
+    each within `limit` (N m or N), else an IdentifyError naming the joint.
+
+    The torques are the inverse dynamics of `robot` (its own parameters) along one
+    period of the excitation's reference, on 2001 points.
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        The description.
+    exc : Excitation
+        The excitation (:func:`design_excitation`).
+    limit : array_like, shape (n,)
+        Each joint's torque limit, N m (N for a prismatic joint).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The peak |τ| per joint, N m (N).
+
+    Raises
+    ------
+    IdentifyError
+        A joint's peak is above its limit (the message names the joint and the options
+        that lower it).
+    """
     t = np.linspace(0.0, exc.reference.period, 2001)
     tau = np.abs(robot.inverse_dynamics(*exc.reference.evaluate(t)))
     peak = tau.max(axis=0)
