@@ -169,6 +169,21 @@ def main(argv=None) -> int:
     The caller's SIGINT and SIGTERM handlers are as they were when it returns: a test run
     (pytest) that called it stays stoppable by SIGTERM, and the console script's are
     twodof._start's hold, so a signal on the way out is held, not a traceback.
+
+    Nothing is raised for bad input: the error contract of the module docstring turns
+    every exception into one line on stderr and an exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``twodof`` (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 success; 2 bad input (``twodof: error: ...``), a safety stop
+        or an unexpected divergence; 1 an internal error; 130 Ctrl-C; 143 SIGTERM; 141
+        a closed output pipe.
     """
     if not threading_main():
         return _main(argv, False)

@@ -9,7 +9,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `accept` in the subcommands `sub`."""
+    """Register `accept` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_accept``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     ac = command(sub, "accept", ABOUT,
                         help="check a hand-edited controller file and re-write its [check]")
     ac.add_argument("file", help="controller file")
@@ -17,6 +28,28 @@ def add(sub, command):
 
 
 def cmd_accept(args):
+    """Run `twodof accept`: check a hand-edited controller file and write its [check] anew.
+
+    Every check a load runs is applied (the schema, the design identity, the kind's
+    layout) and the design the file claims is computed again; the file is written back
+    with its values as edited and a new [check] hash (``twodof.ctrlfile.accept_edit``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``file``, the controller file.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ControllerFileError
+        A check fails; the file is left as it is (``twodof.cli.main`` prints one line and
+        exits with status 2).
+    """
     from ..ctrlfile import accept_edit
     path = accept_edit(args.file)
     print(f"accepted   {path} (checked, and its [check] written anew)")

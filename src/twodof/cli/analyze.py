@@ -16,7 +16,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `analyze` in the subcommands `sub`."""
+    """Register `analyze` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_analyze``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     a = command(sub, "analyze", ABOUT,
                        help="loop analysis of a design (margins, ||S||inf, disturbance check)")
     _add_design_args(a)
@@ -33,6 +44,44 @@ def add(sub, command):
 
 
 def cmd_analyze(args):
+    """Run `twodof analyze`: design as `twodof design` does, then analyse the loop.
+
+    Prints the design, then the input-disturbance check of a step of ``--disturbance``
+    through the weight W_s (3.68) in its low-frequency form ``|L| > |W_s|`` (3.30) and its
+    exact form ``|S W_s| < 1`` (3.28), and ‖S‖∞ of a PD or PID on the same plant if asked;
+    or all of it as one JSON object (``--json``). ``--plot`` writes the figure of
+    ``|L|``, ``|S|``, ``|C|`` and ``|W_s|``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: the design's, ``num``, ``den`` (the plant's c(s) and a(s)
+        as text), ``rho``, ``sigma``, ``reference``, ``w0`` (rad/s), ``poles``,
+        ``delta_r``, ``a_bar``, ``observer_roots``;
+        and ``disturbance`` (the step's amplitude, N m), ``pd`` ([Kp, Kd]), ``pid``
+        ([Kp, Ki, Kd]), ``plot`` (a .png, .pdf or .svg path), ``json``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    CLIError
+        A malformed polynomial or observer root, or ``--reference sine`` without ``--w0``.
+    PlantError, WeightError, DesignError
+        The design refused (:func:`twodof.design.lqr_2dof`): an improper or non-coprime
+        plant, a weight not > 0, observer roots not n − 1 stable values.
+    DesignError
+        The 2DOF loop is unstable (its margins are not defined).
+    OutputError
+        The figure's file exists and twodof did not write it, or its folder is missing.
+
+    References
+    ----------
+    Bisso (1999), (3.18), (3.28), (3.30), (3.68).
+    """
     from .. import analysis as A
     from .. import plots
     from ..pid import PD, PID

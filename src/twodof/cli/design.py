@@ -19,7 +19,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `design` in the subcommands `sub`."""
+    """Register `design` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_design``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     d = command(sub, "design", ABOUT,
                        help="design a robust LQR 2DOF controller for a plant c(s)/a(s)")
     _add_design_args(d)
@@ -81,8 +92,30 @@ def _complex_list(z):
 
 
 def design_summary(ctrl, m=None) -> dict:
-    """The design as a JSON-ready dict (keys used by scripts: h, q, k, closed_loop_poles,
-    observer_poles, S_inf); `m`: its margins, if already computed."""
+    """The design as a JSON-ready dict, as `twodof design --json` prints it.
+
+    Parameters
+    ----------
+    ctrl : Controller2DOF
+        The design.
+    m : Margins, optional
+        Its loop's margins (:func:`twodof.analysis.margins`), if already computed;
+        computed here otherwise.
+
+    Returns
+    -------
+    dict
+        The keys scripts use: ``h``, ``q``, ``k`` (highest power first),
+        ``closed_loop_poles`` and ``observer_poles`` ([re, im] pairs, rad/s), ``S_inf``
+        (‖S‖∞) at ``w_S_inf`` (rad/s); and ``margins`` (with the bounds of (3.18)),
+        ``plant``, ``rho``, ``sigma``, ``reference``, ``p_r``, ``poles_method``,
+        ``a_bar``, ``residuals`` (the design identities' relative residuals).
+
+    Raises
+    ------
+    DesignError
+        `m` not given and the loop is unstable.
+    """
     if m is None:
         m = design_margins(ctrl)
     d = ctrl.data
@@ -100,6 +133,24 @@ def design_summary(ctrl, m=None) -> dict:
 
 
 def design_margins(ctrl):
+    """The margins of a design's nominal loop, L = c h/(a k).
+
+    Parameters
+    ----------
+    ctrl : Controller2DOF
+        The design.
+
+    Returns
+    -------
+    Margins
+        ‖S‖∞, the gain and phase margins and their bounds (3.18)
+        (:func:`twodof.analysis.margins` of :func:`twodof.analysis.loop`).
+
+    Raises
+    ------
+    DesignError
+        The loop is unstable.
+    """
     from ..analysis import loop, margins
     return margins(loop(ctrl))
 
@@ -127,6 +178,42 @@ def _design_text(ctrl, s, m) -> str:
 # ------------------------------------------------------------------ commands
 
 def cmd_design(args):
+    """Run `twodof design`: the robust LQR 2DOF controller (3.52)–(3.61) of c(s)/a(s).
+
+    Prints h, q, k, the closed-loop and observer poles, ‖S‖∞ and the margins with
+    their bounds (3.18), or one JSON object (``--json``, :func:`design_summary`);
+    ``--save`` writes the controller file (its "saved" line goes to stderr with
+    ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``num``, ``den`` (the plant's c(s) and a(s)
+        as text), ``rho``, ``sigma``, ``reference``, ``w0`` (rad/s), ``poles``,
+        ``delta_r``, ``a_bar``, ``observer_roots``;
+        ``json``, ``save`` (the controller file's path).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    CLIError
+        A malformed polynomial or observer root, or ``--reference sine`` without ``--w0``.
+    PlantError, WeightError, DesignError
+        The design refused (:func:`twodof.design.lqr_2dof`): an improper or non-coprime
+        plant, a weight not > 0, observer roots not n − 1 stable values.
+    DesignError
+        The nominal loop is unstable (its margins are not defined).
+    OutputError
+        The ``--save`` file exists and twodof did not write it, or its folder is missing.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.6.3, (3.18), (3.52)–(3.61).
+    """
     ctrl = _design_from_args(args)
     m = design_margins(ctrl)
     s = design_summary(ctrl, m)

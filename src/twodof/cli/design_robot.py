@@ -26,7 +26,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `design-robot` in the subcommands `sub`."""
+    """Register `design-robot` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_design_robot``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     dr = command(sub, "design-robot", ABOUT,
                         help="design every joint of an arm (a URDF or a shipped robot): "
                              "2DOF, PD and PID controller files and a summary",
@@ -50,7 +61,29 @@ def add(sub, command):
 
 def design_dir(out, robot_name: str):
     """The --out folder of design-robot, claimed by this robot: a folder holding anything
-    but an earlier design of the same robot is refused, not written into."""
+    but an earlier design of the same robot is refused, not written into.
+
+    Nothing is created here: the caller writes the mark file once every file's text is
+    made.
+
+    Parameters
+    ----------
+    out : str or Path
+        The folder: new, empty, or holding an earlier design of `robot_name`.
+    robot_name : str
+        The robot's name, as the mark file ``.twodof-design`` records it.
+
+    Returns
+    -------
+    folder, mark : Path
+        The folder and its mark file.
+
+    Raises
+    ------
+    CLIError
+        `out` is not a directory, holds another robot's design, or is not empty and
+        holds no twodof design.
+    """
     from pathlib import Path
     d = Path(out)
     mark = d / ".twodof-design"
@@ -69,6 +102,44 @@ def design_dir(out, robot_name: str):
 
 
 def cmd_design_robot(args):
+    """Run `twodof design-robot`: every free joint of an arm designed, written as files.
+
+    Per joint (:func:`twodof.robot_design.design_robot`): the 2DOF controller, a PD and a
+    PID baseline, written as ``<joint>.toml``, ``<joint>-pd.toml``, ``<joint>-pid.toml``
+    into ``--out`` with ``summary.json``, every text made before the first file is
+    written. Prints the table of :func:`design_robot_table` and its legend, or the
+    summary as JSON (``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``robot`` (a URDF, a robot file or a shipped robot),
+        ``rho``, ``sigma`` (text: one value or one per joint), ``reference``, ``w0``
+        (rad/s, one or one per joint), ``lock`` (URDF joints held fixed), ``out``,
+        ``json``.
+
+    Returns
+    -------
+    int
+        The exit status: 0; with ``--json``, 2 when a nominal loop is unstable (the
+        files are written either way).
+
+    Raises
+    ------
+    CLIError
+        A malformed option, an unknown robot, ``--reference sine`` without ``--w0``, too
+        many joints, an ``--out`` folder refused by :func:`design_dir`, two joints giving
+        one file name, or (without ``--json``, after the files are written) an unstable
+        nominal loop.
+    RobotError, LinearizeError, DesignError
+        The robot cannot be loaded, its joint models made, or a joint designed.
+    OutputError
+        A file cannot be written.
+
+    References
+    ----------
+    Bisso (1999), sec. 2.2, (2.8), (3.52)–(3.61).
+    """
     from .._io import atomic_write_text
     from ..robot_design import design_robot
     lock = [t for t in re.split(r"[\s,]+", args.lock or "") if t]
@@ -139,7 +210,20 @@ loops      ||S||inf, gain margin GM and phase margin PM (deg) of the nominal 2DO
 
 def design_robot_table(design) -> str:
     """design-robot's table: one row per designed joint, every column as wide as its
-    widest entry (joint names of any length)."""
+    widest entry (joint names of any length).
+
+    Parameters
+    ----------
+    design : RobotDesign
+        The arm's design.
+
+    Returns
+    -------
+    str
+        A header and one line per joint: H̄ (kg m²), Ḡ (N m; shown as 0 below 1e-12 of
+        the arm's largest), ω_c (rad/s), the 2DOF loop's ‖S‖∞, GM and PM (deg), the
+        PID's Kp, Kd, Ki and ‖S‖∞ (DESIGN_ROBOT_LEGEND says the rest).
+    """
     gmax = max([j.model.G_bar for j in design.joints] + [0.0])
     rows = []
     for j in design.joints:

@@ -12,7 +12,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `discretize` in the subcommands `sub`."""
+    """Register `discretize` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_discretize``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     z = command(sub, "discretize", ABOUT,
                        help="digital equivalent of a controller file (Table B.1 methods)")
     z.add_argument("file", help="analog controller file (from twodof design --save)")
@@ -28,6 +39,38 @@ def add(sub, command):
 
 
 def cmd_discretize(args):
+    """Run `twodof discretize`: the digital equivalent of an analog controller file.
+
+    The file's controller is made digital at sampling period ``--T`` by a method of
+    Table B.1 (:func:`twodof.control.digitize.discretize`) and written as a digital
+    controller file (default ``FILE-digital.toml`` beside it); h(z), q(z), k(z), T, the
+    method and the kind are printed.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``file`` (an analog controller file), ``T`` (s), ``method``
+        ("impulse", "zoh", "forward", "backward", "tustin" or "matched"), ``prewarp``
+        (Tustin's prewarping frequency, rad/s, below π/T), ``out``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ControllerFileError
+        The file cannot be read, fails a check, or is already digital.
+    DesignError
+        An unknown method, or a 2DOF whose sampled-data loop is unstable at that T.
+    OutputError
+        The output file exists and twodof did not write it, or its folder is missing.
+
+    References
+    ----------
+    Bisso (1999), appendix B, Table B.1.
+    """
     from pathlib import Path
 
     from ..control.digitize import discretize

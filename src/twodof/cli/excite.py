@@ -22,7 +22,19 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `excite` in the subcommands `sub`."""
+    """Register `excite` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_excite``, is set as the parsed options' ``func``, with
+    ``blas_threads=1`` (many small SVDs: one BLAS thread is faster on a loaded machine).
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     ex = command(sub, "excite", ABOUT, legend=IDENTIFY_HELP[IDENTIFY_HELP.index(
                       "How to excite it safely"):],
                   help="an exciting trajectory for identification (Fourier series, "
@@ -61,6 +73,49 @@ def add(sub, command):
 
 
 def cmd_excite(args):
+    """Run `twodof excite`: an optimized Fourier excitation, written as a scenario to run.
+
+    The bounds (:func:`twodof.identify.excitation.limits_for`: the middle ``--range`` of
+    each joint's range, the speed and acceleration bounds, or a scenario's [safety]);
+    the excitation (:func:`twodof.identify.excitation.design_excitation`); its torques
+    checked against the torque limits (``--scenario``'s [robot], else the URDF's effort
+    limits, if any); the 2DOF and PD controllers of design-robot with ``--rho``,
+    ``--sigma``; and the scenario written to ``--out``. Prints the condition number, the
+    peaks against their bounds, and the next commands.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``robot``, ``out`` (the scenario file), ``harmonics``,
+        ``period`` (s), ``periods``, ``rate`` (Hz), ``range`` (a fraction), ``qd_max``
+        (rad/s, m/s), ``qdd_max`` (rad/s², m/s²), ``scenario``, ``lock``, ``rho``,
+        ``sigma`` (text: one value or one per joint), ``seed``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    CLIError
+        A malformed option, an unknown robot, or a ``--scenario`` of another joint count.
+    ScenarioError
+        The ``--scenario`` file cannot be read.
+    IdentifyError
+        Bounds that leave no room to move, no trajectory found within them, or a torque
+        above its limit.
+    OutputError
+        ``--out`` exists and twodof did not write it, or its folder is missing (checked
+        before the optimization).
+    DesignError
+        The controllers of the scenario cannot be designed.
+
+    References
+    ----------
+    Swevers, Ganseman, Tükel, De Schutter and Van Brussel (1997); Gautier and Khalil
+    (1992).
+    """
     from pathlib import Path
 
     from .._io import atomic_write_text

@@ -9,7 +9,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `export` in the subcommands `sub`."""
+    """Register `export` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_export``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     x = command(sub, "export", ABOUT,
                        help="generate C code of a digital controller file")
     x.add_argument("file", help="digital controller file (from twodof discretize)")
@@ -23,6 +34,36 @@ def add(sub, command):
 
 
 def cmd_export(args):
+    """Run `twodof export`: C code (a .h and a .c) of a digital controller file.
+
+    :func:`twodof.export.export_c` with the file's controller; prints each path written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``file`` (a digital controller file), ``lang`` ("c"),
+        ``out`` (the output folder), ``prefix`` (the C identifiers' prefix), ``form``
+        ("B.3": the two filters w = (q/k) r and x = (h/k) y; "direct": k u = q r − h y).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ControllerFileError
+        The file cannot be read or fails a check.
+    ExportError
+        Not a digital controller, a prefix that is not a C identifier, or a kind without
+        C code.
+    OutputError
+        A target that is not a regular file, or a file there that twodof did not write.
+
+    References
+    ----------
+    Bisso (1999), appendix C, (B.3).
+    """
     from ..ctrlfile import load_controller
     from ..export import export_c
     dc = load_controller(args.file)

@@ -15,7 +15,19 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `identify` in the subcommands `sub`."""
+    """Register `identify` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_identify``, is set as the parsed options' ``func``, with
+    ``blas_threads=1``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     idp = command(sub, "identify", ABOUT, legend=IDENTIFY_HELP,
                    help="identify a robot's masses, inertias and friction from a logged "
                         "run; write an identified robot, a scenario, a sweep and a page")
@@ -146,6 +158,45 @@ def _print_identification(ident, motion, written, stem, out):
 
 
 def cmd_identify(args):
+    """Run `twodof identify`: a robot identified from a logged run, written into ``--out``.
+
+    :func:`twodof.identify.pipeline.identify` of the log (and ``--validate``'s), then
+    the files (the identified robot file, for an arm from a URDF a URDF copy, a
+    scenario on the identified robot, a sweep over the 3-sigma box, the figures and
+    ``index.html``), every target checked before the first is written. Prints the
+    base parameters beside the description's with their standard deviations, the
+    torque fits, and the next commands.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``log``, ``robot``, ``out``, ``validate`` (a second log),
+        ``scenario`` (the logs' scenario: its reference's period is used), ``controller``,
+        ``columns``, ``torque`` ("held", "previous" or "sampled"), ``cutoff`` (Hz),
+        ``decimate``, ``min_speed`` (rad/s, m/s), ``lock``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    CLIError
+        An unknown robot, the files of the identification cannot be made, or ``--out`` is
+        not a directory or has no parent folder.
+    IdentifyError
+        A malformed ``--columns`` or log, another robot's joint count, a log too short,
+        or a base parameter the run leaves unresolved.
+    ScenarioError
+        The ``--scenario`` file cannot be read.
+    OutputError
+        A target exists that twodof did not write.
+
+    References
+    ----------
+    Gautier (1990); Gautier and Khalil (1992); Swevers et al. (1997).
+    """
     import tempfile
 
     from ..identify.output import identification_files

@@ -11,7 +11,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `log` in the subcommands `sub`."""
+    """Register `log convert` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_log``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     lg = command(sub, "log", ABOUT, help="run logs: make the .csv and .mat "
                                                           "of a streamed log")
     lg_sub = lg.add_subparsers(dest="log_command", parser_class=_Parser, metavar="ACTION",
@@ -23,6 +34,27 @@ def add(sub, command):
 
 
 def cmd_log(args):
+    """Run `twodof log convert`: ``<log>.csv`` and ``<log>.mat`` of a streamed log.
+
+    :func:`twodof.runtime.log.convert`; prints each file written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``file``, the streamed log ``<log>.stream`` (for example of
+        a killed run).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    LogError
+        The stream cannot be read, or ``<log>.csv`` or ``<log>.mat`` exists (never
+        overwritten).
+    """
     from ..runtime.log import convert
     for p in convert(args.file):
         print(f"written    {p}")

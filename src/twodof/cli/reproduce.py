@@ -12,7 +12,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `reproduce` in the subcommands `sub`."""
+    """Register `reproduce` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_reproduce``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     r = command(sub, "reproduce", ABOUT,
                        help="recompute the dissertation's tables and figures into a report")
     r.add_argument("--out", default="report", help="output directory")
@@ -20,6 +31,27 @@ def add(sub, command):
 
 
 def cmd_reproduce(args):
+    """Run `twodof reproduce`: the dissertation's tables and figures recomputed into a
+    report.
+
+    :func:`twodof.report.build` into ``--out``; a line per section on stderr as it
+    starts, and the path of ``index.html`` on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``out``, the report's folder (created).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    OSError
+        The folder or a file in it cannot be written.
+    """
     from ..report import build
 
     def progress(i, n, title, elapsed):

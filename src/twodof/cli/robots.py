@@ -10,7 +10,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `robots` in the subcommands `sub`."""
+    """Register `robots` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_robots``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     rb = command(sub, "robots", ABOUT,
                         help="list the robots twodof ships, or print a shipped arm's URDF path")
     rb.add_argument("--path", metavar="ARM", default=None,
@@ -19,6 +30,26 @@ def add(sub, command):
 
 
 def cmd_robots(args):
+    """Run `twodof robots`: list the shipped robots, or print a shipped arm's URDF path.
+
+    Without ``--path``, one line per robot of :func:`twodof.robots.available`: an arm
+    from example-robot-data's URDFs with its source, or a robot with its joints.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``path``, a shipped arm's name (e.g. "ur5"), or None.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    RobotError
+        ``--path`` names no shipped arm, or example-robot-data lacks its file.
+    """
     from .. import robots
     if args.path:
         from ..robots.urdf import shipped_path

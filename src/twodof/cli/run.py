@@ -28,7 +28,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `run` in the subcommands `sub`."""
+    """Register `run` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_run``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     rn = command(sub, "run", ABOUT,
                         help="run a scenario's digital controllers in the real-time loop against "
                              "the simulated robot")
@@ -66,6 +77,50 @@ MISS_WARNING = 0.05
 
 
 def cmd_run(args):
+    """Run `twodof run`: a scenario's digital controllers in the fixed-rate loop.
+
+    The loop of appendix C against the scenario's robot simulated as hardware
+    (:func:`twodof.runtime.run.prepare_run`), on absolute deadlines (or back to back
+    with ``--no-realtime``), under the safety policy of
+    :func:`twodof.runtime.run.safety_policy`, its log streamed to disk (default a new
+    ``results/<scenario>/run-<controller>-<date>-<time>``, never an existing one). A
+    start line on stderr, then the statistics: cycles, missed deadlines, cycle and
+    wake-up times, the log files. A signal during the loop ends it after the cycle under
+    way, the log complete.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``scenario``, ``rate`` (Hz), ``duration`` (s, default the
+        scenario's), ``controller``, ``log`` (a path without suffix), ``no_realtime``,
+        ``rt_priority``, ``cpu``, ``no_mlock``, ``safe_action`` ("zero", "hold",
+        "stop"), ``max_misses``.
+
+    Returns
+    -------
+    int
+        The exit status: 0; 130 (SIGINT) or 143 (SIGTERM) when a signal stopped the run;
+        2 after a safety stop (one line on stderr each). More than 5 % of the deadlines
+        missed is a warning, not a failure.
+
+    Raises
+    ------
+    CLIError
+        A controller the scenario does not have, a duration and rate that make no cycle
+        or more than 1e8, or a negative ``--max-misses``.
+    ScenarioError
+        An unknown scenario, a cascade entry, or a design that fails.
+    RealtimeError
+        ``--rt-priority`` out of range, or a ``--cpu`` this process may not run on.
+    LogError
+        The log exists, or cannot be written.
+    SafetyError
+        A [safety] table that cannot be applied to the robot.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.4.4, appendix C.
+    """
     loop, policy, duration, log, scn = _prepare(args)
     _hold_signals_after_the_loop()
     rep = loop.run(duration, realtime=not args.no_realtime,

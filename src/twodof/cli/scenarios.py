@@ -11,7 +11,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `scenarios` in the subcommands `sub`."""
+    """Register `scenarios` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_scenarios``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     sc = command(sub, "scenarios", ABOUT,
                         help="list the shipped experiments, or print one to start your own")
     sc.add_argument("--show", metavar="NAME", default=None,
@@ -21,6 +32,26 @@ def add(sub, command):
 
 
 def cmd_scenarios(args):
+    """Run `twodof scenarios`: list the shipped experiments, or print one as TOML.
+
+    The list has a line per shipped scenario: its name, title, figures and
+    controllers (or why it cannot load here, e.g. an arm without the urdf extra).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``show``, a shipped scenario's name to print, or None.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ScenarioError
+        ``--show`` names no shipped scenario.
+    """
     from ..sim.scenario import ScenarioError, available, load_scenario, shipped_text
     if args.show:
         if args.show not in available():

@@ -16,7 +16,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `simulate` in the subcommands `sub`."""
+    """Register `simulate` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_simulate``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     sm = command(sub, "simulate", ABOUT,
                         help="run an experiment: a shipped name or a scenario .toml file")
     sm.add_argument("scenario", help="scenario name (see `twodof scenarios`) or path to a .toml")
@@ -53,6 +64,38 @@ def _metrics_table(results: dict) -> str:
 
 
 def cmd_simulate(args):
+    """Run `twodof simulate`: an experiment (a scenario) with its controllers.
+
+    Each controller asked for runs with divergence marked, not raised
+    (:func:`twodof.sim.scenario.simulate`); its ``<controller>.csv``, ``.mat`` and
+    ``_metrics.json`` go to ``OUT/<scenario file's stem>/`` (``params-<hash>/`` under it
+    for ``--params``). Prints the metrics table, then writes the figure (``--plot``) and
+    the 3D animation (``--animate``, checked before the runs).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``scenario``, ``controller`` (an entry, or "all"), ``out``,
+        ``plot``, ``animate``, ``params`` (``NAME=VALUE,...``: one variant's plant
+        parameters and event values, named as a sweep names them).
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 2 when a loop diverged that the scenario does not expect
+        to (``diverges = true``), or stayed stable when it expects it to diverge (one
+        line on stderr; the results are written either way).
+
+    Raises
+    ------
+    CLIError
+        A controller the scenario does not have, a malformed ``--params``, or an
+        ``--out`` folder holding another scenario's results.
+    ScenarioError
+        An unknown or malformed scenario, or a design that fails.
+    VizError
+        ``--animate`` for an arm that cannot be drawn, or without the viz extra.
+    """
     from .. import plots
     from ..sim.scenario import load_scenario, simulate
     scn = load_scenario(args.scenario)

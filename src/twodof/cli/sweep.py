@@ -13,7 +13,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `sweep` in the subcommands `sub`."""
+    """Register `sweep` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_sweep``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     sw = command(sub, "sweep", ABOUT,
                         help="a scenario over an uncertainty set: metrics of every variant, "
                              "resumable, locally or on Dask")
@@ -32,6 +43,32 @@ def add(sub, command):
 
 
 def cmd_sweep(args):
+    """Run `twodof sweep`: a scenario over an uncertainty set, metrics of every variant.
+
+    :func:`twodof.sweep.run_sweep` into ``--out`` (locally, or on Dask with ``--dask``
+    or ``--scheduler``), resuming a sweep killed before; then the summary, printed and
+    written as ``summary.html``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``file`` (a shipped sweep or a sweep file), ``out``,
+        ``dask``, ``scheduler`` (tcp://HOST:PORT), ``workers``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    CLIError
+        ``--workers`` below 1, pyarrow missing, or an empty ``--out``.
+    SweepError
+        The sweep file cannot be read or fails a check, a folder holding another sweep
+        or one that another sweep is writing into, a chunk that is not this sweep's
+        own, or a scheduler that cannot be reached.
+    """
     from pathlib import Path
 
     from ..sweep import load_sweep, run_sweep

@@ -12,7 +12,18 @@ ABOUT = {
 }
 
 def add(sub, command):
-    """Register `tune` in the subcommands `sub`."""
+    """Register `tune` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_tune``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     tu = command(sub, "tune", ABOUT,
                         help="the interactive design page in the browser: plant, rho, sigma, "
                              "loops, responses, save")
@@ -29,6 +40,33 @@ def add(sub, command):
 
 
 def cmd_tune(args):
+    """Run `twodof tune`: serve the interactive design page until Ctrl-C or SIGTERM.
+
+    :func:`twodof.tune.server.serve`; the browser is opened on the page unless
+    ``--no-browser``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options: ``port`` (0: any free one), ``host``, ``no_browser``,
+        ``max_sessions``, ``dir`` (the folder the page saves and loads controller files
+        in).
+
+    Returns
+    -------
+    int
+        The exit status, 0 (``twodof.cli.main`` makes Ctrl-C 130 and SIGTERM 143).
+
+    Raises
+    ------
+    TuneServerError
+        Bokeh missing, ``--dir`` not a directory, or a port or session count out of
+        range.
+    KeyboardInterrupt
+        Ctrl-C stopped the server.
+    Terminated
+        SIGTERM stopped the server (``twodof.cli._common.Terminated``).
+    """
     import gc
 
     from ..tune import server

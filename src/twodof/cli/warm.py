@@ -16,7 +16,18 @@ ABOUT = {
 
 
 def add(sub, command):
-    """Register `warm` in the subcommands `sub` (`command`: cli._common.command)."""
+    """Register `warm` in the subcommands `sub`: its parser, options and handler.
+
+    The handler, ``cmd_warm``, is set as the parsed options' ``func``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``.
+    """
     w = command(sub, "warm", ABOUT, help="compile ahead the engines of the shipped scenarios")
     w.add_argument("scenario", nargs="*", help="scenario names or .toml files (default: the "
                                                "shipped scenarios)")
