@@ -82,6 +82,9 @@ class ControlLoop:
     Parameters
     ----------
     hardware : HardwareInterface
+        The robot: ``read_state()``, ``write_command(u)`` (N m or N) and its
+        ``joint_names``; a :class:`~twodof.runtime.hardware.SimulatedRobot` runs the
+        cycles compiled.
     controllers : list
         Per joint a digital controller with ``step(r, y, r_dot, y_dot)`` and
         ``reset(y0, r0, u0)`` (Digital2DOF, DigitalPD, DigitalPID), or None
@@ -95,10 +98,23 @@ class ControlLoop:
         Per-joint set-point rate limiters (appendix C).
     log : path, optional
         Streams ``<log>.stream``; writes ``<log>.csv`` and ``<log>.mat`` at the end.
+    names : sequence of str, optional
+        The joints' names in the log (default the hardware's ``joint_names``).
     keep : bool
         Also keep the log in memory (``last_log``).
     block : int
         Rows per streamed block.
+
+    Raises
+    ------
+    LoopError
+        A rate that is not a finite number > 0, a controller count that is not the
+        joint count, a controller without ``step``, ``reset`` and ``T``, a controller
+        period other than 1/rate, or a controller on a locked joint.
+
+    References
+    ----------
+    Bisso (1999), appendix C (Main3.Mod's ``Controller``).
     """
 
     def __init__(self, hardware, controllers, rate: float, setpoint, ramp=None, log=None,
@@ -154,7 +170,25 @@ class ControlLoop:
     def request_switch(self, joint: int, controller, bumpless: bool = True):
         """Replace joint `joint`'s controller at the next cycle (thread-safe; checked now,
         in the caller's thread). With `bumpless`, the new one is reset from the current
-        position, set-point and torque."""
+        position, set-point and torque.
+
+        Parameters
+        ----------
+        joint : int
+            The joint, 0-based.
+        controller : digital controller or None
+            With ``step``, ``reset`` and ``T`` = the loop's period (Digital2DOF,
+            DigitalPD, DigitalPID); None leaves the joint without command (torque 0).
+        bumpless : bool
+            Reset the new controller from the position, set-point and torque of the
+            cycle that applies it (appendix C), so that the torque does not jump.
+
+        Raises
+        ------
+        LoopError
+            `joint` out of range, a controller without step(), reset() and T, a
+            period other than the loop's, or a locked joint.
+        """
         self._check_joint(joint)
         self._check_controller(joint, controller)
         self._pending.append(("switch", joint, controller, bumpless))
@@ -163,7 +197,27 @@ class ControlLoop:
     def request_coefficients(self, joint: int, coefficients):
         """New polynomials (or gains, as Coefficients) for joint `joint` at the next cycle,
         checked now against the controller the joint will have by then (order, layout,
-        period)."""
+        period).
+
+        Applied whole between two samples: a cycle never sees half of them.
+
+        Parameters
+        ----------
+        joint : int
+            The joint, 0-based.
+        coefficients : Coefficients
+            h(z), q(z), k(z) of (B.2) and T (:class:`twodof.control.digital.Coefficients`),
+            of the same order and period as the controller; a PD's or PID's in the
+            layout of (B.4) or (B.6).
+
+        Raises
+        ------
+        LoopError
+            `joint` out of range, no controller on it, or coefficients for another
+            period.
+        DesignError
+            Not Coefficients, another order, or not the layout of the controller's kind.
+        """
         self._check_joint(joint)
         target = self.controllers[joint]
         for what, j, obj, _ in list(self._pending):
@@ -244,6 +298,54 @@ class ControlLoop:
         real-time requests `rt_priority` (SCHED_FIFO), `cpu` (affinity) and `lock_memory`
         (mlockall) apply to this run; a request the OS refuses is a warning in
         ``report.extra["realtime"]``.
+
+        SIGINT and SIGTERM (from the main thread) end the run after the cycle under
+        way; the log is finished either way (:class:`~twodof.runtime.session.Session`).
+
+        Parameters
+        ----------
+        duration : float
+            Loop time to run, s: round(duration / T) cycles (at least one).
+        realtime : bool
+            Wait for each cycle's absolute deadline t0 + k T; False: back to back.
+        start_delay : float
+            s between the end of the set-up and the first deadline.
+        on_start : callable(RealtimeSetup), optional
+            Called once, just before the first cycle.
+        safety : SafetyPolicy, optional
+            Limits, missed deadlines and the safe action for this run.
+        rt_priority : int, optional
+            SCHED_FIFO priority of the loop thread (1..99 on Linux).
+        cpu : int, optional
+            The CPU to pin the loop thread to.
+        lock_memory : bool
+            Lock the process's memory (mlockall) for the run.
+
+        Returns
+        -------
+        LoopReport
+            Cycles run, missed deadlines, cycle-time and wake-up statistics, the log
+            files, how the run stopped and the safety fault, if any.
+
+        Raises
+        ------
+        LoopError
+            A duration that is not > 0 or is less than one period, or a set-point of
+            the wrong shape.
+        RealtimeError
+            A priority out of range or a CPU this process may not run on (before the
+            log is opened).
+        LogError
+            One of the log's files exists (a run never overwrites a log), or the log
+            cannot be written.
+        SafetyError
+            A safety policy that cannot be applied (sizes, signs, an unknown action).
+        HardwareError
+            A torque command that is not finite, or the simulated robot diverged.
+
+        References
+        ----------
+        Bisso (1999), appendix C.
         """
         lock = (rt_priority, cpu, lock_memory)
         s = Session(self, duration, realtime, safety, lock[:2])

@@ -34,6 +34,30 @@ def safety_policy(scn, **overrides):
     changes nothing in the run, while one stall of a loaded machine (100 ms on a shared
     CI runner) would end it. The misses are still counted and reported, and `twodof run`
     warns when more than 5 % of them were missed.
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario: its [safety] table (or none) and, for the holding PD, its design
+        models (:func:`twodof.sim.scenario.design_plants`).
+    **overrides
+        SafetyPolicy fields replacing [safety]'s: ``misses``, ``q_min``, ``q_max``
+        (rad or m), ``qd_max`` (rad/s or m/s), ``stale``, ``action`` ("zero", "hold",
+        "stop"), ``kp`` (N m/rad), ``kd`` (N m s/rad), ``hold_time`` (s); None values
+        ignored.
+
+    Returns
+    -------
+    SafetyPolicy
+        Not yet checked against the robot: the loop does that (SafetyError) before its
+        log is opened.
+
+    Raises
+    ------
+    TypeError
+        An override that is not a SafetyPolicy field.
+    ScenarioError, LinearizeError
+        The design models of the holding PD cannot be made.
     """
     d = dict(scn.safety or {})
     d.update({k: v for k, v in overrides.items() if v is not None})
@@ -60,6 +84,47 @@ def prepare_run(scenario, rate: float = 1000.0, controller: str = "2dof", log=No
     scenario (the scenario's method for 2DOF, (B.4) for PD, (B.6) for PID); the
     plant advances by T per cycle in RK4 steps no longer than the scenario's dt.
     Returns (ControlLoop, Scenario).
+
+    The simulated robot (:class:`~twodof.runtime.hardware.SimulatedRobot`) has the
+    scenario's plant, events, locked joints, friction and sensors, and starts at
+    [simulation] initial_q (default the reference at t = 0); with ``start = "rest"`` the
+    controllers start holding it there (their states reset to the position and the
+    gravity torque). The loop's ``design`` holds each joint's controller file text
+    for the log.
+
+    Parameters
+    ----------
+    scenario : str, path or Scenario
+        As :func:`twodof.sim.scenario.load_scenario` takes it.
+    rate : float
+        The loop rate, Hz: T = 1/rate.
+    controller : str
+        The scenario's controller entry; a per-joint kind (a cascade runs only in
+        `twodof simulate`).
+    log : str or path, optional
+        The log's path without suffix (the loop streams ``<log>.stream``, then writes
+        ``.csv`` and ``.mat``); None: no log.
+    umax : sequence of float, optional
+        Per joint, the controllers' saturation ``|u|`` ≤ umax, N m (N); default the
+        scenario's torque_limit (none: unlimited).
+
+    Returns
+    -------
+    loop, scenario : ControlLoop, Scenario
+
+    Raises
+    ------
+    ScenarioError
+        An unknown scenario or entry, a cascade, a rate that is not a finite number
+        > 0, or a design that fails.
+    HardwareError
+        The plant or its friction or sensors cannot be simulated as hardware.
+    LoopError
+        The loop refuses the controllers.
+
+    References
+    ----------
+    Bisso (1999), sec. 4.4.4, appendix B, (B.4), (B.6), appendix C.
     """
     scn = load_scenario(scenario)
     if not kinds.get(entry_of(scn, controller).kind).per_joint:
@@ -95,7 +160,43 @@ def run_scenario(scenario, rate: float = 1000.0, duration: float | None = None,
                  controller: str = "2dof", log=None, realtime: bool = True, umax=None,
                  **run_options):
     """Prepare and run (with the scenario's safety policy unless `safety` is given);
-    returns (LoopReport, ControlLoop)."""
+    returns (LoopReport, ControlLoop).
+
+    :func:`prepare_run`, then :meth:`ControlLoop.run <twodof.runtime.loop.ControlLoop.run>`.
+
+    Parameters
+    ----------
+    scenario : str, path or Scenario
+        As :func:`twodof.sim.scenario.load_scenario` takes it.
+    rate : float
+        The loop rate, Hz.
+    duration : float, optional
+        Loop time, s (default the scenario's duration).
+    controller : str
+        The scenario's controller entry (a per-joint kind).
+    log : str or path, optional
+        The log's path without suffix; None: no log.
+    realtime : bool
+        Wait for the deadlines (True), or run the cycles back to back.
+    umax : sequence of float, optional
+        Per joint saturation, N m (N); default the scenario's torque_limit.
+    **run_options
+        More arguments of ControlLoop.run: ``safety`` (default :func:`safety_policy`
+        of the scenario), ``start_delay``, ``on_start``, ``rt_priority``, ``cpu``,
+        ``lock_memory``.
+
+    Returns
+    -------
+    report, loop : LoopReport, ControlLoop
+
+    Raises
+    ------
+    ScenarioError, HardwareError, LoopError
+        As :func:`prepare_run`.
+    RealtimeError, LogError, SafetyError
+        As ControlLoop.run: a real-time request that cannot be right, a log that
+        exists, a policy that cannot be applied.
+    """
     loop, scn = prepare_run(scenario, rate, controller, log, umax)
     run_options.setdefault("safety", safety_policy(scn))
     return loop.run(duration or scn.duration, realtime=realtime, **run_options), loop

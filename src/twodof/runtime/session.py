@@ -41,7 +41,36 @@ def _code(c) -> int:
 
 @dataclass(frozen=True)
 class LoopReport:
-    """What a run did: cycles, missed deadlines, cycle-time and wake-up statistics (s)."""
+    """What a run did: cycles, missed deadlines, cycle-time and wake-up statistics (s).
+
+    Attributes
+    ----------
+    cycles : int
+        Cycles run (each one's row is in the log).
+    missed : int
+        Missed deadlines: cycles whose work ended after the next deadline.
+    period : float
+        The loop's period T, s.
+    cycle_time : dict
+        Percentiles of the work per cycle, s: "p50", "p90", "p99", "p99.9", "max",
+        "mean" (empty for no cycle).
+    lateness : dict
+        The same of the wake-up time after the deadline, s.
+    log_files : tuple of str
+        The files written: the stream, .csv and .mat, and ``<log>.fault.json`` after a
+        safety fault.
+    interrupted : bool
+        A signal or KeyboardInterrupt stopped the run.
+    changes_applied : int
+        Requested switches and coefficient changes applied.
+    stop_reason : str
+        "done", "SIGINT", "SIGTERM", "interrupt" or "safety".
+    extra : dict
+        "signals" (the count of signals received), "realtime" (the RealtimeSetup with
+        its warnings), "compiled_cycle" (whether the cycles ran compiled).
+    fault : Fault or None
+        The :class:`~twodof.runtime.safety.Fault` that stopped the controllers.
+    """
 
     cycles: int
     missed: int
@@ -57,6 +86,7 @@ class LoopReport:
 
     @property
     def miss_fraction(self) -> float:
+        """Missed deadlines per cycle run (0 for no cycle)."""
         return self.missed / self.cycles if self.cycles else 0.0
 
 
@@ -69,7 +99,39 @@ def _percentiles(x) -> dict:
 
 
 class Session:
-    """The state of one run of `loop` for N cycles (see the module docstring)."""
+    """The state of one run of `loop` for N cycles (see the module docstring).
+
+    Made by :meth:`twodof.runtime.loop.ControlLoop.run`: the set-up happens here (the
+    set-points of every cycle, the controller bank, the log opened, the buffers and
+    the compiled cycle's arguments), then ``enter``, ``cycles``, ``teardown`` and
+    ``report``.
+
+    Parameters
+    ----------
+    loop : ControlLoop
+        The loop (its hardware, controllers, set-point, log path, pending requests and
+        loop time).
+    duration : float
+        Loop time to run, s: N = round(duration / T) cycles.
+    realtime : bool
+        Wait for the deadlines, or run back to back.
+    safety : SafetyPolicy or None
+        The run's policy; None: a state that is not finite stops the controllers (zero
+        torque), missed deadlines only counted.
+    lock : (int or None, int or None)
+        The real-time requests (rt_priority, cpu), checked before the log is opened.
+
+    Raises
+    ------
+    LoopError
+        A duration not > 0 or under one period, or a set-point of the wrong shape.
+    RealtimeError
+        A priority or CPU that cannot be right.
+    SafetyError
+        A policy that cannot be applied to these joints.
+    LogError
+        A file of the log exists, or it cannot be written.
+    """
 
     def __init__(self, loop, duration, realtime, safety, lock):
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
@@ -165,7 +227,18 @@ class Session:
     def enter(self, start_delay, on_start, lock):
         """Compile (or load) every compiled piece, on copies, before the first deadline and
         before the thread is made real-time; then the real-time set-up, `on_start`, the
-        collector off, and the start time t0."""
+        collector off, and the start time t0.
+
+        Parameters
+        ----------
+        start_delay : float
+            s from now to t0, the first deadline.
+        on_start : callable(RealtimeSetup) or None
+            Called with the real-time set-up once everything is ready.
+        lock : (int or None, int or None, bool)
+            (rt_priority, cpu, lock_memory) for the real-time set-up (a realtime run
+            only); a request the OS refuses is a warning in the set-up.
+        """
         self.loop._warm(self.fast, self.ba, (self.pre, self.u, self.y, self.yd, self.guard,
                                              self._log_block(), self.codes),
                         (self.bio, self.ist, self.fst))
@@ -179,7 +252,19 @@ class Session:
 
     # ------------------------------------------------------------------ cycles
     def cycles(self, sig):
-        """Cycle after cycle until the end, a signal, or the end of a safety stop."""
+        """Cycle after cycle until the end, a signal, or the end of a safety stop.
+
+        Parameters
+        ----------
+        sig : object
+            The loop's signal catcher: its ``stop`` is None, or the name of the signal
+            ("SIGINT", "SIGTERM") that asked the run to stop.
+
+        Raises
+        ------
+        HardwareError
+            A torque command that is not finite, or the simulated robot diverged.
+        """
         self.k, self.waited = 0, None     # waited: the wake-up of cycle k, if waited for
         while self.k < self.N:
             if sig.stop:
@@ -305,7 +390,19 @@ class Session:
 
     # ------------------------------------------------------------------ faults, requests, log
     def after_cycle(self, kk, code):
-        """The loop's work after cycle kk: its safety code, the end of a safety stop."""
+        """The loop's work after cycle kk: its safety code, the end of a safety stop.
+
+        The first fault is recorded; the run then ends ``hold_time`` s after it (at once
+        for the action "stop").
+
+        Parameters
+        ----------
+        kk : int
+            The cycle, an index into this run.
+        code : int
+            Its safety code: 0 none, else reason × 1000 + joint (the reasons of
+            ``twodof.runtime.safety.REASONS``; 4000, 5000 concern the loop).
+        """
         policy = self.policy
         if code > 0 and self.fault is None:
             jj = None if code // 1000 in (4, 5) else code % 1000
@@ -320,19 +417,46 @@ class Session:
 
     def miss_fault(self, kk, count):
         """The K-th missed deadline in a row: the next cycle is safe (flags set), reported
-        when that cycle runs (a run that ends first has applied nothing)."""
+        when that cycle runs (a run that ends first has applied nothing).
+
+        Parameters
+        ----------
+        kk : int
+            The cycle whose deadline was missed K-th in a row.
+        count : int
+            K, the missed deadlines in a row.
+        """
         self.pending_fault = Fault(REASONS[4], None, float(self.t_loop[kk] + self.T), kk + 1,
                                    self.policy.action, f"{count} in a row")
 
     def apply_requests(self, q, r):
-        """The changes requested so far, applied before this cycle."""
+        """The changes requested so far, applied before this cycle.
+
+        A switched controller is reset from these values (bumpless); the bank is packed
+        again if a new controller needs a wider one.
+
+        Parameters
+        ----------
+        q : ndarray, shape (n,)
+            The joints' positions this cycle, rad (m).
+        r : ndarray, shape (n,)
+            The set-points this cycle, rad (m).
+        """
         got, self.bank = self.loop._apply_pending(q, r, self.u, self.codes, self.bank)
         self.applied += got
         self.ba = self.bank.arrays()
         self.python_rows = [j for j in range(self.n) if self.bank.kind[j] == KN.PYTHON]
 
     def flush(self, m, k_first):
-        """The log block's first m rows to the stream and the in-memory log."""
+        """The log block's first m rows to the stream and the in-memory log.
+
+        Parameters
+        ----------
+        m : int
+            Rows of the block to write (a full block, or the last partial one).
+        k_first : int
+            The cycle of its first row, an index into this run.
+        """
         LT, LR, LQ, LQD, LU, LC = self._log_block()
         if self.stream is not None:
             self.stream.put(LT[:m], LR[:m], LQ[:m], LQD[:m], LU[:m], LC[:m].astype(np.int8))
@@ -345,7 +469,14 @@ class Session:
     # ------------------------------------------------------------------ teardown
     def teardown(self, gc_was: bool):
         """Undo the real-time set-up, put the controllers' state back, finish the log (the
-        last partial block, the .csv and .mat) and write the fault record."""
+        last partial block, the .csv and .mat) and write the fault record.
+
+        Parameters
+        ----------
+        gc_was : bool
+            Whether the garbage collector was enabled before the run (it is enabled
+            again if so).
+        """
         loop = self.loop
         realtime_mod.restore(self.rt)
         if gc_was:
@@ -368,6 +499,17 @@ class Session:
             self.files = self.files + (str(fault_log),)
 
     def report(self, signals: int):
+        """The run's :class:`LoopReport`; a safety fault makes the stop reason "safety".
+
+        Parameters
+        ----------
+        signals : int
+            The signals received during the run (``extra["signals"]``).
+
+        Returns
+        -------
+        LoopReport
+        """
         if self.fault is not None and self.reason == "done":
             self.reason = "safety"
         done = self.done
