@@ -42,7 +42,34 @@ DOUBLE_INTEGRATOR = ([1.0], [1.0, 0.0, 0.0])   #: the linearized stages (5.12), 
 @dataclass(frozen=True, eq=False)
 class CascadeController:
     """Link-stage controllers (output w), rotor-stage controllers (output v) and the
-    nominal flexible model used by (5.10) and (5.13)."""
+    nominal flexible model used by (5.10) and (5.13).
+
+    Attributes
+    ----------
+    link : tuple of PolynomialController
+        Per joint, the link stage's controller (h, q, k on the double integrator
+        (5.12)): w from the link reference r and the link position q.
+    rotor : tuple of PolynomialController
+        Per joint, the rotor stage's controller (on the double integrator (5.15)): v
+        from the deflection reference z_d and the deflection z = qM − q.
+    model : FlexibleRobot
+        The nominal flexible model of (5.10) and (5.13): one robot, not a batch.
+    name : str
+        The label in tables and plots.
+    kind : str
+        The controller kind (:mod:`twodof.control.kinds`): "cascade-2dof" or
+        "cascade-pd".
+
+    Raises
+    ------
+    DesignError
+        Not n link and n rotor controllers for the model's n joints, or a model that
+        is a batch of robots.
+
+    References
+    ----------
+    Bisso (1999), sec. 5.3.2, (5.8)–(5.15).
+    """
 
     link: tuple
     rotor: tuple
@@ -75,7 +102,32 @@ class CascadeController:
 
     def output(self, q, qd, z, zd, x1, x2, r, rd, rdd, t=0.0):
         """Reference implementation (numpy) of one evaluation: returns
-        u, z_d, z_d', x1', x2'. The engine's compiled version must agree."""
+        u, z_d, z_d', x1', x2'. The engine's compiled version must agree.
+
+        Parameters
+        ----------
+        q, qd : ndarray, shape (n,)
+            Link positions (rad) and speeds (rad/s).
+        z, zd : ndarray, shape (n,)
+            Deflections z = qM − q (rad) and their speeds (rad/s).
+        x1, x2 : ndarray
+            The link stage's and the rotor stage's controller states, the joints'
+            states one after the other (:meth:`banks`).
+        r, rd, rdd : ndarray, shape (n,)
+            The link reference and its first two derivatives: rad, rad/s, rad/s².
+        t : float
+            Time, s (for a time-varying model).
+
+        Returns
+        -------
+        u : ndarray, shape (n,)
+            The motor torques (5.13), N m.
+        z_d, z_d_dot : ndarray, shape (n,)
+            The deflection reference (5.10), rad, and its derivative, rad/s (zero
+            unless a rotor controller needs it).
+        dx1, dx2 : ndarray
+            The derivatives of `x1` and `x2`.
+        """
         (A1, B1, C1, D1, off1, _), (A2, B2, C2, D2, off2, _) = self.banks()
         rig, K, J = self.model.rigid, self.model.K, self.model.J
         n = self.model.n
@@ -116,6 +168,36 @@ def cascade_2dof(model: FlexibleRobot, rigid_rho=1e9, rigid_sigma=1e4, rotor_rho
     −125.74 ± 125.74j (the −10 beside it is δ_r's root, chosen: the text does not state
     δ_r); with poles="extended" (3.55) the rotor loop (~68 rad/s) is too slow for the
     link loop and the cascade loses stability.
+
+    Parameters
+    ----------
+    model : FlexibleRobot
+        The nominal flexible model (5.10), (5.13).
+    rigid_rho, rigid_sigma : float
+        Output-error weight (3.44) and observer weight (3.51) of the link stage.
+    rotor_rho, rotor_sigma : float
+        The same of the rotor stage.
+    poles : {"separate", "extended"}
+        δ̄F = δF·δ_r (3.56), or the extended factorization (3.55), in both stages.
+    delta_r : sequence of float
+        δ_r(s) for "separate", highest power first (default s + 10); ignored for
+        "extended".
+
+    Returns
+    -------
+    CascadeController
+        Kind "cascade-2dof", the same controller on every joint of each stage.
+
+    Raises
+    ------
+    WeightError
+        A weight that is not a finite number > 0.
+    DesignError
+        A `delta_r` the design refuses (not stable, or of the wrong degree).
+
+    References
+    ----------
+    Bisso (1999), sec. 5.3.3, (3.55), (3.56).
     """
     kw = dict(poles=poles, delta_r=list(delta_r) if poles == "separate" else None)
     link = designer.plant(*DOUBLE_INTEGRATOR, rigid_rho, rigid_sigma, **kw)
@@ -125,7 +207,34 @@ def cascade_2dof(model: FlexibleRobot, rigid_rho=1e9, rigid_sigma=1e4, rotor_rho
 
 
 def cascade_pd(model: FlexibleRobot, rigid_w=20.0, rotor_w=40.0) -> CascadeController:
-    """PD in both stages: Kp = w², Kd = 2w, w = 20 (link) and 40 (rotor) rad/s (sec. 5.3.3)."""
+    """PD in both stages: Kp = w², Kd = 2w, w = 20 (link) and 40 (rotor) rad/s (sec. 5.3.3).
+
+    Each stage's PD is critically damped on its double integrator (5.12), (5.15)
+    (:func:`twodof.pid.pd_from_bandwidth`).
+
+    Parameters
+    ----------
+    model : FlexibleRobot
+        The nominal flexible model (5.10), (5.13).
+    rigid_w : float
+        The link stage's double root, rad/s.
+    rotor_w : float
+        The rotor stage's double root, rad/s.
+
+    Returns
+    -------
+    CascadeController
+        Kind "cascade-pd".
+
+    Raises
+    ------
+    DesignError
+        A bandwidth that is not a finite number > 0.
+
+    References
+    ----------
+    Bisso (1999), sec. 5.3.3.
+    """
     n = model.n
     return CascadeController(link=(pd_from_bandwidth(rigid_w),) * n,
                              rotor=(pd_from_bandwidth(rotor_w),) * n, model=model, name="pd",

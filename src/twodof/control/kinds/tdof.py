@@ -35,7 +35,26 @@ REFERENCES = ("step", "ramp", "sine")
 
 @dataclass(frozen=True)
 class TwoDOFSpec:
-    """Weights and design options of a scenario's 2DOF controllers (per joint)."""
+    """Weights and design options of a scenario's 2DOF controllers (per joint).
+
+    The ``[controllers.2dof]`` table of a scenario, parsed.
+
+    Attributes
+    ----------
+    rho : ndarray, shape (n,)
+        Output-error weights ρ > 0 of (3.44), one per joint.
+    sigma : ndarray, shape (n,)
+        Observer weights σ > 0 of (3.51), one per joint.
+    reference : tuple of str, shape (n,)
+        Per joint the reference modes tracked with zero error: "step", "ramp" or
+        "sine" (the scenario's sine reference's ω of that joint).
+    poles : {"extended", "separate"}
+        δ̄F from the extended factorization (3.55), or δF·δ_r (3.56).
+    delta_r : ndarray, optional
+        δ_r(s) for "separate", highest power first.
+    a_bar : {"product", "lcm"}
+        ā = a·p_r, or the least common multiple of a and p_r (3.53).
+    """
 
     rho: np.ndarray
     sigma: np.ndarray
@@ -46,6 +65,19 @@ class TwoDOFSpec:
 
 
 class TwoDOFKind(PolynomialKind):
+    """The controller kind "2dof": the robust LQR 2DOF controller (3.52)–(3.61).
+
+    Each free joint gets :func:`twodof.designer.plant` (:func:`~twodof.design.lqr_2dof`)
+    on its design model; its digital form is the polynomial kind's difference equation
+    (B.3), refused when its sampled-data loop with a ZOH does not stabilize the design
+    plant; its controller file keeps the plant and the whole design, and loading one
+    checks the identity a k + c h = δ̄F q̂ (3.5), (3.57). Registered on import; the module
+    docstring says the rest.
+
+    References
+    ----------
+    Bisso (1999), sec. 3.6.3, (3.52)–(3.61), Table 4.7; Wolovich (1995).
+    """
     name = "2dof"
     label = "2DOF"
     color = "C0"
