@@ -35,7 +35,23 @@ PARALLEL_TERMS = 512
 
 
 def frozen(x):
-    """A hashable stand-in of a robot's field (arrays by shape, type and bytes)."""
+    """A hashable stand-in of a robot's field (arrays by shape, type and bytes).
+
+    What :meth:`RigidRobot.design_key` is made of: two arrays give equal stand-ins only
+    if they have the same shape, dtype and bytes.
+
+    Parameters
+    ----------
+    x : object
+        An array, a mapping (its items sorted by key), a list or tuple (element by
+        element), or a hashable value (returned as it is).
+
+    Returns
+    -------
+    object
+        A hashable value: ("array", shape, dtype, bytes) for an array, nested tuples
+        for a mapping or sequence.
+    """
     if isinstance(x, np.ndarray):
         return ("array", x.shape, x.dtype.str, x.tobytes())
     if isinstance(x, Mapping):

@@ -36,7 +36,27 @@ _SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
 
 
 def read_urdf(source) -> tuple[str, str]:
-    """(text, where) of a URDF given as a path or as its text."""
+    """(text, where) of a URDF given as a path or as its text.
+
+    Parameters
+    ----------
+    source : str or Path
+        The path of a URDF file, or its text (a string that starts with ``<``, leading
+        whitespace aside).
+
+    Returns
+    -------
+    text : str
+        The URDF's text.
+    where : str
+        The file's path, or "URDF" for a text, to name it in errors.
+
+    Raises
+    ------
+    RobotError
+        No such file, not a regular file, larger than :data:`MAX_BYTES`, not readable as
+        UTF-8, or neither a path nor a string.
+    """
     if isinstance(source, Path) or (isinstance(source, str) and not source.lstrip().startswith("<")):
         p = Path(source)
         if not p.is_file():
@@ -187,7 +207,32 @@ def _check_inertial(ine, name, where):
 
 
 def check_urdf(text: str, where: str, locked) -> ET.Element:
-    """The checks of the module docstring that the XML alone decides."""
+    """The checks of the module docstring that the XML alone decides.
+
+    Parameters
+    ----------
+    text : str
+        The URDF's text.
+    where : str
+        What to call it in errors (a path, or "URDF").
+    locked : collection of str
+        The names of the joints to be held fixed: the joint types and mimic joints
+        twodof cannot model are accepted on them.
+
+    Returns
+    -------
+    xml.etree.ElementTree.Element
+        The parsed ``<robot>`` element.
+
+    Raises
+    ------
+    RobotError
+        The first problem found, naming the link or joint: DOCTYPE or entity
+        declarations, XML that is not well formed, a root that is not ``<robot>``, no
+        links, a link or joint without a name or named twice, a bad ``<inertial>`` or
+        ``<joint>`` (the module docstring), no inertial at all, a link with two parents,
+        links that form a loop or more than one tree.
+    """
     if "<!ENTITY" in text or "<!DOCTYPE" in text:
         raise RobotError(f"{where}: DOCTYPE and entity declarations are not accepted")
     try:
