@@ -414,7 +414,38 @@ def variant_of(scn, values: dict, origin: str = "params"):
     parameters and event values, as a sweep names them: "m1", "event2.torque"): each
     name checked against the scenario, the variant's plant built (so a non-physical one
     is refused before anything is written), and a short tag of the values (for a
-    folder name)."""
+    folder name).
+
+    What ``twodof simulate --params`` runs: one variant of a sweep, named as the sweep
+    names it.
+
+    Parameters
+    ----------
+    scn : Scenario
+        The scenario.
+    values : dict
+        Parameter name -> its value: a robot parameter of the simulated plant (e.g.
+        "m1", kg) or an event value ``event<i>.<key>`` (e.g. "event2.torque", N m;
+        i = 1.. in the scenario's [[events]] order), in the units of the scenario.
+    origin : str
+        What error messages name as the values' source (e.g. "--params").
+
+    Returns
+    -------
+    scenario : Scenario
+        The scenario with the event values replaced.
+    params : dict
+        The robot parameters to apply to its plant (``with_params``).
+    tag : str
+        The first 10 hex digits of the SHA-256 of the sorted name=value pairs.
+
+    Raises
+    ------
+    SweepError
+        An unknown parameter or event value, an event value the event refuses (a
+        negative payload), or a variant plant that is not physical (the first line of
+        the plant's reason).
+    """
     import hashlib
 
     from ..sim.scenario import build_plant
