@@ -11,7 +11,7 @@ once per process:
 - :func:`plant`: the robust LQR 2DOF controller (3.52)–(3.61) of one plant c(s)/a(s)
   (:func:`twodof.design.lqr_2dof`);
 - :func:`joints`: one controller per free joint of a robot, from its models;
-- :func:`per_joint`: one value or one per joint, the door every per-joint weight passes.
+- ``per_joint``: one value or one per joint, the door every per-joint weight passes.
 
 Designs are pure functions of their inputs and immutable, so a cached one is the
 object itself, never a copy. The cache holds the last :data:`CACHE_SIZE` results.
@@ -218,7 +218,7 @@ def joints(plants, rho, sigma, *, names=None, reference="step", w0=None, **choic
         joint: it gets no controller.
     rho, sigma : float or array_like, shape (n,)
         Output-error weight (3.44) and observer weight (3.51): one for every joint or
-        one per joint (:func:`per_joint`).
+        one per joint (``per_joint``).
     names : sequence of str, optional
         The joints' names: each controller is named by its joint (the first 64
         characters) and a failed design names the joint; default: joints by number

@@ -116,6 +116,8 @@ def cmd_run(args):
         The log exists, or cannot be written.
     SafetyError
         A [safety] table that cannot be applied to the robot.
+    HardwareError
+        A torque command that is not finite, or the simulated robot diverged.
 
     References
     ----------

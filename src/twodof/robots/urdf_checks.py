@@ -5,9 +5,10 @@ description with no inertial at all (meshes only), links that form a loop or mor
 one tree; and what Pinocchio's parser (urdfdom) would refuse with lines of its own on
 stderr: a revolute or prismatic joint without ``<limit>``, a limit, effort or velocity
 that is not a finite number (or negative), a missing parent or child, names given twice,
-a link with two parents; and numbers past :data:`MAX_MASS`, :data:`MAX_INERTIA`,
-:data:`MAX_LENGTH`, :data:`MAX_LIMIT`. What only Pinocchio's model tells (a moving link
-without mass once the fixed joints' links are merged, a tree that is not a chain once
+a link with two parents; and numbers past :data:`~twodof.robots.urdf_checks.MAX_MASS`,
+:data:`~twodof.robots.urdf_checks.MAX_INERTIA`, :data:`~twodof.robots.urdf_checks.MAX_LENGTH`,
+:data:`~twodof.robots.urdf_checks.MAX_LIMIT`. What only Pinocchio's model tells (a moving
+link without mass once the fixed joints' links are merged, a tree that is not a chain once
 the locked joints are) :func:`twodof.robots.urdf.from_urdf` checks on that model.
 """
 

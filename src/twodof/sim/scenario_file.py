@@ -28,7 +28,7 @@ def _reader(table, where, origin):
 
 
 def read_toml(text, origin):
-    """The tables of a scenario file's text (:mod:`tomllib`).
+    """The tables of a scenario file's text (``tomllib``).
 
     Parameters
     ----------
