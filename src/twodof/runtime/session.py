@@ -57,8 +57,8 @@ class LoopReport:
     lateness : dict
         The same of the wake-up time after the deadline, s.
     log_files : tuple of str
-        The files written: the stream, .csv and .mat, and ``<log>.fault.json`` after a
-        safety fault.
+        The files written: the .csv and .mat made from the stream (which is then
+        removed), and ``<log>.fault.json`` after a safety fault; () without a log.
     interrupted : bool
         A signal or KeyboardInterrupt stopped the run.
     changes_applied : int
