@@ -38,20 +38,6 @@ numpydoc_docscrape = pytest.importorskip("numpydoc.docscrape")
 
 import twodof  # noqa: E402
 
-#: Modules whose docstrings wait for the second pass: the lead is restructuring them
-#: (issue 22's boundary: cli.py becomes a package, one module per command). Every public
-#: definition in them may fail; an entry is removed when its module passes.
-PENDING_MODULES = {
-    "twodof.cli": "being split into twodof/cli/ (one module per command)",
-    "twodof.sim.scenario": "restructured by the lead",
-    "twodof.robot_design": "restructured by the lead",
-    "twodof.runtime.run": "restructured by the lead",
-    "twodof.runtime.loop": "restructured by the lead",
-    "twodof.control.kinds.tdof": "restructured by the lead",
-    "twodof.control.cascade": "restructured by the lead",
-    "twodof.sim.results": "restructured by the lead",
-}
-
 #: Modules of the engine's and the tools' internals not converted in the first pass
 #: (issue 22 converted the public API first: twodof's top-level names, the library
 #: functions behind the commands, the kind and robot base classes and every registered
@@ -94,7 +80,7 @@ PENDING_INTERNAL = {
     "twodof.viz.mesh": "animation internals",
 }
 
-PENDING = {**PENDING_MODULES, **PENDING_INTERNAL}
+PENDING = PENDING_INTERNAL
 
 
 def _public_modules():
@@ -265,8 +251,7 @@ def test_the_check_finds_an_undocumented_and_an_invented_parameter():
 
 def test_the_public_api_of_the_issue_is_covered_not_pending():
     """The names of twodof's top level, the library functions behind the commands, the
-    kind and robot base classes and the registered kinds are not in the pending list
-    (other than those of the modules the lead restructures)."""
+    kind and robot base classes and the registered kinds are not in the pending list."""
     required = {"twodof.design", "twodof.analysis", "twodof.pid", "twodof.tf",
                 "twodof.errors", "twodof.linearize", "twodof.control.digitize",
                 "twodof.control.kinds.base", "twodof.control.kinds.pd",
@@ -276,5 +261,12 @@ def test_the_public_api_of_the_issue_is_covered_not_pending():
                 "twodof.robots.tv2", "twodof.robots.chain", "twodof.robots.flexible",
                 "twodof.robots.urdf", "twodof.ctrlfile", "twodof.export.c",
                 "twodof.runtime.log", "twodof.sweep.spec", "twodof.sweep.run",
-                "twodof.identify.pipeline", "twodof.identify.excitation"}
+                "twodof.identify.pipeline", "twodof.identify.excitation",
+                # the library behind the commands
+                "twodof.cli", "twodof.designer", "twodof.robot_design", "twodof.sim.scenario",
+                "twodof.sim.scenario_spec", "twodof.sim.scenario_file", "twodof.sim.results",
+                "twodof.runtime.run", "twodof.runtime.loop", "twodof.runtime.session",
+                "twodof.control.cascade", "twodof.control.kinds.tdof", "twodof.report",
+                "twodof.report.sections", "twodof.tune.model", "twodof.tune.page",
+                "twodof.tune.server", "twodof.warm"}
     assert not required & set(PENDING_INTERNAL)
