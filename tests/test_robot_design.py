@@ -282,3 +282,18 @@ def test_design_robot_tells_its_progress(tmp_path, capsys, monkeypatch):
     assert main(["design-robot", "ur5", "--rho", "1e11", "--sigma", "1e4", "--out",
                  str(tmp_path / "ctrl")]) == 0
     assert seen and seen[-1] == 1.0 and seen == sorted(seen) and len(set(seen)) == len(seen)
+
+
+def test_weights_of_the_wrong_length_are_a_weight_error_naming_the_weight():
+    """A library caller gets twodof's error class, as the command line does (a bare
+    ValueError before): rho and sigma a WeightError, w0 a DesignError."""
+    from twodof import designer
+    from twodof.errors import DesignError, WeightError
+    scara = robots.load("scara4")
+    with pytest.raises(WeightError, match=r"rho must be one number or 4 \(one per joint\)"):
+        design_robot(scara, [1e3, 1e3], 1.0)
+    plants = [([1.0], [1.0, 0.0, 0.0])] * 2
+    with pytest.raises(WeightError, match="sigma must be"):
+        designer.joints(plants, 1e3, [1.0, 2.0, 3.0])
+    with pytest.raises(DesignError, match="w0 must be"):
+        designer.joints(plants, 1e3, 1.0, reference="sine", w0=[1.0, 2.0, 3.0])

@@ -277,3 +277,13 @@ def test_a_safety_table_leaves_a_joint_unbounded_with_inf_and_refuses_nan(tmp_pa
     (tmp_path / "c.toml").write_text(base + '\n[safety]\nkp = [inf, 1, 1, 1]\n')
     with pytest.raises(ScenarioError, match="kp: must be finite"):
         load_scenario(tmp_path / "c.toml")
+
+
+def test_an_unknown_safety_override_is_a_safety_error_naming_it():
+    """safety_policy(scn, misess=3) names the misspelt setting (a TypeError from the
+    dataclass before)."""
+    from twodof.runtime.run import safety_policy
+    from twodof.runtime.safety import SafetyError
+    from twodof.sim.scenario import load_scenario
+    with pytest.raises(SafetyError, match=r"unknown safety settings \['misess'\]"):
+        safety_policy(load_scenario("scara-bench"), misess=3)

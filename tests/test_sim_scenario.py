@@ -128,3 +128,11 @@ def test_batch_of_perturbed_robots_is_one_call():
     res = simulate("planar-rigid", "2dof", params={"m2": m2}, record_every=10)
     assert res.q.shape == (50, 1001, 2)
     assert np.all(np.abs(res.e[:, -1]) < 1e-4)     # zero error for every variant
+
+
+def test_saving_a_metrics_only_result_is_an_output_error(tmp_path):
+    """It has no trajectories: twodof's OutputError says so (a bare ValueError before)."""
+    from twodof.errors import OutputError
+    res = twodof.simulate("planar-rigid", "2dof", metrics_only=True)
+    with pytest.raises(OutputError, match="metrics-only result has no trajectories"):
+        res.save_csv(tmp_path / "x.csv")

@@ -27,7 +27,7 @@ import numpy as np
 
 from ._tables import per_joint
 from .design import lqr_2dof
-from .errors import DesignError
+from .errors import DesignError, WeightError
 from .linearize import joint_models
 
 __all__ = ["per_joint", "models", "plant", "joints", "cached", "CACHE_SIZE"]
@@ -241,8 +241,8 @@ def joints(plants, rho, sigma, *, names=None, reference="step", w0=None, **choic
     DesignError
         `reference` neither one nor one per joint, or a joint's design failed (the
         message names the joint).
-    ValueError
-        `rho`, `sigma` or `w0` neither one number nor one per joint.
+    WeightError
+        `rho` or `sigma` neither one number nor one per joint (DesignError for `w0`).
     PlantError, WeightError
         A joint's plant or weight rejected by :func:`twodof.design.lqr_2dof`.
 
@@ -251,11 +251,11 @@ def joints(plants, rho, sigma, *, names=None, reference="step", w0=None, **choic
     Bisso (1999), sec. 3.6.3, (3.52)–(3.61).
     """
     n = len(plants)
-    rho, sigma = per_joint(rho, n, "rho"), per_joint(sigma, n, "sigma")
+    rho, sigma = per_joint(rho, n, "rho", WeightError), per_joint(sigma, n, "sigma", WeightError)
     refs = [reference] * n if isinstance(reference, str) else list(reference)
     if len(refs) != n:
         raise DesignError(f"reference must be one or {n} (one per joint), got {len(refs)}")
-    w0s = [None] * n if w0 is None else per_joint(w0, n, "w0")
+    w0s = [None] * n if w0 is None else per_joint(w0, n, "w0", DesignError)
     out = []
     for j, pl in enumerate(plants):
         if pl is None:

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import analysis as A
 from . import designer
-from .errors import DesignError
+from .errors import DesignError, WeightError
 from .linearize import JointModel
 from .pid import PD, PID, baseline_gains
 
@@ -167,8 +167,8 @@ def design_robot(robot, rho, sigma, *, reference: str = "step", w0=None, locked=
     DesignError
         An unknown `reference`, a sine without `w0`, or a joint's design failed (the
         message names the joint).
-    ValueError
-        `rho`, `sigma` or `w0` neither one number nor one per joint.
+    WeightError
+        `rho` or `sigma` neither one number nor one per joint (DesignError for `w0`).
     PlantError, WeightError
         A joint's model or weight refused by :func:`twodof.design.lqr_2dof`.
     LinearizeError
@@ -179,14 +179,14 @@ def design_robot(robot, rho, sigma, *, reference: str = "step", w0=None, locked=
     Bisso (1999), sec. 2.2, (2.8), (3.52)–(3.61), sec. 4.3.2, Table 4.8.
     """
     n = robot.n
-    rho = designer.per_joint(rho, n, "rho")
-    sigma = designer.per_joint(sigma, n, "sigma")
+    rho = designer.per_joint(rho, n, "rho", WeightError)
+    sigma = designer.per_joint(sigma, n, "sigma", WeightError)
     if reference not in ("step", "ramp", "sine"):
         raise DesignError(f"reference must be step, ramp or sine, got {reference!r}")
     if reference == "sine":
         if w0 is None:
             raise DesignError("a sine reference needs w0 (rad/s), one or one per joint")
-        w0 = designer.per_joint(w0, n, "w0")
+        w0 = designer.per_joint(w0, n, "w0", DesignError)
     locked = tuple(sorted(set(int(j) for j in locked)))
     models = designer.models(robot, progress=progress) if models is None else models
     out = []

@@ -4,6 +4,7 @@ experiment of sec. 4.4.4 without the bench)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -15,7 +16,7 @@ from ..sim.scenario import (ScenarioError, build_controllers, build_plant, desig
                              entry_of, load_scenario)
 from .hardware import SimulatedRobot
 from .loop import ControlLoop
-from .safety import SafetyPolicy
+from .safety import SafetyError, SafetyPolicy
 
 __all__ = ["prepare_run", "run_scenario", "safety_policy"]
 
@@ -54,11 +55,15 @@ def safety_policy(scn, **overrides):
 
     Raises
     ------
-    TypeError
+    SafetyError
         An override that is not a SafetyPolicy field.
     ScenarioError, LinearizeError
         The design models of the holding PD cannot be made.
     """
+    known = {f.name for f in dataclasses.fields(SafetyPolicy)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise SafetyError(f"unknown safety settings {unknown}; known: {sorted(known)}")
     d = dict(scn.safety or {})
     d.update({k: v for k, v in overrides.items() if v is not None})
     d.setdefault("misses", 0)

@@ -12,6 +12,7 @@ import numpy as np
 import scipy.io
 
 from .._io import atomic_write
+from ..errors import OutputError
 from . import layout
 
 __all__ = ["SimResult", "JointMetrics", "BatchMetrics", "finish_metrics"]
@@ -313,7 +314,8 @@ class SimResult:
 
     def _need_trajectories(self):
         if self.meta.get("metrics_only"):
-            raise ValueError("a metrics-only result has no trajectories to save")
+            raise OutputError("a metrics-only result has no trajectories to save (simulate "
+                              "it without metrics_only to save them)")
 
     # ------------------------------------------------------------------ files
     def _columns(self, v=None):
@@ -346,10 +348,8 @@ class SimResult:
 
         Raises
         ------
-        ValueError
-            A metrics-only result (it has no trajectories).
         OutputError
-            The target is a directory, device, FIFO or symbolic link (missing folders
+            A metrics-only result (it has no trajectories), or the target is a directory, device, FIFO or symbolic link (missing folders
             are created).
         """
         path = Path(path)
@@ -387,10 +387,8 @@ class SimResult:
 
         Raises
         ------
-        ValueError
-            A metrics-only result (it has no trajectories).
         OutputError
-            The target is a directory, device, FIFO or symbolic link (missing folders
+            A metrics-only result (it has no trajectories), or the target is a directory, device, FIFO or symbolic link (missing folders
             are created).
         """
         self._need_trajectories()
