@@ -112,18 +112,11 @@ def _parameter_file(name: str) -> dict:
     return tomllib.loads(text)
 
 
-@dataclass(frozen=True, eq=False)
-class RigidRobot:
-    """Base of the rigid robot models (2.1): H(q) q'' + C(q, q') q' + G(q) + Td = u.
-
-    Subclasses give H, C q', G through a compiled kernel registered with
-    :func:`twodof.robots.registry.robot_kind`; everything else (energies, inverse and
-    forward dynamics, Christoffel symbols, batches of variants) is computed here from it.
-    Use :func:`twodof.robots.load` or :func:`twodof.robots.from_urdf` to make one.
-
-    Parameters
-    ----------
-    params : Mapping[str, float or ndarray]
+#: the constructor's fields every robot kind takes (RigidRobot's), and what a bad one
+#: raises: a kind's class docstring writes ``%(robot_fields)s`` and ``%(robot_raises)s``
+#: (scipy's doccer convention) instead of copying them
+ROBOT_DOC = {
+    "robot_fields": """    params : Mapping[str, float or ndarray]
         Physical parameters in SI units (kg, m, kg m², m/s²), including gravity ``g``;
         arrays make a batch of robot variants. Read-only once made.
     joint_types : tuple of {"R", "P"}
@@ -136,13 +129,37 @@ class RigidRobot:
     name : str
         The model's name.
     source : str
-        Where the parameter values come from.
-
-    Raises
+        Where the parameter values come from.""",
+    "robot_raises": """    Raises
     ------
     RobotError
         A parameter missing, not a finite number, or negative where it is a mass, length
-        or inertia.
+        or inertia.""",
+}
+
+
+def _fill_doc(cls):
+    """Put the shared sections of :data:`ROBOT_DOC` into `cls`'s docstring."""
+    if cls.__doc__ and "%(robot_" in cls.__doc__:
+        cls.__doc__ = cls.__doc__.replace("%(robot_fields)s", ROBOT_DOC["robot_fields"].strip()
+                                          ).replace("%(robot_raises)s",
+                                                    ROBOT_DOC["robot_raises"].strip())
+
+
+@dataclass(frozen=True, eq=False)
+class RigidRobot:
+    """Base of the rigid robot models (2.1): H(q) q'' + C(q, q') q' + G(q) + Td = u.
+
+    Subclasses give H, C q', G through a compiled kernel registered with
+    :func:`twodof.robots.registry.robot_kind`; everything else (energies, inverse and
+    forward dynamics, Christoffel symbols, batches of variants) is computed here from it.
+    Use :func:`twodof.robots.load` or :func:`twodof.robots.from_urdf` to make one.
+
+    Parameters
+    ----------
+    %(robot_fields)s
+
+    %(robot_raises)s
 
     References
     ----------
@@ -195,6 +212,10 @@ class RigidRobot:
         object.__setattr__(self, "joint_limits", lim)
         object.__setattr__(self, "joint_types", tuple(self.joint_types))
         object.__setattr__(self, "joint_names", tuple(self.joint_names))
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        _fill_doc(cls)
 
     # ------------------------------------------------------------------ model
     @property
@@ -577,6 +598,9 @@ class RigidRobot:
         shape = self.batch_shape
         batch = f", batch={shape}" if shape else ""
         return f"<{type(self).__name__} {self.name!r} n={self.n}{batch}>"
+
+
+_fill_doc(RigidRobot)
 
 
 def _rows(P, nb):

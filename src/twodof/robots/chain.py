@@ -522,20 +522,7 @@ class ChainRobot(RigidRobot):
 
     Parameters
     ----------
-    params : Mapping[str, float or ndarray]
-        Physical parameters in SI units (kg, m, kg m², m/s²), including gravity ``g``;
-        arrays make a batch of robot variants. Read-only once made.
-    joint_types : tuple of {"R", "P"}
-        Revolute or prismatic, per joint.
-    joint_names : tuple of str
-        The joints' names.
-    joint_limits : array_like, shape (n, 2)
-        Joint ranges (rad or m) over which configuration-dependent terms are
-        bounded for the linear models (2.3).
-    name : str
-        The model's name.
-    source : str
-        Where the parameter values come from.
+    %(robot_fields)s
     link_names : tuple of str
         The link each joint moves, its fixed children merged in.
     effort_limits : tuple of float
