@@ -80,6 +80,21 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpF
 
 # ------------------------------------------------------------------ argument parsing
 
+#: the parameters of every command module's ``add`` (filled in by :func:`add_doc`)
+ADD_PARAMETERS = """sub : argparse._SubParsersAction
+        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
+    command : callable
+        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
+        parser with the help format and its description from ``ABOUT``."""
+
+
+def add_doc(add):
+    """A command module's ``add``, its docstring's ``%(add_parameters)s`` filled in (the
+    same two parameters in every module: written once)."""
+    add.__doc__ = add.__doc__.replace("%(add_parameters)s", ADD_PARAMETERS)
+    return add
+
+
 def parse_coefficients(text: str, name: str) -> list[float]:
     """Coefficients from "4.2359 0 0", "4.2359,0,0" or "[4.2359, 0, 0]" (twodof._text)."""
     return _text.parse_coefficients(text, name, CLIError)

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from ._common import add_doc
+
 ABOUT = {
     "accept": (
         'Check a hand-edited controller file with every check a load runs (schema, the '
         "design identity, the kind's layout) and write its [check] hash anew."),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `accept` in the subcommands `sub`: its parser, options and handler.
 
@@ -15,11 +19,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     ac = command(sub, "accept", ABOUT,
                         help="check a hand-edited controller file and re-write its [check]")

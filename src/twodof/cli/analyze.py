@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from ._common import PLOT_FORMATS, _floats, _plot_path, _poly_text, _positive
+from ._common import add_doc, PLOT_FORMATS, _floats, _plot_path, _poly_text, _positive
 from .design import _add_design_args, _design_from_args, _design_text, design_summary
 
 ABOUT = {
@@ -15,6 +15,8 @@ ABOUT = {
         'the same plant, and a figure of |L|, |S|, |C| and |W_s|.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `analyze` in the subcommands `sub`: its parser, options and handler.
 
@@ -22,11 +24,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     a = command(sub, "analyze", ABOUT,
                        help="loop analysis of a design (margins, ||S||inf, disturbance check)")

@@ -6,7 +6,7 @@ import json
 import re
 import sys
 
-from ._common import CLIError, _poly_text, _positive, _roots_text, parse_coefficients
+from ._common import add_doc, CLIError, _poly_text, _positive, _roots_text, parse_coefficients
 
 ABOUT = {
     "design": (
@@ -18,6 +18,8 @@ ABOUT = {
         'checked) for discretize, export and run.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `design` in the subcommands `sub`: its parser, options and handler.
 
@@ -25,11 +27,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     d = command(sub, "design", ABOUT,
                        help="design a robust LQR 2DOF controller for a plant c(s)/a(s)")

@@ -6,7 +6,7 @@ import json
 import os
 import re
 
-from ._common import (
+from ._common import (add_doc, 
     EXIT_USAGE,
     CLIError,
     Progress,
@@ -25,6 +25,8 @@ ABOUT = {
         '--out.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `design-robot` in the subcommands `sub`: its parser, options and handler.
 
@@ -32,11 +34,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     dr = command(sub, "design-robot", ABOUT,
                         help="design every joint of an arm (a URDF or a shipped robot): "

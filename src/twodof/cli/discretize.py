@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import METHODS, _poly_text, _positive
+from ._common import add_doc, METHODS, _poly_text, _positive
 
 ABOUT = {
     "discretize": (
@@ -11,6 +11,8 @@ ABOUT = {
         'export and run).'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `discretize` in the subcommands `sub`: its parser, options and handler.
 
@@ -18,11 +20,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     z = command(sub, "discretize", ABOUT,
                        help="digital equivalent of a controller file (Table B.1 methods)")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 
-from ._common import (
+from ._common import (add_doc, 
     CLIError,
     Progress,
     _command_text,
@@ -21,6 +21,8 @@ ABOUT = {
         'scenario that runs it under a baseline controller.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `excite` in the subcommands `sub`: its parser, options and handler.
 
@@ -29,11 +31,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     ex = command(sub, "excite", ABOUT, legend=IDENTIFY_HELP[IDENTIFY_HELP.index(
                       "How to excite it safely"):],

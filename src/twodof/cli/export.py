@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from ._common import add_doc
+
 ABOUT = {
     "export": (
         'Generate C code (a .h and a .c) of a digital controller file: its difference '
         'equations in the form (B.3) or direct, with the coefficients as saved.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `export` in the subcommands `sub`: its parser, options and handler.
 
@@ -15,11 +19,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     x = command(sub, "export", ABOUT,
                        help="generate C code of a digital controller file")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ._common import CLIError, _command_text, _positive, _robot_and_lock
+from ._common import add_doc, CLIError, _command_text, _positive, _robot_and_lock
 
 ABOUT = {
     "identify": (
@@ -14,6 +14,8 @@ ABOUT = {
         'box and a page (index.html) into --out.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `identify` in the subcommands `sub`: its parser, options and handler.
 
@@ -22,11 +24,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     idp = command(sub, "identify", ABOUT, legend=IDENTIFY_HELP,
                    help="identify a robot's masses, inertias and friction from a logged "

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import _Parser
+from ._common import add_doc, _Parser
 
 ABOUT = {
     "log": (
@@ -10,6 +10,8 @@ ABOUT = {
         'run).'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `log convert` in the subcommands `sub`: its parser, options and handler.
 
@@ -17,11 +19,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     lg = command(sub, "log", ABOUT, help="run logs: make the .csv and .mat "
                                                           "of a streamed log")

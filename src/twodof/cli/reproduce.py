@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ._common import add_doc
+
 import sys
 
 ABOUT = {
@@ -11,6 +13,8 @@ ABOUT = {
         'claim of the text with its evidence class and numbers.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `reproduce` in the subcommands `sub`: its parser, options and handler.
 
@@ -18,11 +22,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     r = command(sub, "reproduce", ABOUT,
                        help="recompute the dissertation's tables and figures into a report")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ._common import add_doc
+
 ABOUT = {
     "robots": (
         "List the robots twodof ships (the dissertation's planar and SCARA arms, and "
@@ -9,6 +11,8 @@ ABOUT = {
         'copy and edit.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `robots` in the subcommands `sub`: its parser, options and handler.
 
@@ -16,11 +20,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     rb = command(sub, "robots", ABOUT,
                         help="list the robots twodof ships, or print a shipped arm's URDF path")

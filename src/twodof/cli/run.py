@@ -6,7 +6,7 @@ import signal
 import sys
 import time
 
-from ._common import (
+from ._common import (add_doc, 
     EXIT_INT,
     EXIT_TERM,
     EXIT_USAGE,
@@ -27,6 +27,8 @@ ABOUT = {
         'percent); --max-misses K makes K in a row a safety fault.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `run` in the subcommands `sub`: its parser, options and handler.
 
@@ -34,11 +36,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     rn = command(sub, "run", ABOUT,
                         help="run a scenario's digital controllers in the real-time loop against "

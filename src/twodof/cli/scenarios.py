@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ._common import add_doc
+
 import sys
 
 ABOUT = {
@@ -10,6 +12,8 @@ ABOUT = {
         'print one as TOML to start your own.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `scenarios` in the subcommands `sub`: its parser, options and handler.
 
@@ -17,11 +21,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     sc = command(sub, "scenarios", ABOUT,
                         help="list the shipped experiments, or print one to start your own")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ._common import CLIError, Progress, results_dir, safe_name
+from ._common import add_doc, CLIError, Progress, results_dir, safe_name
 
 ABOUT = {
     "simulate": (
@@ -15,6 +15,8 @@ ABOUT = {
         'and _metrics.json, and prints the metrics (settling band 1e-4 rad).'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `simulate` in the subcommands `sub`: its parser, options and handler.
 
@@ -22,11 +24,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     sm = command(sub, "simulate", ABOUT,
                         help="run an experiment: a shipped name or a scenario .toml file")

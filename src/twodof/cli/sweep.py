@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import CLIError
+from ._common import add_doc, CLIError
 
 ABOUT = {
     "sweep": (
@@ -12,6 +12,8 @@ ABOUT = {
         'summary.html into --out.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `sweep` in the subcommands `sub`: its parser, options and handler.
 
@@ -19,11 +21,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     sw = command(sub, "sweep", ABOUT,
                         help="a scenario over an uncertainty set: metrics of every variant, "

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import Terminated
+from ._common import add_doc, Terminated
 
 ABOUT = {
     "tune": (
@@ -11,6 +11,8 @@ ABOUT = {
         'responses, a baseline, simulate, save and load. Ctrl-C stops it.'),
 }
 
+
+@add_doc
 def add(sub, command):
     """Register `tune` in the subcommands `sub`: its parser, options and handler.
 
@@ -18,11 +20,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     tu = command(sub, "tune", ABOUT,
                         help="the interactive design page in the browser: plant, rho, sigma, "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ._common import CLIError
+from ._common import add_doc, CLIError
 
 ABOUT = {
     "warm": (
@@ -15,6 +15,7 @@ ABOUT = {
 }
 
 
+@add_doc
 def add(sub, command):
     """Register `warm` in the subcommands `sub`: its parser, options and handler.
 
@@ -22,11 +23,7 @@ def add(sub, command):
 
     Parameters
     ----------
-    sub : argparse._SubParsersAction
-        The ``twodof`` parser's subcommands (its ``add_subparsers()``).
-    command : callable
-        ``twodof.cli._common.command(sub, name, about, legend="", **kw)``: a command's
-        parser with the help format and its description from ``ABOUT``.
+    %(add_parameters)s
     """
     w = command(sub, "warm", ABOUT, help="compile ahead the engines of the shipped scenarios")
     w.add_argument("scenario", nargs="*", help="scenario names or .toml files (default: the "
