@@ -122,6 +122,21 @@ def select(pg, key, value):
         changed(pg, lambda: box.select_option(value))
 
 
+def wait_for(pg, elem_id, ok, timeout=60.0):
+    """Wait until the text of `elem_id` satisfies `ok` (the page's state, not a delay)."""
+    end = time.monotonic() + timeout
+    text = None
+    while time.monotonic() < end:
+        try:
+            text = shown(pg, elem_id)
+            if ok(text):
+                return text
+        except playwright.Error:
+            pass
+        time.sleep(0.02)
+    raise AssertionError(f"#{elem_id} did not reach the expected state: {text!r}")
+
+
 def shown(pg, elem_id) -> str:
     return pg.locator(f"#{elem_id}").inner_text()
 
@@ -285,9 +300,13 @@ def test_a_urdf_of_ones_own_gives_the_joint_model_of_the_same_arm(page, server):
     work = server[1]
     (work / "arm.urdf").write_text(planar2_urdf(robots.load("planar2", "nominal").params))
     select(page, "source", "robot joint")
-    page.locator(".tune-robot select").select_option("URDF file…")
+    # each change waits for its own evaluation: the URDF's joints are offered by the
+    # evaluation after the file's name, and a joint chosen before it would be reset
+    changed(page, lambda: page.locator(".tune-robot select").select_option("URDF file…"))
     set_text(page, "urdf", "arm.urdf")
+    wait_for(page, "plant_label", lambda t: t.startswith("arm.urdf joint 1"))
     select(page, "joint", "2")
+    wait_for(page, "plant_label", lambda t: t.startswith("arm.urdf joint 2"))
     num, den, label = M.robot_plant(str(work / "arm.urdf"), 1)
     # the hand-written planar2 kernel's joint model (4.6), independent of the URDF route,
     # with the URDF's standard gravity 9.81 m/s² (planar2's parameter file has 9.8)
