@@ -732,3 +732,29 @@ def test_warm_compiles_one_scenario_per_engine(tmp_path, monkeypatch, capsys):
     assert ran == ["planar-rigid", "ch3-example"]
     assert "compiled   2 engines" in capsys.readouterr().out
     one_line(["warm", "--jobs", "0"], capsys, "--jobs must be >= 1")
+
+
+LATE_SIGINT = """
+import os, signal, sys, time
+class Late:                          # deleted while the interpreter finalizes
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.2)
+late = Late()
+sys.argv = ["twodof", "robots"]
+{entry}
+"""
+
+
+@pytest.mark.parametrize("entry", [
+    "import runpy; runpy.run_module('twodof.cli', run_name='__main__')",
+    "from twodof._start import main; sys.exit(main())",
+])
+def test_a_signal_while_python_finalizes_does_not_change_the_exit_status(entry):
+    """Once the command's status is decided, SIGINT and SIGTERM are ignored: Python's
+    finalization puts back the default action of a signal with a Python handler, and a
+    second Ctrl-C landing there killed the run (status -2, not the 130 of the first:
+    seen in test_signals_at_random_times_lose_at_most_one_block)."""
+    p = subprocess.run([sys.executable, "-c", LATE_SIGINT.format(entry=entry)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, (p.returncode, p.stderr)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import signal
 
-__all__ = ["hold", "release", "held"]
+__all__ = ["hold", "release", "held", "ignore_at_exit"]
 
 #: the signals that arrived while held, in order
 held: list[int] = []
@@ -34,3 +34,12 @@ def release(on_sigterm) -> int | None:
     first = held[0] if held else None
     held.clear()
     return first
+
+
+def ignore_at_exit() -> None:
+    """SIGINT and SIGTERM ignored from here to the process's end, once the command's exit
+    status is decided: Python's finalization puts back the default action of every signal
+    with a Python handler, and a second Ctrl-C landing there would kill the process
+    (status -2) instead of letting it exit with its own (130 after the first)."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)

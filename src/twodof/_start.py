@@ -11,7 +11,7 @@ Standard library only, and nothing else runs before the hold.
 
 from __future__ import annotations
 
-from ._signals import hold
+from ._signals import hold, ignore_at_exit
 
 __all__ = ["main"]
 
@@ -20,4 +20,6 @@ def main() -> int:
     """The ``twodof`` console script."""
     hold()
     from .cli import main as cli_main
-    return cli_main()
+    code = cli_main()
+    ignore_at_exit()                # the status is decided: a late signal must not change it
+    return code

@@ -8,4 +8,6 @@ import sys  # noqa: E402
 
 from twodof.cli import main  # noqa: E402
 
-sys.exit(main())
+code = main()
+_signals.ignore_at_exit()           # the status is decided: a late signal must not change it
+sys.exit(code)
