@@ -642,7 +642,10 @@ def _new_work(plant, st, bi):
                 plant.DL, st.SS[bi], _has_sensors(plant.SEN, plant.DL))
 
 
-@njit(cache=True)
+# _run_work and _member are inlined into their callers at numba's level (inline="always"):
+# as separate functions each re-optimized the whole of _integrate linked below it, and a
+# first compile took ~2.5 s longer (13.6 s against 11 s for planar2 on this machine)
+@njit(cache=True, inline="always")
 def _run_work(plant, ctrl, dr, st, rec, met, wk, bi):
     """Prepare member bi's constants into wk and integrate the segment."""
     if wk.sensed and ctrl.ns != 0:
@@ -655,7 +658,7 @@ def _run_work(plant, ctrl, dr, st, rec, met, wk, bi):
     _integrate(ctrl, dr, st, rec, met, wk, bi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _member(plant, ctrl, dr, st, rec, met, bi):
     """Allocate member bi's work arrays, prepare its constants, integrate."""
     if st.status[bi, 0] != 0:
