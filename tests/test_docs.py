@@ -58,6 +58,7 @@ def test_the_site_builds_with_warnings_as_errors(tmp_path):
         page = out / "auto_examples" / (ex.stem + ".html")
         assert page.is_file(), page
         assert list((out / "_images").glob(f"sphx_glr_{ex.stem}_*.png")), ex.stem
+    _a_newcomer_finds_the_four_answers_within_two_clicks(out)
     # the CLI reference is generated from the parser: every command is on the page
     from twodof.cli import build_parser
     cli = (out / "cli.html").read_text()
@@ -135,3 +136,53 @@ def test_a_guide_code_block_runs(code, tmp_path):
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        env=_env(), cwd=tmp_path, timeout=600)
     assert p.returncode == 0, p.stderr[-3000:]
+
+
+#: issue 22: what a newcomer must find from the front page within two clicks, each as
+#: (what, a test of a page's text, and the anchor the link must name, if any)
+FOUR_ANSWERS = [
+    ("a controller for one's own transfer function",
+     lambda t: "lqr_2dof(" in t and "num" in t and "den" in t, None),
+    ("one's own URDF", lambda t: "from_urdf" in t and "<robot" in t.replace("&lt;", "<"),
+     None),
+    ("the scenario file format", lambda t: "[reference]" in t and "[robot]" in t,
+     "scenario-files"),
+    ("what twodof run promises about deadlines and logs",
+     lambda t: "deadline" in t and "log" in t and "twodof run" in t, None),
+]
+
+
+def _links(html_path):
+    import re
+    text = html_path.read_text(encoding="utf-8")
+    return [h for h in re.findall(r'href="([^"#]*\.html)(?:#([^"]*))?"', text)]
+
+
+def _a_newcomer_finds_the_four_answers_within_two_clicks(out):
+    """From index.html, following the site's own links (no search box), each answer is
+    on a page at most two clicks away (and the scenario format at its anchor)."""
+    import html as _html
+    import re
+    front = out / "index.html"
+    pages = {front: 0}
+    frontier = [front]
+    anchors = {}
+    for depth in (1, 2):
+        nxt = []
+        for page in frontier:
+            for href, anchor in _links(page):
+                target = (page.parent / href).resolve()
+                if target.is_file() and out.resolve() in target.parents:
+                    anchors.setdefault(target, set()).add(anchor)
+                    if target not in pages:
+                        pages[target] = depth
+                        nxt.append(target)
+        frontier = nxt
+    texts = {p: _html.unescape(re.sub(r"<[^>]+>", " ", p.read_text(encoding="utf-8")))
+             for p in pages}
+    for what, found, anchor in FOUR_ANSWERS:
+        hits = [p for p, t in texts.items() if found(t)
+                and (anchor is None or anchor in anchors.get(p, ()))]
+        assert hits, f"{what}: on no page within two clicks of the front page"
+        if anchor is not None:
+            assert any(f'id="{anchor}"' in p.read_text(encoding="utf-8") for p in hits), anchor
