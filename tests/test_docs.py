@@ -59,6 +59,7 @@ def test_the_site_builds_with_warnings_as_errors(tmp_path):
         assert page.is_file(), page
         assert list((out / "_images").glob(f"sphx_glr_{ex.stem}_*.png")), ex.stem
     _a_newcomer_finds_the_four_answers_within_two_clicks(out)
+    _three_pages_look_right_in_a_browser(out, tmp_path)
     # the CLI reference is generated from the parser: every command is on the page
     from twodof.cli import build_parser
     cli = (out / "cli.html").read_text()
@@ -139,14 +140,14 @@ def test_a_guide_code_block_runs(code, tmp_path):
 
 
 #: issue 22: what a newcomer must find from the front page within two clicks, each as
-#: (what, a test of a page's text, and the anchor the link must name, if any)
+#: (what, a test of a page's text, and the heading a link's anchor must land on, if any)
 FOUR_ANSWERS = [
     ("a controller for one's own transfer function",
      lambda t: "lqr_2dof(" in t and "num" in t and "den" in t, None),
     ("one's own URDF", lambda t: "from_urdf" in t and "<robot" in t.replace("&lt;", "<"),
      None),
     ("the scenario file format", lambda t: "[reference]" in t and "[robot]" in t,
-     "scenario-files"),
+     "Scenario files"),
     ("what twodof run promises about deadlines and logs",
      lambda t: "deadline" in t and "log" in t and "twodof run" in t, None),
 ]
@@ -180,9 +181,64 @@ def _a_newcomer_finds_the_four_answers_within_two_clicks(out):
         frontier = nxt
     texts = {p: _html.unescape(re.sub(r"<[^>]+>", " ", p.read_text(encoding="utf-8")))
              for p in pages}
-    for what, found, anchor in FOUR_ANSWERS:
+    def lands_on(page, heading):
+        raw = page.read_text(encoding="utf-8")
+        return any(a and re.search(rf'id="{re.escape(a)}"[^<]*>\s*(<[^>]+>\s*)*'
+                                   rf'{re.escape(heading)}', raw)
+                   for a in anchors.get(page, ()))
+    for what, found, heading in FOUR_ANSWERS:
         hits = [p for p, t in texts.items() if found(t)
-                and (anchor is None or anchor in anchors.get(p, ()))]
+                and (heading is None or lands_on(p, heading))]
         assert hits, f"{what}: on no page within two clicks of the front page"
-        if anchor is not None:
-            assert any(f'id="{anchor}"' in p.read_text(encoding="utf-8") for p in hits), anchor
+
+
+#: Debian's libjs-mathjax (MathJax 2): the site loads MathJax 3 from its CDN, which a
+#: machine without network cannot reach; the check renders the same TeX with this copy
+MATHJAX = Path("/usr/share/javascript/mathjax/MathJax.js")
+#: Sphinx marks the page mathjax_ignore and each formula "math" (MathJax 3's
+#: processHtmlClass); MathJax 2 is told the same with its processClass
+V2_CONFIG = ('type="text/x-mathjax-config">MathJax.Hub.Config({tex2jax: {processClass: '
+             '"math|tex2jax_process"}});</script><script ')
+SHOWN = {"front": "index.html", "reference": "reference/generated/twodof.design.html",
+         "gallery": "auto_examples/plot_03_planar_pd_pid_2dof.html", "method": "method.html"}
+
+
+def _three_pages_look_right_in_a_browser(out, tmp_path):
+    """Issue 22: the front page, a reference page and a gallery page (and the method's
+    page, the one with the most math) in headless Chromium: every formula typeset (no
+    TeX left in the text), every figure loaded, no reST markup shown; the screenshots
+    stay in the test's folder (``shot-*.png``) for a person to look at."""
+    chromium = os.environ.get("TWODOF_CHROMIUM") or shutil.which("chromium")
+    playwright = pytest.importorskip("playwright.sync_api")
+    if not chromium or not MATHJAX.is_file():
+        pytest.skip("the page check needs Debian's chromium and libjs-mathjax")
+    local = f"{MATHJAX.as_uri()}?config=TeX-AMS-MML_HTMLorMML"
+    with playwright.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=chromium,
+                                     args=["--headless", "--no-sandbox", "--disable-gpu"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        requests = []
+        page.on("request", lambda r: requests.append(r.url))
+        for name, rel in SHOWN.items():
+            html = (out / rel).read_text(encoding="utf-8")
+            cdn = re.search(r'src="(https://cdn\.jsdelivr\.net/npm/mathjax@3[^"]*)"', html)
+            shown = out / rel.replace(".html", ".local.html")
+            if cdn:                     # v3's config (processHtmlClass) in v2's words
+                html = html.replace(cdn.group(0), V2_CONFIG + f'src="{local}"', 1)
+            shown.write_text(html, encoding="utf-8")
+            page.goto(shown.as_uri())
+            page.wait_for_load_state("load")
+            if cdn:                     # MathJax 2 says when it has typeset the page
+                page.wait_for_function("() => window.MathJax && MathJax.Hub && "
+                                       "MathJax.Hub.queue.pending === 0 && "
+                                       "MathJax.Hub.queue.running === 0", timeout=120_000)
+            text = page.inner_text("article")
+            for raw in ("\\frac", "\\(", "\\[", ":func:`", ":class:`", ".. math::",
+                        "``"):
+                assert raw not in text, (name, raw)
+            broken = page.evaluate("() => [...document.images].filter(i => !i.complete || "
+                                   "i.naturalWidth === 0).map(i => i.src)")
+            assert not broken, (name, broken)
+            page.screenshot(path=str(tmp_path / f"shot-{name}.png"))
+        browser.close()
+    assert not [u for u in requests if u.startswith(("http:", "https:"))], requests
