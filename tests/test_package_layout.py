@@ -180,13 +180,14 @@ def test_the_developer_guide_names_only_modules_that_exist():
     """docs/develop.md is kept true: every module or folder it names in `code` (a.py,
     a/b.py, a/) is one of src/twodof/ (or the repository's tests/ and docs/)."""
     import re
-    root = SRC.parents[1]
+    root = Path(__file__).resolve().parents[1]      # the checkout (twodof may be installed)
+    pkg = root / "src" / "twodof"
     text = (root / "docs" / "develop.md").read_text()
     names = set(re.findall(r"`([A-Za-z_][\w/]*\.py|[A-Za-z_][\w]*/)`", text))
     names |= set(re.findall(r"(?<![\w/.`])([a-z_]+/[a-z_]+\.py|[a-z_]+\.py)(?![\w])", text))
     assert len(names) > 20, names
     missing = [n for n in sorted(names)
-               if not any((base / n).exists() for base in (SRC, SRC.parent, root, SRC / "sim",
-                                                          SRC / "runtime", SRC / "robots",
-                                                          SRC / "control"))]
+               if not any((base / n).exists() for base in (pkg, pkg.parent, root, pkg / "sim",
+                                                          pkg / "runtime", pkg / "robots",
+                                                          pkg / "control"))]
     assert not missing, missing
