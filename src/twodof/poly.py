@@ -36,6 +36,18 @@ EPS = np.finfo(float).eps
 def as_poly(p, name: str = "polynomial") -> np.ndarray:
     """Return `p` as a trimmed float coefficient array, highest power first.
 
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first; a scalar is a constant polynomial.
+    name : str
+        What `p` is, for the error message ("denominator", "h", ...).
+
+    Returns
+    -------
+    ndarray
+        A new 1-D float array without leading zeros (:func:`trim`).
+
     Raises
     ------
     PolynomialError
@@ -58,7 +70,21 @@ def as_poly(p, name: str = "polynomial") -> np.ndarray:
 
 
 def trim(p, rtol: float = 0.0) -> np.ndarray:
-    """Strip leading coefficients with |p_i| <= rtol·max|p| (exact zeros by default)."""
+    """Strip leading coefficients with |p_i| <= rtol·max|p| (exact zeros by default).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first.
+    rtol : float
+        Relative threshold: 0 strips exact zeros only.
+
+    Returns
+    -------
+    ndarray
+        A copy from the first coefficient above the threshold on; ``[0.0]`` for an
+        empty or all-zero `p`. Inner and trailing coefficients are kept as they are.
+    """
     p = np.atleast_1d(np.asarray(p, dtype=float))
     if p.size == 0:
         return np.zeros(1)
@@ -70,8 +96,25 @@ def trim(p, rtol: float = 0.0) -> np.ndarray:
 
 
 def to_text(p, var: str = "s", digits: int = 10) -> str:
-    """p as text, highest power first: "4.2358756 s^2 - 3 s + 1" (zero terms left out,
-    unit coefficients as "s^2", "-s"; `digits` significant digits)."""
+    """p as text, highest power first: "4.2358756 s^2 - 3 s + 1".
+
+    Zero terms are left out, unit coefficients written as "s^2", "-s".
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first (not trimmed: a leading zero is left out as
+        any zero term is).
+    var : str
+        The variable's name ("s", "z").
+    digits : int
+        Significant digits of each coefficient (``format`` code ``g``).
+
+    Returns
+    -------
+    str
+        The polynomial; "0" when every coefficient is zero.
+    """
     p = np.atleast_1d(np.asarray(p, dtype=float))
     n = p.size - 1
     terms = []
@@ -86,43 +129,131 @@ def to_text(p, var: str = "s", digits: int = 10) -> str:
 
 
 def degree(p) -> int:
-    """Degree of `p` after trimming leading zeros (0 for a constant)."""
+    """Degree of `p` after trimming leading zeros (0 for a constant).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first.
+
+    Returns
+    -------
+    int
+        The degree; 0 also for the zero polynomial.
+    """
     return trim(p).size - 1
 
 
 def mirror(p) -> np.ndarray:
-    """p(−s): the coefficient of s^k is multiplied by (−1)^k."""
+    """p(−s): the coefficient of s^k is multiplied by (−1)^k.
+
+    The p*(s) = p(−s) of the spectral factorizations (3.47), (3.51), (3.55).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first (not trimmed).
+
+    Returns
+    -------
+    ndarray
+        The coefficients of p(−s), as many as `p` has.
+    """
     p = np.asarray(p, dtype=float)
     powers = np.arange(p.size - 1, -1, -1)
     return p * np.where(powers % 2 == 0, 1.0, -1.0)
 
 
 def scale(p, w0: float) -> np.ndarray:
-    """p(ω0·x): the coefficient of x^k is multiplied by ω0^k."""
+    """p(ω0·x): the coefficient of x^k is multiplied by ω0^k.
+
+    The frequency scaling of the module docstring: with ω0 from
+    :func:`natural_frequency`, the coefficients of p(ω0 x) are balanced.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients in s, highest power first (not trimmed).
+    w0 : float
+        The scale ω0, rad/s; ``1 / w0`` maps a scaled polynomial back.
+
+    Returns
+    -------
+    ndarray
+        The coefficients of p(ω0 x), as many as `p` has.
+    """
     p = np.asarray(p, dtype=float)
     powers = np.arange(p.size - 1, -1, -1)
     return p * float(w0) ** powers
 
 
 def pad(p, n: int) -> np.ndarray:
+    """`p` with leading zeros to `n` coefficients (the same polynomial).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first.
+    n : int
+        The length wanted.
+
+    Returns
+    -------
+    ndarray
+        `p` as floats, zeros in front up to length `n`; a `p` of `n` or more
+        coefficients is returned as it is (never shortened).
+    """
     p = np.asarray(p, dtype=float)
     return np.concatenate([np.zeros(n - p.size), p]) if p.size < n else p
 
 
 def add(*ps) -> np.ndarray:
-    """Sum of polynomials of any degrees."""
+    """Sum of polynomials of any degrees.
+
+    Parameters
+    ----------
+    *ps : array_like
+        At least one polynomial, each highest power first.
+
+    Returns
+    -------
+    ndarray
+        The sum, leading zeros stripped (:func:`trim`).
+    """
     n = max(np.size(p) for p in ps)
     return trim(sum(pad(p, n) for p in ps))
 
 
 def sub(p, q) -> np.ndarray:
-    """p − q."""
+    """p − q.
+
+    Parameters
+    ----------
+    p, q : array_like
+        Coefficients, highest power first, of any degrees.
+
+    Returns
+    -------
+    ndarray
+        The difference, leading zeros stripped (:func:`trim`).
+    """
     n = max(np.size(p), np.size(q))
     return trim(pad(p, n) - pad(q, n))
 
 
 def mul(*ps) -> np.ndarray:
-    """Product of polynomials."""
+    """Product of polynomials (``numpy.convolve`` in turn).
+
+    Parameters
+    ----------
+    *ps : array_like
+        The factors, each highest power first; none gives the constant 1.
+
+    Returns
+    -------
+    ndarray
+        The product (not trimmed: leading zeros of a factor stay).
+    """
     out = np.ones(1)
     for p in ps:
         out = np.convolve(out, np.asarray(p, dtype=float))
@@ -130,18 +261,59 @@ def mul(*ps) -> np.ndarray:
 
 
 def monic(p) -> np.ndarray:
-    """p divided by its leading coefficient."""
+    """p divided by its leading coefficient.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first; leading zeros are stripped first.
+
+    Returns
+    -------
+    ndarray
+        The monic polynomial (leading coefficient 1).
+    """
     p = trim(p)
     return p / p[0]
 
 
 def polyval(p, s):
-    """Evaluate p at (complex) points s."""
+    """Evaluate p at (complex) points s (``numpy.polyval``).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first.
+    s : complex or array_like
+        The points, e.g. jω with ω in rad/s.
+
+    Returns
+    -------
+    complex or ndarray
+        p(s), of the shape of `s`.
+    """
     return np.polyval(np.asarray(p, dtype=float), s)
 
 
 def from_roots(r) -> np.ndarray:
-    """Monic real polynomial with roots `r` (conjugates must be paired)."""
+    """Monic real polynomial with roots `r` (conjugates must be paired).
+
+    Parameters
+    ----------
+    r : array_like
+        The roots (rad/s for a polynomial in s), complex ones with their conjugates.
+
+    Returns
+    -------
+    ndarray
+        The real coefficients, highest power first; ``[1.0]`` for no roots.
+
+    Raises
+    ------
+    PolynomialError
+        The roots are not closed under conjugation (the polynomial would have complex
+        coefficients beyond 1e-9 of the largest).
+    """
     r = np.asarray(r, dtype=complex)
     if r.size == 0:
         return np.ones(1)
@@ -161,6 +333,17 @@ def natural_frequency(*ps) -> float:
     ~ε^(1/m), than real dynamics, and would pull ω0 towards 0 and destroy the
     balance it is meant to give. Only the conditioning depends on this
     choice, never a result.
+
+    Parameters
+    ----------
+    *ps : array_like
+        Polynomials in s, each highest power first; their roots are pooled (the
+        product is not formed).
+
+    Returns
+    -------
+    float
+        ω0, rad/s for polynomials in s.
     """
     logs = []
     for p in ps:
@@ -177,7 +360,20 @@ def natural_frequency(*ps) -> float:
 
 
 def roots(p) -> np.ndarray:
-    """Roots of p, computed on the frequency-scaled polynomial for accuracy."""
+    """Roots of p, computed on the frequency-scaled polynomial for accuracy.
+
+    ``numpy.roots`` of p(ω0 x), ω0 from :func:`natural_frequency`, times ω0.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first.
+
+    Returns
+    -------
+    ndarray of complex
+        The roots (rad/s for a polynomial in s); empty for a constant.
+    """
     p = trim(p)
     if p.size == 1:
         return np.zeros(0, dtype=complex)
@@ -190,6 +386,20 @@ def relative_residual(lhs, rhs, w0: float | None = None) -> float:
 
     Both are frequency-scaled by ω0 (default: that of `rhs`) so that no
     coefficient dominates by its units, then max|lhs − rhs| / max|rhs|.
+
+    Parameters
+    ----------
+    lhs, rhs : array_like
+        The two polynomials, highest power first, of any degrees (zero-padded to one
+        length); `rhs` is the reference.
+    w0 : float, optional
+        The scale ω0, rad/s; default :func:`natural_frequency` of `rhs`; 1 compares
+        the coefficients as they are.
+
+    Returns
+    -------
+    float
+        The relative difference (0 when equal).
     """
     if w0 is None:
         w0 = natural_frequency(rhs)
@@ -199,7 +409,23 @@ def relative_residual(lhs, rhs, w0: float | None = None) -> float:
 
 
 def convolution_matrix(p, d: int) -> np.ndarray:
-    """Matrix M with M @ x == p * x for x of degree d (d+1 coefficients)."""
+    """Matrix M with M @ x == p * x for x of degree d (d+1 coefficients).
+
+    The Toeplitz blocks of the Sylvester-type systems of :func:`diophantine` and
+    :func:`divide`.
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first (not trimmed).
+    d : int
+        The degree of the other factor x.
+
+    Returns
+    -------
+    ndarray, shape (len(p) + d, d + 1)
+        Column j holds `p` shifted down by j rows.
+    """
     p = np.asarray(p, dtype=float)
     m = p.size
     M = np.zeros((m + d, d + 1))
@@ -213,6 +439,26 @@ def divide(p, d, rtol: float = 1e-9) -> np.ndarray:
 
     Solved as a least-squares deconvolution on the frequency-scaled
     polynomials, which is better conditioned than synthetic division.
+
+    Parameters
+    ----------
+    p : array_like
+        The dividend, highest power first.
+    d : array_like
+        The divisor, highest power first, of degree at most that of `p`.
+    rtol : float
+        Largest relative remainder (:func:`relative_residual` of the scaled
+        polynomials) accepted as an exact division.
+
+    Returns
+    -------
+    ndarray
+        The quotient, degree deg p − deg d.
+
+    Raises
+    ------
+    PolynomialError
+        deg d > deg p, or the remainder exceeds `rtol`.
     """
     p, d = trim(p), trim(d)
     dq = p.size - d.size
@@ -243,15 +489,44 @@ def diophantine(a, b, c, deg_x: int, deg_y: int, *, monic_x: bool = False,
     column rank (true for the minimal solution deg y < deg a when a and b are
     coprime), and a solution must exist (residual below `rtol`).
 
+    The design solves with it a k + c h = δ̂ q̂ (3.41), ā k̄ + c h = δ̄F q̂ (3.57)
+    and q̂ q̄ + p_r ĥ = h (3.58) (:mod:`twodof.design`).
+
+    Parameters
+    ----------
+    a, b, c : array_like
+        The polynomials of a·x + b·y = c, highest power first.
+    deg_x, deg_y : int
+        The degrees of the unknowns x and y, >= 0.
+    monic_x : bool
+        x monic: its leading coefficient is fixed to 1 (exactly) and only the others
+        are unknowns.
+    w0 : float, optional
+        The frequency scale ω0, rad/s; default :func:`natural_frequency` of `c`
+        (of a and b when c is a constant).
+    rtol : float
+        Largest relative residual max|a x + b y − c| / max|c| of the frequency-scaled
+        system (with `monic_x`, c less a times the fixed leading term of x) accepted
+        as a solution.
+
     Returns
     -------
     x, y : ndarray
-        Coefficients, highest power first (x has ``deg_x + 1`` entries).
+        Coefficients, highest power first (x has ``deg_x + 1`` entries, y
+        ``deg_y + 1``).
 
     Raises
     ------
     DesignError
-        No solution, or infinitely many, for the given degrees.
+        A negative degree, deg c above deg(a x + b y), or a residual above `rtol`
+        (no solution of these degrees).
+    SingularEquationError
+        More unknowns than equations, or a coefficient matrix singular to 1e-12
+        (a and b not coprime): no unique solution. A subclass of DesignError.
+
+    References
+    ----------
+    Bisso (1999), (3.41), (3.57), (3.58); Wolovich (1995).
     """
     a, b, c = trim(a), trim(b), trim(c)
     if deg_x < 0 or deg_y < 0:
@@ -337,6 +612,31 @@ def gcd(a, b, rtol: float = 1e-8) -> np.ndarray:
     frequency-scaled, normalized polynomials (singular values below
     `rtol`·σ_max); the gcd itself is a / u where (u, v) spans the null space of
     a·v = b·u with deg u = deg a − deg gcd.
+
+    The design takes p̄_r = p_r / gcd(a, p_r) for ā of (3.53), and names the
+    common factor of a plant whose a and c are not coprime (sec. 3.2).
+
+    Parameters
+    ----------
+    a, b : array_like
+        The polynomials, highest power first.
+    rtol : float
+        Relative singular-value threshold of the rank decision.
+
+    Returns
+    -------
+    ndarray
+        The monic gcd; ``[1.0]`` when a and b are coprime.
+
+    Raises
+    ------
+    PolynomialError
+        `a` or `b` is not a polynomial (:func:`as_poly`), or the gcd found does not
+        divide `a` exactly (:func:`divide`).
+
+    References
+    ----------
+    Bisso (1999), sec. 3.2, (3.53).
     """
     a, b = as_poly(a, "a"), as_poly(b, "b")
     w0 = natural_frequency(a, b)
@@ -358,20 +658,76 @@ def gcd(a, b, rtol: float = 1e-8) -> np.ndarray:
 
 
 def lcm(a, b, rtol: float = 1e-8) -> np.ndarray:
-    """Monic least common multiple a·b / gcd(a, b)."""
+    """Monic least common multiple a·b / gcd(a, b).
+
+    Parameters
+    ----------
+    a, b : array_like
+        The polynomials, highest power first.
+    rtol : float
+        The tolerance of :func:`gcd`.
+
+    Returns
+    -------
+    ndarray
+        The monic lcm.
+
+    Raises
+    ------
+    PolynomialError
+        `a` or `b` is not a polynomial, or the gcd does not divide `b` to 1e-6.
+    """
     g = gcd(a, b, rtol)
     return monic(mul(monic(as_poly(a, "a")), divide(monic(as_poly(b, "b")), g, rtol=1e-6)))
 
 
 def are_coprime(a, b, rtol: float = 1e-8) -> bool:
-    """True when a and b have no common root (to relative tolerance `rtol`)."""
+    """True when a and b have no common root (to relative tolerance `rtol`).
+
+    The coprimeness of a and c that the plant needs (sec. 3.2, beside (3.2)), and of
+    c and ā that step 2 of the robust design assumes (sec. 3.6.3): the Sylvester
+    matrix of the scaled, normalized polynomials has full rank.
+
+    Parameters
+    ----------
+    a, b : array_like
+        The polynomials, highest power first.
+    rtol : float
+        Relative singular-value threshold (as in :func:`gcd`).
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    PolynomialError
+        `a` or `b` is not a polynomial (:func:`as_poly`).
+
+    References
+    ----------
+    Bisso (1999), sec. 3.2, sec. 3.6.3 step 2.
+    """
     a, b = as_poly(a, "a"), as_poly(b, "b")
     w0 = natural_frequency(a, b)
     return _gcd_degree(scale(a, w0), scale(b, w0), rtol) == 0
 
 
 def is_even(p, rtol: float = 1e-12) -> bool:
-    """True when p(s) = p(−s) (odd-power coefficients vanish)."""
+    """True when p(s) = p(−s) (odd-power coefficients vanish).
+
+    Parameters
+    ----------
+    p : array_like
+        Coefficients, highest power first.
+    rtol : float
+        The odd-power coefficients of the frequency-scaled p may be this much of its
+        largest coefficient.
+
+    Returns
+    -------
+    bool
+    """
     p = trim(p)
     w0 = natural_frequency(p)
     ps = scale(p, w0)
@@ -394,10 +750,36 @@ def spectral_factor(p, *, rtol: float = 1e-10) -> np.ndarray:
     are coprime), as in SLICOT's SB08MD, so the factor satisfies the identity
     to machine precision even where the roots are ill-conditioned.
 
+    Parameters
+    ----------
+    p : array_like
+        The even polynomial, highest power first: a(s)a(−s) + ρ c(s)c(−s) (3.47), its
+        σ form (3.51) or ā form (3.55).
+    rtol : float
+        Largest relative residual of f f* = p (scaled) before an AccuracyWarning.
+
+    Returns
+    -------
+    ndarray
+        f, degree n, highest power first.
+
     Raises
     ------
+    PolynomialError
+        `p` is not a polynomial (:func:`as_poly`).
     DesignError
-        If p is not even, or has roots on the imaginary axis.
+        If p is not even (odd degree, or odd-power coefficients beyond 1e-9), is not
+        positive on the imaginary axis, has roots on (or within 1e-7 of) the imaginary
+        axis or p(0) = 0, or the Newton refinement lost stability.
+
+    Warns
+    -----
+    AccuracyWarning
+        The residual of f f* = p exceeds `rtol`.
+
+    References
+    ----------
+    Bisso (1999), (3.47)–(3.51), (3.55); Anderson and Moore (1989); SLICOT SB08MD.
     """
     p = as_poly(p, "spectral polynomial")
     if (p.size - 1) % 2:
@@ -471,6 +853,26 @@ def real_part_reduction(r) -> np.ndarray:
     real it is dropped; if it is a complex pair, the pair is replaced by one
     real root at its real part. For n = 2 with a complex pair λ, λ̄ this gives
     q̂ = s − Re λ, the choice that reproduces Tables 3.1 and 4.6.
+
+    Parameters
+    ----------
+    r : array_like
+        The n stable roots of δH* (3.51), rad/s, complex ones with their conjugates.
+
+    Returns
+    -------
+    ndarray of complex
+        n − 1 roots: the others unchanged, in their order, then the real part of a
+        reduced pair last.
+
+    Raises
+    ------
+    DesignError
+        `r` is empty.
+
+    References
+    ----------
+    Bisso (1999), (3.51), sec. 3.6.3 step 3, Tables 3.1 and 4.6.
     """
     r = np.asarray(r, dtype=complex)
     if r.size == 0:
