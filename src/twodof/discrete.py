@@ -35,6 +35,7 @@ from .tf import TransferFunction
 __all__ = ["METHODS", "DIGITAL_METHODS", "c2d", "DiscreteTF", "discretize_tf", "pd_b4",
            "pid_b6", "polynomial_digital", "provenance", "loop_is_stable", "check_T"]
 
+#: the methods of Table B.1, in its order (names as the functions here take them)
 METHODS = ("impulse", "zoh", "forward", "backward", "tustin", "matched")
 _ALIASES = {"step": "zoh", "step-invariant": "zoh", "impulse-invariant": "impulse",
             "euler": "forward", "forward_diff": "forward", "backward_diff": "backward",
@@ -55,7 +56,24 @@ T_MAX = 1e6
 
 
 def check_T(T) -> float:
-    """A sampling period T (s): finite, > 0, at most T_MAX."""
+    """A sampling period T (s): finite, > 0, at most :data:`T_MAX`.
+
+    Parameters
+    ----------
+    T : float
+        The sampling period, s.
+
+    Returns
+    -------
+    float
+        `T` as a float.
+
+    Raises
+    ------
+    DesignError
+        `T` is not a finite number > 0 (a bool is not one), or is longer than
+        :data:`T_MAX`.
+    """
     T = check_positive(T, "sampling period T", DesignError, " (s)")
     if T > T_MAX:
         raise DesignError(f"sampling period T = {T:g} s is longer than {T_MAX:g} s")
@@ -111,8 +129,46 @@ def _matched(num, den, T):
 def c2d(num, den, T, method: str = "tustin", prewarp: float | None = None):
     """Discretize C(s) = num/den by a method of Table B.1; returns (num_z, den_z).
 
-    The substitution methods accept an improper C(s) of relative degree −1
-    (a PD); the others need a proper one. `prewarp` (rad/s) applies to Tustin.
+    The substitution methods ("forward", "backward", "tustin") also accept an
+    improper C(s), such as a PD's Kp + Kd s; the others need a proper one.
+    `prewarp` (rad/s) applies to Tustin.
+
+    Parameters
+    ----------
+    num, den : array_like
+        C(s)'s numerator and denominator, highest power first.
+    T : float
+        Sampling period, s.
+    method : str
+        A method of Table B.1 (:data:`METHODS`) or an alias: "step",
+        "step-invariant" (zoh), "impulse-invariant", "euler", "forward_diff",
+        "backward_diff", "bilinear", "trapezoidal" (tustin), "pole-zero", "matched-pz";
+        case-insensitive.
+    prewarp : float, optional
+        Tustin only: the frequency ω_p, rad/s, below the Nyquist frequency π/T, at
+        which the digital frequency response equals the analog one.
+
+    Returns
+    -------
+    num_z, den_z : ndarray
+        C(z)'s numerator and denominator, powers of z highest first. The
+        substitution methods multiply through by (T(z + 1))^m, (T z)^m or T^m (m the
+        larger degree of num and den): the unnormalized form of (B.2), both of degree
+        m. "zoh", "impulse" and "matched" give a monic den_z.
+
+    Raises
+    ------
+    DesignError
+        `T` (:func:`check_T`), an unknown method, `prewarp` with a method other than
+        tustin, a `prewarp` that is not a number > 0 below π/T, or an improper C(s) for
+        "impulse", "zoh" or "matched".
+    PolynomialError
+        `den` is not a polynomial (empty, not finite, zero).
+
+    References
+    ----------
+    Bisso (1999), Table B.1, (B.1)–(B.2); Åström and Wittenmark (1984), Chen (1993),
+    the sources of Table B.1.
     """
     T = check_T(T)
     method = _method(method)
@@ -141,20 +197,54 @@ def c2d(num, den, T, method: str = "tustin", prewarp: float | None = None):
 
 @dataclass(frozen=True, eq=False)
 class DiscreteTF:
-    """num(z)/den(z) with sampling period T (s)."""
+    """num(z)/den(z) with sampling period T (s).
+
+    Made by :func:`discretize_tf`; the fields are not checked here.
+
+    Attributes
+    ----------
+    num, den : ndarray
+        Numerator and denominator in z, highest power first.
+    T : float
+        Sampling period, s.
+    """
 
     num: np.ndarray
     den: np.ndarray
     T: float
 
     def freqresp(self, omega) -> np.ndarray:
+        """C(e^{jωT}) for ω in rad/s.
+
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray
+            Complex values, of the shape of `omega`.
+        """
         z = np.exp(1j * np.asarray(omega, float) * self.T)
         return np.polyval(self.num, z) / np.polyval(self.den, z)
 
     def poles(self) -> np.ndarray:
+        """Roots of den(z) (dimensionless points of the z plane).
+
+        Returns
+        -------
+        ndarray of complex
+        """
         return poly.roots(self.den)
 
     def is_stable(self) -> bool:
+        """All poles strictly inside the unit circle, |z| < 1.
+
+        Returns
+        -------
+        bool
+        """
         return bool(np.all(np.abs(self.poles()) < 1))
 
 
@@ -177,7 +267,35 @@ def _check_resolution(obj, T):
 
 def loop_is_stable(dc, num, den) -> bool:
     """Is the sampled-data loop of digital controller `dc` and the plant num/den (under
-    zero-order hold at dc.T) stable? Roots of a(z) k(z) + c(z) h(z) inside |z| < 1."""
+    zero-order hold at dc.T) stable? Roots of a(z) k(z) + c(z) h(z) inside |z| < 1.
+
+    c(z)/a(z) is the plant's step-invariant ("zoh") equivalent at dc.T; only h and k
+    enter (q acts outside the loop).
+
+    Parameters
+    ----------
+    dc : DigitalController
+        The digital controller (:class:`~twodof.control.kinds.base.DigitalController`,
+        or anything with h, k in z and a period T in s).
+    num, den : array_like
+        The analog plant c(s), a(s), highest power first; strictly proper or proper.
+
+    Returns
+    -------
+    bool
+        True when every closed-loop root has |z| < 1.
+
+    Raises
+    ------
+    DesignError
+        An improper plant, or a period `dc.T` that :func:`check_T` refuses.
+    PolynomialError
+        `den` is not a polynomial.
+
+    References
+    ----------
+    Bisso (1999), Table B.1 (step invariant), (3.5) in z.
+    """
     nz, dz = c2d(num, den, dc.T, "zoh")
     char = poly.add(poly.mul(dz, dc.k), poly.mul(nz, dc.h))
     return bool(np.all(np.abs(poly.roots(char)) < 1.0))
@@ -186,7 +304,42 @@ def loop_is_stable(dc, num, den) -> bool:
 def polynomial_digital(obj, T, method, prewarp=None):
     """(h(z), q(z), k(z)) of a controller's polynomials by a method of Table B.1, one
     common denominator k(z), in the unnormalized form of (B.2) for the substitution
-    methods."""
+    methods.
+
+    The substitution methods map h, q and k each (times (T(z + 1))^m, (T z)^m or T^m,
+    m the largest degree); the others map h/k and q/k (:func:`c2d`) and check that both
+    give one k(z), then monic.
+
+    Parameters
+    ----------
+    obj : PolynomialController
+        The analog controller (:class:`~twodof.design.PolynomialController` or
+        anything with h, q, k in s, highest power first).
+    T : float
+        Sampling period, s.
+    method : str
+        A method of Table B.1 or an alias (as for :func:`c2d`).
+    prewarp : float, optional
+        Tustin's prewarping frequency, rad/s.
+
+    Returns
+    -------
+    h, q, k : ndarray
+        The polynomials in z, highest power first, leading zeros stripped.
+
+    Raises
+    ------
+    DesignError
+        `T` (:func:`check_T`), an unknown method, `prewarp` with a method other than
+        tustin or not below π/T, a `T` so short that the controller's slowest nonzero
+        root s has |s| T < 1e-8 (fewer than ~8 significant digits left in its
+        coefficients), an improper controller (a PD) for "impulse", "zoh" or
+        "matched", or q/k and h/k that did not map to one denominator.
+
+    References
+    ----------
+    Bisso (1999), Table B.1, (B.1)–(B.3).
+    """
     T = check_T(T)
     m_ = _method(method)
     if prewarp is not None and m_ != "tustin":
@@ -208,7 +361,24 @@ def polynomial_digital(obj, T, method, prewarp=None):
 
 def provenance(obj, prewarp=None) -> dict:
     """Where a digital controller came from: the analog polynomials, and the plant and
-    weights of a design."""
+    weights of a design.
+
+    Parameters
+    ----------
+    obj : PolynomialController
+        The analog controller; a :class:`~twodof.design.Controller2DOF` also gives its
+        plant (``num``, ``den``) and design data (``data``).
+    prewarp : float, optional
+        Tustin's prewarping frequency, rad/s, if one was used.
+
+    Returns
+    -------
+    dict
+        "analog_kind" (the controller's kind, "polynomial" if it has none), "h", "q",
+        "k" (lists, highest power first), and where known "plant_num", "plant_den",
+        "rho", "sigma", "reference", "w0" (rad/s) and "prewarp" (rad/s); keys whose
+        value is None are left out.
+    """
     source = {"analog_kind": getattr(obj, "kind", "polynomial"), "h": obj.h.tolist(),
               "q": obj.q.tolist(), "k": obj.k.tolist()}
     if getattr(obj, "num", None) is not None:
@@ -226,7 +396,37 @@ def provenance(obj, prewarp=None) -> dict:
 def discretize_tf(obj, T, method: str = "tustin", prewarp: float | None = None) -> "DiscreteTF":
     """Digital equivalent of a transfer function (a TransferFunction or a (num, den) pair)
     by a method of Table B.1. A controller is made digital by its kind:
-    :func:`twodof.control.digitize.discretize`."""
+    :func:`twodof.control.digitize.discretize`.
+
+    Parameters
+    ----------
+    obj : TransferFunction or tuple
+        A :class:`~twodof.tf.TransferFunction`, or a pair (num, den) of coefficient
+        arrays in s, highest power first.
+    T : float
+        Sampling period, s.
+    method : str
+        A method of Table B.1 or an alias (as for :func:`c2d`).
+    prewarp : float, optional
+        Tustin's prewarping frequency, rad/s.
+
+    Returns
+    -------
+    DiscreteTF
+        num(z)/den(z) as :func:`c2d` gives them, with period `T`.
+
+    Raises
+    ------
+    DesignError
+        `obj` is None or neither a TransferFunction nor a pair, or :func:`c2d` refuses
+        `T`, the method, `prewarp` or an improper transfer function.
+    PolynomialError
+        The denominator is not a polynomial.
+
+    References
+    ----------
+    Bisso (1999), Table B.1.
+    """
     if obj is None:
         raise DesignError("discretize needs a controller or a transfer function, got None")
     if isinstance(obj, TransferFunction):
@@ -244,7 +444,32 @@ def discretize_tf(obj, T, method: str = "tustin", prewarp: float | None = None) 
 
 def pd_b4(Kp: float, Kd: float, T: float):
     """(h, q, k) of u(k) = Kp e(k) + Kd (e(k) − e(k−1))/T, (B.4): the backward
-    difference of Kp + Kd s. Kp in N m/rad, Kd in N m s/rad, T in s."""
+    difference of Kp + Kd s. Kp in N m/rad, Kd in N m s/rad, T in s.
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain, N m/rad (N/m for a prismatic joint).
+    Kd : float
+        Derivative gain, N m s/rad (N s/m).
+    T : float
+        Sampling period, s.
+
+    Returns
+    -------
+    h, q, k : ndarray
+        h = q = [Kp + Kd/T, −Kd/T] and k = [1, 0] in z, highest power first: k(z) u =
+        q(z) r − h(z) y is (B.4) with e = r − y.
+
+    Raises
+    ------
+    DesignError
+        `T` is not a finite number > 0 up to :data:`T_MAX` (the gains are not checked).
+
+    References
+    ----------
+    Bisso (1999), (B.4).
+    """
     T = check_T(T)
     a = np.array([Kp + Kd / T, -Kd / T])
     return a, a.copy(), np.array([1.0, 0.0])
@@ -256,6 +481,34 @@ def pid_b6(Kp: float, Ki: float, Kd: float, N: float, T: float):
 
     u(k) = −α4 u(k−1) − α5 u(k−2) + α1 e(k) + α2 e(k−1) + α3 e(k−2),
     β = Td/(Td + N T), γ = N β, Td = Kd/Kp; h = q = [α1, α2, α3], k = [1, α4, α5].
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain, N m/rad (N/m for a prismatic joint), > 0.
+    Ki : float
+        Integral gain Kp/Ti of (B.5), N m/(rad s).
+    Kd : float
+        Derivative gain Kp Td, N m s/rad.
+    N : float
+        The derivative filter's N of (B.5), > 0 (the dissertation takes 3 ≤ N ≤ 10;
+        not enforced).
+    T : float
+        Sampling period, s.
+
+    Returns
+    -------
+    h, q, k : ndarray
+        h = q = [α1, α2, α3] and k = [1, α4, α5] of (B.7), in z, highest power first.
+
+    Raises
+    ------
+    DesignError
+        `T` is not a finite number > 0 up to :data:`T_MAX`, or Kp <= 0 or N <= 0.
+
+    References
+    ----------
+    Bisso (1999), (B.5)–(B.8); Chen (1993).
     """
     T = check_T(T)
     if not (Kp > 0 and N > 0):
