@@ -36,7 +36,23 @@ __all__ = ["Coefficients", "Digital2DOF", "DigitalPD", "DigitalPID", "RampFilter
 
 @dataclass(frozen=True, eq=False)
 class Coefficients:
-    """h(z), q(z), k(z) of (B.2), highest power first, all of length m + 1."""
+    """h(z), q(z), k(z) of (B.2), highest power first, all of length m + 1.
+
+    Build it with :meth:`Coefficients.of`, which pads and checks; the constructor
+    itself checks nothing.
+
+    Attributes
+    ----------
+    h, q, k : tuple of float
+        The polynomials in z of k(z) u = q(z) r − h(z) y, highest power first, each
+        m + 1 coefficients (h and q padded with leading zeros to the length of k).
+    T : float
+        Sampling period, s.
+
+    References
+    ----------
+    Bisso (1999), (B.2)–(B.3).
+    """
 
     h: tuple
     q: tuple
@@ -45,6 +61,31 @@ class Coefficients:
 
     @classmethod
     def of(cls, h, q, k, T) -> Coefficients:
+        """Checked coefficients: h and q padded to the length of k.
+
+        Parameters
+        ----------
+        h, q : array_like
+            h(z) and q(z), highest power first, at most as many coefficients as `k`
+            (a proper controller).
+        k : array_like
+            k(z), highest power first, with a nonzero leading coefficient; its
+            length m + 1 sets the order m.
+        T : float
+            Sampling period, s.
+
+        Returns
+        -------
+        Coefficients
+
+        Raises
+        ------
+        DesignError
+            A polynomial that is not finite, k(z) with a zero leading coefficient, or
+            a `T` that is not a finite number > 0. (An h or q longer than k raises
+            numpy's ValueError from the padding instead; a `T` that is not a number,
+            a TypeError.)
+        """
         k = np.asarray(k, float)
         m = k.size - 1
         pad = lambda p: np.concatenate([np.zeros(m + 1 - len(p)), np.asarray(p, float)])  # noqa: E731
@@ -60,17 +101,49 @@ class Coefficients:
 
     @property
     def order(self) -> int:
+        """The order m: the degree of k(z) (``len(k) - 1``)."""
         return len(self.k) - 1
 
 
 def check_b4(c: Coefficients):
-    """(B.4): order 1, k = [1, 0], q = h."""
+    """Check that `c` has the layout of the digital PD (B.4): order 1, k = [1, 0], q = h.
+
+    Parameters
+    ----------
+    c : Coefficients
+        The coefficients to check.
+
+    Raises
+    ------
+    DesignError
+        Another layout.
+
+    References
+    ----------
+    Bisso (1999), (B.4).
+    """
     if c.order != 1 or c.k != (1.0, 0.0) or c.h != c.q:
         raise DesignError("a (B.4) PD needs k = [1, 0] and h = q of two coefficients")
 
 
 def check_b6(c: Coefficients):
-    """(B.6): order 2, k = [1, −(1 + β), β] with 0 <= β < 1, q = h."""
+    """Check that `c` has the layout of the digital PID (B.6): order 2,
+    k = [1, −(1 + β), β] with 0 <= β < 1 (to 1e-12 relative), q = h.
+
+    Parameters
+    ----------
+    c : Coefficients
+        The coefficients to check.
+
+    Raises
+    ------
+    DesignError
+        Another layout.
+
+    References
+    ----------
+    Bisso (1999), (B.6)–(B.8).
+    """
     if c.order != 2 or c.k[0] != 1.0 or c.h != c.q:
         raise DesignError("a (B.6) PID needs k = [1, a4, a5] and h = q of three coefficients")
     if not (0.0 <= c.k[2] < 1.0 and abs(c.k[1] + 1.0 + c.k[2]) <= 1e-12 * (2 + abs(c.k[1]))):
@@ -81,7 +154,26 @@ def check_b6(c: Coefficients):
 def pid_gains(c: Coefficients) -> tuple:
     """(Kp, Ki, Kd, N) from (B.6) coefficients a1..a5 (B.7)–(B.8): with β = a5,
     a3 + β a2 = Kp (γ − β² − 2 β γ) and Kp = a1/(1 + γ) give γ = N β, then
-    Ki = (a2 + (1 + β) Kp + 2 Kp γ)/T and Td = β N T/(1 − β), Kd = Kp Td."""
+    Ki = (a2 + (1 + β) Kp + 2 Kp γ)/T and Td = β N T/(1 − β), Kd = Kp Td.
+
+    The inverse of :func:`twodof.discrete.pid_b6` (to rounding).
+
+    Parameters
+    ----------
+    c : Coefficients
+        (B.6) coefficients: h = [α1, α2, α3], k = [1, α4, α5] (:func:`check_b6`'s
+        layout, not checked here), period T in s.
+
+    Returns
+    -------
+    Kp, Ki, Kd, N : float
+        Kp in N m/rad, Ki in N m/(rad s), Kd in N m s/rad, N dimensionless; β = 0
+        (no derivative) gives Kd = 0 and N = inf.
+
+    References
+    ----------
+    Bisso (1999), (B.5)–(B.8).
+    """
     a1, a2, a3 = c.h
     beta, T = c.k[2], c.T
     s = a3 + beta * a2
@@ -150,7 +242,38 @@ class _Base:
 
 
 class Digital2DOF(_Base):
-    """The digital 2DOF controller (B.2)–(B.3), one ``step`` per sample T."""
+    """The digital 2DOF controller (B.2)–(B.3), one ``step`` per sample T.
+
+    Parameters
+    ----------
+    coeffs : Coefficients
+        h(z), q(z), k(z) and T (:meth:`Coefficients.of`).
+    umax : float
+        Output limit |u| <= umax, N m (N for a prismatic joint); inf: none. The
+        recursion remembers the saturated torque (anti-windup).
+    name : str
+        The label.
+    form : {"B.3", "direct"}
+        "B.3": the two filters w = (q/k) r, x = (h/k) y of figs. B.2/B.3 and
+        u = w − x; "direct": k(z) u = q(z) r − h(z) y, whose states stay bounded in
+        regulation at a nonzero set-point (the module docstring says why).
+
+    Attributes
+    ----------
+    u : float
+        The last applied (saturated) output, N m.
+    form : str
+        As given.
+
+    Raises
+    ------
+    DesignError
+        An unknown `form`, or a `umax` that is not > 0.
+
+    References
+    ----------
+    Bisso (1999), (B.2)–(B.3), figs. B.2–B.3, appendix C (``Algo2DOF``).
+    """
 
     kind = "2dof"
 
@@ -162,7 +285,23 @@ class Digital2DOF(_Base):
         self.form = form
 
     def step(self, r: float, y: float, r_dot=None, y_dot=None) -> float:
-        """u(k) from r(k), y(k) (speeds unused: the 2DOF law needs positions only)."""
+        """u(k) from r(k), y(k) (speeds unused: the 2DOF law needs positions only).
+
+        Parameters
+        ----------
+        r : float
+            The reference r(k), rad (m for a prismatic joint).
+        y : float
+            The measured position y(k), rad (m).
+        r_dot, y_dot : float, optional
+            Speeds, rad/s (m/s); unused, taken so that every controller has one
+            signature.
+
+        Returns
+        -------
+        float
+            u(k), N m (N), saturated to ±umax.
+        """
         c = self._c                                     # one read: never a torn update
         h, q, k = c.h, c.q, c.k
         R, Y, A, B = self._r, self._y, self._a, self._b
@@ -204,6 +343,17 @@ class Digital2DOF(_Base):
         s_w = −q(1) r0 / Σ_i i k_i (k_i the coefficient of delay i), likewise s_x for
         h, y0; the histories hold those ramps with w − x = u0 at the last sample.
         Without an integrator the filters have steady states and u0 cannot be chosen.
+
+        Parameters
+        ----------
+        y0 : float
+            The constant measured position, rad (m).
+        r0 : float, optional
+            The constant reference, rad (m); default `y0`.
+        u0 : float
+            The output to continue from, N m (N): the torque applied before the
+            switch. In (B.3) form without an integrator in k it is not reached (see
+            above); ``u`` is set to it either way.
         """
         r0 = y0 if r0 is None else r0
         c = self._c
@@ -238,6 +388,44 @@ class DigitalPD(_Base):
     A PD has no state that could hold a given torque, so a bumpless switch to it
     (``reset(y0, r0, u0)``) adds the difference u0 − u_PD as a bias that decays
     with time constant `bumpless_tau` (s): the standard bumpless transfer.
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain, N m/rad (N/m for a prismatic joint).
+    Kd : float
+        Derivative gain, N m s/rad (N s/m).
+    T : float
+        Sampling period, s.
+    umax : float
+        Output limit |u| <= umax, N m (N); inf: none.
+    name : str
+        The label.
+    derivative : {"difference", "measured"}
+        Kd (e(k) − e(k−1))/T of (B.4), or Kd (r' − y') from the speeds given to
+        :meth:`DigitalPD.step`.
+    bumpless_tau : float
+        Time constant of the bumpless-transfer bias, s, > 0.
+
+    Attributes
+    ----------
+    u : float
+        The last applied (saturated) output, N m.
+    bias : float
+        The bumpless-transfer bias still added, N m; decays by exp(−T/bumpless_tau)
+        per step.
+    derivative : str
+        As given.
+
+    Raises
+    ------
+    DesignError
+        An unknown `derivative`, a `bumpless_tau` or `umax` that is not > 0, or a `T`
+        that :func:`twodof.discrete.check_T` refuses.
+
+    References
+    ----------
+    Bisso (1999), (B.4), appendix C.
     """
 
     kind = "pd"
@@ -261,17 +449,62 @@ class DigitalPD(_Base):
 
     @property
     def Kd(self) -> float:
+        """Kd of the current coefficients (B.4), N m s/rad: −h[1] T."""
         return -self._c.h[1] * self._c.T
 
     def check_coefficients(self, coeffs):
-        """(B.4) coefficients (k = [1, 0], h = q) of this period; the gains follow them."""
+        """(B.4) coefficients (k = [1, 0], h = q) of this period; the gains follow them.
+
+        Parameters
+        ----------
+        coeffs : Coefficients
+            The proposed replacement.
+
+        Raises
+        ------
+        DesignError
+            Not a Coefficients, another order or period, or not the (B.4) layout
+            (:func:`check_b4`).
+        """
         super().check_coefficients(coeffs)
         check_b4(coeffs)
 
     def set_gains(self, Kp, Kd):
+        """Replace the gains: the (B.4) coefficients of `Kp`, `Kd` at this period, one
+        reference swap (``set_coefficients``).
+
+        Parameters
+        ----------
+        Kp : float
+            Proportional gain, N m/rad (N/m).
+        Kd : float
+            Derivative gain, N m s/rad (N s/m).
+        """
         self.set_coefficients(Coefficients.of(*pd_b4(Kp, Kd, self.T), self.T))
 
     def step(self, r, y, r_dot=None, y_dot=None) -> float:
+        """u(k) of (B.4) from e(k) = r(k) − y(k), plus the decaying bumpless bias.
+
+        Parameters
+        ----------
+        r : float
+            The reference r(k), rad (m).
+        y : float
+            The measured position y(k), rad (m).
+        r_dot, y_dot : float, optional
+            Reference and measured speeds, rad/s (m/s); needed with
+            ``derivative="measured"``, unused otherwise.
+
+        Returns
+        -------
+        float
+            u(k), N m (N), saturated to ±umax.
+
+        Raises
+        ------
+        DesignError
+            ``derivative="measured"`` and a speed is None.
+        """
         c = self._c                                     # one read: never a torn update
         e = r - y
         if self.derivative == "measured":
@@ -291,7 +524,22 @@ class DigitalPD(_Base):
 
     def reset(self, y0, r0=None, u0=0.0, r_dot=0.0, y_dot=0.0):
         """Previous error = the current one (no derivative kick), and the bias u0 − u_PD
-        (decaying with `bumpless_tau`) so that the first output is u0."""
+        (decaying with `bumpless_tau`) so that the first output is u0.
+
+        The first :meth:`step` gives u0 when its inputs are (r0, y0) (and, with
+        ``derivative="measured"``, the speeds given here).
+
+        Parameters
+        ----------
+        y0 : float
+            The measured position, rad (m).
+        r0 : float, optional
+            The reference, rad (m); default `y0`.
+        u0 : float
+            The output to continue from, N m (N).
+        r_dot, y_dot : float
+            Reference and measured speeds, rad/s (m/s), for ``derivative="measured"``.
+        """
         r0 = y0 if r0 is None else r0
         self._r[0], self._y[0] = float(r0), float(y0)
         e = float(r0) - float(y0)
@@ -301,7 +549,44 @@ class DigitalPD(_Base):
 
 
 class DigitalPID(_Base):
-    """(B.6)–(B.8): u(k) = −α4 u(k−1) − α5 u(k−2) + α1 e(k) + α2 e(k−1) + α3 e(k−2)."""
+    """(B.6)–(B.8): u(k) = −α4 u(k−1) − α5 u(k−2) + α1 e(k) + α2 e(k−1) + α3 e(k−2).
+
+    The coefficients are :func:`twodof.discrete.pid_b6`'s;
+    :meth:`DigitalPID.from_coefficients` builds one from stored coefficients instead.
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain, N m/rad (N/m for a prismatic joint), > 0.
+    Ki : float
+        Integral gain, N m/(rad s).
+    Kd : float
+        Derivative gain, N m s/rad.
+    N : float
+        The derivative filter's N of (B.5), > 0.
+    T : float
+        Sampling period, s.
+    umax : float
+        Output limit |u| <= umax, N m (N); inf: none. The recursion remembers the
+        saturated torque (anti-windup).
+    name : str
+        The label.
+
+    Attributes
+    ----------
+    u : float
+        The last applied (saturated) output, N m.
+
+    Raises
+    ------
+    DesignError
+        Kp <= 0, N <= 0, a `T` that :func:`twodof.discrete.check_T` refuses, or a
+        `umax` that is not > 0.
+
+    References
+    ----------
+    Bisso (1999), (B.5)–(B.8), appendix C (``AlgoPID``); Chen (1993).
+    """
 
     kind = "pid"
 
@@ -310,7 +595,27 @@ class DigitalPID(_Base):
 
     @classmethod
     def from_coefficients(cls, coeffs: Coefficients, umax=math.inf, name="PID") -> DigitalPID:
-        """A PID known by its (B.6) coefficients (e.g. read from a file)."""
+        """A PID known by its (B.6) coefficients (e.g. read from a file).
+
+        Parameters
+        ----------
+        coeffs : Coefficients
+            h = q = [α1, α2, α3], k = [1, α4, α5] and T (s).
+        umax : float
+            Output limit, N m (N); inf: none.
+        name : str
+            The label.
+
+        Returns
+        -------
+        DigitalPID
+
+        Raises
+        ------
+        DesignError
+            Coefficients without the (B.6) layout (:func:`check_b6`), or a `umax` that
+            is not > 0.
+        """
         check_b6(coeffs)
         obj = cls.__new__(cls)
         _Base.__init__(obj, coeffs, umax, name)
@@ -322,15 +627,62 @@ class DigitalPID(_Base):
         return pid_gains(self._c)
 
     def check_coefficients(self, coeffs):
-        """(B.6) coefficients of this period; the gains follow them."""
+        """(B.6) coefficients of this period; the gains follow them.
+
+        Parameters
+        ----------
+        coeffs : Coefficients
+            The proposed replacement.
+
+        Raises
+        ------
+        DesignError
+            Not a Coefficients, another order or period, or not the (B.6) layout
+            (:func:`check_b6`).
+        """
         super().check_coefficients(coeffs)
         check_b6(coeffs)
 
     def set_gains(self, Kp, Ki, Kd, N=None):
+        """Replace the gains: the (B.6) coefficients of the new gains at this period,
+        one reference swap (``set_coefficients``).
+
+        Parameters
+        ----------
+        Kp : float
+            Proportional gain, N m/rad, > 0.
+        Ki : float
+            Integral gain, N m/(rad s).
+        Kd : float
+            Derivative gain, N m s/rad.
+        N : float, optional
+            The derivative filter's N, > 0; default the current one (:attr:`gains`).
+
+        Raises
+        ------
+        DesignError
+            Kp <= 0 or N <= 0, or coefficients without the (B.6) layout (Kd < 0, say).
+        """
         N = self.gains[3] if N is None else N
         self.set_coefficients(Coefficients.of(*pid_b6(Kp, Ki, Kd, N, self.T), self.T))
 
     def step(self, r, y, r_dot=None, y_dot=None) -> float:
+        """u(k) of (B.6) from e(k) = r(k) − y(k).
+
+        Parameters
+        ----------
+        r : float
+            The reference r(k), rad (m).
+        y : float
+            The measured position y(k), rad (m).
+        r_dot, y_dot : float, optional
+            Speeds, rad/s (m/s); unused.
+
+        Returns
+        -------
+        float
+            u(k), N m (N), saturated to ±umax.
+        """
         c = self._c
         E, U = self._r, self._a                         # e history, u history
         E[2], E[1], E[0] = E[1], E[0], r - y
@@ -343,7 +695,21 @@ class DigitalPID(_Base):
         return us
 
     def reset(self, y0, r0=None, u0=0.0):
-        """Past errors = the current one, past outputs = u0 (appendix C's InitPID)."""
+        """Past errors = the current one, past outputs = u0.
+
+        Appendix C's ``InitPID`` also sets the past outputs to the torque applied
+        before, but zeroes the past errors. With the inputs unchanged the first
+        :meth:`step` gives u0 + T Ki (1 − β) e0, the integral's increment alone.
+
+        Parameters
+        ----------
+        y0 : float
+            The measured position, rad (m).
+        r0 : float, optional
+            The reference, rad (m); default `y0`.
+        u0 : float
+            The output to continue from, N m (N).
+        """
         r0 = y0 if r0 is None else r0
         e0 = float(r0) - float(y0)
         self._r[:] = [e0, e0, e0]
@@ -354,7 +720,29 @@ class DigitalPID(_Base):
 @dataclass
 class RampFilter:
     """Set-point rate limiter (appendix C's ``RF.RampFilter``): the filtered set-point
-    moves towards the requested one by at most `rate` (rad/s or m/s) per second."""
+    moves towards the requested one by at most `rate` (rad/s or m/s) per second.
+
+    Calling it with the requested set-point (rad or m) advances one sample T and returns
+    the filtered one.
+
+    Attributes
+    ----------
+    rate : float
+        The largest speed of the filtered set-point, rad/s (m/s), > 0.
+    T : float
+        Sampling period, s, > 0.
+    value : float
+        The filtered set-point now, rad (m).
+
+    Raises
+    ------
+    DesignError
+        `rate` or `T` not > 0.
+
+    References
+    ----------
+    Bisso (1999), appendix C (``Algo2DOF`` filters the set-point with it).
+    """
 
     rate: float
     T: float
@@ -365,6 +753,13 @@ class RampFilter:
             raise DesignError("RampFilter needs rate > 0 and T > 0")
 
     def reset(self, value: float):
+        """Put the filtered set-point at `value` (rad or m), e.g. the current position.
+
+        Parameters
+        ----------
+        value : float
+            The new filtered set-point, rad (m).
+        """
         self.value = float(value)
 
     def __call__(self, target: float) -> float:
