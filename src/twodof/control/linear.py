@@ -29,7 +29,28 @@ __all__ = ["JointSS", "joint_ss", "bank", "as_joint_ss"]
 
 @dataclass(frozen=True, eq=False)
 class JointSS:
-    """One joint's controller: inputs (r, r', y, y'), output u; `T` None for analog."""
+    """One joint's controller: inputs (r, r', y, y'), output u; `T` None for analog.
+
+    x' = A x + B w (analog) or x[k+1] = A x[k] + B w[k] (digital, period T), u = C x +
+    D w, with w = (r, r', y, y') in rad, rad/s, rad, rad/s (m, m/s for a prismatic
+    joint) and u in N m (N). Made by :func:`joint_ss`; the fields are not checked.
+
+    Attributes
+    ----------
+    A : ndarray, shape (m, m)
+        State matrix (observable canonical form when made by :func:`joint_ss`).
+    B : ndarray, shape (m, 4)
+        Input matrix, columns for r, r', y, y'.
+    C : ndarray, shape (1, m)
+        Output row.
+    D : ndarray, shape (1, 4)
+        Direct feedthrough of r, r', y, y' (the r' and y' columns carry an improper
+        part such as a PD's Kd s).
+    T : float or None
+        Sampling period, s; None for an analog controller.
+    name : str
+        The label.
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -40,6 +61,7 @@ class JointSS:
 
     @property
     def order(self) -> int:
+        """The number of states m."""
         return self.A.shape[0]
 
 
@@ -59,7 +81,38 @@ def _split(p, k):
 
 
 def joint_ss(h, q, k, T: float | None = None, name: str = "") -> JointSS:
-    """State-space form of u = (q r − h y)/k; `T` marks a z-domain controller."""
+    """State-space form of u = (q r − h y)/k; `T` marks a z-domain controller.
+
+    q/k and h/k are split into d1 s + d0 + rem/k; d0 and d1 go to D (d1 on r' and y'),
+    rem/k to the observable canonical form of the module docstring, k made monic.
+
+    Parameters
+    ----------
+    h, q : array_like
+        h and q, highest power first, in s (degree at most deg k + 1) or in z
+        (degree at most deg k).
+    k : array_like
+        k, highest power first, with a nonzero leading coefficient (not checked).
+    T : float, optional
+        Sampling period, s, of a controller in z; None: analog.
+    name : str
+        The label.
+
+    Returns
+    -------
+    JointSS
+        Of order deg k.
+
+    Raises
+    ------
+    DesignError
+        deg h or deg q > deg k + 1, or a controller in z (`T` given) with deg h or
+        deg q > deg k.
+
+    References
+    ----------
+    Bisso (1999), (3.3), (B.3).
+    """
     k = poly.trim(np.asarray(k, float))
     lead = k[0]
     h, q, k = np.asarray(h, float) / lead, np.asarray(q, float) / lead, k / lead
@@ -87,7 +140,34 @@ def bank(joints) -> tuple:
     """The controllers of n joints as one block-diagonal bank for the engine:
     A (m, m), Bc (m, 4), Cc (m,), Dc (n, 4) and state offsets off (n + 1,); joint i
     owns states off[i]:off[i+1] and reads its own (r_i, r'_i, y_i, y'_i). Also the
-    common period T (None for analog)."""
+    common period T (None for analog).
+
+    Parameters
+    ----------
+    joints : iterable of JointSS
+        One per joint, all analog or all digital with one period.
+
+    Returns
+    -------
+    A : ndarray, shape (m, m)
+        Block-diagonal state matrix, m the total number of states.
+    Bc : ndarray, shape (m, 4)
+        The joints' B stacked.
+    Cc : ndarray, shape (m,)
+        The joints' C rows one after the other: u_i = Cc[s] x[s] + Dc[i] w_i with
+        s = off[i]:off[i+1].
+    Dc : ndarray, shape (n, 4)
+        The joints' D rows.
+    off : ndarray of int64, shape (n + 1,)
+        State offsets.
+    T : float or None
+        The common period, s; None for analog.
+
+    Raises
+    ------
+    DesignError
+        Analog and digital controllers mixed, or two periods.
+    """
     joints = list(joints)
     n = len(joints)
     Ts = {j.T for j in joints}
@@ -108,7 +188,27 @@ def bank(joints) -> tuple:
 
 def as_joint_ss(c) -> JointSS:
     """A joint controller as JointSS: anything with polynomials h, q, k (analog, or digital
-    with a period T), a JointSS itself (it has A, B, C, D), or None (a locked joint)."""
+    with a period T), a JointSS itself (it has A, B, C, D), or None (a locked joint).
+
+    Parameters
+    ----------
+    c : object
+        A :class:`~twodof.design.PolynomialController`, a
+        :class:`~twodof.control.kinds.base.DigitalController`, anything else with
+        h, q, k (and T, s, when digital), anything with A, B, C, D (returned as it
+        is), or None.
+
+    Returns
+    -------
+    JointSS
+        For None a system with no states and zero output, named "none".
+
+    Raises
+    ------
+    DesignError
+        `c` has neither h, q, k nor A, B, C, D, or :func:`joint_ss` refuses its
+        polynomials.
+    """
     if c is None:
         return JointSS(A=np.zeros((0, 0)), B=np.zeros((0, 4)), C=np.zeros((1, 0)),
                        D=np.zeros((1, 4)), T=None, name="none")
