@@ -37,7 +37,30 @@ def _axes(fig, title):
 
 def loop_gain_figure(loops: dict, W_s: TransferFunction | None = None, omega=None,
                      title: str = "Loop gain |L(jω)|") -> Figure:
-    """|L(jω)| of several controllers on one plant, with |W_s| (figs. 3.8, 4.3, 4.7)."""
+    """|L(jω)| of several controllers on one plant, with |W_s| (figs. 3.8, 4.3, 4.7).
+
+    Parameters
+    ----------
+    loops : dict
+        Label -> :class:`~twodof.analysis.Loop`, in the order of the legend; the
+        labels "2DOF", "PD" and "PID" get the dissertation's line styles.
+    W_s : TransferFunction, optional
+        The disturbance weight W_s(s) of (3.26)–(3.29), drawn dotted.
+    omega : array_like, optional
+        Frequencies, rad/s; default :func:`~twodof.analysis.default_omega` of the first
+        loop (1500 points).
+    title : str
+        The axes' title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Magnitudes in dB over ω on a log axis, with the 0 dB line.
+
+    References
+    ----------
+    Bisso (1999), (3.12), (3.29), figs. 3.8, 4.3, 4.7.
+    """
     first = next(iter(loops.values()))
     omega = default_omega(first, 1500) if omega is None else omega
     fig = Figure(figsize=(7, 4.2), layout="constrained")
@@ -54,7 +77,29 @@ def loop_gain_figure(loops: dict, W_s: TransferFunction | None = None, omega=Non
 
 
 def sensitivity_figure(loops: dict, omega=None, title: str = "Sensitivity |S(jω)|") -> Figure:
-    """|S(jω)| with its peak ‖S‖∞ marked (fig. 5.3)."""
+    """|S(jω)| with its peak ‖S‖∞ marked (fig. 5.3).
+
+    Each loop's legend entry gives ‖S‖∞ (3.17) and its frequency; a dotted line marks
+    the bound ‖S‖∞ = 2 (6 dB) of (3.19).
+
+    Parameters
+    ----------
+    loops : dict
+        Label -> :class:`~twodof.analysis.Loop`.
+    omega : array_like, optional
+        Frequencies, rad/s; default :func:`~twodof.analysis.default_omega` of the first
+        loop (1500 points).
+    title : str
+        The axes' title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    References
+    ----------
+    Bisso (1999), (3.8), (3.17), (3.19), fig. 5.3.
+    """
     first = next(iter(loops.values()))
     omega = default_omega(first, 1500) if omega is None else omega
     fig = Figure(figsize=(7, 4.2), layout="constrained")
@@ -73,7 +118,33 @@ def sensitivity_figure(loops: dict, omega=None, title: str = "Sensitivity |S(jω
 
 def analysis_figure(lp: Loop, W_s: TransferFunction | None = None, omega=None,
                     extra: dict | None = None, title: str = "Loop analysis") -> Figure:
-    """|L|, |S|, |C| (and |W_s|) of one loop, plus |L| of comparison loops."""
+    """|L|, |S|, |C| (and |W_s|) of one loop, plus |L| of comparison loops.
+
+    Two rows: |L| (with |W_s| and the comparison loops' |L|) above; |S| with its peak
+    ‖S‖∞ marked, |C| and the 6 dB line of (3.19) below.
+
+    Parameters
+    ----------
+    lp : Loop
+        The loop (:class:`~twodof.analysis.Loop`).
+    W_s : TransferFunction, optional
+        The disturbance weight W_s(s) of (3.26)–(3.29).
+    omega : array_like, optional
+        Frequencies, rad/s; default :func:`~twodof.analysis.default_omega` of `lp`
+        (1500 points).
+    extra : dict, optional
+        Label -> Loop whose |L| is drawn beside `lp`'s.
+    title : str
+        The upper axes' title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    References
+    ----------
+    Bisso (1999), (3.8), (3.9), (3.12), (3.19), (3.29).
+    """
     omega = default_omega(lp, 1500) if omega is None else omega
     fig = Figure(figsize=(8, 6), layout="constrained")
     ax1 = fig.add_subplot(2, 1, 1)
@@ -102,7 +173,31 @@ def analysis_figure(lp: Loop, W_s: TransferFunction | None = None, omega=None,
 
 def error_response_figure(lp: Loop, w0: float, omega=None,
                           title: str = "Tracking error response |e/r(jω)|") -> Figure:
-    """|E(jω)| with the notch at the reference frequency (fig. 4.10)."""
+    """|E(jω)| with the notch at the reference frequency (fig. 4.10).
+
+    E = e/r (3.11); a sinusoidal reference of frequency ω0 tracked with zero error
+    (p_r = s² + ω0², (3.37)) puts a zero of E at jω0.
+
+    Parameters
+    ----------
+    lp : Loop
+        The loop (:class:`~twodof.analysis.Loop`).
+    w0 : float
+        The reference's frequency ω0, rad/s, marked by a dashed line.
+    omega : array_like, optional
+        Frequencies, rad/s; default :func:`~twodof.analysis.default_omega` of `lp`
+        (1500 points) and 201 more within ±5 % of `w0`.
+    title : str
+        The axes' title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    References
+    ----------
+    Bisso (1999), (3.11), (3.37), fig. 4.10.
+    """
     if omega is None:
         omega = np.unique(np.concatenate([default_omega(lp, 1500),
                                           w0 * (1 + np.linspace(-0.05, 0.05, 201))]))
@@ -123,7 +218,31 @@ _PRODUCER = {"png": "Software", "pdf": "Creator", "svg": "Creator", "eps": "Crea
 def save(fig: Figure, path, *, user_path: bool = False) -> Path:
     """Write a figure atomically (format from the suffix, PNG at 120 dpi), its metadata
     naming twodof. With `user_path`, an existing file is replaced only if twodof wrote it
-    and the directory must exist."""
+    and the directory must exist.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or Path
+        Where to write it; the suffix gives the format (none: PNG). PNG, PDF, SVG, EPS
+        and PS carry "twodof <version>" as their producer.
+    user_path : bool
+        `path` was named by the user: its directory must exist and a file already
+        there is replaced only if twodof wrote it. Without, missing directories are
+        created.
+
+    Returns
+    -------
+    Path
+        `path`.
+
+    Raises
+    ------
+    OutputError
+        With `user_path`, a missing directory or an existing file twodof did not write;
+        in any case, a target that is a directory, symbolic link, FIFO or device.
+    """
     from . import __version__
     path = Path(path)
     fmt = path.suffix[1:].lower() or "png"
@@ -147,7 +266,30 @@ def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
     """Error e = r − q and control effort u per joint (rows), one column per
     controller, y axes shared per row — the layout of figs. 3.10–3.12, 4.4–4.6,
     4.8, 4.9, 4.11–4.14, 5.4, 5.5 side by side. Events are dashed lines. A run
-    that diverged keeps its own y axis and says when it diverged."""
+    that diverged keeps its own y axis and says when it diverged.
+
+    Parameters
+    ----------
+    results : dict
+        Column title -> :class:`~twodof.sim.results.SimResult`, in column order (at least
+        one); of a batch, the first variant is drawn. The column's title and colour are
+        the result's label and controller kind's colour where it has them.
+    title : str
+        The figure's title; empty: none.
+    joints : sequence of int, optional
+        The joints (indices) to draw, two rows each; default every joint whose error or
+        torque is nonzero in some run (joint 0 if none is).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Errors in rad (m for a joint whose name starts with "d"), torques in N m (N),
+        over time in s.
+
+    References
+    ----------
+    Bisso (1999), figs. 3.10–3.12, 4.4–4.6, 4.8, 4.9, 4.11–4.14, 5.4, 5.5.
+    """
     names = list(results)
     first = results[names[0]]
     if joints is None:      # a joint held at zero error and zero effort in every run says nothing
@@ -202,7 +344,27 @@ def time_response_figure(results: dict, title: str = "", joints=None) -> Figure:
 
 
 def poles_figure(robot, t) -> Figure:
-    """Open-loop poles of the time-varying plant (3.67) over time (fig. 3.9)."""
+    """Open-loop poles of the time-varying plant (3.67) over time (fig. 3.9).
+
+    Parameters
+    ----------
+    robot : TimeVarying2
+        The plant (:class:`~twodof.robots.tv2.TimeVarying2`, or anything with
+        ``open_loop_poles(t)`` returning shape (len(t), 2)).
+    t : array_like
+        Times, s.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The two poles' paths in the complex plane, rad/s. The title names the poles of
+        the dissertation's example, sin(0.5t)(cos 3t ± j sin 3t), whatever the robot's
+        parameters.
+
+    References
+    ----------
+    Bisso (1999), (3.67), fig. 3.9.
+    """
     p = robot.open_loop_poles(np.asarray(t, float))
     fig = Figure(figsize=(5, 4.6), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
