@@ -29,9 +29,22 @@ __all__ = ["canonical", "pack_banks", "open_loop", "control_for", "rest_states"]
 
 def canonical(js: JointSS) -> JointSS:
     """The same controller in observable canonical form (A companion with first column
-    −k(s)'s coefficients, ones above the diagonal, C = e1): what :func:`~twodof.control.linear.joint_ss` builds
-    from polynomials. A JointSS given in another form is converted through its transfer
-    functions (scipy.signal.ss2tf per input)."""
+    −k(s)'s coefficients, ones above the diagonal, C = e1): what
+    :func:`~twodof.control.linear.joint_ss` builds from polynomials. A JointSS given in
+    another form is converted through its transfer functions (scipy.signal.ss2tf per
+    input).
+
+    Parameters
+    ----------
+    js : JointSS
+        One joint's controller (:class:`~twodof.control.linear.JointSS`).
+
+    Returns
+    -------
+    JointSS
+        `js` itself when its A and C already have the canonical pattern (B is not
+        looked at), else a new one with the same D, T and name.
+    """
     m = js.order
     A, B, C = np.asarray(js.A, float), np.asarray(js.B, float), np.asarray(js.C, float)
     if m == 0 or (np.array_equal(A[:-1, 1:], np.eye(m - 1)) and not np.any(A[-1, 1:])
@@ -50,7 +63,32 @@ def canonical(js: JointSS) -> JointSS:
 
 def pack_banks(*banks):
     """Up to two banks (each a list of one JointSS per joint) as the core's (BO, BF, BD)
-    of ``twodof.sim.layout``; a missing bank is empty."""
+    of ``twodof.sim.layout``; a missing bank is empty.
+
+    Each joint is put in canonical form first (:func:`canonical`).
+
+    Parameters
+    ----------
+    *banks : list of JointSS
+        One or two banks of n systems each: the per-joint controllers, or the link
+        and rotor stages of the cascade (5.8)–(5.15).
+
+    Returns
+    -------
+    BO : ndarray of int64, shape (2, n + 1)
+        State offsets: joint i of bank b owns states BO[b, i]:BO[b, i + 1].
+    BF : ndarray, shape (2, M, 5)
+        Per state k, (a_k, B_k0..B_k3): the first column of A and the row of B; M the
+        larger bank's number of states (at least 1).
+    BD : ndarray, shape (2, n, 4)
+        Each joint's D row on w = (r, r', y, y').
+
+    Raises
+    ------
+    ValueError
+        A bank with another number of systems than the first (a plain ValueError, not
+        a twodof error class).
+    """
     n = len(banks[0])
     joints = [[canonical(j) for j in bk] for bk in banks]
     M = max([1] + [sum(j.order for j in bk) for bk in joints])
@@ -80,7 +118,22 @@ def _no_bank(n):
 
 def open_loop(n, umax, nparams=1):
     """The Control of a run without controllers: u = u_ff, clipped to umax (a single inf:
-    no limit)."""
+    no limit).
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    umax : ndarray
+        Torque limits per joint, N m (N), shape (n,); or ``[inf]`` for none.
+    nparams : int
+        Length of the (unused) nominal parameter row ``Pn``.
+
+    Returns
+    -------
+    Control
+        ``twodof.sim.layout``'s Control with mode 0 and two empty banks.
+    """
     return Control(0, 0, False, *pack_banks(_no_bank(n), _no_bank(n)), umax, np.zeros(nparams),
                    np.ones(n), np.ones(n))
 
@@ -99,7 +152,50 @@ def _joints(controllers, free, error):
 
 def control_for(robot, controllers, free, umax, dt, error):
     """The core's Control for `controllers` on `robot`, and what the result should say
-    about it (meta). `error` is the exception class for a set-up that cannot run."""
+    about it (meta). `error` is the exception class for a set-up that cannot run.
+
+    Parameters
+    ----------
+    robot : RigidRobot or FlexibleRobot
+        The simulated robot (its ``n``, ``FLEXIBLE``, ``kind`` and ``name`` are read).
+    controllers : sequence, cascade or None
+        None: open loop; an object with ``engine_form()`` (a
+        :class:`~twodof.control.cascade.CascadeController`, flexible robots only); or
+        one controller per joint, each anything :func:`twodof.control.linear.as_joint_ss`
+        takes, all analog or all digital with one period T.
+    free : ndarray of bool, shape (n,)
+        The joints not locked; a locked joint's controller is not used.
+    umax : ndarray
+        Torque limits per joint, N m (N); none finite: no limit.
+    dt : float
+        The integration step, s; a digital period T must be a multiple of it.
+    error : type
+        The exception class raised for a set-up that cannot run (the engine passes
+        :class:`~twodof.sim.engine.SimulationError`).
+
+    Returns
+    -------
+    ctrl : Control
+        ``twodof.sim.layout``'s Control: mode 0 (open loop), 1 (per joint) or 2
+        (cascade), ns = T/dt integration steps per sample (0: analog), the banks.
+    meta : dict
+        "T" (s, or None for analog) and "mode" ("open loop", "cascade", "per joint",
+        or "rigid" for per-joint controllers on a flexible robot); a cascade adds
+        "zd_dot_needed".
+
+    Raises
+    ------
+    TwoDOFError
+        Of class `error`: a cascade on a rigid robot, of the wrong size, with digital
+        stages, or whose nominal model is of another kind or a batch; controllers that
+        are not a sequence of n; a controller :func:`~twodof.control.linear.as_joint_ss`
+        refuses; analog and digital mixed or two periods; a period that is not a
+        multiple of `dt`.
+
+    References
+    ----------
+    Bisso (1999), (3.3), (B.3), (5.8)–(5.15).
+    """
     n = robot.n
     flexible = robot.FLEXIBLE
     if not np.any(np.isfinite(umax)):
@@ -152,7 +248,25 @@ def rest_states(ctrl, q0, u_target, basis=None):
     singular) the fixed points form a line and the one with u = u_target is taken;
     without, the fixed point is unique and u is what it gives. Linear in (w, u_target):
     solved once per joint for unit inputs (:func:`rest_basis`, or `basis` if given),
-    then applied to every batch member."""
+    then applied to every batch member.
+
+    Parameters
+    ----------
+    ctrl : Control
+        The run's Control (:func:`control_for`); its bank 0 is used.
+    q0 : array_like, shape (nb, n)
+        Joint positions per batch member, rad (m).
+    u_target : array_like, shape (nb, n)
+        The torque each joint's controller should be giving, N m (N).
+    basis : list, optional
+        :func:`rest_basis` of `ctrl`, if already computed.
+
+    Returns
+    -------
+    ndarray, shape (nb, number of states of bank 0)
+        The states; those of joints without states are absent, of joints without
+        integral action independent of `u_target`.
+    """
     q0 = np.asarray(q0, float)
     u_target = np.asarray(u_target, float)
     nb, n = q0.shape
@@ -164,7 +278,20 @@ def rest_states(ctrl, q0, u_target, basis=None):
 
 def rest_basis(ctrl) -> list:
     """(joint, first state, end state, x per unit q0, x per unit u_target) of every joint
-    with states: :func:`rest_states`' solutions for unit inputs (a bank's constant)."""
+    with states: :func:`rest_states`' solutions for unit inputs (a bank's constant).
+
+    Parameters
+    ----------
+    ctrl : Control
+        The run's Control; bank 0 and ``ns`` (0: analog, the fixed point of
+        0 = A x + B w; else of x = A x + B w) are read.
+
+    Returns
+    -------
+    list of tuple
+        (i, s0, s1, xq, xu): joint i's states s0:s1, xq (s1 − s0,) per unit q0 and
+        xu (s1 − s0,) per unit u_target (zero where the fixed point is unique).
+    """
     BO, BF, BD = ctrl.BO, ctrl.BF, ctrl.BD
     n = BO.shape[1] - 1
     basis = []
