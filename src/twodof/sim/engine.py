@@ -59,20 +59,26 @@ def _positive_time(name, v):
 class RunPlan:
     """Everything one simulation needs.
 
-    Parameters
+    The fields are checked on construction; what needs the robot's engine (the
+    controllers, limits, initial state, friction, sensors) is checked by :func:`run`.
+
+    Attributes
     ----------
     robot : RigidRobot or FlexibleRobot
-        The simulated plant (its parameters may be arrays of shape (B,)).
+        The simulated plant (its parameters may be arrays: a batch of variants of
+        shape ``robot.batch_shape``).
     controllers : sequence of n controllers, a cascade, or None
         Per joint: an analog PolynomialController, a digital controller, a
-        JointSS, or None for a locked joint (analog and digital may not
-        mix). A flexible robot also takes a CascadeController (5.8)–(5.15)
-        or None (open loop).
+        JointSS, or None (no controller: zero torque besides u_ff); analog and
+        digital may not mix. A flexible robot also takes a CascadeController
+        (5.8)–(5.15). None instead of a sequence: open loop.
     reference : Reference
         r(t), r'(t), r''(t) for every joint (rad or m).
     duration, dt : float
-        Simulated time and RK4 step, s.
+        Simulated time and RK4 step, s; duration a multiple of dt, at most 1e9 steps.
     events : sequence of Event
+        Loads, disturbances and parameter changes (:mod:`twodof.sim.events`), each at
+        a time within 0..duration s; they split the run into segments.
     torque_limit : float or sequence, optional
         |u| ≤ limit per joint (N m or N); None or inf: none.
     q0, qd0 : sequence, optional
@@ -83,7 +89,8 @@ class RunPlan:
     locked : sequence of int
         Joints held fixed (q' = q'' = 0), e.g. SCARA joints 3, 4 on the bench.
     record_every : int
-        Keep every k-th step of the trajectories.
+        Keep every k-th step of the trajectories (>= 1; the number of steps must be a
+        multiple of it unless `metrics_only`).
     metrics_only : bool
         Keep no trajectories: the metrics, computed while the run goes, are all
         a batch of 10^5 variants needs memory for.
@@ -96,7 +103,8 @@ class RunPlan:
     scenario, controller_name : str
         Labels carried into the result.
     progress : callable, optional
-        Called with the fraction done (the run is then cut in ~1 s chunks).
+        Called with the fraction done (the run is then cut in chunks of 1 s of
+        simulated time).
     start : {"rest", "zero"}
         "rest": per-joint controllers start in the state that holds the robot at q0 (as
         if they had held it there before t = 0: reference at q0, output the torque the
@@ -108,6 +116,14 @@ class RunPlan:
     sensors : Sensors, optional
         Encoder resolution, noise, delay and torque rate limit of the sampled loop
         (:mod:`twodof.sim.sensors`); digital controllers only.
+
+    Raises
+    ------
+    SimulationError
+        `duration` or `dt` not a finite number > 0, a duration that is not a multiple
+        of dt or of more than 1e9 steps, a bad `record_every`, an unknown `start` or
+        `on_diverge`, a reference for another number of joints, an event that is not
+        an Event or lies outside the run, or `band` or `window` not a finite number > 0.
     """
 
     robot: object
@@ -172,10 +188,12 @@ class RunPlan:
 
     @property
     def nsteps(self) -> int:
+        """The number of RK4 steps, duration/dt."""
         return int(round(self.duration / self.dt))
 
     @property
     def n(self) -> int:
+        """The robot's number of joints."""
         return self.robot.n
 
 
@@ -318,7 +336,37 @@ def _sampled_reference(plan, n, N, dt, k0=0):
 
 
 def run(plan: RunPlan) -> SimResult:
-    """Execute a :class:`RunPlan`; returns its :class:`SimResult`."""
+    """Execute a :class:`RunPlan`; returns its :class:`~twodof.sim.results.SimResult`.
+
+    The robot kind's compiled engine is built on its first use
+    (:mod:`twodof.sim.specialize`; numba's cache keeps it afterwards). Batches of 64
+    variants or more run on numba's threads.
+
+    Parameters
+    ----------
+    plan : RunPlan
+        The run.
+
+    Returns
+    -------
+    SimResult
+        The recorded trajectories (none with `metrics_only`), the reference at the
+        recorded times, the metrics, the status of each variant and the controllers.
+
+    Raises
+    ------
+    SimulationError
+        What the plan's fields did not show: bad torque limits, locked joints out of
+        range or not at rest, controllers the engine cannot run
+        (:func:`twodof.sim.bank.control_for`), initial states of the wrong size,
+        sensors with analog controllers, a bad `friction` or `sensors`, a `feedforward`
+        of the wrong shape or not finite, or a recording larger than half the
+        machine's memory.
+    SimulationDiverged
+        With ``on_diverge="raise"``, when a position or speed (link or rotor) of a
+        variant reaches the bound (|q| >= 1e4 rad or m, |q'| >= 1e8 rad/s or m/s) or
+        is not finite.
+    """
     robot, n, dt, N = plan.robot, plan.n, plan.dt, plan.nsteps
     shape = robot.batch_shape
     nb = int(np.prod(shape, dtype=int)) if shape else 1
@@ -505,7 +553,32 @@ def _result(plan, ctrl, status, rec, REF, phases, meta, metrics) -> SimResult:
 
 def simulate_system(robot, controllers, reference: Reference, **options) -> SimResult:
     """Simulate `robot` in closed loop: ``run(RunPlan(robot, controllers, reference,
-    **options))``; the options are the fields of :class:`RunPlan`."""
+    **options))``; the options are the fields of :class:`RunPlan`.
+
+    Parameters
+    ----------
+    robot : RigidRobot or FlexibleRobot
+        The simulated plant, one robot or a batch.
+    controllers : sequence, cascade or None
+        As :class:`RunPlan`'s `controllers`.
+    reference : Reference
+        r(t), r'(t), r''(t) for every joint (rad or m).
+    **options
+        The other fields of :class:`RunPlan` by name: duration (s, required), dt (s),
+        events, torque_limit (N m), ...
+
+    Returns
+    -------
+    SimResult
+
+    Raises
+    ------
+    SimulationError
+        An option RunPlan does not have (or a missing duration), and everything
+        :class:`RunPlan` and :func:`run` refuse.
+    SimulationDiverged
+        As :func:`run`.
+    """
     try:
         plan = RunPlan(robot, controllers, reference, **options)
     except TypeError as e:
