@@ -44,19 +44,11 @@ import twodof  # noqa: E402
 #: kind). Their docstrings are prose that cites the equations; what they lack is the
 #: Parameters section of each function. Filled in module by module.
 PENDING_INTERNAL = {
-    "twodof.poly": "polynomial algebra; the design's own docstrings cite it",
-    "twodof.discrete": "Table B.1's mathematics behind twodof.discretize (converted)",
-    "twodof.control.digital": "the step() controllers; the guide's digitization page describes them",
-    "twodof.control.linear": "engine internals: controllers as state-space banks",
-    "twodof.plots": "figures; each function's one-line docstring names its figure",
     "twodof.sim.references": "reference kinds (scenario [reference] tables, on the formats page)",
     "twodof.sim.events": "event kinds (scenario [[events]] tables, on the formats page)",
-    "twodof.sim.engine": "RunPlan and simulate_system: prose docstrings with their fields",
     "twodof.sim.friction": "on the friction page; its module docstring has the equations",
     "twodof.sim.sensors": "on the friction and sensors page",
-    "twodof.sim.bank": "engine internals",
     "twodof.sim.layout": "engine internals",
-    "twodof.sim.specialize": "engine internals",
     "twodof.runtime.hardware": "HardwareInterface and SimulatedRobot: prose docstrings",
     "twodof.runtime.safety": "SafetyPolicy: on the run-time page",
     "twodof.runtime.realtime": "real-time set-up internals",
