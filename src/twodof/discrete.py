@@ -153,8 +153,8 @@ def c2d(num, den, T, method: str = "tustin", prewarp: float | None = None):
     num_z, den_z : ndarray
         C(z)'s numerator and denominator, powers of z highest first. The
         substitution methods multiply through by (T(z + 1))^m, (T z)^m or T^m (m the
-        larger degree of num and den): the unnormalized form of (B.2), both of degree
-        m. "zoh", "impulse" and "matched" give a monic den_z.
+        larger degree of num and den): the unnormalized form of (B.2), both with m + 1
+        coefficients. "zoh", "impulse" and "matched" give a monic den_z.
 
     Raises
     ------

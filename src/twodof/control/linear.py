@@ -92,7 +92,8 @@ def joint_ss(h, q, k, T: float | None = None, name: str = "") -> JointSS:
         h and q, highest power first, in s (degree at most deg k + 1) or in z
         (degree at most deg k).
     k : array_like
-        k, highest power first, with a nonzero leading coefficient (not checked).
+        k, highest power first (leading zeros are stripped); not the zero polynomial
+        (not checked).
     T : float, optional
         Sampling period, s, of a controller in z; None: analog.
     name : str
