@@ -197,7 +197,7 @@ def as_joint_ss(c) -> JointSS:
         A :class:`~twodof.design.PolynomialController`, a
         :class:`~twodof.control.kinds.base.DigitalController`, anything else with
         h, q, k (and T, s, when digital), anything with A, B, C, D (returned as it
-        is), or None.
+        is), or None: no controller (zero torque), as the engine gives a locked joint.
 
     Returns
     -------
