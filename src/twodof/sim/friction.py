@@ -20,6 +20,12 @@ the other joints' coupling through H(q) the only way to move it), and needs no s
 step than the run without friction: the stick test replaces the stiff bristle dynamics
 of a LuGre model [CDW95], which would need a step near 1e-5 s at these stiffnesses.
 
+A scenario's ``[friction]`` table gives the fields of :class:`Friction` by name
+(``viscous``, ``coulomb``, ``static``, ``stribeck``, ``band``; each one number for every
+joint or one per joint) and an optional ``source`` string; in Python,
+``friction=Friction(...)`` of :func:`twodof.sim.engine.simulate_system` and of
+:class:`twodof.runtime.hardware.SimulatedRobot`.
+
 [Kar85] D. Karnopp, Computer simulation of stick-slip friction in mechanical dynamic
 systems, ASME J. Dyn. Syst. Meas. Control 107(1), 100-103, 1985.
 [ADC94] B. Armstrong-Hélouvry, P. Dupont, C. Canudas de Wit, A survey of models, analysis
@@ -55,7 +61,33 @@ class FrictionError(TwoDOFError, ValueError):
 class Friction:
     """Per-joint friction (N m s/rad, N m, N m, rad/s, rad/s; N and m for prismatic
     joints): arrays of n values, or (B, n) for a batch. Static defaults to Coulomb (no
-    Stribeck peak); see the module docstring for the model."""
+    Stribeck peak); see the module docstring for the model.
+
+    The values are checked when the engine or the simulated hardware takes them
+    (:meth:`rows`), not here: a :class:`FrictionError`, which the engine reports as a
+    :class:`twodof.sim.engine.SimulationError`, the simulated hardware as a
+    :class:`twodof.runtime.hardware.HardwareError` and a scenario file as a
+    :class:`twodof.sim.scenario_spec.ScenarioError`.
+
+    Attributes
+    ----------
+    viscous : float or array_like
+        f_v, N m s/rad (N s/m for a prismatic joint), ≥ 0. Default 0.
+    coulomb : float or array_like
+        The sliding level F_c, N m (N), ≥ 0. Default 0.
+    static : float or array_like or None
+        The breakaway level F_s, N m (N), ≥ `coulomb`; None: equal to `coulomb` (no
+        Stribeck peak). Default None.
+    stribeck : float or array_like
+        The Stribeck speed v_s, rad/s (m/s), > 0. Default :data:`STRIBECK`, 0.01.
+    band : float or array_like
+        Karnopp's zero-velocity band v_b, rad/s (m/s), > 0. Default :data:`BAND`, 1e-3.
+
+    References
+    ----------
+    Armstrong-Hélouvry, Dupont and Canudas de Wit (1994), eq. (2) (the Stribeck curve);
+    Karnopp (1985) (the zero-velocity band); see the module docstring.
+    """
 
     viscous: object = 0.0
     coulomb: object = 0.0
@@ -65,7 +97,28 @@ class Friction:
 
     def rows(self, nb: int, n: int) -> np.ndarray:
         """The engine's (nb, n, 5) rows, checked: every value finite, none negative,
-        static ≥ coulomb, Stribeck speed and band > 0."""
+        static ≥ coulomb, Stribeck speed and band > 0.
+
+        Parameters
+        ----------
+        nb : int
+            Batch members (variants); 1 for one robot.
+        n : int
+            Joints.
+
+        Returns
+        -------
+        ndarray, shape (nb, n, 5)
+            Columns :data:`COLUMNS`: viscous (N m s/rad), coulomb, static (N m), stribeck,
+            band (rad/s); N and m for a prismatic joint. C-contiguous.
+
+        Raises
+        ------
+        FrictionError
+            A field that is not one value, n values (per joint) or (nb, n) (per variant
+            and joint); a value not finite or negative; a Stribeck speed or band of 0;
+            static below coulomb.
+        """
         cols = []
         for name in COLUMNS:
             v = getattr(self, name)
@@ -92,13 +145,28 @@ class Friction:
 
     @property
     def active(self) -> bool:
+        """Whether any viscous, Coulomb or static value is nonzero (else no friction)."""
         return any(np.any(np.asarray(getattr(self, k) if getattr(self, k) is not None
                                      else 0.0, float) != 0) for k in
                    ("viscous", "coulomb", "static"))
 
 
 def no_friction(nb: int, n: int) -> np.ndarray:
-    """Rows of a frictionless plant (the engine's default)."""
+    """Rows of a frictionless plant (the engine's default).
+
+    Parameters
+    ----------
+    nb : int
+        Batch members.
+    n : int
+        Joints.
+
+    Returns
+    -------
+    ndarray, shape (nb, n, 5)
+        Zero viscous, Coulomb and static levels, the default Stribeck speed and band
+        (:data:`STRIBECK`, :data:`BAND`), in the columns of :data:`COLUMNS`.
+    """
     out = np.zeros((nb, n, 5))
     out[..., 3] = STRIBECK
     out[..., 4] = BAND
