@@ -556,10 +556,6 @@ class Sine(Reference):
     ------
     TrajectoryError
         A value not finite, or not a number or 1-D list of numbers.
-    ValueError
-        `omega`, `phase` or `offset` neither one value nor one per joint of `amplitude`
-        (numpy's broadcasting error, not a TrajectoryError; a scenario's table is checked
-        for n values before).
 
     References
     ----------

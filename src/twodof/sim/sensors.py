@@ -15,7 +15,15 @@ At every controller sample k (period T):
 
 The engine applies them in its sampled-controller path; the simulated hardware of
 `twodof run` (runtime/hardware.py) applies the same ones to what it reports and
-receives, and the two agree (tests/test_sim_sensors.py).
+receives, and the two agree (tests/test_sim_sensors.py), except that they draw the
+noise from different generators (see `seed`).
+
+A scenario's ``[sensors]`` table (only with digital controllers, ``[simulation]
+sample_time``) gives the fields of :class:`Sensors` by name, each per-joint one a number
+for every joint or one per joint, and an optional ``source`` string; there a
+``rate_limit`` of 0 means no limit on that joint. In Python,
+``sensors=Sensors(...)`` of :func:`twodof.sim.engine.simulate_system` and of
+:class:`twodof.runtime.hardware.SimulatedRobot`.
 """
 
 from __future__ import annotations
@@ -39,7 +47,35 @@ class Sensors:
     """Per joint: `resolution` (rad or m per count, > 0) or `counts` per revolution
     (revolute joints only, > 0), neither for an exact measurement; `noise` (standard
     deviation, rad or m), `rate_limit` (N m/s, inf = none); for the loop: `delay` (whole
-    samples) and `seed` (of the noise)."""
+    samples) and `seed` (of the noise).
+
+    The values are checked when the engine or the simulated hardware takes them
+    (:meth:`rows`), not here: a :class:`SensorError`, which the engine reports as a
+    :class:`twodof.sim.engine.SimulationError`, the simulated hardware as a
+    :class:`twodof.runtime.hardware.HardwareError` and a scenario file as a
+    :class:`twodof.sim.scenario_spec.ScenarioError`.
+
+    Attributes
+    ----------
+    resolution : float or array_like or None
+        Δ per joint, rad or m per count (finite, > 0). None (default): no quantization,
+        unless `counts` is given.
+    counts : float or array_like or None
+        Counts per revolution per joint (whole numbers > 0; revolute joints only):
+        Δ = 2π / counts rad. Not together with `resolution`. Default None.
+    noise : float or array_like
+        σ of the Gaussian measurement noise per joint, rad or m (finite, ≥ 0; 0, the
+        default: none).
+    rate_limit : float or array_like
+        r per joint, N m/s (N/s for a prismatic joint), > 0; inf (the default): none.
+    delay : int
+        d, whole samples of computation and transport delay, 0..1000. Default 0.
+    seed : int
+        Seed of the noise, 0..2^31 − 1. Default 0. The same seed gives the same noise
+        run after run, but the engine (numba's generator, seeded from it, the variant's
+        index and the first step of each stretch it integrates in one call) and the
+        simulated hardware (numpy's ``default_rng(seed)``) draw different sequences.
+    """
 
     resolution: object = None
     counts: object = None
@@ -49,7 +85,31 @@ class Sensors:
     seed: int = 0
 
     def rows(self, n: int, joint_types) -> np.ndarray:
-        """(n, 3) rows (resolution, noise, rate limit), checked."""
+        """(n, 3) rows (resolution, noise, rate limit), checked.
+
+        Parameters
+        ----------
+        n : int
+            Joints.
+        joint_types : sequence of str
+            Per joint ``"R"`` (revolute) or ``"P"`` (prismatic): `counts` is for
+            revolute joints only.
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            Per joint Δ (rad or m per count; 0: exact), σ (rad or m) and r (N m/s or N/s;
+            inf: none). C-contiguous.
+
+        Raises
+        ------
+        SensorError
+            Both `resolution` and `counts`; a per-joint field that is neither one value
+            nor n; a value negative or NaN; a resolution not finite or 0; counts that are
+            not whole numbers > 0 or given for a prismatic joint; a noise not finite; a
+            rate limit of 0; a delay that is not an integer in 0..1000 or a seed not one
+            in 0..2^31 − 1.
+        """
         def per_joint(name, v):
             try:
                 a = np.broadcast_to(np.asarray(v, float), (n,)).copy()
@@ -93,7 +153,18 @@ class Sensors:
 
 
 def exact(n: int) -> np.ndarray:
-    """Rows of ideal sensors and actuators (the engine's default)."""
+    """Rows of ideal sensors and actuators (the engine's default).
+
+    Parameters
+    ----------
+    n : int
+        Joints.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        Resolution 0 (exact), noise 0 and an infinite rate limit per joint.
+    """
     out = np.zeros((n, 3))
     out[:, 2] = math.inf
     return out
