@@ -6,7 +6,13 @@ writes. Here that is two methods, ``read_state()`` and ``write_command()``.
 The shipped implementation, :class:`SimulatedRobot`, is a robot model
 stepped by the simulation engine: each ``write_command`` holds the torque
 (zero-order hold) for one period and advances the plant, so a loop against it
-is the bench experiment without the bench.
+is the bench experiment without the bench. Real hardware is a class of your own
+with the members of :class:`HardwareInterface`, handed to
+:class:`twodof.runtime.loop.ControlLoop`.
+
+This is the interface of appendix C's ``Controller`` procedure (Main3.Mod), which
+reads each joint's ``istValues.pos`` and ``istValues.speed`` and writes its
+``outValues.force`` every period.
 """
 
 from __future__ import annotations
@@ -35,7 +41,19 @@ class HardwareError(TwoDOFError, RuntimeError):
 class JointState:
     """The state interfaces: joint positions (rad or m) and velocities (rad/s or m/s),
     and optionally the reading's `stamp` (a sequence number or the sensor's time): the
-    loop's safety policy takes a stamp that stops advancing for a stale sensor."""
+    loop's safety policy takes a stamp that stops advancing for a stale sensor.
+
+    Attributes
+    ----------
+    position : array_like, shape (n,)
+        Joint positions, rad (m for a prismatic joint).
+    velocity : array_like, shape (n,)
+        Joint velocities, rad/s (m/s).
+    stamp : object, optional
+        What identifies the reading (compared with ``==`` to the previous one); None
+        (the default): no stale-sensor check (the ``stale`` of
+        :class:`twodof.runtime.safety.SafetyPolicy`).
+    """
 
     position: np.ndarray
     velocity: np.ndarray
@@ -44,15 +62,84 @@ class JointState:
 
 @runtime_checkable
 class HardwareInterface(Protocol):
-    """What the control loop needs from a robot."""
+    """What the control loop needs from a robot.
+
+    A class with these three members (it need not subclass this one: it is a
+    structural :class:`typing.Protocol`) drives a real robot in
+    :class:`twodof.runtime.loop.ControlLoop`. Every cycle of period T the loop, in this
+    order: waits for the cycle's absolute deadline (a real-time run), calls
+    :meth:`read_state` once, computes the set-point and steps the controllers, logs the
+    row, then calls :meth:`write_command` once. Both are called from the thread that
+    runs :meth:`ControlLoop.run <twodof.runtime.loop.ControlLoop.run>`, with the
+    garbage collector off and, in a real-time run, under the real-time set-up it was
+    granted (SCHED_FIFO, CPU affinity, locked memory; :mod:`twodof.runtime.realtime`):
+    their time counts in the cycle's, and a cycle whose work ends after the next
+    deadline is a missed deadline, so they should not block beyond the hardware's own
+    I/O.
+
+    An exception raised by either ends the run: it propagates out of
+    ``ControlLoop.run`` after the log is finished (the rows before it are kept). The
+    loop sends no command after its last cycle (the end of the run, a signal, a safety
+    stop after its hold time, or an error): what the actuators do then is up to the
+    hardware and its driver.
+
+    A loop against other hardware than :class:`SimulatedRobot` runs its cycles in
+    Python, the known controller kinds stepped compiled (:mod:`twodof.runtime.cycle`);
+    SimulatedRobot's ``compiled_cycle``, which runs whole cycles compiled, is internal.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        Those of :class:`typing.Protocol`'s constructor: the protocol itself is not
+        instantiated; your class has the constructor it needs.
+
+    Attributes
+    ----------
+    joint_names : sequence of str
+        One name per joint: their number is the loop's joint count n (read when the
+        loop is made), and they head the log's columns unless the loop is given
+        ``names``.
+
+    References
+    ----------
+    Bisso (1999), appendix C.1 (Main3.Mod's ``Controller``).
+    """
 
     joint_names: tuple
 
     def read_state(self) -> JointState:
-        """The current positions and velocities."""
+        """The current positions and velocities.
+
+        Called once per cycle, at its start (after the wait for its deadline).
+
+        Returns
+        -------
+        JointState
+            Or any object with the attributes ``position`` and ``velocity`` (n floats
+            each, rad or m and rad/s or m/s; copied into the loop's arrays at once, so
+            the hardware may reuse its own) and, optionally, ``stamp``. The loop
+            checks them in the same cycle under its
+            :class:`twodof.runtime.safety.SafetyPolicy`: a value that is not finite, a
+            position outside its limits or a speed above its bound is a fault, and so
+            is a ``stamp`` (other than None) equal to the previous reading's for
+            ``stale`` cycles in a row.
+        """
 
     def write_command(self, effort) -> None:
-        """Joint torques (N m, or N for prismatic joints) to hold until the next write."""
+        """Joint torques (N m, or N for prismatic joints) to hold until the next write.
+
+        Called once per cycle, after the cycle's row (with these torques) is logged:
+        every command is logged before it is sent.
+
+        Parameters
+        ----------
+        effort : ndarray, shape (n,)
+            float64 torques per joint, N m (N): each joint's controller output (within
+            its saturation), 0 for a joint without a controller, the safe action's
+            after a fault. The loop's own buffer, overwritten in the next cycle: copy
+            it to keep it. The loop does not check it further: refuse a value that is
+            not finite (:class:`SimulatedRobot` raises :class:`HardwareError`).
+        """
 
 
 class SimulatedRobot:
@@ -65,8 +152,12 @@ class SimulatedRobot:
     period : float
         Control period T (s): each ``write_command`` advances the plant by T.
     substeps : int
-        RK4 steps per period.
-    q0, qd0 : initial state; locked : joints held fixed (0-based).
+        RK4 steps per period (an int ≥ 1).
+    q0, qd0 : array_like, shape (n,), optional
+        Initial joint positions (rad or m) and velocities (rad/s or m/s); default 0. A
+        flexible robot's rotors start at the equilibrium of q0 with the speeds qd0.
+    locked : sequence of int
+        Joints held fixed (0-based).
     events : sequence of twodof.sim.Event
         Loads, disturbances (Td of (2.1)) and parameter changes, applied at the first
         period that starts at or after their time (each event applies itself, as in
@@ -77,6 +168,36 @@ class SimulatedRobot:
         What ``read_state`` reports (encoder resolution, noise, the speed by backward
         difference) and what ``write_command`` applies (delay, rate limit), as the
         engine's sampled loop does (one read and one write per period).
+
+    Attributes
+    ----------
+    robot : RigidRobot or FlexibleRobot
+        The plant now (an event replaces it).
+    joint_names : tuple of str
+        The robot's joint names.
+    period : float
+        T, s.
+    substeps : int
+        RK4 steps per period.
+    t : float
+        The plant's time, s: a whole number of periods.
+    free : ndarray of bool, shape (n,)
+        False on the locked joints.
+
+    Raises
+    ------
+    HardwareError
+        A batch of robots; a period that is not > 0 or substeps that are not an
+        integer ≥ 1; friction or sensor parameters that their ``rows`` refuse (the
+        message of their :class:`twodof.sim.friction.FrictionError` or
+        :class:`twodof.sim.sensors.SensorError`).
+
+    Notes
+    -----
+    The constructor compiles the run-time core for the robot's kind (or loads it from
+    the cache, :func:`rt_for`), so that the first cycle of a real-time loop does not.
+    The lengths of `q0` and `qd0` are not checked against the robot's joint count:
+    give n values each.
     """
 
     def __init__(self, robot, period: float, substeps: int = 1, q0=None, qd0=None,
@@ -183,13 +304,28 @@ class SimulatedRobot:
 
     @property
     def q(self) -> np.ndarray:
+        """The plant's joint positions now (rad or m): the true ones, not a sensor's
+        reading; a view of the state (it changes with the next write)."""
         return self._x[0, :self._n]
 
     @property
     def qd(self) -> np.ndarray:
+        """The plant's joint velocities now (rad/s or m/s): a view, as :attr:`q`."""
         return self._x[0, self._n:2 * self._n]
 
     def read_state(self) -> JointState:
+        """The joint state, as the sensors report it.
+
+        Without `sensors`: copies of the true positions and velocities. With them: the
+        positions quantized to the resolution (Δ round(q/Δ)) plus the seeded noise, and
+        as velocities the backward difference of those readings over one period (0 at
+        the first read): one read per period is assumed.
+
+        Returns
+        -------
+        JointState
+            Positions (rad or m) and velocities (rad/s or m/s); no stamp.
+        """
         x, n = self._x[0], self._n
         if self._sens is None:
             return JointState(x[:n].copy(), x[n:2 * n].copy())
@@ -224,6 +360,30 @@ class SimulatedRobot:
         return _CompiledCycle(self)
 
     def write_command(self, effort) -> None:
+        """Hold `effort` for one period: the events due, then the plant advanced by T.
+
+        First the events whose time is at or before the start of this period are
+        applied (each applies itself, as in the engine); with `sensors`, the command
+        then goes through the delay line and the rate limit; the plant is integrated
+        over the period (`substeps` RK4 steps) under the constant torque, and ``t``
+        advances by T.
+
+        Parameters
+        ----------
+        effort : array_like, shape (n,)
+            Joint torques, N m (N for a prismatic joint).
+
+        Raises
+        ------
+        HardwareError
+            `effort` not of n values (nothing is done); a torque reaching the plant
+            that is not finite (with a delay, d writes after it was commanded; the
+            plant is not advanced, the events due have been applied); or the plant
+            diverged (a state bound left or a value not finite; once diverged, every
+            later write raises it).
+        RobotError, EventError
+            An event whose values the robot refuses.
+        """
         u = np.ascontiguousarray(effort, dtype=float)
         if u.shape != (self._n,):
             raise HardwareError(f"command must be {self._n} finite torques, got {effort!r}")
@@ -242,7 +402,25 @@ _RT_TEMPLATE = Path(__file__).with_name("rt_core.py")
 
 def rt_for(kind, flexible: bool, n: int):
     """The run-time loop's compiled module (hold_work, hold_into, rt_block) of a robot
-    kind: runtime/rt_core.py specialized on the engine compiled for the same kind."""
+    kind: runtime/rt_core.py specialized on the engine compiled for the same kind.
+
+    numba compiles it at its first call for a new kind (10-60 s), later runs load it
+    from the cache (:mod:`twodof.specialize`).
+
+    Parameters
+    ----------
+    kind : twodof.robots.registry.RobotKind
+        The robot kind (a robot's ``kind``).
+    flexible : bool
+        Spong's flexible-joint plant form.
+    n : int
+        Joints.
+
+    Returns
+    -------
+    module
+        The generated module (:func:`twodof.specialize.specialized`).
+    """
     from ..control import kernels
     engine = engine_for(kind, flexible, n)
     return specialized(_RT_TEMPLATE, kind, role="rt", entry="hold_into", flexible=flexible,
@@ -255,7 +433,28 @@ def entry(f, args):
     """The compiled entry point of numba dispatcher `f` for the types of `args`
     (compiled, or loaded from the cache, if needed). Called directly it skips numba's
     dispatch, which would type every array of the nested tuples again at each call
-    (~10 us a cycle); the arguments must then keep exactly these types."""
+    (~10 us a cycle); the arguments must then keep exactly these types.
+
+    Parameters
+    ----------
+    f : numba dispatcher
+        A ``@njit`` function.
+    args : tuple
+        Arguments of a call, whose numba types (``numba.typeof``) select the
+        signature.
+
+    Returns
+    -------
+    callable
+        The compiled function for that signature; it does not check its arguments'
+        types.
+
+    Raises
+    ------
+    Exception
+        numba's typing or lowering error when `f` does not compile for these types
+        (not a twodof error).
+    """
     from numba import typeof
     sig = tuple(typeof(a) for a in args)
     if sig not in f.overloads:
