@@ -63,7 +63,19 @@ def now() -> float:
 
 
 def wait_until(deadline: float, spin: float = 3e-4) -> None:
-    """Sleep until `spin` s before `deadline` (CLOCK_MONOTONIC, s), then spin to it."""
+    """Sleep until `spin` s before `deadline` (CLOCK_MONOTONIC, s), then spin to it.
+
+    On Linux the sleep is clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) on the
+    absolute time deadline − spin; elsewhere (or without libc) ``time.sleep`` of what
+    remains. Returns at once, without sleeping, for a deadline already past.
+
+    Parameters
+    ----------
+    deadline : float
+        The absolute time to return at, s on the clock of :func:`now`.
+    spin : float
+        s before `deadline` at which the sleep ends and the busy wait begins.
+    """
     s = deadline - spin
     if _LIBC is not None:
         if s > now():
@@ -80,7 +92,22 @@ def wait_until(deadline: float, spin: float = 3e-4) -> None:
 
 @dataclass
 class RealtimeSetup:
-    """What the set-up got: each field is what holds, `warnings` what the OS refused."""
+    """What the set-up got: each field is what holds, `warnings` what the OS refused.
+
+    Made by :func:`setup` (a default one, all fields empty, for a run that is not real
+    time); handed to a loop's ``on_start`` callback and kept in the run's report.
+
+    Attributes
+    ----------
+    priority : int or None
+        The SCHED_FIFO priority the thread runs at; None: the normal scheduler.
+    cpu : int or None
+        The CPU the thread is pinned to; None: not pinned.
+    locked : bool
+        Whether mlockall(MCL_CURRENT | MCL_FUTURE) succeeded.
+    warnings : list of str
+        One line per request the OS refused, saying what is needed for it.
+    """
 
     priority: int | None = None          #: SCHED_FIFO priority, None: the normal scheduler
     cpu: int | None = None               #: the CPU the loop thread is pinned to
@@ -89,7 +116,14 @@ class RealtimeSetup:
     _saved: tuple = field(default=None, repr=False)
 
     def text(self) -> str:
-        """One line for the start of a run."""
+        """One line for the start of a run.
+
+        Returns
+        -------
+        str
+            The scheduling, the CPU, the memory lock, and the fixed parts of the set-up
+            (the collector off in the cycle, the absolute sleep and its spin).
+        """
         sched = f"SCHED_FIFO {self.priority}" if self.priority is not None else \
             "normal scheduling (SCHED_OTHER)"
         where = f" on CPU {self.cpu}" if self.cpu is not None else ""
@@ -101,7 +135,28 @@ class RealtimeSetup:
 def validate(priority: int | None = None, cpu: int | None = None, cli: bool = False) -> None:
     """Raise RealtimeError for a request that cannot be right, before anything is set up
     (a run checks this before it opens its log); the message names the parameter as
-    ControlLoop.run takes it, or with `cli`, as `twodof run`'s option."""
+    ControlLoop.run takes it, or with `cli`, as `twodof run`'s option.
+
+    A request the OS may refuse for want of privilege is not an error here (it is a
+    warning of :func:`setup`).
+
+    Parameters
+    ----------
+    priority : int, optional
+        SCHED_FIFO priority: an int in the OS's range for SCHED_FIFO (1..99 on Linux;
+        1..99 assumed elsewhere).
+    cpu : int, optional
+        A CPU this process may run on (its affinity set; not checked where the OS has
+        no ``sched_getaffinity``).
+    cli : bool
+        Name the options ``--rt-priority`` and ``--cpu`` in the message.
+
+    Raises
+    ------
+    RealtimeError
+        A priority that is not an int in range, or a CPU outside the process's
+        affinity set.
+    """
     p_name, c_name = ("--rt-priority", "--cpu") if cli else ("rt_priority", "cpu =")
     linux = sys.platform.startswith("linux")
     if priority is not None:
@@ -120,7 +175,30 @@ def validate(priority: int | None = None, cpu: int | None = None, cli: bool = Fa
 def setup(priority: int | None = None, cpu: int | None = None, lock: bool = True
           ) -> RealtimeSetup:
     """Set the calling thread up for the loop (Linux; elsewhere every request is a
-    warning). A refused privilege is a warning in the result, not an error."""
+    warning). A refused privilege is a warning in the result, not an error.
+
+    What it changes is saved in the result, for :func:`restore`.
+
+    Parameters
+    ----------
+    priority : int, optional
+        SCHED_FIFO priority of the calling thread (sched_setscheduler); None: the
+        scheduler is left as it is.
+    cpu : int, optional
+        The CPU to pin the calling thread to (sched_setaffinity); None: not pinned.
+    lock : bool
+        Lock the process's memory, present and future (mlockall).
+
+    Returns
+    -------
+    RealtimeSetup
+        What holds, and a warning per refused request.
+
+    Raises
+    ------
+    RealtimeError
+        What :func:`validate` refuses, before anything is changed.
+    """
     validate(priority, cpu)
     rt = RealtimeSetup()
     saved_sched = saved_aff = None
@@ -157,7 +235,16 @@ def setup(priority: int | None = None, cpu: int | None = None, lock: bool = True
 
 
 def restore(rt: RealtimeSetup) -> None:
-    """Undo :func:`setup`: the scheduler, the affinity and the memory lock as they were."""
+    """Undo :func:`setup`: the scheduler, the affinity and the memory lock as they were.
+
+    Only what `rt`'s set-up changed is undone (nothing for a default RealtimeSetup); an
+    OS error while undoing is ignored.
+
+    Parameters
+    ----------
+    rt : RealtimeSetup
+        What :func:`setup` returned, in the thread that called it.
+    """
     saved_sched, saved_aff = rt._saved or (None, None)
     if saved_sched is not None:
         try:
