@@ -44,15 +44,8 @@ import twodof  # noqa: E402
 #: kind). Their docstrings are prose that cites the equations; what they lack is the
 #: Parameters section of each function. Filled in module by module.
 PENDING_INTERNAL = {
-    "twodof.sim.references": "reference kinds (scenario [reference] tables, on the formats page)",
-    "twodof.sim.events": "event kinds (scenario [[events]] tables, on the formats page)",
-    "twodof.sim.friction": "on the friction page; its module docstring has the equations",
-    "twodof.sim.sensors": "on the friction and sensors page",
-    "twodof.sim.layout": "engine internals",
-    "twodof.runtime.hardware": "HardwareInterface and SimulatedRobot: prose docstrings",
-    "twodof.runtime.safety": "SafetyPolicy: on the run-time page",
-    "twodof.runtime.realtime": "real-time set-up internals",
-    "twodof.runtime.cycle": "the compiled cycle's packing",
+    "twodof.sim.layout": "the engine's named tuples (autodoc cannot sign them; not in the "
+                         "reference); a compiled template's text: an edit recompiles every engine",
     "twodof.sweep.store": "the Parquet store (SECURITY.md, Sweep stores)",
     "twodof.sweep.summary": "the summary and its page",
     "twodof.sweep.animate": "the summary page's animation",
