@@ -13,9 +13,10 @@ W_D = W_B K_D, so that
 ("ZZ1 + 1.1664·M2"). The rank comes from a QR with column pivoting (scipy.linalg.qr) of W
 with its columns scaled to unit norm; the independent columns are then taken in a fixed
 order (per link, for a joint about z: ZZ, XX, XY, XZ, YZ, MX, MY, MZ, YY, M, and the same
-turned to the joint's axis; links from the base out; friction last), each kept when it is not in the span of those kept before, so that the
-parameters a link shares with its predecessor are grouped onto the predecessor's (as the
-closed-form regrouping of Khalil and Dombre does: XX − YY, ZZ1 + l1²·M2, ...).
+turned to the joint's axis; links from the base out; friction last), each kept when it
+is not in the span of those kept before, so that the parameters a link shares with its
+predecessor are grouped onto the predecessor's (as the closed-form regrouping of Khalil
+and Dombre does: XX − YY, ZZ1 + l1²·M2, ...).
 
 What a *given* run identifies is a question of its own regressor: :func:`run_deficiency`
 names the combinations a run leaves unresolved.
@@ -59,7 +60,19 @@ def _fmt(c: float) -> str:
 
 
 def combination_text(terms) -> str:
-    """"ZZ1 + 1.1664·M2 − YY2" from [(1.0, "ZZ1"), (1.1664, "M2"), (-1.0, "YY2")]."""
+    """"ZZ1 + 1.1664·M2 − YY2" from [(1.0, "ZZ1"), (1.1664, "M2"), (-1.0, "YY2")].
+
+    Parameters
+    ----------
+    terms : sequence of (float, str)
+        (coefficient, name of a standard parameter) pairs, in the order written.
+
+    Returns
+    -------
+    str
+        The combination: a coefficient of magnitude 1 left out, the others to 6
+        significant digits joined by ``·``; signs as " + " and " − " (U+2212).
+    """
     out = ""
     for k, (c, name) in enumerate(terms):
         mag = abs(c)
@@ -73,7 +86,25 @@ def combination_text(terms) -> str:
 
 @dataclass(frozen=True, eq=False)
 class BaseParameters:
-    """β = K θ for a regressor (with some joints held, if any)."""
+    """β = K θ for a regressor (with some joints held, if any).
+
+    Made by :func:`base_parameters` [Gau90]: β are the combinations of θ that the joint
+    torques determine, each named by its combination (:attr:`names`).
+
+    Attributes
+    ----------
+    reg : Regressor
+        The regressor (:class:`twodof.identify.regressor.Regressor`) θ belongs to.
+    base : tuple of int
+        Indices into θ of the base columns, in β's order.
+    K : ndarray, shape (b, len θ)
+        β = K θ; ``K[k, base[k]] = 1``, and the other nonzero entries of row k are the
+        coefficients of the columns grouped onto it.
+    held : dict
+        0-based joint -> the position it is held at, rad (m for a prismatic joint).
+    absent : tuple of int
+        Indices into θ of the parameters that do not enter the torques at all.
+    """
 
     reg: Regressor
     base: tuple              #: indices into θ of the base columns, in β's order
@@ -88,27 +119,76 @@ class BaseParameters:
 
     @property
     def b(self) -> int:
+        """The number of base parameters."""
         return len(self.base)
 
     def terms(self, k: int) -> list:
-        """β_k as [(coefficient, name of θ)], its own base column first."""
+        """β_k as [(coefficient, name of θ)], its own base column first.
+
+        Parameters
+        ----------
+        k : int
+            Index of the base parameter, 0..b-1.
+
+        Returns
+        -------
+        list of (float, str)
+            ``(1.0, name of θ[base[k]])``, then each column grouped onto it with its
+            coefficient; :func:`combination_text` writes it.
+        """
         row = self.K[k]
         first = self.base[k]
         rest = [i for i in np.flatnonzero(row) if i != first]
         return [(1.0, self.reg.names[first])] + [(float(row[i]), self.reg.names[i]) for i in rest]
 
     def values(self, theta) -> np.ndarray:
+        """The base parameters β = K θ of standard parameters θ.
+
+        Parameters
+        ----------
+        theta : array_like, shape (len θ,)
+            π then the friction terms, as
+            :meth:`twodof.identify.regressor.Regressor.theta` gives them (kg, kg m,
+            kg m², N m s/rad, N m).
+
+        Returns
+        -------
+        ndarray, shape (b,)
+        """
         return self.K @ np.asarray(theta, float)
 
     def columns(self, Y) -> np.ndarray:
-        """W_B: the base columns of a regressor Y (..., len θ)."""
+        """W_B: the base columns of a regressor Y (..., len θ).
+
+        Parameters
+        ----------
+        Y : array_like, shape (..., len θ)
+            A regressor (:meth:`twodof.identify.regressor.Regressor.matrix`).
+
+        Returns
+        -------
+        ndarray, shape (..., b)
+            Its columns ``base``, in β's order: W_B β = Y θ.
+        """
         return np.asarray(Y)[..., list(self.base)]
 
     @property
     def free(self) -> tuple:
+        """The 0-based joints that are not held, in order."""
         return tuple(j for j in range(self.reg.n) if j not in self.held)
 
     def is_friction(self, k: int) -> bool:
+        """Whether base parameter k is a friction term (each is its own base parameter).
+
+        Parameters
+        ----------
+        k : int
+            Index of the base parameter, 0..b-1.
+
+        Returns
+        -------
+        bool
+        """
         return self.base[k] >= self.reg.n_inertial
 
 
@@ -125,7 +205,26 @@ def _order(reg: Regressor) -> list:
 
 def random_states(reg: Regressor, held: dict, count: int, seed: int):
     """States over the joint space: q uniform in the joint limits (held joints at their
-    position, not moving), q' and q'' standard normal."""
+    position, not moving), q' and q'' standard normal.
+
+    Parameters
+    ----------
+    reg : Regressor
+        The regressor whose robot's ``joint_limits`` bound q.
+    held : dict
+        0-based joint -> the position it is held at, rad (m).
+    count : int
+        Number of states.
+    seed : int
+        Seed of numpy's default generator.
+
+    Returns
+    -------
+    q, qd, qdd : ndarray, shape (count, n)
+        Positions (rad or m), speeds and accelerations (standard normal numbers, read as
+        rad/s and rad/s², or m/s and m/s²); a held joint's position its own, its speed
+        and acceleration 0.
+    """
     rng = np.random.default_rng(seed)
     lim = np.asarray(reg.robot.joint_limits, float)
     n = reg.n
@@ -141,7 +240,40 @@ def base_parameters(reg: Regressor, held=None, samples: int | None = None,
                     seed: int = 0) -> BaseParameters:
     """The base parameters of `reg`'s robot, with the joints of `held` (0-based joint ->
     position, rad or m) fixed: their rows are not used (a held joint's torque is the
-    holding brake's) and they do not move."""
+    holding brake's) and they do not move.
+
+    The regressor is stacked on :func:`random_states`; the rank comes from a QR with
+    column pivoting of its column-scaled form, the base columns from the ordered
+    selection of the module docstring, and K_D from least squares of the other columns
+    on them (checked to reproduce them).
+
+    Parameters
+    ----------
+    reg : Regressor
+        The robot's regressor (:func:`twodof.identify.regressor.regressor`).
+    held : dict, optional
+        0-based joint -> the position it is held at, rad (m for a prismatic joint).
+    samples : int, optional
+        Random states stacked; default ``max(300, 4 len θ)``.
+    seed : int
+        Seed of the random states.
+
+    Returns
+    -------
+    BaseParameters
+
+    Raises
+    ------
+    IdentifyError
+        Every joint held; or a model so ill-conditioned that the pivoted QR's rank and
+        the ordered selection disagree, or that the dependent columns are not
+        combinations of the base ones.
+
+    References
+    ----------
+    Gautier (1990), numerical calculation of the base inertial parameters; Khalil and
+    Dombre's closed-form regrouping for the order the base columns are chosen in.
+    """
     held = dict(held or {})
     n, p = reg.n, len(reg.names)
     free = [j for j in range(n) if j not in held]
@@ -195,7 +327,22 @@ def base_parameters(reg: Regressor, held=None, samples: int | None = None,
 
 @dataclass(frozen=True)
 class Deficiency:
-    """What a run leaves unresolved: groups of base parameters it sees only together."""
+    """What a run leaves unresolved: groups of base parameters it sees only together.
+
+    Attributes
+    ----------
+    rank : int
+        The rank of the run's column-scaled base regressor (pivots above
+        :data:`~twodof.identify.base.RUN_TOL` times the largest).
+    b : int
+        The number of base parameters (the regressor's columns).
+    combos : tuple
+        Per unresolved base parameter d: ``(d, [(k_i, i), ...])``, W_d = Σ k_i W_i on the
+        resolved columns i, so that the run determines only β_i + k_i β_d; an empty list
+        when column d is not excited at all.
+    cond : float
+        The condition number of the column-scaled run regressor (inf when singular).
+    """
 
     rank: int
     b: int
@@ -206,7 +353,20 @@ class Deficiency:
 def run_deficiency(WB) -> Deficiency:
     """The rank of a run's base regressor W_B (rows, b) and, beyond it, each unresolved
     base parameter d with the combinations β_i + k_i β_d that the run does determine
-    (W_d = Σ k_i W_i on the column-scaled W_B; QR with column pivoting)."""
+    (W_d = Σ k_i W_i on the column-scaled W_B; QR with column pivoting).
+
+    Parameters
+    ----------
+    WB : array_like, shape (rows, b)
+        The run's base regressor, one row per (sample, joint) used
+        (:meth:`BaseParameters.columns` of its regressor).
+
+    Returns
+    -------
+    Deficiency
+        ``combos`` lists only the coefficients above 1e-6 on the column-scaled W_B,
+        given back in the unscaled columns' units.
+    """
     WB = np.asarray(WB, float)
     b = WB.shape[1]
     norms = np.linalg.norm(WB, axis=0)

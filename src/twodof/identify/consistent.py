@@ -27,8 +27,11 @@ bound-constrained) nonlinear least-squares problem, solved by scipy.optimize
 
 This is why scipy and not an SDP solver (cvxpy with SCS or MOSEK): the LMI J ⪰ 0 never
 needs to be stated, the problem is small (10 unknowns per link), and no further
-dependency is needed. Friction is fitted with it (viscous and Coulomb ≥ 0, the offset
-free).
+dependency is needed. Friction is not among the fit's unknowns: each friction term is its
+own base parameter, taken from the estimate (viscous and Coulomb clipped at ≥ 0, the
+offset as estimated). In the code the pull towards p₀ is weighted ε √SIGMA_FLOOR and
+measured in the fit's own coordinates (the kind's parameters, or each link's log-Cholesky
+coordinates), see :func:`consistent`.
 
 [SC14] C. D. Sousa, R. Cortesão, Physical feasibility of robot base inertial parameter
 identification: a linear matrix inequality approach, Int. J. Robot. Res. 33(6), 931-944,
@@ -67,7 +70,20 @@ _LINK = {"planar2": (("m1", "lc1", "J1"), ("m2", "lc2", "J2")),
 
 
 def kind_parameters(robot) -> tuple:
-    """The parameters of a robot that identification fits (its inertial ones)."""
+    """The parameters of a robot that identification fits (its inertial ones).
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        A planar2, scara4 or chain robot.
+
+    Returns
+    -------
+    tuple of str
+        planar2: ``m1 lc1 J1 m2 lc2 J2``; scara4: those and ``m3 J3 m4 J4``; a chain:
+        per link j ``m{j}``, the centre of mass ``c{j}x c{j}y c{j}z`` and the inertia
+        about it ``I{j}xx I{j}xy I{j}xz I{j}yy I{j}yz I{j}zz`` (kg, m, kg m²).
+    """
     kind = robot.kind.name
     if kind in _LINK:
         return tuple(k for link in _LINK[kind] for k in link)
@@ -91,7 +107,26 @@ def _pseudo(pi10):
 
 
 def pseudo_inertia_ok(pi10, tol=0.0) -> bool:
-    """Whether ten standard parameters are a rigid body's (J ⪰ −tol)."""
+    """Whether ten standard parameters are a rigid body's (J ⪰ −tol).
+
+    Parameters
+    ----------
+    pi10 : array_like, shape (10,)
+        One link's standard parameters in the order ``M, MX, MY, MZ, XX, XY, XZ, YY, YZ,
+        ZZ`` (kg, kg m, kg m²; the inertia about the frame's origin).
+    tol : float
+        Slack on the smallest eigenvalue of the pseudo-inertia J (kg m²).
+
+    Returns
+    -------
+    bool
+        Whether the smallest eigenvalue of J = [[½ tr(I_O) 1 − I_O, h], [hᵀ, m]] is
+        at least −`tol`.
+
+    References
+    ----------
+    Wensing, Kim and Slotine (2017): J ⪰ 0 is physical consistency.
+    """
     return bool(np.linalg.eigvalsh(_pseudo(pi10))[0] >= -tol)
 
 
@@ -273,7 +308,32 @@ class _Family:
 @dataclass(frozen=True, eq=False)
 class Consistent:
     """The identified robot: a rigid body per link, its friction, and how well its base
-    parameters meet the estimate."""
+    parameters meet the estimate.
+
+    Attributes
+    ----------
+    robot : RigidRobot
+        The identified robot: the nominal's kind with the fitted parameters, no payload
+        (mL = JL = 0).
+    params : dict
+        Its fitted parameters (:func:`kind_parameters`) -> value (kg, m, kg m²).
+    theta : ndarray
+        Its θ: π (:meth:`twodof.identify.regressor.Regressor.pi`), then the friction
+        terms.
+    beta : ndarray, shape (b,)
+        Its base parameters K θ.
+    misfit : ndarray, shape (b,)
+        (β − β̂) / σ per base parameter, σ the estimate's standard deviation.
+    viscous : ndarray, shape (n,)
+        Viscous friction per joint, N m s/rad (N s/m); 0 for a held joint.
+    coulomb : ndarray, shape (n,)
+        Coulomb friction per joint, N m (N); 0 for a held joint.
+    offset : ndarray, shape (n,)
+        Constant torque offset per joint, N m (N); 0 for a held joint.
+    sigma_params : dict
+        Per fitted parameter: its standard deviation with the others held at the
+        estimate, 1 / ‖L⁻¹ ∂β/∂p‖ (nan: it does not enter the base parameters).
+    """
 
     robot: object            #: the identified robot (the nominal's kind, no payload)
     params: dict             #: its fitted parameters (kind_parameters)
@@ -310,7 +370,41 @@ def consistent(beta_hat, cov, B: BaseParameters, nominal, epsilon: float = EPSIL
     nearest to the description, ‖(π − π₀)/s‖ (a linear least-norm problem, closed form:
     the limit ε → 0 of the objective); when that set is a rigid body per link it is the
     answer. Otherwise (an estimate no body has, by noise) the nonlinear fit of the module
-    docstring, started from it projected onto the rigid bodies."""
+    docstring, started from it projected onto the rigid bodies. Friction is taken from
+    its own base parameters, viscous and Coulomb clipped at 0.
+
+    Parameters
+    ----------
+    beta_hat : array_like, shape (b,)
+        The estimated base parameters (:class:`twodof.identify.estimate.Estimate`'s
+        ``beta``).
+    cov : array_like, shape (b, b)
+        Their covariance; each standard deviation is floored at
+        ``SIGMA_FLOOR`` times its estimate for the metric L Lᵀ.
+    B : BaseParameters
+        The base parameters β̂ estimates.
+    nominal : RigidRobot
+        The description the user gave (p₀): its kind, kinematics and nominal inertia.
+    epsilon : float
+        Weight of the pull towards `nominal` in the nonlinear fit. As the code applies
+        it, the fit's residual is ``epsilon · sqrt(SIGMA_FLOOR) · (x − x₀) / s`` in the
+        fit's own coordinates x (the kind's parameters, or each link's log-Cholesky
+        coordinates) against the ε of the module docstring's objective.
+
+    Returns
+    -------
+    Consistent
+
+    Raises
+    ------
+    IdentifyError
+        The nonlinear fit ends at coordinates that are not finite.
+
+    References
+    ----------
+    Sousa and Cortesão (2014) and Wensing, Kim and Slotine (2017), physical consistency
+    (J ⪰ 0); Rucker and Wensing (2022), the log-Cholesky parameterization.
+    """
     reg = B.reg
     n, ni = reg.n, reg.n_inertial
     fam = _Family(reg, nominal)

@@ -91,10 +91,34 @@ ROWS_PER_PARAMETER = 5
 
 @dataclass(frozen=True)
 class Options:
-    """Choices of the estimation (module docstring)."""
+    """Choices of the estimation (module docstring).
+
+    Attributes
+    ----------
+    cutoff : float, optional
+        The position filter's cut-off f_c, Hz, below the log's Nyquist frequency; None:
+        from the positions' spectrum (:func:`auto_cutoff`).
+    decimate : int, optional
+        Keep every D-th sample, D >= 1; None: D = ⌊0.4 f_s / f_d⌋ = ⌊0.8 f_s / f_c⌋ (step
+        2 of the module docstring).
+    torque : str
+        How the log's torque relates to its samples: ``"held"``, ``"previous"`` or
+        ``"sampled"`` (step 3).
+    min_speed : float
+        rad/s (m/s): a joint's rows where it moves slower are not used (step 4).
+    order : int
+        Butterworth order of both filters.
+
+    Raises
+    ------
+    IdentifyError
+        A cut-off that is not a finite number > 0, a decimation that is not a whole
+        number >= 1, an unknown torque choice, or a minimum speed that is not a finite
+        number >= 0.
+    """
 
     cutoff: float | None = None      #: Hz, the position filter (None: from the spectrum)
-    decimate: int | None = None      #: keep every D-th sample (None: ⌊f_s / (4 f_c)⌋)
+    decimate: int | None = None      #: keep every D-th sample (None: ⌊0.8 f_s / f_c⌋)
     torque: str = "held"             #: "held", "previous" or "sampled" (module docstring)
     min_speed: float = 0.05          #: rad/s (m/s): slower rows are not used
     order: int = 4                   #: Butterworth order of both filters
@@ -114,7 +138,42 @@ class Options:
 
 @dataclass(frozen=True, eq=False)
 class Prepared:
-    """A log made into regression data (decimated samples k, joints j)."""
+    """A log made into regression data (decimated samples k, joints j).
+
+    Made by :func:`prepare`; K is the number of decimated samples kept.
+
+    Attributes
+    ----------
+    t : ndarray, shape (K,)
+        The kept samples' times, s.
+    q : ndarray, shape (K, n)
+        Positions after the zero-phase low-pass, rad (m).
+    qd : ndarray, shape (K, n)
+        Speeds differentiated from them, rad/s (m/s).
+    qdd : ndarray, shape (K, n)
+        Accelerations, rad/s² (m/s²).
+    tau : ndarray, shape (K, n)
+        The torque, N m (N): corrected for how it was held, weighted and filtered as the
+        regressor.
+    Y : ndarray, shape (K, n, len θ)
+        The regressor at (q, q', q''), weighted, filtered and decimated with the torque.
+    use : ndarray of bool, shape (K, n)
+        The rows used: where the filtered weight is above 1/2.
+    held : dict
+        0-based joints that do not move over the log (a span under ``HELD_RANGE``) ->
+        their mean position, rad (m).
+    cutoff : float
+        The position filter's cut-off f_c, Hz.
+    cutoff_source : str
+        How it was chosen (``"given"``, or :func:`auto_cutoff`'s reason).
+    decimation : int
+        D: every D-th sample of the log is kept.
+    T : float
+        The log's sample period, s.
+    raw : tuple
+        (the torque before the parallel filter, the weights (N, n), the filter's (b, a),
+        the indices of the kept samples): what :meth:`with_torque_order` filters again.
+    """
 
     t: np.ndarray            #: (K,)
     q: np.ndarray            #: (K, n) filtered
@@ -132,7 +191,19 @@ class Prepared:
 
     def with_torque_order(self, order) -> "Prepared":
         """The same log with joint j's equation taking the torque column order[j] (to test
-        whether a log's torque columns are in another order than its positions)."""
+        whether a log's torque columns are in another order than its positions).
+
+        Parameters
+        ----------
+        order : sequence of int
+            A permutation of the joints 0..n-1.
+
+        Returns
+        -------
+        Prepared
+            A copy whose ``tau`` is the permuted torque, weighted and filtered as before;
+            every other field as this one's.
+        """
         tau, w, (bd, ad), keep = self.raw
         new = scipy.signal.filtfilt(bd, ad, tau[:, list(order)] * w, axis=0)[keep]
         return replace(self, tau=new)
@@ -155,7 +226,24 @@ def _band_edge(q, fs):
 
 
 def auto_cutoff(q, T) -> tuple[float, str]:
-    """The default position cut-off (Hz) and how it was chosen (module docstring)."""
+    """The default position cut-off (Hz) and how it was chosen (module docstring).
+
+    Parameters
+    ----------
+    q : ndarray, shape (N, n)
+        Logged positions, rad (m).
+    T : float
+        Their sample period, s.
+
+    Returns
+    -------
+    fc : float
+        ``BAND_FACTOR`` (8) times the top of the positions' spectrum (Welch,
+        Blackman-Harris; the highest frequency within 60 dB of the peak), clipped to
+        [0.5 Hz, f_s/5].
+    why : str
+        Which of the three it is, for the page.
+    """
     fs = 1.0 / T
     edge = _band_edge(q, fs)
     fc = min(max(BAND_FACTOR * edge, 0.5), fs / 5)
@@ -181,7 +269,34 @@ def _five_point(x, T):
 
 
 def prepare(log: Log, reg: Regressor, options: Options = Options()) -> Prepared:
-    """Filter, differentiate, build the regressor, filter it with the torque, decimate."""
+    """Filter, differentiate, build the regressor, filter it with the torque, decimate.
+
+    Steps 1 to 4 of the module docstring.
+
+    Parameters
+    ----------
+    log : Log
+        The checked log (:func:`twodof.identify.logs.read_log`).
+    reg : Regressor
+        The robot's regressor; its joints must be the log's.
+    options : Options
+        The cut-off, decimation, torque timing, minimum speed and filter order.
+
+    Returns
+    -------
+    Prepared
+
+    Raises
+    ------
+    IdentifyError
+        The log's joints are not the robot's; a given cut-off at or above the log's
+        Nyquist frequency; a log too short for the filters' start-up at both ends
+        (20/f_c s each); or no joint that moves (each spans less than ``HELD_RANGE``).
+
+    References
+    ----------
+    Gautier and Poignet (2001), the parallel filtering and decimation.
+    """
     if tuple(log.joint_names) != tuple(reg.robot.joint_names):
         raise IdentifyError(f"{log.origin}: joints {log.joint_names} are not the robot's "
                             f"{reg.robot.joint_names}")
@@ -248,7 +363,34 @@ def prepare(log: Log, reg: Regressor, options: Options = Options()) -> Prepared:
 
 @dataclass(frozen=True, eq=False)
 class Estimate:
-    """Base parameters estimated from a prepared log."""
+    """Base parameters estimated from a prepared log.
+
+    Attributes
+    ----------
+    B : BaseParameters
+        The base parameters estimated.
+    beta : ndarray, shape (b,)
+        The weighted least-squares estimate β̂ (units of each combination: kg, kg m,
+        kg m², N m s/rad, N m).
+    cov : ndarray, shape (b, b)
+        Its covariance: the sandwich with Newey and West's prewhitened long-run
+        covariance (step 5).
+    beta_ols : ndarray, shape (b,)
+        The ordinary least-squares estimate the weights come from.
+    sigma : ndarray, shape (n,)
+        Per joint, the standard deviation of the ordinary least-squares residual, N m
+        (N); nan for a joint with no row used.
+    predicted : ndarray, shape (K, n)
+        Y β̂ on every decimated sample, N m (N).
+    residual : ndarray, shape (K, n)
+        Measured − predicted torque, N m (N); nan where a row is not used.
+    rows : ndarray of int, shape (n,)
+        The rows used per joint.
+    deficiency : Deficiency
+        The run's rank and condition number (:func:`twodof.identify.base.run_deficiency`).
+    extra : dict
+        Room for more results; :func:`estimate` leaves it empty.
+    """
 
     B: BaseParameters
     beta: np.ndarray         #: weighted least squares
@@ -263,6 +405,7 @@ class Estimate:
 
     @property
     def std(self) -> np.ndarray:
+        """The estimates' standard deviations, the square roots of ``cov``'s diagonal."""
         return np.sqrt(np.diag(self.cov))
 
     @property
@@ -280,7 +423,21 @@ def _rows(prep: Prepared, B: BaseParameters):
 
 
 def hac_lags(K: int) -> int:
-    """Newey and West's lag count for K samples, ⌊4 (K/100)^(2/9)⌋ [NW94]."""
+    """Newey and West's lag count for K samples, ⌊4 (K/100)^(2/9)⌋ [NW94].
+
+    Parameters
+    ----------
+    K : int
+        Samples (the decimated log's).
+
+    Returns
+    -------
+    int
+
+    References
+    ----------
+    Newey and West (1994), automatic lag selection.
+    """
     return int(4 * (K / 100.0) ** (2.0 / 9.0))
 
 
@@ -307,7 +464,23 @@ def _long_run(scores, sample, K):
 
 
 def unresolved_text(B: BaseParameters, d: Deficiency, reg: Regressor) -> str:
-    """One line naming what a rank-deficient run leaves unresolved, and what to do."""
+    """One line naming what a rank-deficient run leaves unresolved, and what to do.
+
+    Parameters
+    ----------
+    B : BaseParameters
+        The base parameters (their names).
+    d : Deficiency
+        What the run leaves unresolved (:func:`twodof.identify.base.run_deficiency`).
+    reg : Regressor
+        The regressor (its joints, to name those to excite).
+
+    Returns
+    -------
+    str
+        The first three unresolved combinations (and how many more), and the joints
+        they involve.
+    """
     names = B.names
     parts, joints = [], set()
     for dep, terms in d.combos[:3]:
@@ -332,7 +505,34 @@ def unresolved_text(B: BaseParameters, d: Deficiency, reg: Regressor) -> str:
 
 def estimate(prep: Prepared, reg: Regressor, B: BaseParameters | None = None) -> Estimate:
     """Weighted least squares of the base parameters (module docstring); a run whose
-    regressor leaves combinations unresolved is an IdentifyError naming them."""
+    regressor leaves combinations unresolved is an IdentifyError naming them.
+
+    Parameters
+    ----------
+    prep : Prepared
+        The prepared log (:func:`prepare`).
+    reg : Regressor
+        Its robot's regressor.
+    B : BaseParameters, optional
+        The base parameters to estimate; default: those of `reg` with the log's held
+        joints held (:func:`twodof.identify.base.base_parameters`).
+
+    Returns
+    -------
+    Estimate
+
+    Raises
+    ------
+    IdentifyError
+        Fewer than ``ROWS_PER_PARAMETER`` (5) usable rows per base parameter (naming the
+        joints that never move faster than the minimum speed), or a run whose regressor
+        leaves base parameters unresolved (:func:`unresolved_text`).
+
+    References
+    ----------
+    Gautier and Poignet (2001), the weighted least squares; Newey and West (1987) and
+    Andrews and Monahan (1992), the covariance.
+    """
     if B is None:
         B = base_parameters(reg, held=prep.held)
     W, y, joint, sample = _rows(prep, B)

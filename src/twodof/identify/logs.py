@@ -38,7 +38,24 @@ JITTER = 0.05
 
 @dataclass(frozen=True, eq=False)
 class Log:
-    """A checked log: t (N,), q and tau (N, n), in the robot's joint order."""
+    """A checked log: t (N,), q and tau (N, n), in the robot's joint order.
+
+    Made by :func:`read_log`: every value finite, time strictly increasing at a fixed
+    rate (steps within ``JITTER`` of their median).
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Sample times, s.
+    q : ndarray, shape (N, n)
+        Joint positions, rad (m for a prismatic joint).
+    tau : ndarray, shape (N, n)
+        Joint torques, N m (N): twodof's ``u_<joint>`` columns, or the CSV's ``tau``.
+    joint_names : tuple of str
+        The robot's joints, the columns' order.
+    origin : str
+        The file read, for messages.
+    """
 
     t: np.ndarray
     q: np.ndarray
@@ -58,7 +75,26 @@ class Log:
 
 
 def parse_columns(text: str) -> dict:
-    """{"t": [col], "q": [cols], "tau": [cols], "qd": [cols]} from the --columns map."""
+    """{"t": [col], "q": [cols], "tau": [cols], "qd": [cols]} from the --columns map.
+
+    Parameters
+    ----------
+    text : str
+        ``KEY=COLUMN[,COLUMN...]`` parts separated by ``;`` or newlines, KEY one of t,
+        q, qd and tau, e.g. ``"t=time; q=pos1,pos2; tau=eff1,eff2"``.
+
+    Returns
+    -------
+    dict
+        KEY -> its column names, in the robot's joint order; t, q and tau always there,
+        qd when given (it is not used).
+
+    Raises
+    ------
+    IdentifyError
+        A part that is not KEY=COLUMNS with a known KEY, a key given twice, an empty
+        column name, t, q or tau missing, or t naming more than one column.
+    """
     out = {}
     for part in re.split(r"[;\n]", text or ""):
         part = part.strip()
@@ -148,7 +184,38 @@ def _col(header, table, name, path, what):
 
 def read_log(path, robot, columns=None) -> Log:
     """The log at `path` for `robot` (its joint names and count), with `columns` (the
-    parsed --columns map) for a CSV that is not twodof's."""
+    parsed --columns map) for a CSV that is not twodof's.
+
+    The file is untrusted input (module docstring): a regular file of at most
+    ``MAX_BYTES``, every column there once, every value finite, at least 3 rows, time
+    strictly increasing at a fixed rate.
+
+    Parameters
+    ----------
+    path : str or Path
+        A twodof log (``.csv`` with columns ``t``, ``q_<joint>``, ``u_<joint>``, or
+        ``.mat`` with arrays ``t``, ``q``, ``u`` and ``joint_names``; joints found by
+        name) or any CSV with a header row and `columns`.
+    robot : RigidRobot
+        The robot the log is of (its ``joint_names``, ``n`` and ``name``).
+    columns : dict, optional
+        The column map (:func:`parse_columns`) of a CSV that is not twodof's; not for a
+        ``.mat`` file.
+
+    Returns
+    -------
+    Log
+
+    Raises
+    ------
+    IdentifyError
+        A file that cannot be read, is not a regular file, is too large or is not UTF-8
+        text; no header, no rows, a column repeated or missing, a row that is not all
+        numbers; a ``.mat`` file that is not a twodof log or has arrays of other shapes;
+        another joint count or a joint the robot does not have; `columns` mapping a
+        column twice or naming another number of joints; a value that is not finite;
+        time not increasing, or its steps off their median by more than ``JITTER``.
+    """
     path = Path(path)
     n, names = robot.n, tuple(robot.joint_names)
     if path.suffix.lower() == ".mat":

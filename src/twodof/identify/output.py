@@ -2,7 +2,7 @@
 
 - ``<name>.toml``, a robot file (:func:`twodof.robots.load` by path): for planar2 and
   scara4 the kind's parameter set ([nominal] = [real] = the identified, physically
-  consistent parameters); for an arm from a URDF, ``kind = "urdf"`` naming
+  consistent parameters); for an arm from a URDF, ``kind = "urdf"`` naming the next file:
 - ``<name>.urdf``, a copy of the arm's URDF with every moving link's ``<inertial>`` the
   identified one (the links merged into it, by fixed or locked joints, given none) and
   each joint's ``<dynamics damping friction>`` the identified viscous and Coulomb
@@ -92,7 +92,30 @@ def _table(prefix, d, out, comments):
 def toml_text(data: dict, header=(), comments=None) -> str:
     """TOML of nested dicts (tables), lists of dicts (arrays of tables), numbers
     (shortest round-trip repr; ±inf), strings, booleans and lists; `header` lines come
-    first as comments, `comments` maps a table name to a note on its header line."""
+    first as comments, `comments` maps a table name to a note on its header line.
+
+    Parameters
+    ----------
+    data : dict
+        The document: str keys; values str, bool, int, float (numpy scalars too), lists,
+        tuples and arrays of them, dicts (tables, or inline tables inside a list) and
+        lists of dicts (arrays of tables).
+    header : sequence of str
+        Comment lines at the top (``# `` prefixed; an empty one is ``#``). Each must be
+        one line: the text is not escaped.
+    comments : dict, optional
+        Dotted table name -> a note written as a comment after its ``[name]`` line.
+
+    Returns
+    -------
+    str
+        The TOML text, checked to read back with ``tomllib``.
+
+    Raises
+    ------
+    IdentifyError
+        A nan, or a value of a type TOML cannot hold.
+    """
     out = [f"# {h}" if h else "#" for h in header]
     _table("", data, out, comments or {})
     text = "\n".join(out) + "\n"
@@ -126,7 +149,34 @@ def _friction_table(ident) -> dict:
 def robot_file_text(ident, name: str, command: str, urdf_name: str | None = None,
                     lock=()) -> str:
     """The identified robot file (the module docstring); an arm's names its URDF copy
-    and the joints held (`lock`, as the arm was loaded)."""
+    and the joints held (`lock`, as the arm was loaded).
+
+    Parameters
+    ----------
+    ident : Identification
+        The identification (:class:`twodof.identify.pipeline.Identification`).
+    name : str
+        The robot file's ``name``.
+    command : str
+        The command that wrote it, for its first line.
+    urdf_name : str, optional
+        The URDF copy's file name (:func:`urdf_copy_text`), needed for an arm from a
+        URDF.
+    lock : sequence of str
+        The joints locked when the arm was loaded, written as the file's ``lock``.
+
+    Returns
+    -------
+    str
+        TOML (:func:`toml_text`): the kind's parameters ([nominal] = [real], planar2
+        and scara4) or the ``urdf`` kind naming the copy, then the [friction] and
+        [identification] tables.
+
+    Raises
+    ------
+    IdentifyError
+        An arm from a URDF without `urdf_name`, or a value that cannot be written.
+    """
     rob = ident.identified
     kind = rob.kind.name
     head = [f"{ROBOT_SIGNATURE} Written by `{command}`.",
@@ -165,7 +215,22 @@ def robot_file_text(ident, name: str, command: str, urdf_name: str | None = None
 
 
 def urdf_source(robot) -> Path:
-    """The URDF file an arm came from."""
+    """The URDF file an arm came from.
+
+    Parameters
+    ----------
+    robot : ChainRobot
+        An arm loaded from a URDF (its ``source``).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    IdentifyError
+        Its ``source`` is not a file.
+    """
     p = Path(robot.source)
     if not p.is_file():
         raise IdentifyError(f"{robot.name}: the URDF it came from ({robot.source}) is not a "
@@ -174,7 +239,30 @@ def urdf_source(robot) -> Path:
 
 
 def urdf_copy_text(ident, command: str, lock=()) -> str:
-    """The arm's URDF with the identified inertials and friction (the module docstring)."""
+    """The arm's URDF with the identified inertials and friction (the module docstring).
+
+    Parameters
+    ----------
+    ident : Identification
+        The identification of an arm from a URDF.
+    command : str
+        The command that wrote it, for the comment at the top.
+    lock : sequence of str
+        The joints locked when the arm was loaded: the links beyond them (and beyond
+        fixed joints) are merged into the moving link, their ``<inertial>`` removed.
+
+    Returns
+    -------
+    str
+        The URDF text: per moving link an ``<inertial>`` at its identified centre of
+        mass (kg, m, kg m², in the link's frame), per joint ``<dynamics damping
+        friction>`` the identified viscous (N m s/rad) and Coulomb (N m) friction.
+
+    Raises
+    ------
+    IdentifyError
+        The URDF is no longer a file, or a link of the robot is not in it.
+    """
     robot, rob = ident.robot, ident.identified
     text = urdf_source(robot).read_text(encoding="utf-8")
     root = ET.fromstring(text)
@@ -243,7 +331,19 @@ def _shipped_scenarios() -> dict:
 
 
 def default_scenario(robot) -> str | None:
-    """The first shipped scenario whose plant is this robot (by name), if any."""
+    """The first shipped scenario whose plant is this robot (by name), if any.
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        The robot; compared by ``name`` with each shipped scenario's ``[robot] model``.
+
+    Returns
+    -------
+    str or None
+        The scenario's name (as ``twodof simulate`` takes it), in the order of their
+        file names.
+    """
     for name, text in _shipped_scenarios().items():
         try:
             data = tomllib.loads(text)
@@ -256,7 +356,34 @@ def default_scenario(robot) -> str | None:
 
 def scenario_text(ident, base: str, robot_file: str, name: str, command: str) -> str:
     """`base` (a shipped scenario's name or a file) with the identified robot as its plant
-    and the identified friction."""
+    and the identified friction.
+
+    Parameters
+    ----------
+    ident : Identification
+        The identification (its friction).
+    base : str
+        A shipped scenario's name (when no file of that name exists) or a scenario
+        file's path (at most 1 MiB).
+    robot_file : str
+        The identified robot file, the new ``[robot] model`` (``params = "real"``;
+        ``locked`` and ``torque_limit`` kept from `base`).
+    name : str
+        The scenario's ``name``.
+    command : str
+        The command that wrote it, for its first line.
+
+    Returns
+    -------
+    str
+        TOML: `base` with ``name``, ``title``, ``[robot]`` and ``[friction]`` (viscous,
+        Coulomb; the offsets are not simulated) replaced.
+
+    Raises
+    ------
+    IdentifyError
+        `base` cannot be read, is not valid TOML, or its ``[robot]`` is not a table.
+    """
     from .._io import read_limited
     shipped = _shipped_scenarios()
     if base in shipped and not Path(base).exists():
@@ -285,7 +412,22 @@ def scenario_text(ident, base: str, robot_file: str, name: str, command: str) ->
 
 
 def sweep_box(ident) -> list:
-    """[(parameter, low, high, 3σ/|value|)] of the sweep (the module docstring)."""
+    """[(parameter, low, high, 3σ/|value|)] of the sweep (the module docstring).
+
+    Parameters
+    ----------
+    ident : Identification
+        The identification (the identified robot and
+        :class:`~twodof.identify.consistent.Consistent`'s ``sigma_params``).
+
+    Returns
+    -------
+    list of (str, float, float, float)
+        Per fitted parameter with a finite σ > 0: the value ± 3σ (the low end at 0 for
+        a parameter that cannot be negative), and 3σ relative to the value; the
+        ``SWEEP_PARAMETERS`` (8) largest relative ones, largest first. Empty when no
+        parameter has one.
+    """
     rob = ident.identified
     out = []
     signed = set(getattr(rob, "SIGNED", ()))
@@ -304,6 +446,30 @@ def sweep_box(ident) -> list:
 
 
 def sweep_text(ident, scenario_file: str, controllers, command: str) -> str:
+    """The sweep file over the identification's ±3σ box (:func:`sweep_box`).
+
+    Parameters
+    ----------
+    ident : Identification
+        The identification.
+    scenario_file : str
+        The identified scenario (:func:`scenario_text`), as the sweep names it.
+    controllers : sequence of str
+        The scenario's controller entries to sweep.
+    command : str
+        The command that wrote it, for its first line.
+
+    Returns
+    -------
+    str
+        TOML: each parameter uniform over its box, 256 Sobol samples (seed 0, chunks of
+        256) after the box's corners, the requirement ``ss_end`` <= 1e-4.
+
+    Raises
+    ------
+    IdentifyError
+        No identified parameter has a finite standard deviation.
+    """
     box = sweep_box(ident)
     if not box:
         raise IdentifyError("no identified parameter has a finite standard deviation: no "
@@ -329,7 +495,48 @@ def identification_files(ident, lock, work_dir, *, command: str, scenario=None,
     its URDF copy, a scenario on it and a sweep over its 3σ box when a scenario of the
     robot is known), and the identified robot simulated beside the validation log, run
     in `work_dir` (the files are written there for it). `command` is the first line of
-    each file; `controller` the scenario's entry of the simulated comparison."""
+    each file; `controller` the scenario's entry of the simulated comparison.
+
+    Parameters
+    ----------
+    ident : Identification
+        The identification.
+    lock : sequence of str
+        The joints locked when the arm was loaded (:func:`urdf_copy_text`).
+    work_dir : str or Path
+        A scratch folder: the robot file, the URDF copy and the scenario are written
+        there (atomically) so that the scenario can be loaded and simulated.
+    command : str
+        The command, for each file's first line.
+    scenario : str, optional
+        The scenario the log was run from (a shipped name or a file); default: the
+        first shipped one of the robot (:func:`default_scenario`).
+    controller : str, optional
+        The scenario's entry simulated beside the validation log; default ``2dof`` if
+        the scenario has it, else its first.
+
+    Returns
+    -------
+    stem : str
+        The files' common stem, ``<robot>-identified`` made safe as a file name.
+    files : dict
+        File name -> text.
+    motion : Motion or None
+        The identified robot simulated along the validation log
+        (:func:`twodof.identify.validate.simulated_beside`); None without a validation
+        log or a scenario.
+    notes : list of str
+        What was not made, and why (no scenario known).
+
+    Raises
+    ------
+    IdentifyError
+        A `controller` the scenario does not have; a file that cannot be made (as
+        :func:`robot_file_text`, :func:`urdf_copy_text`, :func:`scenario_text`,
+        :func:`sweep_text` raise); a validation run that fails.
+    ScenarioError
+        The identified scenario does not load (:func:`twodof.sim.scenario.load_scenario`).
+    """
     from pathlib import Path
 
     from .._io import atomic_write_text

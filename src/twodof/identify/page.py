@@ -24,7 +24,25 @@ def _n(v, spec=".6g"):
 
 
 def figures(ident, motion=None) -> dict:
-    """{file name: matplotlib Figure}: torques, residuals and (with `motion`) positions."""
+    """{file name: matplotlib Figure}: torques, residuals and (with `motion`) positions.
+
+    Parameters
+    ----------
+    ident : Identification
+        The identification (:class:`twodof.identify.pipeline.Identification`).
+    motion : Motion, optional
+        The identified robot simulated beside the validation log
+        (:func:`twodof.identify.validate.simulated_beside`).
+
+    Returns
+    -------
+    dict
+        ``identify_torques.png`` (measured and predicted torque per moving joint, N m,
+        on the identification log and the validation log if any),
+        ``identify_residuals.png`` (histograms of the residual per joint, N m) and, with
+        `motion`, ``identify_motion.png`` (logged and simulated positions) ->
+        ``matplotlib.figure.Figure``; the caller saves them.
+    """
     from matplotlib.figure import Figure
     out = {}
     n = ident.reg.n
@@ -74,7 +92,28 @@ def figures(ident, motion=None) -> dict:
 
 
 def page(ident, commands: list, files: list, motion=None, notes=()) -> str:
-    """The page's HTML (figures as in :func:`figures`, next to it)."""
+    """The page's HTML (figures as in :func:`figures`, next to it).
+
+    Parameters
+    ----------
+    ident : Identification
+        The identification.
+    commands : list of str
+        Commands that use the result, listed at the end.
+    files : list of str
+        The files written, listed at the end.
+    motion : Motion, optional
+        The simulated comparison, a section of its own.
+    notes : sequence of str
+        Paragraphs after the summary table (what was not made, and why).
+
+    Returns
+    -------
+    str
+        A whole HTML document, starting with ``SIGNATURE`` (what lets identify
+        replace it); every text from the robot, the log and the arguments escaped. It
+        refers to the figures by file name: they go in the same folder.
+    """
     stamp = _stamp()
     nom = ident.robot
     names = nom.joint_names

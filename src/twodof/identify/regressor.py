@@ -51,6 +51,20 @@ class IdentifyError(TwoDOFError, ValueError):
 
 
 def friction_names(n: int) -> tuple:
+    """The names of the friction terms φ of `n` joints, in θ's column order.
+
+    Parameters
+    ----------
+    n : int
+        Joints.
+
+    Returns
+    -------
+    tuple of str
+        ``FV1, FC1, OFF1, FV2, ...``: per joint (1-based) its viscous (N m s/rad),
+        Coulomb (N m) and offset (N m) term, in the order of
+        :data:`~twodof.identify.regressor.FRICTION`.
+    """
     return tuple(f"{k}{j}" for j in range(1, n + 1) for k in FRICTION)
 
 
@@ -58,7 +72,26 @@ def friction_names(n: int) -> tuple:
 class Regressor:
     """A robot's τ = Y θ: the kinematics of `robot` (lengths, axes, g; its inertial
     values are not used by Y), the names of θ and what each means in the kind's
-    parameters."""
+    parameters.
+
+    Made by :func:`regressor`, not by hand: its two private fields are the kind's Y
+    and π functions.
+
+    Attributes
+    ----------
+    robot : RigidRobot
+        The robot whose kinematics Y evaluates (one robot, not a batch).
+    inertial : tuple of str
+        The names of π (the standard inertial parameters, the module docstring), in
+        column order.
+    meaning : dict
+        Name of π -> its definition in the robot's own parameters (``"m2·lc2 (+ mL·l2)"``).
+    link : tuple of int
+        Per name of π: the 1-based link it belongs to.
+    axis : tuple of int
+        Per link: its joint's axis as 0, 1, 2 (x, y, z of its frame); empty for planar2
+        and scara4 (every joint about or along z).
+    """
 
     robot: object
     inertial: tuple          #: names of π, in column order
@@ -70,6 +103,7 @@ class Regressor:
 
     @property
     def n(self) -> int:
+        """The robot's joint count."""
         return self.robot.n
 
     @property
@@ -79,10 +113,32 @@ class Regressor:
 
     @property
     def n_inertial(self) -> int:
+        """The length of π: θ's first columns, before the 3 n friction terms."""
         return len(self.inertial)
 
     def inertial_matrix(self, q, qd, qdd) -> np.ndarray:
-        """Y for π alone, shape (N, n, len(π)), from states of shape (N, n)."""
+        """Y for π alone, shape (N, n, len(π)), from states of shape (N, n).
+
+        Parameters
+        ----------
+        q : array_like, shape (N, n) or (n,)
+            Joint positions, rad (m for a prismatic joint).
+        qd : array_like, shape (N, n) or (n,)
+            Joint speeds, rad/s (m/s).
+        qdd : array_like, shape (N, n) or (n,)
+            Joint accelerations, rad/s² (m/s²).
+
+        Returns
+        -------
+        ndarray, shape (N, n, len(π))
+            Row j of sample k: the torque of joint j (N m, N) per unit of each standard
+            parameter.
+
+        Raises
+        ------
+        IdentifyError
+            The three arrays are not all of shape (N, n).
+        """
         q, qd, qdd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, qdd))
         if not (q.shape == qd.shape == qdd.shape and q.shape[1] == self.n):
             raise IdentifyError(f"{self.robot.name}: q, q', q'' need shape (N, {self.n}), got "
@@ -90,7 +146,18 @@ class Regressor:
         return self._Y(q, qd, qdd)
 
     def friction_matrix(self, qd) -> np.ndarray:
-        """The friction columns (N, n, 3 n): q'_j, sign(q'_j), 1 in joint j's row."""
+        """The friction columns (N, n, 3 n): q'_j, sign(q'_j), 1 in joint j's row.
+
+        Parameters
+        ----------
+        qd : array_like, shape (N, n) or (n,)
+            Joint speeds, rad/s (m/s); not checked against the robot's n.
+
+        Returns
+        -------
+        ndarray, shape (N, n, 3 n)
+            The columns of ``FV{j}``, ``FC{j}``, ``OFF{j}`` (:func:`friction_names`).
+        """
         qd = np.atleast_2d(np.asarray(qd, float))
         N, n = qd.shape
         F = np.zeros((N, n, 3 * n))
@@ -101,19 +168,80 @@ class Regressor:
         return F
 
     def matrix(self, q, qd, qdd) -> np.ndarray:
-        """Y for θ = (π, φ), shape (N, n, len(θ))."""
+        """Y for θ = (π, φ), shape (N, n, len(θ)).
+
+        Parameters
+        ----------
+        q : array_like, shape (N, n) or (n,)
+            Joint positions, rad (m for a prismatic joint).
+        qd : array_like, shape (N, n) or (n,)
+            Joint speeds, rad/s (m/s).
+        qdd : array_like, shape (N, n) or (n,)
+            Joint accelerations, rad/s² (m/s²).
+
+        Returns
+        -------
+        ndarray, shape (N, n, len(θ))
+            :meth:`inertial_matrix`'s columns, then :meth:`friction_matrix`'s; Y θ is
+            the joint torque, N m (N).
+
+        Raises
+        ------
+        IdentifyError
+            The three arrays are not all of shape (N, n).
+        """
         return np.concatenate([self.inertial_matrix(q, qd, qdd), self.friction_matrix(qd)],
                               axis=2)
 
     def pi(self, robot=None) -> np.ndarray:
-        """π of `robot` (default: this regressor's), its payload folded into the last link."""
+        """π of `robot` (default: this regressor's), its payload folded into the last link.
+
+        Parameters
+        ----------
+        robot : RigidRobot, optional
+            A robot of the same kind and joint count (only its parameters are read);
+            default: ``robot``.
+
+        Returns
+        -------
+        ndarray, shape (len(π),)
+            Its standard inertial parameters, in ``inertial``'s order (kg, kg m,
+            kg m²).
+
+        Raises
+        ------
+        IdentifyError
+            `robot` is a batch of variants.
+        """
         rob = self.robot if robot is None else robot
         if rob.batch_shape:
             raise IdentifyError(f"{rob.name}: π of one robot, not a batch")
         return np.asarray(self._pi(rob), float)
 
     def theta(self, robot=None, viscous=0.0, coulomb=0.0, offset=0.0) -> np.ndarray:
-        """θ of `robot` with per-joint friction (one number or n)."""
+        """θ of `robot` with per-joint friction (one number or n).
+
+        Parameters
+        ----------
+        robot : RigidRobot, optional
+            As for :meth:`pi`; default: ``robot``.
+        viscous : float or array_like of n floats
+            Viscous friction per joint, N m s/rad (N s/m).
+        coulomb : float or array_like of n floats
+            Coulomb friction per joint, N m (N).
+        offset : float or array_like of n floats
+            Constant torque offset per joint, N m (N).
+
+        Returns
+        -------
+        ndarray, shape (len(θ),)
+            π, then ``FV1, FC1, OFF1, FV2, ...``.
+
+        Raises
+        ------
+        IdentifyError
+            `robot` is a batch of variants.
+        """
         phi = np.stack([np.broadcast_to(np.asarray(v, float), (self.n,))
                         for v in (viscous, coulomb, offset)], axis=1).ravel()
         return np.concatenate([self.pi(robot), phi])
@@ -371,7 +499,27 @@ _KINDS = {"planar2": _planar2, "scara4": _scara4, "chain": _chain}
 
 def regressor(robot) -> Regressor:
     """The regressor of a rigid robot of a kind identification knows (planar2, scara4, an
-    arm from a URDF)."""
+    arm from a URDF).
+
+    Parameters
+    ----------
+    robot : RigidRobot
+        One robot (not a batch) of kind planar2, scara4 or chain (an arm from a URDF).
+
+    Returns
+    -------
+    Regressor
+
+    Raises
+    ------
+    IdentifyError
+        A flexible-joint robot, a robot of another kind, or a batch of variants.
+
+    References
+    ----------
+    Atkeson, An and Hollerbach (1986), the Newton–Euler equations in regressor form (the
+    chain); Bisso (1999), (4.1)–(4.3) and (A.2)–(A.4) (planar2 and scara4).
+    """
     kind = getattr(getattr(type(robot), "KIND", None), "name", None)
     if getattr(robot, "FLEXIBLE", False) or kind not in _KINDS:
         raise IdentifyError(f"{getattr(robot, 'name', robot)}: identification knows the rigid "

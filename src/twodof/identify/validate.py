@@ -22,7 +22,25 @@ __all__ = ["TorqueFit", "torque_fit", "Motion", "simulated_beside"]
 
 @dataclass(frozen=True, eq=False)
 class TorqueFit:
-    """Measured against predicted torque on the rows an estimate uses."""
+    """Measured against predicted torque on the rows an estimate uses.
+
+    Attributes
+    ----------
+    t : ndarray, shape (K,)
+        The prepared log's (decimated) sample times, s.
+    measured : ndarray, shape (K, n)
+        The filtered torque, N m (N); nan where a row is not used.
+    predicted : ndarray, shape (K, n)
+        Y β on every sample, N m (N).
+    rms : ndarray, shape (n,)
+        Per joint, the RMS of measured − predicted over the rows used, N m (N); nan for
+        a joint with fewer than 2 rows.
+    r2 : ndarray, shape (n,)
+        Per joint, R² = 1 − Σ e² / Σ (τ − τ̄)² over the rows used; nan for fewer than 2
+        rows or a constant torque.
+    origin : str
+        The log's file, for messages.
+    """
 
     t: np.ndarray            #: (K,)
     measured: np.ndarray     #: (K, n), nan where a row is not used
@@ -33,7 +51,23 @@ class TorqueFit:
 
 
 def torque_fit(prep, B, beta, origin: str = "") -> TorqueFit:
-    """Prediction Y β of a prepared log (estimate.prepare) against its torque."""
+    """Prediction Y β of a prepared log (estimate.prepare) against its torque.
+
+    Parameters
+    ----------
+    prep : Prepared
+        The prepared log (:func:`twodof.identify.estimate.prepare`).
+    B : BaseParameters
+        The base parameters β belongs to.
+    beta : array_like, shape (b,)
+        The base parameters' values (an estimate, or a robot's K θ).
+    origin : str
+        The log's file, kept in the result.
+
+    Returns
+    -------
+    TorqueFit
+    """
     pred = np.einsum("knb,b->kn", B.columns(prep.Y), np.asarray(beta, float))
     meas = np.where(prep.use, prep.tau, np.nan)
     n = meas.shape[1]
@@ -51,7 +85,23 @@ def torque_fit(prep, B, beta, origin: str = "") -> TorqueFit:
 
 @dataclass(frozen=True, eq=False)
 class Motion:
-    """The identified robot simulated along a run's reference, beside the run's log."""
+    """The identified robot simulated along a run's reference, beside the run's log.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        The log's sample times that the simulation covers, s.
+    q_log : ndarray, shape (N, n)
+        The logged positions there, rad (m).
+    q_sim : ndarray, shape (N, n)
+        The simulated positions, linearly interpolated to those times, rad (m).
+    rms : ndarray, shape (n,)
+        Per joint, the RMS of q_sim − q_log, rad (m).
+    scenario : str
+        The scenario simulated.
+    controller : str
+        Its controller entry.
+    """
 
     t: np.ndarray
     q_log: np.ndarray
@@ -63,7 +113,31 @@ class Motion:
 
 def simulated_beside(scenario, controller: str, log) -> Motion:
     """Simulate `scenario` (a path: its [robot] the identified robot) with its entry
-    `controller` for the log's duration, and compare positions on the log's samples."""
+    `controller` for the log's duration, and compare positions on the log's samples.
+
+    The run lasts until the log's last time stamp or the scenario's duration, whichever
+    is first, and is compared on the log's samples up to its end: the log's time is taken
+    to count from the scenario's start (t = 0).
+
+    Parameters
+    ----------
+    scenario : str or Path
+        The identified scenario (:func:`twodof.identify.output.scenario_text`).
+    controller : str
+        Its controller entry to simulate.
+    log : Log
+        The run's log (:class:`twodof.identify.logs.Log`).
+
+    Returns
+    -------
+    Motion
+
+    Raises
+    ------
+    IdentifyError
+        The scenario does not load or its simulation fails (any twodof error, its first
+        line).
+    """
     from ..errors import TwoDOFError
     from ..sim.scenario import load_scenario, simulate
     try:
