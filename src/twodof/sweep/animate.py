@@ -13,7 +13,18 @@ __all__ = ["worst_animation", "file_name"]
 
 
 def file_name(spec) -> str:
-    """The animation's file: one per sweep (the report puts two sweeps in one folder)."""
+    """The animation's file: one per sweep (the report puts two sweeps in one folder).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep (its digest).
+
+    Returns
+    -------
+    str
+        ``animation_worst_<first 8 hex digits of the digest>.html``.
+    """
     return f"animation_worst_{spec.digest[:8]}.html"
 
 
@@ -32,7 +43,33 @@ def _worst(summary):
 
 def worst_animation(summary, out) -> str:
     """The HTML of a figure with the animation (:func:`file_name` in `out`), "" when there is no
-    variant or no drawing, or a line saying why not (twodof.viz.embed)."""
+    variant or no drawing, or a line saying why not (twodof.viz.embed).
+
+    The worst variant is the one with the largest max |e| over every controller (a
+    diverged one first); the nominal scenario and that variant are simulated again with
+    trajectories (``on_diverge="mark"``) and drawn by
+    :func:`twodof.viz.embed.frame_file`.
+
+    Parameters
+    ----------
+    summary : Summary
+        The sweep's summary (:class:`twodof.sweep.summary.Summary`).
+    out : Path
+        The folder the file is written into, beside the page that embeds it.
+
+    Returns
+    -------
+    str
+        An HTML ``<figure>`` with an ``<iframe>`` of the file; "" when no controller has
+        a variant or the robot has no drawing; a one-line note when the file cannot be
+        made (the viewer not installed).
+
+    Raises
+    ------
+    ScenarioError
+        The sweep's scenario no longer loads (:func:`twodof.sim.scenario.load_scenario`);
+        what the two simulations raise is not caught here either.
+    """
     from ..sim.scenario import build_plant, load_scenario, simulate
     from ..viz.embed import CAPTION, frame_file
     from .spec import variant_scenario

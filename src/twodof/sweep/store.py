@@ -71,7 +71,47 @@ def _what(mode) -> str:
 
 
 class SweepStore:
-    """The directory of one sweep (created on open, refused if it holds another)."""
+    """The directory of one sweep (created on open, refused if it holds another).
+
+    Constructing it touches nothing; :meth:`open` claims the directory (and holds its
+    lock until :meth:`close`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep's directory (``--out``); an empty path is refused.
+    spec : SweepSpec
+        The sweep (:class:`twodof.sweep.spec.SweepSpec`) whose results it holds.
+
+    Attributes
+    ----------
+    dir : Path
+        The directory.
+    spec : SweepSpec
+        The sweep.
+    manifest : Path
+        ``DIR/manifest.json``.
+    chunks : Path
+        ``DIR/chunks``, the chunk files' directory.
+    sha : dict
+        Chunk -> the SHA-256 (hex) of its file, as recorded (maybe not in place yet).
+    committed : set
+        The chunks whose files are in place (the manifest's ``chunks_done``).
+    columns : list of str
+        Every chunk's column names, in order (from the first chunk written).
+    found : list of int
+        The chunks found whole by :meth:`open` (each checked by :meth:`verify`).
+
+    Raises
+    ------
+    SweepError
+        An empty `path`.
+
+    References
+    ----------
+    SECURITY.md, "Sweep stores": what a chunk must prove before it is used, the order a
+    chunk is committed in, the lock.
+    """
 
     def __init__(self, path, spec: SweepSpec):
         if not str(path).strip():
@@ -93,7 +133,22 @@ class SweepStore:
     def open(self) -> "SweepStore":
         """Claim the directory: new, empty, or holding this same sweep (resumed), and
         hold its lock until close(). The chunks found whole are in `found` (every chunk
-        file is checked here, and each one that does not belong is an error)."""
+        file is checked here, and each one that does not belong is an error).
+
+        Returns
+        -------
+        SweepStore
+            This store, open.
+
+        Raises
+        ------
+        SweepError
+            A path that is not a directory or cannot be created; a lock file that cannot
+            be opened, is not a regular file, or another sweep holds; a directory that
+            is not empty and holds no manifest; a manifest (:meth:`read_manifest`) or a
+            chunk (:meth:`verify`) that is not this sweep's; anything but a directory at
+            ``chunks``, or a file in it that is not one of this sweep's chunks.
+        """
         if os.path.lexists(self.dir) and not self.dir.is_dir():
             raise SweepError(f"{self.dir}: not a directory")
         try:
@@ -194,7 +249,21 @@ class SweepStore:
         """The manifest, checked: a JSON object with exactly the keys of a version-2
         manifest, each of its type, of this sweep (digest, variants, chunks, ...), and
         its chunk records well formed. Its hashes are then in `sha`, its chunks_done in
-        `committed`."""
+        `committed`.
+
+        Returns
+        -------
+        dict
+            The manifest's JSON object.
+
+        Raises
+        ------
+        SweepError
+            Naming ``manifest.json``: not a regular file, unreadable, larger than 50 MB,
+            not a JSON object; another format or version; a key missing, unknown or of
+            another JSON type; another sweep's digest, or values the sweep file does not
+            give; malformed hash records, ``chunks_done`` or ``columns``.
+        """
         where = str(self.manifest)
         try:
             st = os.lstat(self.manifest)
@@ -281,13 +350,47 @@ class SweepStore:
 
     # ------------------------------------------------------------------ chunks
     def chunk_path(self, k: int) -> Path:
+        """Where chunk k's file goes: ``DIR/chunks/chunk-<k, 6 digits>.parquet``.
+
+        Parameters
+        ----------
+        k : int
+            Chunk index, 0..n_chunks-1.
+
+        Returns
+        -------
+        Path
+        """
         return self.chunks / f"chunk-{k:06d}.parquet"
 
     def variant_range(self, k: int) -> tuple:
+        """The variants of chunk k, lo..hi-1.
+
+        Parameters
+        ----------
+        k : int
+            Chunk index.
+
+        Returns
+        -------
+        lo, hi : int
+            ``k * chunk`` and the next chunk's start, at most the sweep's variant count.
+        """
         lo = k * self.spec.chunk
         return lo, min(lo + self.spec.chunk, self.spec.n_variants)
 
     def rows_expected(self, k: int) -> int:
+        """The rows of chunk k's table: its variants times the sweep's controllers.
+
+        Parameters
+        ----------
+        k : int
+            Chunk index.
+
+        Returns
+        -------
+        int
+        """
         lo, hi = self.variant_range(k)
         return (hi - lo) * len(self.spec.controllers)
 
@@ -351,7 +454,26 @@ class SweepStore:
 
     def verify(self, k: int):
         """Chunk k's table, proved to belong (see the module docstring), or a SweepError
-        naming its file."""
+        naming its file.
+
+        Parameters
+        ----------
+        k : int
+            Chunk index.
+
+        Returns
+        -------
+        pyarrow.Table
+            The chunk's table, read from the bytes whose hash was checked.
+
+        Raises
+        ------
+        SweepError
+            No hash recorded for it; its file missing, not a regular file (a link, a
+            FIFO), unreadable or too large; a SHA-256 other than the recorded one; not
+            Parquet; metadata, rows, columns, column types, variants, controllers,
+            parameter values or ``meets`` other than this sweep's for chunk k.
+        """
         import pyarrow as pa
         import pyarrow.parquet as pq
         path = self.chunk_path(k)
@@ -431,7 +553,31 @@ class SweepStore:
                              "columns and the sweep's requirements")
 
     def write_chunk(self, k: int, table) -> Path:
-        """Commit chunk k (see the module docstring for the order)."""
+        """Commit chunk k (see the module docstring for the order).
+
+        Parameters
+        ----------
+        k : int
+            Chunk index.
+        table : pyarrow.Table
+            Its results (:func:`twodof.sweep.run.run_chunk`'s columns): one row per
+            variant and controller. The first chunk written fixes the sweep's columns.
+
+        Returns
+        -------
+        Path
+            The chunk file, in place, its hash recorded in the manifest.
+
+        Raises
+        ------
+        SweepError
+            Another row count than :meth:`rows_expected`, other columns than the chunks
+            before, anything but a directory at ``chunks``, or anything but a regular
+            file appearing where the chunk file goes while it is written.
+        OutputError
+            Anything but a regular file where the chunk file goes when the write starts
+            (:class:`twodof.errors.OutputError`, not converted to SweepError there).
+        """
         import pyarrow as pa
         import pyarrow.parquet as pq
         if table.num_rows != self.rows_expected(k):
@@ -482,7 +628,23 @@ _FLOAT, _INT, _BOOL, _STR = ("double",), ("int64",), ("bool",), ("string", "larg
 
 
 def expected_columns(spec: SweepSpec) -> dict:
-    """The columns every chunk of `spec` has (run.run_chunk's), and their types."""
+    """The columns every chunk of `spec` has (run.run_chunk's), and their types.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep (its parameter names and joints).
+
+    Returns
+    -------
+    dict
+        Column -> the Arrow type names accepted for it (the first is what
+        :mod:`twodof.sweep.run` writes): ``variant``, ``controller``, ``stable``,
+        ``diverged_at``, ``meets``, ``p.<parameter>`` and per joint ``max_abs_e``,
+        ``ss_end``, ``peak_u``, ``iae`` and ``at_limit``. The per-event and per-phase
+        columns (``ss_before.<event>.<joint>``, ``settling.<phase>.<joint>``) are not
+        in it: they depend on the scenario's events.
+    """
     out = {"variant": _INT, "controller": _STR, "stable": _BOOL, "diverged_at": _FLOAT,
            "meets": _BOOL}
     out.update({f"p.{n}": _FLOAT for n in spec.names})

@@ -29,6 +29,36 @@ SCATTER_MAX = 4000
 
 @dataclass
 class ControllerSummary:
+    """One controller's results over a sweep's variants, added up chunk by chunk.
+
+    A variant's value of a metric is its worst joint's; NaN counts as inf (a diverged
+    run). Units: max |e| and final |e| rad (m for a prismatic joint), peak |u| N m (N),
+    IAE rad s (m s).
+
+    Attributes
+    ----------
+    name : str
+        The controller entry of the sweep.
+    variants : int
+        Variants read.
+    stable : int
+        Variants whose run did not diverge.
+    meets : int
+        Variants within every requirement (the chunks' ``meets`` column).
+    per_requirement : dict
+        Requirement -> the variants stable and within it on every joint.
+    worst : dict
+        Metric (``max_abs_e``, ``ss_end``, ``peak_u``, ``iae``) -> (value, variant,
+        {parameter: value}, joint) of the variant where it is largest.
+    hist : dict
+        Metric -> (counts of log10 of the variants' positive finite values over
+        ``EDGES``, 400 bins from 1e-14 to 1e6, exact zeros in the first; the number
+        not finite).
+    scatter : dict
+        Column (``p.<parameter>``, ``max_abs_e``, ``ss_end``, ``stable``) -> values of
+        the first ``SCATTER_MAX`` (4000) variants, for the plots.
+    """
+
     name: str
     variants: int = 0
     stable: int = 0
@@ -41,6 +71,18 @@ class ControllerSummary:
 
 @dataclass
 class Summary:
+    """The answer of a sweep (:func:`summarize`).
+
+    Attributes
+    ----------
+    spec : SweepSpec
+        The sweep (:class:`twodof.sweep.spec.SweepSpec`).
+    joints : tuple of str
+        The robot's joints, as the chunks' columns name them.
+    controllers : dict
+        Controller entry -> its :class:`ControllerSummary`.
+    """
+
     spec: SweepSpec
     joints: tuple
     controllers: dict                            #: name -> ControllerSummary
@@ -52,7 +94,23 @@ def _joints(columns):
 
 def summarize(spec: SweepSpec, chunks) -> Summary:
     """Aggregate chunks ({column: array}, e.g. SweepStore.tables() or run_chunk's), one
-    at a time."""
+    at a time.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep: its controllers, parameters and requirements.
+    chunks : iterable of dict
+        Each chunk's columns -> numpy arrays
+        (:meth:`twodof.sweep.store.SweepStore.tables`,
+        :func:`twodof.sweep.run.run_chunk`), consumed once, one at a time.
+
+    Returns
+    -------
+    Summary
+        Memory bounded whatever the sweep's size: counts, fixed histograms, the worst
+        variants and at most ``SCATTER_MAX`` points per controller.
+    """
     out = {c: ControllerSummary(c) for c in spec.controllers}
     joints = ()
     for d in chunks:
@@ -98,7 +156,23 @@ def summarize(spec: SweepSpec, chunks) -> Summary:
 
 
 def rerun_command(spec: SweepSpec, controller: str, params: dict) -> str:
-    """The `twodof simulate` command that runs one variant alone (exact floats)."""
+    """The `twodof simulate` command that runs one variant alone (exact floats).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep (its scenario).
+    controller : str
+        The controller entry.
+    params : dict
+        Parameter -> the variant's value (``ControllerSummary.worst``'s).
+
+    Returns
+    -------
+    str
+        ``twodof simulate SCENARIO --controller C --params k=v,...``, each value its
+        ``repr`` (it reads back exactly), quoted for a POSIX shell.
+    """
     p = ",".join(f"{k}={v!r}" for k, v in params.items())
     return shlex.join(["twodof", "simulate", spec.scenario, "--controller", controller,
                        "--params", p])
@@ -113,7 +187,22 @@ def variant_range(spec: SweepSpec, lo: int, hi: int, dash: str = "–") -> str:
     """What variants lo..hi-1 are, for a reader: the numbering puts the 2^d corners of
     the box first (if the sweep has them), then the samples (spec.unit_points), e.g.
     "variants 1024–1087 (the first 64 of the 1024 Sobol samples, after the 1024 corners
-    of the box)"."""
+    of the box)".
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    lo, hi : int
+        The variants lo..hi-1 (0-based), e.g. a chunk's
+        (:meth:`twodof.sweep.store.SweepStore.variant_range`).
+    dash : str
+        Written between the ends of a range.
+
+    Returns
+    -------
+    str
+    """
     nc = spec._corners()
     nb = spec.n_variants - nc
     parts = []
@@ -133,7 +222,21 @@ def variant_range(spec: SweepSpec, lo: int, hi: int, dash: str = "–") -> str:
 
 
 def numbering(spec: SweepSpec, dash: str = "..") -> str:
-    """How a sweep's variants are numbered: corners first, then the samples."""
+    """How a sweep's variants are numbered: corners first, then the samples.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    dash : str
+        Written between the ends of a range.
+
+    Returns
+    -------
+    str
+        E.g. "variants 0..15 are the 16 corners of the box, 16..1039 are 1024 Sobol
+        samples (seed 0)".
+    """
     nc, n = spec._corners(), spec.n_variants
     seed = "" if spec.sampling == "grid" else f" (seed {spec.seed})"
     parts = [f"{0}{dash}{nc - 1} are the {nc} corners of the box"] if nc else []
@@ -143,7 +246,20 @@ def numbering(spec: SweepSpec, dash: str = "..") -> str:
 
 
 def text(summary: Summary) -> str:
-    """The summary a terminal shows at the end of `twodof sweep`."""
+    """The summary a terminal shows at the end of `twodof sweep`.
+
+    Parameters
+    ----------
+    summary : Summary
+        The sweep's summary.
+
+    Returns
+    -------
+    str
+        Lines: the sweep, its numbering, the requirements, and per controller the
+        stable and within-requirements counts and the worst max |e|, final |e| and peak
+        |u| (with their joint and variant).
+    """
     s = summary.spec
     lines = [f"{s.n_variants} variants of {s.scenario} over {', '.join(s.names)}",
              numbering(s)]
@@ -217,7 +333,34 @@ def _figures(summary: Summary, out):
 
 def page_sections(summary: Summary, out, Section, table, esc):
     """The HTML body (one Section) of a sweep: the table per controller and figures;
-    shared by the sweep page and the reproduction report."""
+    shared by the sweep page and the reproduction report.
+
+    Writes into `out` the figures (``sweep_histograms.png``,
+    ``sweep_vs_parameters.png``) and the worst variant's animation
+    (:func:`twodof.sweep.animate.worst_animation`, which simulates it), which the
+    section refers to by file name.
+
+    Parameters
+    ----------
+    summary : Summary
+        The sweep's summary.
+    out : Path
+        The folder of the page the section goes into.
+    Section : type
+        The page's section class (``twodof._html.Section``: ``add``, ``p``,
+        ``figure``), called as ``Section(id, title)``.
+    table : callable
+        ``table(headers, rows)`` -> an HTML table of cells given as HTML.
+    esc : callable
+        HTML escaping of text: every name from the sweep file goes through it.
+
+    Returns
+    -------
+    Section
+        Its id ``sweep-<digest[:8]>``: the parameters' ranges, the table per controller
+        (variants, stable, within requirements, the worst variants), the command that
+        reruns each controller's worst variant, the animation and the figures.
+    """
     s = summary.spec
     sec = Section(f"sweep-{s.digest[:8]}", f"Robustness over {s.n_variants} variants of "
                   f"{s.scenario}")
@@ -255,7 +398,21 @@ def page_sections(summary: Summary, out, Section, table, esc):
 
 
 def write_page(summary: Summary, out) -> str:
-    """DIR/summary.html; returns its path."""
+    """DIR/summary.html; returns its path.
+
+    Parameters
+    ----------
+    summary : Summary
+        The sweep's summary.
+    out : Path
+        The sweep's folder; the figures and the animation
+        (:func:`page_sections`) are written there too, each file atomically.
+
+    Returns
+    -------
+    str
+        The page's path.
+    """
     from .._html import CSS, Section, esc, stamp, table
     from .._io import atomic_write_text
     sec = page_sections(summary, out, Section, table, esc)
