@@ -7,12 +7,13 @@ disturbances of the events, and for a flexible robot the rotor angles as a secon
 ``write_animation(path, ...)`` writes it. The page opens from disk with no server and no
 network; it needs the ``viz`` extra (the meshcat package ships the viewer's JavaScript).
 
-It reads results and the robot; it designs and simulates nothing:
+It reads results and the robot; it designs and simulates nothing::
 
-    >>> from twodof.sim.scenario import load_scenario, simulate
-    >>> scn = load_scenario("planar-rigid")
-    >>> runs = simulate(scn, "all")
-    >>> write_animation("planar.html", runs, scn.robot.load("real"), scn.events)
+    from twodof.sim.scenario import load_scenario, simulate
+    from twodof.viz import write_animation
+    scn = load_scenario("planar-rigid")
+    runs = simulate(scn, "all")
+    write_animation("planar.html", runs, scn.robot.load("real"), scn.events)
 
 Modules: :mod:`~twodof.viz.geometry` (the arm from a robot object),
 :mod:`~twodof.viz.frames` (poses along the runs at 60 frames/s),
@@ -45,7 +46,21 @@ def animation_html(results, robot, events=(), *, title: str = "", fps: float = F
     title : str
         Shown on the page and as its title.
     fps : float
-        Display rate, frames/s.
+        Display rate, frames/s, in 1..1000 (lowered for a run longer than
+        ``MAX_FRAMES`` frames).
+
+    Returns
+    -------
+    str
+        One self-contained HTML document (:func:`twodof.viz.html.page`): no server, no
+        network request.
+
+    Raises
+    ------
+    VizError
+        A robot twodof cannot draw or a batch of variants; results that are not runs
+        with trajectories of that robot; an event a run did not have; an fps out of
+        range; the viewer (PyPI ``meshcat``, the ``viz`` extra) not installed.
     """
     from collections.abc import Mapping
 
@@ -60,7 +75,36 @@ def animation_html(results, robot, events=(), *, title: str = "", fps: float = F
 
 def write_animation(path, results, robot, events=(), *, title: str = "",
                     fps: float = FPS) -> Path:
-    """Write :func:`animation_html` to `path` (atomically); returns the path."""
+    """Write :func:`animation_html` to `path` (atomically); returns the path.
+
+    Parameters
+    ----------
+    path : str or Path
+        The HTML file; missing directories are created, and only a regular file there
+        is replaced.
+    results : SimResult or dict name -> SimResult
+        As :func:`animation_html` takes them.
+    robot : robot model, or dict name -> robot model
+        As :func:`animation_html` takes it.
+    events : sequence of sim.Event
+        The scenario's events.
+    title : str
+        Shown on the page and as its title.
+    fps : float
+        Display rate, frames/s.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    VizError
+        As :func:`animation_html`.
+    OutputError
+        Something other than a regular file at `path`
+        (:class:`twodof.errors.OutputError`).
+    """
     from .._io import atomic_write_text
     text = animation_html(results, robot, events, title=title, fps=fps)
     return atomic_write_text(Path(path), text)

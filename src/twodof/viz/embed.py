@@ -44,7 +44,34 @@ def frame_file(path, results, robot, events=(), *, title: str = "", caption: str
                height: int = HEIGHT) -> str:
     """Write the animation to `path` and return a figure with an ``<iframe>`` of it for a page
     in the same folder; "" for a robot without a drawing; a line saying why when the file
-    cannot be made. Arguments as :func:`twodof.viz.write_animation`."""
+    cannot be made. Arguments as :func:`twodof.viz.write_animation`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The animation's file, in the folder of the page the figure goes into (the
+        iframe names it by its file name alone).
+    results : SimResult or dict name -> SimResult
+        The runs, with trajectories.
+    robot : robot model, or dict name -> robot model
+        The simulated robot, or one per run.
+    events : sequence of sim.Event
+        The scenario's events.
+    title : str
+        The animation's title, and the iframe's.
+    caption : str
+        The figure's caption (escaped), followed by a link that opens the file alone.
+    height : int
+        The iframe's height, px.
+
+    Returns
+    -------
+    str
+        HTML: a ``<figure>`` with the iframe and caption; "" when a robot has no drawing;
+        a ``<p class="twodof-animation-note">`` with the reason when the animation
+        raises :class:`~twodof.viz.geometry.VizError` (the viewer not installed, results
+        it cannot draw). Every text from the arguments is HTML-escaped.
+    """
     if not _drawable(robot):
         return ""
     try:
@@ -61,7 +88,31 @@ def frame_file(path, results, robot, events=(), *, title: str = "", caption: str
 def frame_inline(results, robot, events=(), *, title: str = "", caption: str = CAPTION,
                  height: int = HEIGHT, width: int | None = None) -> str:
     """A figure with the animation in an ``<iframe srcdoc>``: no file (about 1 MB of text);
-    "" or a line as :func:`frame_file`."""
+    "" or a line as :func:`frame_file`.
+
+    Parameters
+    ----------
+    results : SimResult or dict name -> SimResult
+        The runs, with trajectories.
+    robot : robot model, or dict name -> robot model
+        The simulated robot, or one per run.
+    events : sequence of sim.Event
+        The scenario's events.
+    title : str
+        The animation's title, and the iframe's.
+    caption : str
+        The figure's caption (escaped).
+    height : int
+        The iframe's height, px.
+    width : int, optional
+        The iframe's width, px; default: the whole width (100 %).
+
+    Returns
+    -------
+    str
+        HTML: a ``<figure>`` whose iframe holds the whole animation page in its
+        ``srcdoc`` attribute, escaped (quotes too); "" or a note as :func:`frame_file`.
+    """
     if not _drawable(robot):
         return ""
     try:

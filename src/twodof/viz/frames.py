@@ -38,7 +38,35 @@ class Track:
     ``role`` "robot", "reference" or "rotor"; ``of`` the robot track a rotor arm belongs
     to; ``arm`` the index of its drawing in ``Frames.arms``; ``until`` (s) the last
     time with data (inf: the whole run); ``payload`` the
-    (t, mL kg, JL kg m²) of each load event, ``disturbance`` the (t, Td per joint)."""
+    (t, mL kg, JL kg m²) of each load event, ``disturbance`` the (t, Td per joint).
+
+    Attributes
+    ----------
+    label : str
+        The legend's text: the controller's label, ``"reference r"``, or the label
+        and ``"rotor (qM)"``.
+    color : str
+        Its colour, ``#rrggbb`` (the controller kind's, as the figures use).
+    role : str
+        ``"robot"``, ``"reference"`` or ``"rotor"``.
+    poses : ndarray of float32, shape (frames, bodies, 7)
+        Per frame and body: position (m) and unit quaternion (x, y, z, w) in the base
+        frame.
+    q : ndarray of float32, shape (frames, n)
+        The joint values shown, rad (m); after a divergence the last finite ones.
+    until : float
+        The last time with data, s (inf: the whole run).
+    of : int
+        For a rotor arm, the index of its robot track in ``Frames.tracks``; else -1.
+    payload : tuple
+        (t s, mL kg, JL kg m²) of each load event, empty for the reference and rotor
+        tracks.
+    disturbance : tuple
+        (t s, [Td per joint, N m or N]) of each disturbance event, empty for the
+        reference and rotor tracks.
+    arm : int
+        The index of the drawing in ``Frames.arms``.
+    """
 
     label: str
     color: str
@@ -56,7 +84,28 @@ class Track:
 class Frames:
     """Frame times ``t`` (s), the rate ``fps``, the tracks, the events (t, kind, text),
     the box (lo, hi) every drawn joint and flange visits (m), and the arms the tracks are
-    drawn with (one, or one per run whose robot differs: a sweep's variant)."""
+    drawn with (one, or one per run whose robot differs: a sweep's variant).
+
+    Made by :func:`frames_of`.
+
+    Attributes
+    ----------
+    t : ndarray, shape (frames,)
+        Frame times k / fps, s, from 0 up to the longest run's end.
+    fps : float
+        The display rate, frames/s.
+    tracks : tuple of Track
+        Per run its robot arm (and rotor arm), then the reference arms (one per distinct
+        reference).
+    events : tuple
+        (t s, kind, text) of each event, marked on the time bar.
+    bounds : tuple
+        (lo, hi), each an ndarray (3,), m: the box the bodies, joints and flange of
+        every track with data for the whole run visit (of every track when none has),
+        the base's origin included.
+    arms : tuple of Arm
+        The drawings, each once; ``Track.arm`` indexes them.
+    """
 
     t: np.ndarray
     fps: float

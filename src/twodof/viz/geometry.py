@@ -49,7 +49,22 @@ class Shape:
     """A solid fixed to a body: ``kind`` "box" (size = edge lengths x, y, z), "cylinder"
     (size = radius, length; its axis is the local z), "sphere" (size = radius,) or
     "mesh" (``mesh`` indexes :attr:`Arm.meshes`); ``pose`` 4x4 in the body's frame;
-    ``color`` an RGB triple in 0..1 (None: the arm's colour)."""
+    ``color`` an RGB triple in 0..1 (None: the arm's colour).
+
+    Attributes
+    ----------
+    kind : str
+        ``"box"``, ``"cylinder"``, ``"sphere"`` or ``"mesh"``.
+    size : tuple of float
+        m: a box's edge lengths (x, y, z); a cylinder's (radius, length), its axis the
+        local z; a sphere's (radius,); empty for a mesh.
+    pose : ndarray, shape (4, 4)
+        Its placement in the body's frame (m).
+    mesh : int
+        For a mesh, its index in :attr:`Arm.meshes`; else -1.
+    color : tuple of float, optional
+        RGB in 0..1; None: the arm's colour (its track's).
+    """
 
     kind: str
     size: tuple
@@ -61,7 +76,21 @@ class Shape:
 @dataclass(frozen=True, eq=False)
 class Joint:
     """Joint ``index`` (0-based) drawn on ``body`` (the body it moves): its origin and unit
-    axis in that body's frame, and its type "R" or "P"."""
+    axis in that body's frame, and its type "R" or "P".
+
+    Attributes
+    ----------
+    index : int
+        The joint, 0-based.
+    body : int
+        The body it moves (an index into the poses ``Arm.fk`` gives).
+    origin : ndarray, shape (3,)
+        Its origin in that body's frame, m.
+    axis : ndarray, shape (3,)
+        Its unit axis in that body's frame.
+    type : str
+        ``"R"`` (revolute) or ``"P"`` (prismatic).
+    """
 
     index: int
     body: int
@@ -81,6 +110,41 @@ class Arm:
     ``scale`` (m) sizes markers and arrows; ``view`` is the direction from the scene's
     centre to the camera; ``grid`` the pose of the floor (or wall) grid, whose plane is
     its local x-z plane.
+
+    Attributes
+    ----------
+    name : str
+        The robot's name.
+    n : int
+        Joints.
+    bodies : int
+        Moving bodies (one per joint for every kind drawn here).
+    fk : callable
+        ``fk(q)``: joint positions (..., n), rad (m), -> the bodies' poses in the base
+        frame, (..., bodies, 4, 4).
+    shapes : tuple of (int, Shape)
+        The solids, each on its body (-1: the fixed base).
+    joints : tuple of Joint
+        The joints, in order.
+    flange : tuple
+        (body, point (3,) in its frame, m): where a payload sits.
+    skeleton : tuple of (int, Shape)
+        Thin rods along the chain and a ball at each joint: the rotor arm of a flexible
+        robot.
+    scale : float
+        The arm's size, m (its reach): markers, arrows and the grid are sized by it.
+    view : tuple of float
+        The direction from the scene's centre to the camera.
+    grid : ndarray, shape (4, 4)
+        The pose of the floor (or wall) grid, in its local x-z plane.
+    meshes : tuple
+        (vertices float32 (V, 3) m, triangles uint32 (T, 3)) of each mesh a Shape names.
+    notes : tuple of str
+        What was drawn otherwise than asked (a mesh not found: links drawn as rods).
+    joint_names : tuple of str
+        The robot's joints.
+    joint_types : tuple of str
+        ``"R"`` or ``"P"`` per joint.
     """
 
     name: str
@@ -100,13 +164,35 @@ class Arm:
     joint_types: tuple = field(default=())
 
     def flange_points(self, q) -> np.ndarray:
-        """Base coordinates of the flange point at q, shape (..., 3)."""
+        """Base coordinates of the flange point at q, shape (..., 3).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint positions, rad (m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            m, in the base frame.
+        """
         b, p = self.flange
         T = self.fk(q)[..., b, :, :]
         return T[..., :3, :3] @ np.asarray(p, float) + T[..., :3, 3]
 
     def joint_points(self, q) -> np.ndarray:
-        """Base coordinates of every joint's origin at q, shape (..., n, 3)."""
+        """Base coordinates of every joint's origin at q, shape (..., n, 3).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint positions, rad (m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray, shape (..., n, 3)
+            m, in the base frame.
+        """
         T = self.fk(q)
         out = [T[..., j.body, :3, :3] @ j.origin + T[..., j.body, :3, 3] for j in self.joints]
         return np.stack(out, -2)
@@ -161,7 +247,30 @@ def _hub(origin, axis, radius, length) -> Shape:
 
 @functools.singledispatch
 def arm_of(robot) -> Arm:
-    """The :class:`Arm` of a robot: planar2, scara4 (and their flexible sets), or a URDF arm."""
+    """The :class:`Arm` of a robot: planar2, scara4 (and their flexible sets), or a URDF arm.
+
+    Dispatched on the robot's class (``functools.singledispatch``): a flexible robot is
+    drawn as its rigid model; a URDF arm with its visual geometry as Pinocchio loads it
+    (meshes simplified by :func:`twodof.viz.mesh.cluster` on a cell of
+    ``MESH_CELL`` times its reach), or with rods when there is none or it cannot be
+    loaded (said in ``notes``).
+
+    Parameters
+    ----------
+    robot : robot model
+        One robot (not a batch of variants): a :class:`~twodof.robots.Planar2`,
+        :class:`~twodof.robots.Scara4`, :class:`~twodof.robots.ChainRobot` or a
+        :class:`~twodof.robots.FlexibleRobot` of either of the first two.
+
+    Returns
+    -------
+    Arm
+
+    Raises
+    ------
+    VizError
+        A robot of another kind, or a batch of variants.
+    """
     raise VizError(f"no 3D drawing for robot {getattr(robot, 'name', robot)!r}: twodof draws "
                    "the planar robot, the SCARA (and their flexible sets) and URDF arms")
 

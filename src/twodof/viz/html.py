@@ -112,7 +112,24 @@ def _arm(arm: Arm) -> dict:
 
 
 def data(frames: Frames, title: str) -> dict:
-    """The JSON the player reads."""
+    """The JSON the player reads.
+
+    Parameters
+    ----------
+    frames : Frames
+        The frames (:func:`twodof.viz.frames.frames_of`).
+    title : str
+        The page's title.
+
+    Returns
+    -------
+    dict
+        The title, fps and frame times; per arm its bodies, solids, skeleton, joints and
+        meshes (float32 vertices and uint16 or uint32 indices in base64); the camera
+        (target, eye, field of view); per track its poses and q (float32 in base64),
+        payloads and disturbances; the event marks and the arms' notes. ``until`` is
+        None for a whole run (JSON has no inf).
+    """
     arm = frames.arms[0]
     tracks = []
     for tr in frames.tracks:
@@ -185,7 +202,31 @@ def _script_safe(text: str) -> str:
 
 
 def page(frames: Frames, title: str = "") -> str:
-    """The HTML text of the animation."""
+    """The HTML text of the animation.
+
+    One file: the viewer's bundle (:func:`viewer_js`), the data (:func:`data`, in a
+    ``<script type="application/json">`` that no ``</`` can end early) and the player,
+    under a Content-Security-Policy that allows no network request
+    (``default-src 'none'``; inline scripts, eval and inline styles, images from data:
+    and blob: URLs only).
+
+    Parameters
+    ----------
+    frames : Frames
+        The frames (:func:`twodof.viz.frames.frames_of`).
+    title : str
+        The page's title (escaped); default "twodof animation".
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    VizError
+        The viewer (PyPI ``meshcat``) is not installed, or its bundle is not the one
+        expected.
+    """
     from .. import __version__
     player = resources.files(__package__).joinpath("player.js").read_text(encoding="utf-8")
     blob = _script_safe(json.dumps(data(frames, title), separators=(",", ":"),

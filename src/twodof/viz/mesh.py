@@ -21,7 +21,29 @@ __all__ = ["cluster"]
 
 def cluster(V, F, h: float):
     """(vertices float32 (V', 3), triangles uint32 (T', 3)) of the mesh (V (m), F) with
-    its vertices merged per grid cell of edge h (m); h <= 0 keeps the mesh."""
+    its vertices merged per grid cell of edge h (m); h <= 0 keeps the mesh.
+
+    Parameters
+    ----------
+    V : array_like, shape (V, 3)
+        Vertex coordinates, m.
+    F : array_like of int, shape (T, 3)
+        Triangles as indices into V.
+    h : float
+        The grid's cell edge, m; <= 0: no clustering (the mesh only converted).
+
+    Returns
+    -------
+    vertices : ndarray of float32, shape (V', 3)
+        The cells' mean vertices that some triangle uses, m.
+    triangles : ndarray of uint32, shape (T', 3)
+        The triangles whose corners lie in three different cells, each once (its first
+        winding kept), in their original order.
+
+    References
+    ----------
+    Rossignac and Borrel (1993), vertex clustering.
+    """
     V = np.asarray(V, float)
     F = np.asarray(F, np.int64)
     if h <= 0 or len(F) == 0:
