@@ -61,23 +61,6 @@ PENDING_INTERNAL = {
     "twodof.runtime.safety": "SafetyPolicy: on the run-time page",
     "twodof.runtime.realtime": "real-time set-up internals",
     "twodof.runtime.cycle": "the compiled cycle's packing",
-    "twodof.sweep.store": "the Parquet store (SECURITY.md, Sweep stores)",
-    "twodof.sweep.summary": "the summary and its page",
-    "twodof.sweep.animate": "the summary page's animation",
-    "twodof.identify.base": "identification internals behind identify.pipeline.identify",
-    "twodof.identify.consistent": "identification internals",
-    "twodof.identify.estimate": "identification internals",
-    "twodof.identify.logs": "identification internals",
-    "twodof.identify.output": "identification internals",
-    "twodof.identify.page": "identification internals",
-    "twodof.identify.regressor": "identification internals",
-    "twodof.identify.validate": "identification internals",
-    "twodof.viz": "the animation (write_animation, animation_html)",
-    "twodof.viz.embed": "animation internals",
-    "twodof.viz.frames": "animation internals",
-    "twodof.viz.geometry": "animation internals",
-    "twodof.viz.html": "animation internals",
-    "twodof.viz.mesh": "animation internals",
 }
 
 PENDING = PENDING_INTERNAL
