@@ -94,7 +94,7 @@ class BaseParameters:
     Attributes
     ----------
     reg : Regressor
-        The regressor (:class:`twodof.identify.regressor.Regressor`) θ belongs to.
+        The regressor (``twodof.identify.regressor.Regressor``) θ belongs to.
     base : tuple of int
         Indices into θ of the base columns, in β's order.
     K : ndarray, shape (b, len θ)
@@ -148,7 +148,7 @@ class BaseParameters:
         ----------
         theta : array_like, shape (len θ,)
             π then the friction terms, as
-            :meth:`twodof.identify.regressor.Regressor.theta` gives them (kg, kg m,
+            ``twodof.identify.regressor.Regressor.theta`` gives them (kg, kg m,
             kg m², N m s/rad, N m).
 
         Returns
@@ -163,7 +163,7 @@ class BaseParameters:
         Parameters
         ----------
         Y : array_like, shape (..., len θ)
-            A regressor (:meth:`twodof.identify.regressor.Regressor.matrix`).
+            A regressor (``twodof.identify.regressor.Regressor.matrix``).
 
         Returns
         -------
@@ -250,7 +250,7 @@ def base_parameters(reg: Regressor, held=None, samples: int | None = None,
     Parameters
     ----------
     reg : Regressor
-        The robot's regressor (:func:`twodof.identify.regressor.regressor`).
+        The robot's regressor (:func:`twodof.identify.regressor`).
     held : dict, optional
         0-based joint -> the position it is held at, rad (m for a prismatic joint).
     samples : int, optional

@@ -112,8 +112,9 @@ def pseudo_inertia_ok(pi10, tol=0.0) -> bool:
     Parameters
     ----------
     pi10 : array_like, shape (10,)
-        One link's standard parameters in the order ``M, MX, MY, MZ, XX, XY, XZ, YY, YZ,
-        ZZ`` (kg, kg m, kg m²; the inertia about the frame's origin).
+        One link's standard parameters in the order
+        ``M, MX, MY, MZ, XX, XY, XZ, YY, YZ, ZZ`` (kg, kg m, kg m²; the inertia about the
+        frame's origin).
     tol : float
         Slack on the smallest eigenvalue of the pseudo-inertia J (kg m²).
 
@@ -318,7 +319,7 @@ class Consistent:
     params : dict
         Its fitted parameters (:func:`kind_parameters`) -> value (kg, m, kg m²).
     theta : ndarray
-        Its θ: π (:meth:`twodof.identify.regressor.Regressor.pi`), then the friction
+        Its θ: π (``twodof.identify.regressor.Regressor.pi``), then the friction
         terms.
     beta : ndarray, shape (b,)
         Its base parameters K θ.

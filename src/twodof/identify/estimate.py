@@ -2,7 +2,7 @@
 
 The steps, each the standard one of the identification literature [GP01, SGDV97]:
 
-1. **Positions, zero-phase low-pass.** q is filtered forward and backward
+1. Positions, zero-phase low-pass. q is filtered forward and backward
    (scipy.signal.butter of order 4 + filtfilt: no phase lag, amplitude
    1/(1 + (f/f_c)⁸)), then differentiated by the 5-point central difference (error
    O(T⁴): exact for quartics). The cut-off f_c is what makes q'' usable: every harmonic
@@ -13,7 +13,7 @@ The steps, each the standard one of the identification literature [GP01, SGDV97]
    clipped to [0.5 Hz, f_s/5] (the filter's amplitude error at the band's top is then
    (1/8)⁸ = 6e-8, and the noise above 8 times the motion's band, which q'' would amplify
    by (2πf)², is cut); ``cutoff`` sets it.
-2. **Parallel filtering and decimation** [GP01]: the torque and every column of
+2. Parallel filtering and decimation [GP01]: the torque and every column of
    Y(q̂, q̂', q̂'') get the same zero-phase low-pass at f_d = f_c / 2 and are kept every
    D-th sample, D = ⌊0.4 f_s / f_d⌋ (f_d at 0.8 of the new Nyquist frequency): τ = Y θ
    holds sample by sample, so it holds for the filtered sequences too. f_d lies below
@@ -34,7 +34,7 @@ The steps, each the standard one of the identification literature [GP01, SGDV97]
    does not mix the torque's fast content down into the parallel filter's band. A
    decimated row is used where the filtered weight is above 1/2; ``20/f_c`` s at both
    ends are not used (both filters' start-up: e^-24 of it is left).
-5. **Least squares** on the base columns: ordinary, then weighted by each joint's
+5. Least squares on the base columns: ordinary, then weighted by each joint's
    residual standard deviation σ_j (Gautier's weighted least squares: the joints'
    torques have different noise levels). The covariance is the sandwich
    (WᵀW)⁻¹ Ω (WᵀW)⁻¹ with Ω Newey and West's long-run covariance of the scores

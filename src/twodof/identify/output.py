@@ -101,8 +101,8 @@ def toml_text(data: dict, header=(), comments=None) -> str:
         tuples and arrays of them, dicts (tables, or inline tables inside a list) and
         lists of dicts (arrays of tables).
     header : sequence of str
-        Comment lines at the top (``# `` prefixed; an empty one is ``#``). Each must be
-        one line: the text is not escaped.
+        Comment lines at the top, each after ``#`` and a space (an empty one: ``#``).
+        Each must be one line: the text is not escaped.
     comments : dict, optional
         Dotted table name -> a note written as a comment after its ``[name]`` line.
 
@@ -255,8 +255,9 @@ def urdf_copy_text(ident, command: str, lock=()) -> str:
     -------
     str
         The URDF text: per moving link an ``<inertial>`` at its identified centre of
-        mass (kg, m, kg m², in the link's frame), per joint ``<dynamics damping
-        friction>`` the identified viscous (N m s/rad) and Coulomb (N m) friction.
+        mass (kg, m, kg m², in the link's frame), per joint
+        ``<dynamics damping friction>`` the identified viscous (N m s/rad) and Coulomb
+        (N m) friction.
 
     Raises
     ------

@@ -260,7 +260,7 @@ def arm_of(robot) -> Arm:
     robot : robot model
         One robot (not a batch of variants): a :class:`~twodof.robots.Planar2`,
         :class:`~twodof.robots.Scara4`, :class:`~twodof.robots.ChainRobot` or a
-        :class:`~twodof.robots.FlexibleRobot` of either of the first two.
+        ``twodof.robots.FlexibleRobot`` of either of the first two.
 
     Returns
     -------
