@@ -38,31 +38,11 @@ numpydoc_docscrape = pytest.importorskip("numpydoc.docscrape")
 
 import twodof  # noqa: E402
 
-#: Modules of the engine's and the tools' internals not converted in the first pass
-#: (issue 22 converted the public API first: twodof's top-level names, the library
-#: functions behind the commands, the kind and robot base classes and every registered
-#: kind). Their docstrings are prose that cites the equations; what they lack is the
-#: Parameters section of each function. Filled in module by module.
+#: The one module not converted, with its reason: every other public definition of
+#: twodof (issue 22's public API and the engine's and tools' internals alike) passes.
 PENDING_INTERNAL = {
     "twodof.sim.layout": "the engine's named tuples (autodoc cannot sign them; not in the "
                          "reference); a compiled template's text: an edit recompiles every engine",
-    "twodof.sweep.store": "the Parquet store (SECURITY.md, Sweep stores)",
-    "twodof.sweep.summary": "the summary and its page",
-    "twodof.sweep.animate": "the summary page's animation",
-    "twodof.identify.base": "identification internals behind identify.pipeline.identify",
-    "twodof.identify.consistent": "identification internals",
-    "twodof.identify.estimate": "identification internals",
-    "twodof.identify.logs": "identification internals",
-    "twodof.identify.output": "identification internals",
-    "twodof.identify.page": "identification internals",
-    "twodof.identify.regressor": "identification internals",
-    "twodof.identify.validate": "identification internals",
-    "twodof.viz": "the animation (write_animation, animation_html)",
-    "twodof.viz.embed": "animation internals",
-    "twodof.viz.frames": "animation internals",
-    "twodof.viz.geometry": "animation internals",
-    "twodof.viz.html": "animation internals",
-    "twodof.viz.mesh": "animation internals",
 }
 
 PENDING = PENDING_INTERNAL
