@@ -82,3 +82,17 @@ def test_a_malformed_robot_file_is_one_line_naming_it(tmp_path, text, words):
     with pytest.raises(robots.RobotError, match=words) as e:
         robots.load(str(p))
     assert "\n" not in str(e.value) and "r.toml" in str(e.value)
+
+
+def test_a_line_break_in_a_header_or_note_stays_inside_its_comment():
+    """A header line carries the command typed and the log's path: a newline in it ended
+    the comment and the rest was read as TOML (a TOMLDecodeError, or a key written into
+    the robot file). It is escaped, and the file reads back with only its own keys."""
+    import tomllib
+
+    from twodof.identify.output import toml_text
+    text = toml_text({"m1": 1.5, "nominal": {"x": 2.0}},
+                     header=["twodof identify /tmp/a\nm1 = 99"],
+                     comments={"nominal": "fitted\n[evil]"})
+    assert tomllib.loads(text) == {"m1": 1.5, "nominal": {"x": 2.0}}
+    assert "# twodof identify /tmp/a\\nm1 = 99" in text

@@ -1,6 +1,7 @@
 """The run-time loop of appendix C (twodof.runtime): against the engine, bumpless
 switching, whole coefficient updates from another thread, logs, Ctrl-C."""
 
+import re
 import threading
 import time
 
@@ -292,3 +293,19 @@ def test_a_stream_header_that_was_edited_is_one_line(tmp_path, capsys, edit, wor
     assert main(["log", "convert", str(tmp_path / "e.stream")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0], err
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"q0": [0.1]}, "q0 must be 2 finite numbers"),
+    ({"q0": [0.1, 0.2, 0.3]}, "q0 must be 2 finite numbers"),
+    ({"qd0": [0.0, float("nan")]}, "qd0 must be 2 finite numbers"),
+    ({"q0": "ab"}, "q0 must be 2 numbers"),
+    ({"locked": [2]}, "locked joint 2 is not one of 0..1"),
+])
+def test_a_simulated_robot_refuses_initial_states_of_the_wrong_length(kw, message):
+    """The compiled core reads n positions and n speeds: q0 = [0.1] on the 2-joint arm
+    read past the state (qd became 4.65e-313) and 3 values shifted into qd; now each is
+    a HardwareError naming the argument."""
+    from twodof.runtime.hardware import HardwareError
+    with pytest.raises(HardwareError, match=re.escape(message)):
+        SimulatedRobot(robots.load("planar2", "nominal"), 1e-3, **kw)

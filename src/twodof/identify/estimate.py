@@ -317,7 +317,7 @@ def prepare(log: Log, reg: Regressor, options: Options = Options()) -> Prepared:
     N = log.t.size
     if N <= 2 * trim + 4 * D:
         raise IdentifyError(f"{log.origin}: {log.duration:.3g} s of log; the filters at "
-                            f"{fc:.3g} Hz need {10 / fc:.3g} s at each end and some between "
+                            f"{fc:.3g} Hz need {trim / fs:.3g} s at each end and some between "
                             "(a longer run, or a higher cutoff)")
     span = np.ptp(log.q, axis=0)
     held = {j: float(np.mean(log.q[:, j])) for j in range(reg.n) if span[j] < HELD_RANGE}

@@ -89,6 +89,13 @@ def _table(prefix, d, out, comments):
                     out.append(f"{_key(kk)} = {_value(vv)}")
 
 
+def _one_line(text) -> str:
+    """`text` as one line of a comment: line breaks and other control characters as
+    their escapes (``\\n``)."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode()
+                   for c in str(text))
+
+
 def toml_text(data: dict, header=(), comments=None) -> str:
     """TOML of nested dicts (tables), lists of dicts (arrays of tables), numbers
     (shortest round-trip repr; ±inf), strings, booleans and lists; `header` lines come
@@ -116,8 +123,10 @@ def toml_text(data: dict, header=(), comments=None) -> str:
     IdentifyError
         A nan, or a value of a type TOML cannot hold.
     """
-    out = [f"# {h}" if h else "#" for h in header]
-    _table("", data, out, comments or {})
+    # a comment is one line: a newline in a header (a path, the command typed) would
+    # end it and the rest would be read as TOML
+    out = [f"# {_one_line(h)}" if h else "#" for h in header]
+    _table("", data, out, {k: _one_line(v) for k, v in (comments or {}).items()})
     text = "\n".join(out) + "\n"
     tomllib.loads(text)                       # what is written must read back
     return text

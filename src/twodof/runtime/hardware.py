@@ -142,6 +142,19 @@ class HardwareInterface(Protocol):
         """
 
 
+def _joint_values(v, n: int, name: str) -> np.ndarray:
+    """n finite floats (zeros for None): the compiled core reads exactly n of each."""
+    if v is None:
+        return np.zeros(n)
+    try:
+        arr = np.array(v, float).reshape(-1)
+    except (TypeError, ValueError):
+        raise HardwareError(f"{name} must be {n} numbers, got {v!r}") from None
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise HardwareError(f"{name} must be {n} finite numbers (one per joint), got {v!r}")
+    return arr
+
+
 class SimulatedRobot:
     """A robot model as hardware: RK4 substeps of the simulation engine's compiled core.
 
@@ -188,7 +201,8 @@ class SimulatedRobot:
     ------
     HardwareError
         A batch of robots; a period that is not > 0 or substeps that are not an
-        integer ≥ 1; friction or sensor parameters that their ``rows`` refuse (the
+        integer ≥ 1; `q0` or `qd0` not n finite numbers, a locked joint that is not
+        one of the robot's; friction or sensor parameters that their ``rows`` refuse (the
         message of their :class:`twodof.sim.friction.FrictionError` or
         :class:`twodof.sim.sensors.SensorError`).
 
@@ -196,8 +210,6 @@ class SimulatedRobot:
     -----
     The constructor compiles the run-time core for the robot's kind (or loads it from
     the cache, :func:`rt_for`), so that the first cycle of a real-time loop does not.
-    The lengths of `q0` and `qd0` are not checked against the robot's joint count:
-    give n values each.
     """
 
     def __init__(self, robot, period: float, substeps: int = 1, q0=None, qd0=None,
@@ -210,14 +222,16 @@ class SimulatedRobot:
         self.robot = robot
         self.joint_names = tuple(robot.joint_names)
         self.period, self.substeps = float(period), substeps
-        q = np.zeros(n) if q0 is None else np.array(q0, float)
-        qd = np.zeros(n) if qd0 is None else np.array(qd0, float)
+        q = _joint_values(q0, n, "q0")
+        qd = _joint_values(qd0, n, "qd0")
         blocks = [q, qd]
         if robot.FLEXIBLE:
             blocks += [np.asarray(robot.equilibrium_rotor(q), float), qd.copy()]
         self._x = np.ascontiguousarray(np.concatenate(blocks))[None, :]
         self.free = np.ones(n, np.bool_)
         for j in locked:
+            if not (isinstance(j, (int, np.integer)) and 0 <= j < n):
+                raise HardwareError(f"locked joint {j!r} is not one of 0..{n - 1}")
             self.free[j] = False
         self.t = 0.0
         self._events = sorted(events, key=lambda e: e.t)
