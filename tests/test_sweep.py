@@ -511,8 +511,9 @@ def test_a_chunk_the_manifest_never_recorded_is_refused(tmp_path, capsys):
 
 
 def test_forged_chunk_contents_are_refused_even_with_a_matching_hash(tmp_path, capsys):
-    """Edited parameters, a renamed column, a chunk moved to another index: each with
-    the manifest's hash recomputed, so that only the chunk's own checks can see it."""
+    """Edited parameters, a renamed column, rows cut off, a chunk moved to another index:
+    each with the manifest's hash recomputed, so that only the chunk's own checks can
+    see it."""
     f, out = small(tmp_path)
     whole = {k: (out / "chunks" / f"chunk-{k:06d}.parquet").read_bytes() for k in (0, 1)}
     edits = [
@@ -524,6 +525,7 @@ def test_forged_chunk_contents_are_refused_even_with_a_matching_hash(tmp_path, c
         (lambda t: t.set_column(t.column_names.index("meets"), "meets",
                                 pa.array([not v for v in t.column("meets").to_pylist()])),
          "meets"),
+        (lambda t: t.slice(0, t.num_rows - 2), "rows, expected"),      # rows cut off
     ]
     for edit, words in edits:
         rewrite_chunk(out, 1, edit)
