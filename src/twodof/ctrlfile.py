@@ -35,10 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
+from . import poly
 from ._io import atomic_write_text, read_limited
 from ._tables import TableReader
 from .control import kinds
-from .discrete import DIGITAL_METHODS
+from .design import Controller2DOF, lqr_2dof
+from .discrete import DIGITAL_METHODS, METHODS, c2d
 from .control.kinds import DigitalController
 from .errors import TwoDOFError
 
@@ -413,8 +415,6 @@ def load_controller(path, accept_edit: bool = False):
 def _lqr_again(num, den, d):
     """The LQR 2DOF design that [design] describes, computed again (observer roots from
     q_hat when sigma is not recorded: they were given, not derived from sigma)."""
-    from . import poly
-    from .design import lqr_2dof
     ref = d.p_r if d.reference == "custom" else d.reference
     return lqr_2dof(num, den, d.rho, d.sigma if d.sigma is not None else 1.0, reference=ref,
                     w0=d.w0, a_bar=d.a_bar_method, poles=d.poles, delta_r=d.delta_r,
@@ -437,9 +437,6 @@ def _check_claims(ctrl, origin):
     record the pole choice (3.55)/(3.56) they were used with; its analog polynomials
     are, through the method and T.
     """
-    from .design import Controller2DOF
-    from .discrete import METHODS, c2d
-    from .errors import TwoDOFError
     where = None
     try:
         if isinstance(ctrl, Controller2DOF) and ctrl.data.method == "lqr":

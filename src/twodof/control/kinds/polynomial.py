@@ -11,7 +11,7 @@ from __future__ import annotations
 
 
 from ...design import PolynomialController
-from ...discrete import polynomial_digital, provenance
+from ...discrete import _method, polynomial_digital, provenance
 from ..digital import Coefficients, Digital2DOF
 from .base import ControllerKind, ControllerKindError, DigitalController, per_joint, register
 
@@ -183,7 +183,6 @@ class PolynomialKind(ControllerKind):
 
 
 def _canonical(method):
-    from ...discrete import _method
     return _method(method)
 
 
