@@ -50,6 +50,7 @@ from types import SimpleNamespace
 import numpy as np
 import scipy.optimize
 
+from ..robots import RobotError
 from .base import BaseParameters
 from .regressor import IdentifyError, Regressor
 
@@ -488,7 +489,6 @@ def _nearest_fit(fam, x0, phi, L, Kin, Kfr, beta_hat, epsilon):
 def _conditional_sigma(B, robot, names, L, reg) -> dict:
     """For each fitted parameter p_k: 1/‖L⁻¹ ∂β/∂p_k‖, its standard deviation with every
     other parameter held at the estimate (central differences; one-sided at a bound)."""
-    from ..robots import RobotError
     Kin = B.K[:, :reg.n_inertial]
 
     base = dict(robot.params)

@@ -35,9 +35,12 @@ inertial parameters of robots, Int. J. Robot. Res. 11(4), 362-375, 1992.
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import scipy.optimize
@@ -101,7 +104,6 @@ def _per_joint(v, n, what, robot):
 
 def _urdf_velocity(robot):
     """The URDF's velocity limits of a chain robot's joints (None where not known)."""
-    from pathlib import Path
     src = getattr(robot, "source", "")
     if robot.kind.name != "chain" or not src or not Path(src).is_file():
         return None
@@ -552,9 +554,6 @@ def robot_lines(text: str, robot, lock=()) -> str:
         file; ``urdf = "<URDF file, absolute>"`` (and ``lock = [...]``) for a URDF;
         ``model = "<name>"`` and ``params = "nominal"`` for a shipped robot.
     """
-    import json
-    import os
-    from pathlib import Path
     if text.lower().endswith(".toml"):
         return f'model = {json.dumps(str(Path(text).resolve()))}\nparams = "nominal"'
     if text.endswith(".urdf") or "/" in text or os.sep in text:

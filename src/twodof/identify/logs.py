@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import scipy.io
 
 from .._io import open_regular
 from .regressor import IdentifyError
@@ -161,7 +162,6 @@ def _csv_table(path: Path) -> tuple[list, np.ndarray]:
 
 
 def _mat_table(path: Path) -> tuple[dict, tuple]:
-    import scipy.io
     _read_bytes(path)                       # the same checks (regular file, size)
     try:
         m = scipy.io.loadmat(path, squeeze_me=False)

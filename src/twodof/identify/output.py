@@ -28,13 +28,17 @@ import json
 import math
 import tomllib
 import xml.etree.ElementTree as ET
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from .._io import safe_name
+from .._io import atomic_write_text, read_limited, safe_name
+from ..robots.base import read_parameter_file
+from ..sim.scenario import load_scenario
 from .consistent import kind_parameters
 from .regressor import IdentifyError
+from .validate import simulated_beside
 
 __all__ = ["toml_text", "robot_file_text", "urdf_copy_text", "scenario_text", "sweep_text",
            "SWEEP_PARAMETERS", "default_scenario"]
@@ -205,7 +209,6 @@ def robot_file_text(ident, name: str, command: str, urdf_name: str | None = None
                     g=float(rob.params["g"]), description=f"{ident.robot.name} identified",
                     source=f"identified from {ident.log.origin}")
     else:
-        from ..robots.base import read_parameter_file
         ref = read_parameter_file(kind)
         values = {k: float(rob.params[k]) for k in rob.PARAMETERS if k != "g"}
         data.update(kind=kind, description=f"{ident.robot.name} identified",
@@ -334,7 +337,6 @@ def _xml_comment(s: str) -> str:
 def _shipped_scenarios() -> dict:
     """{name: TOML text} of the shipped scenarios (read as files: identify knows no
     engine)."""
-    from importlib import resources
     d = resources.files("twodof").joinpath("scenarios")
     return {p.name[:-5]: p.read_text(encoding="utf-8") for p in sorted(
         d.iterdir(), key=lambda p: p.name) if p.name.endswith(".toml")}
@@ -394,7 +396,6 @@ def scenario_text(ident, base: str, robot_file: str, name: str, command: str) ->
     IdentifyError
         `base` cannot be read, is not valid TOML, or its ``[robot]`` is not a table.
     """
-    from .._io import read_limited
     shipped = _shipped_scenarios()
     if base in shipped and not Path(base).exists():
         src = shipped[base]
@@ -547,11 +548,6 @@ def identification_files(ident, lock, work_dir, *, command: str, scenario=None,
     ScenarioError
         The identified scenario does not load (:func:`twodof.sim.scenario.load_scenario`).
     """
-    from pathlib import Path
-
-    from .._io import atomic_write_text
-    from ..sim.scenario import load_scenario
-    from .validate import simulated_beside
     robot = ident.robot
     stem = safe_name(f"{robot.name}-identified", "robot-identified")
     files, notes = {}, []

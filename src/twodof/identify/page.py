@@ -19,7 +19,7 @@ SIGNATURE = "<!-- twodof identify page -->"
 
 
 def _n(v, spec=".6g"):
-    from ..report.html import num
+    from ..report.html import num       # the report package (+0.2 s): only its number format
     return num(v, spec) if v is not None and np.isfinite(v) else "—"
 
 
@@ -43,7 +43,7 @@ def figures(ident, motion=None) -> dict:
         `motion`, ``identify_motion.png`` (logged and simulated positions) ->
         ``matplotlib.figure.Figure``; the caller saves them.
     """
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure    # matplotlib (~0.3 s) only where figures are drawn
     out = {}
     n = ident.reg.n
     fits = [("identification", ident.fit_log)]

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import TwoDOFError
+from ..sim.scenario import load_scenario, simulate
 from .regressor import IdentifyError
 
 __all__ = ["TorqueFit", "torque_fit", "Motion", "simulated_beside"]
@@ -138,8 +140,6 @@ def simulated_beside(scenario, controller: str, log) -> Motion:
         The scenario does not load or its simulation fails (any twodof error, its first
         line).
     """
-    from ..errors import TwoDOFError
-    from ..sim.scenario import load_scenario, simulate
     try:
         scn = load_scenario(scenario)
         dur = min(float(log.t[-1]), scn.duration)
