@@ -13,6 +13,8 @@ import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import __version__
+
 __all__ = ["esc", "table", "Section", "CSS", "stamp"]
 
 
@@ -74,11 +76,10 @@ nav li{break-inside:avoid;padding-left:2em;text-indent:-2em}
 def stamp() -> str:
     """What made this report: twodof's version (and git commit when run from a checkout),
     the date, Python and the numeric libraries' versions."""
+    # numba (~0.2 s), numpy, scipy: read only for the stamp's versions; the rest is light
     import numba
     import numpy
     import scipy
-
-    from . import __version__
     where = Path(__file__).resolve().parents[2]
     commit = ""
     if (where / ".git").exists():

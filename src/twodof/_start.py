@@ -19,7 +19,7 @@ __all__ = ["main"]
 def main() -> int:
     """The ``twodof`` console script."""
     hold()
-    from .cli import main as cli_main
+    from .cli import main as cli_main      # after the hold: a signal in these imports waits
     code = cli_main()
     ignore_at_exit()                # the status is decided: a late signal must not change it
     return code

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from . import __version__
 from ._io import atomic_write
 
 from .analysis import Loop, default_omega
@@ -243,7 +244,6 @@ def save(fig: Figure, path, *, user_path: bool = False) -> Path:
         With `user_path`, a missing directory or an existing file twodof did not write;
         in any case, a target that is a directory, symbolic link, FIFO or device.
     """
-    from . import __version__
     path = Path(path)
     fmt = path.suffix[1:].lower() or "png"
     meta = {_PRODUCER[fmt]: f"twodof {__version__}"} if fmt in _PRODUCER else None
@@ -253,6 +253,8 @@ def save(fig: Figure, path, *, user_path: bool = False) -> Path:
 
 def _label_color(name, res, i):
     """A result's label and colour: its controller kind's (or its entry's label)."""
+    # the controller kinds (+0.5 s, scipy.signal): only a simulated result has one; the
+    # loop figures of `twodof analyze` need none
     from .control import kinds
     label = res.meta.get("label") or name
     try:

@@ -112,7 +112,7 @@ class TransferFunction:
 
     def to_scipy(self):
         """As a ``scipy.signal.TransferFunction`` (continuous time)."""
-        from scipy import signal
+        from scipy import signal    # scipy.signal (~0.6 s): only for this conversion
         return signal.TransferFunction(self.num, self.den)
 
     def __repr__(self) -> str:

@@ -14,6 +14,10 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
+from .control import kinds
+from .runtime.run import prepare_run
+from .sim.scenario import build_plant, load_scenario, simulate
+
 __all__ = ["plan", "warm", "warm_one"]
 
 
@@ -39,7 +43,6 @@ def plan(scenarios) -> list:
     RobotError
         A scenario's robot that cannot be loaded.
     """
-    from .sim.scenario import build_plant, load_scenario
     seen, out = set(), []
     for name in scenarios:
         scn = load_scenario(name)
@@ -74,9 +77,6 @@ def warm_one(scenario) -> float:
     ScenarioError
         An unknown or malformed scenario, or a design that fails.
     """
-    from .control import kinds
-    from .runtime.run import prepare_run
-    from .sim.scenario import load_scenario, simulate
     t0 = time.monotonic()
     scn = load_scenario(scenario)
     for entry in scn.controllers:
