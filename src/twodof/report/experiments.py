@@ -25,11 +25,13 @@ import math
 from dataclasses import replace
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from .. import analysis as A
 from .. import designer, plots, poly, robots
 from ..pid import PD
 from ..sim.engine import simulate_system
+from ..sim.friction import Friction
 from ..sim.references import Hold
 from ..sim.scenario import build_plant, load_scenario, simulate, with_controller, with_design
 from ..viz.embed import frame_file
@@ -406,9 +408,6 @@ def scara_bench(ctx) -> Section:
 def _friction_sweep(scn, levels=np.linspace(0.0, 2.0, 21), duration=12.0):
     """The bench's final |e| on θ1 for every controller, with the shipped Coulomb and
     viscous friction scaled by `levels` (one batch run per controller)."""
-    from matplotlib.figure import Figure
-
-    from ..sim.friction import Friction
     B = levels.size
     fr = scn.friction
     batch = Friction(viscous=np.outer(levels, fr.viscous), coulomb=np.outer(levels, fr.coulomb))

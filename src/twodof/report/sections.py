@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import analysis as A
 from .. import designer, plots, robots
+from ..control.digitize import discretize
 from ..pid import PD, PID, pd_from_bandwidth
 from . import criteria as K
 from .compare import compare, in_notation, load_printed
@@ -505,7 +506,6 @@ def table_4_7(ctx: Context) -> Section:
     ----------
     Bisso (1999), (B.2), Tables 4.6, 4.7, appendix C.
     """
-    from ..control.digitize import discretize
     s = Section("table-4-7", "Table 4.7 and appendix C — digital 2DOF controllers, Tustin at 1 ms")
     models = designer.models(robots.load("scara4", "nominal"))
     analog = [designer.plant(*models[j], RHO, SIGMA) for j in (0, 1)]

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from importlib import resources
 
+from .._io import read_limited
 from . import registry
 from .base import RigidRobot, RobotError, read_parameter_file
 from .chain import ChainRobot
@@ -31,7 +32,7 @@ from .planar2 import Planar2
 from .scara4 import Scara4
 from .tv2 import TimeVarying2
 from .urdf import SHIPPED as ARMS
-from .urdf import from_urdf
+from .urdf import from_urdf, shipped_path
 
 __all__ = ["load", "available", "flexible", "from_urdf", "RigidRobot", "FlexibleRobot",
            "ChainRobot", "RobotError", "Planar2", "Scara4", "TimeVarying2", "registry", "ARMS"]
@@ -200,7 +201,6 @@ def _from_data(cls, data, params, name):
 
 @functools.cache
 def _arm(name: str) -> ChainRobot:
-    from .urdf import shipped_path
     return from_urdf(shipped_path(name), lock=ARMS[name][1], name=name)
 
 
@@ -242,7 +242,6 @@ ROBOT_FILE_FORMAT = "twodof-robot"
 def _load_file(path: str, params):
     """A robot file (the module docstring), checked: an unknown format, version or kind, a
     missing or unknown parameter are one line naming the file."""
-    from .._io import read_limited
     p = Path(path)
     if not p.is_file():
         raise RobotError(f"robot file {path}: no such file" if not p.exists() else

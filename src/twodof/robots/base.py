@@ -22,6 +22,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..errors import TwoDOFError
+from ..specialize import specialized
 from . import registry
 
 __all__ = ["RigidRobot", "RobotError", "read_parameter_file", "terms_for"]
@@ -74,7 +75,6 @@ def terms_for(kind):
     -------
     callable
     """
-    from ..specialize import specialized
     return specialized(_TERMS, kind, role="terms", entry="eval_terms",
                        what="the robot's dynamics")
 

@@ -413,8 +413,6 @@ def mujoco_model(name: str, dt: float = 1e-3, g: float = 9.81):
     -------
     mujoco.MjModel
     """
-    import re
-
     import mujoco
     txt = shipped_path(name).read_text()
     txt = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", txt, flags=re.S)
