@@ -23,9 +23,13 @@ from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numba import typeof
 
+from ..control import kernels
 from ..errors import TwoDOFError
 from ..sim import layout
+from ..sim.friction import FrictionError, no_friction
+from ..sim.sensors import SensorError
 from ..sim.specialize import engine_for
 from ..specialize import specialized
 from .rt_layout import RT_PERIOD, RT_TEV, RT_THW
@@ -236,7 +240,6 @@ class SimulatedRobot:
         self.t = 0.0
         self._events = sorted(events, key=lambda e: e.t)
         self._td = np.zeros((1, n))
-        from ..sim.friction import FrictionError, no_friction
         try:
             self._fr = no_friction(1, n) if friction is None else friction.rows(1, n)
         except FrictionError as e:
@@ -244,7 +247,6 @@ class SimulatedRobot:
         self._plant()
         self._sens = None
         if sensors is not None:
-            from ..sim.sensors import SensorError
             try:
                 rows = sensors.rows(n, getattr(robot, "rigid", robot).joint_types)
             except SensorError as e:
@@ -435,7 +437,6 @@ def rt_for(kind, flexible: bool, n: int):
     module
         The generated module (:func:`twodof.specialize.specialized`).
     """
-    from ..control import kernels
     engine = engine_for(kind, flexible, n)
     return specialized(_RT_TEMPLATE, kind, role="rt", entry="hold_into", flexible=flexible,
                        n=n, depends=[kernels.__file__],
@@ -469,7 +470,6 @@ def entry(f, args):
         numba's typing or lowering error when `f` does not compile for these types
         (not a twodof error).
     """
-    from numba import typeof
     sig = tuple(typeof(a) for a in args)
     if sig not in f.overloads:
         f.compile(sig)

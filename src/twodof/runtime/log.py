@@ -29,6 +29,8 @@ import numpy as np
 import scipy.io
 
 from .._io import atomic_write, open_regular, target_mode
+from ..control import kinds
+from ..control.kernels import SAFE
 from ..errors import TwoDOFError
 
 __all__ = ["StreamLog", "LogError", "convert", "read_stream", "FIELDS", "FORMAT"]
@@ -269,8 +271,6 @@ def _csv_text(d) -> str:
 def controller_codes() -> dict:
     """Codes of the active controller in the log: 0 none, each kind's own, and 127 on the
     rows where the safety policy's action ran."""
-    from ..control import kinds
-    from ..control.kernels import SAFE
     return {"none": 0, **{k: kinds.get(k).code for k in kinds.names()}, "safe action": SAFE}
 
 

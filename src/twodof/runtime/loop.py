@@ -27,6 +27,7 @@ it is sent, a crash loses at most one block of rows, and the CSV and
 from __future__ import annotations
 
 import collections
+import copy
 import gc
 import math
 import signal
@@ -270,7 +271,6 @@ class ControlLoop:
     def _warm(fast, ba, bufs, block):
         """Compile or load the cycle's compiled functions on copies of its arguments (the
         compiled loop: for the types of its arguments, running nothing)."""
-        import copy
         pre, u, y, yd, guard, logs, codes = copy.deepcopy(bufs)
         ba2 = copy.deepcopy(ba)
         r = np.zeros_like(u) if pre is None else pre[0][0].copy()

@@ -10,11 +10,13 @@ outlives a run (its time, controllers, pending requests).
 from __future__ import annotations
 
 import gc
+import json
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._io import atomic_write_text
 from ..control import kernels as KN
 from . import realtime as realtime_mod
 from . import rt_layout as C
@@ -524,8 +526,5 @@ class Session:
 
 
 def _write_fault(path, fault, names):
-    import json
-
-    from .._io import atomic_write_text
     atomic_write_text(path, json.dumps({"fault": fault.as_dict(),
                                         "text": fault.text(names)}, indent=1) + "\n")
