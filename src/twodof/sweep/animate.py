@@ -9,6 +9,10 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+from ..sim.scenario import build_plant, load_scenario, simulate
+from ..viz.embed import CAPTION, frame_file
+from .spec import variant_scenario
+
 __all__ = ["worst_animation", "file_name"]
 
 
@@ -70,9 +74,6 @@ def worst_animation(summary, out) -> str:
         The sweep's scenario no longer loads (:func:`twodof.sim.scenario.load_scenario`);
         what the two simulations raise is not caught here either.
     """
-    from ..sim.scenario import build_plant, load_scenario, simulate
-    from ..viz.embed import CAPTION, frame_file
-    from .spec import variant_scenario
     picked = _worst(summary)
     if picked is None:
         return ""

@@ -9,12 +9,14 @@ and a task lost with its worker is run again by the scheduler.
 
 from __future__ import annotations
 
+import logging
 import math
 import sys
 import time
 
 import numpy as np
 
+from ..sim.scenario import build_plant, load_scenario, simulate
 from .spec import SweepError, SweepSpec, meets, variant_scenario
 from .store import SweepStore
 
@@ -71,14 +73,12 @@ def run_chunk(spec: SweepSpec, k: int) -> dict:
     -------
     dict
     """
-    from ..sim.scenario import load_scenario, simulate
     lo = k * spec.chunk
     hi = min(lo + spec.chunk, spec.n_variants)
     n = hi - lo
     values = _batch(spec.values(lo, hi), n)
     scn, robot = variant_scenario(load_scenario(spec.scenario), values)
     if not robot:                       # only event values vary: the plant is a batch too
-        from ..sim.scenario import build_plant
         first = sorted(getattr(build_plant(scn), "rigid", build_plant(scn)).params)[0]
         robot = {first: np.full(n, float(getattr(build_plant(scn), "rigid",
                                                  build_plant(scn)).params[first]))}
@@ -138,7 +138,6 @@ def _client(scheduler, workers):
     except ImportError:
         raise SweepError("--dask needs dask.distributed: pip install 'twodof[sweep]'") \
             from None
-    import logging
     # Ctrl-C and lost workers are reported by this command, not by distributed's loggers
     for name in ("distributed", "tornado"):
         logging.getLogger(name).setLevel(logging.CRITICAL)

@@ -43,14 +43,18 @@ import tomllib
 import warnings
 from dataclasses import dataclass, replace
 from decimal import Decimal
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import qmc, truncnorm
 
+from .. import __version__
 from .._io import read_limited
 from .._tables import TableReader
 from .._text import LIMITS_TEXT, within_limits
 from ..errors import TwoDOFError
+from ..sim.scenario import ScenarioError, build_plant, load_scenario, shipped_text
 
 __all__ = ["SweepError", "Parameter", "SweepSpec", "load_sweep", "variant_scenario", "meets",
            "variant_of", "REQUIREMENTS", "SAMPLINGS"]
@@ -122,7 +126,6 @@ class Parameter:
         if self.dist == "values":
             v = np.asarray(self.values, float)
             return v[np.minimum((u * v.size).astype(int), v.size - 1)]
-        from scipy.stats import truncnorm
         a, b = (self.lo - self.mean) / self.std, (self.hi - self.mean) / self.std
         return truncnorm.ppf(u, a, b, loc=self.mean, scale=self.std)
 
@@ -189,7 +192,6 @@ class SweepSpec:
         """What makes two sweeps the same: the sweep file's content, the scenario's (a
         changed scenario is another sweep, never resumed into this one's results) and
         the twodof version (another engine may give other numbers)."""
-        from .. import __version__
         canon = json.dumps(tomllib.loads(self.text), sort_keys=True, default=str)
         h = hashlib.sha256(canon.encode())
         h.update(b"\0" + self.scenario_text.encode() + b"\0" + __version__.encode())
@@ -233,7 +235,6 @@ class SweepSpec:
             idx = np.unravel_index(np.arange(b0, b1), tuple(a.size for a in axes))
             return np.column_stack([a[i] for a, i in zip(axes, idx)]).reshape(m, d)
         if self.sampling == "sobol":
-            from scipy.stats import qmc
             eng = qmc.Sobol(d, scramble=True, seed=self.seed)
             if b0:
                 eng.fast_forward(b0)
@@ -277,7 +278,6 @@ class SweepSpec:
 
 @functools.lru_cache(maxsize=4)
 def _lhs(d, n, seed):
-    from scipy.stats import qmc
     out = qmc.LatinHypercube(d, seed=seed).random(n)
     out.setflags(write=False)
     return out
@@ -352,7 +352,6 @@ def _base_value(scn, name):
                              f"{', '.join(ev.values) or 'no values'}")
         v = np.asarray(ev.values[key], float)
         return float(v.flat[0]) if v.size and np.all(v == v.flat[0]) else None
-    from ..sim.scenario import build_plant
     plant = build_plant(scn)
     params = getattr(plant, "rigid", plant).params
     if name not in params:
@@ -446,9 +445,6 @@ def variant_of(scn, values: dict, origin: str = "params"):
         negative payload), or a variant plant that is not physical (the first line of
         the plant's reason).
     """
-    import hashlib
-
-    from ..sim.scenario import build_plant
     for name, x in values.items():
         _base_value(scn, name)
         if name.startswith("event"):
@@ -466,7 +462,6 @@ def variant_of(scn, values: dict, origin: str = "params"):
 def _check_event_value(scn, name, end, origin):
     """An event value the distribution reaches must be one the event accepts on the plant
     (no negative payload)."""
-    from ..sim.scenario import build_plant
     scn_v, _ = variant_scenario(scn, {name: end})
     i = int(name.partition(".")[0][5:]) - 1
     plant = build_plant(scn_v)
@@ -480,7 +475,6 @@ def _check_event_value(scn, name, end, origin):
 def _check_support(scn, params, origin):
     """Every value a distribution can reach must be a valid plant (no negative mass) or a
     valid event value."""
-    from ..sim.scenario import build_plant
     plant = build_plant(scn)
     for p in params:
         if p.name.startswith("event"):
@@ -516,7 +510,6 @@ def scn_joints(scn) -> tuple:
     -------
     tuple of str
     """
-    from ..sim.scenario import build_plant
     return tuple(build_plant(scn).joint_names)
 
 
@@ -530,7 +523,6 @@ def _check_physical(spec, scn, origin):
     The corners catch what the ends alone do not (two inertias each fine, too small
     together); the variants are checked too, since not every condition is convex in the
     parameters (H depends on the lengths)."""
-    from ..sim.scenario import build_plant
     robot = [(i, p) for i, p in enumerate(spec.parameters) if not p.name.startswith("event")]
     if not robot:
         return
@@ -564,7 +556,6 @@ def _named(vals, m) -> str:
 def _check_plants(rigid, q0, vals, where):
     """The robots `rigid` with the batch `vals`, each a physical plant, or a SweepError
     naming the first that is not (`where(member)` says which)."""
-    from ..errors import TwoDOFError
     n = len(next(iter(vals.values())))
     try:
         batch = rigid.with_params(**vals)
@@ -591,7 +582,6 @@ def _check_plants(rigid, q0, vals, where):
 
 def shipped() -> list:
     """Names of the shipped sweep files (over the dissertation's scenarios)."""
-    from importlib import resources
     d = resources.files("twodof").joinpath("sweeps")
     return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml"))
 
@@ -614,9 +604,7 @@ def load_sweep(path) -> SweepSpec:
         The file cannot be read, fails a check (unknown keys, a distribution out of range,
         a corner or variant that is not a physical plant), or names an unknown scenario.
     """
-    from ..sim.scenario import ScenarioError, load_scenario
     if isinstance(path, str) and path in shipped() and not Path(path).exists():
-        from importlib import resources
         text = resources.files("twodof").joinpath("sweeps", f"{path}.toml").read_text()
         origin, base = f"sweep {path!r}", Path(".")
     else:
@@ -634,7 +622,6 @@ def load_sweep(path) -> SweepSpec:
         scn = load_scenario(scen_ref)
     except ScenarioError as e:
         raise SweepError(f"{origin}: scenario: {str(e).splitlines()[0]}") from None
-    from ..sim.scenario import shipped_text
     scen_text = read_limited(scen_ref, MAX_BYTES, SweepError) if scen.endswith(".toml") \
         else shipped_text(scen)
     ctrls = r.get("controllers", list(scn.controllers))

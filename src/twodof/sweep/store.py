@@ -29,6 +29,7 @@ the same folder is refused while the first runs.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
@@ -39,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
 from .._io import atomic_write_text, open_regular, read_limited, target_mode
 from ..errors import OutputError
 from .spec import SweepError, SweepSpec, meets
@@ -176,7 +178,6 @@ class SweepStore:
         self.close()
 
     def _take_lock(self):
-        import fcntl
         p = self.dir / LOCK
         flags = os.O_RDWR | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC
         try:
@@ -337,7 +338,6 @@ class SweepStore:
 
     def write_manifest(self) -> None:
         """The manifest with the hashes recorded so far and the chunks in place."""
-        from .. import __version__
         s = self.spec
         m = {"format": FORMAT, "version": VERSION, "origin": s.origin, "digest": s.digest,
              "twodof": __version__, "scenario": s.scenario, "controllers": list(s.controllers),

@@ -14,6 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._html import CSS, Section, esc, stamp, table
+from .._io import atomic_write_text
+from .animate import worst_animation
 from .spec import SweepSpec
 
 __all__ = ["Summary", "summarize", "write_page", "rerun_command", "variant_range",
@@ -283,11 +286,11 @@ def _num(v, spec=".3g"):
 
 def _figures(summary: Summary, out):
     """PNG figures: histograms per metric, and worst |e| against each parameter."""
-    import matplotlib
+    import matplotlib                       # ~0.3 s: only where figures are drawn
     matplotlib.use("Agg")
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure    # matplotlib: as above
 
-    from .. import plots
+    from .. import plots                    # matplotlib's figures: as above
     names = []
     fig = Figure(figsize=(10, 6.5), layout="constrained")
     axs = fig.subplots(2, 2)
@@ -388,7 +391,6 @@ def page_sections(summary: Summary, out, Section, table, esc):
                         f"{esc(rerun_command(s, c, params))}</code></li>")
     sec.p("The worst variant of each controller by max |e|, run alone:")
     sec.add(f"<ul>{''.join(cmds)}</ul>")
-    from .animate import worst_animation
     sec.add(worst_animation(summary, out))
     for name in _figures(summary, out):
         sec.figure(name, "Worst-joint metrics of every variant (histograms)" if "hist" in name
@@ -413,8 +415,6 @@ def write_page(summary: Summary, out) -> str:
     str
         The page's path.
     """
-    from .._html import CSS, Section, esc, stamp, table
-    from .._io import atomic_write_text
     sec = page_sections(summary, out, Section, table, esc)
     html = (f"<!doctype html><html><head><meta charset='utf-8'><title>twodof sweep</title>"
             f"<style>{CSS}</style></head><body><h1>twodof sweep: {esc(summary.spec.origin)}"
