@@ -15,10 +15,12 @@ from .._tables import TableReader
 from ..control import kinds
 from .events import Event, EventError
 from .events import KINDS as EVENT_KINDS
+from .friction import BAND, STRIBECK, Friction, FrictionError
 from .references import KINDS as REFERENCE_KINDS
 from .references import TrajectoryError
 from .scenario_spec import (MAX_STEPS, ControllerEntry, DesignSpec, RobotSpec,
                             Scenario, ScenarioError, SimulationSpec)
+from .sensors import SensorError, Sensors
 
 __all__ = ["parse_scenario", "read_toml"]
 
@@ -326,7 +328,6 @@ def _sensors(r: TableReader, n: int, joint_types):
     counts (per revolution, revolute joints), noise (rad or m), rate_limit (N m/s); delay
     (whole samples) and seed; see sim/sensors.py. A rate limit of 0 is none. A `source`
     string says where they come from."""
-    from .sensors import SensorError, Sensors
     kw = {k: r.numbers(k, n, nonneg=True) for k in ("resolution", "counts", "noise",
                                                      "rate_limit") if r.has(k)}
     if "rate_limit" in kw:                 # 0 in a file: no limit on that joint
@@ -353,7 +354,6 @@ def _friction(r: TableReader, n: int):
     """[friction]: per joint (a number is every joint's) viscous (N m s/rad), coulomb and
     static (N m; N for a prismatic joint), stribeck and band (rad/s or m/s); see
     sim/friction.py for the model. A `source` string says where the values come from."""
-    from .friction import BAND, STRIBECK, Friction, FrictionError
     vals = {k: r.numbers(k, n, default=d, nonneg=True) for k, d in
             (("viscous", 0.0), ("coulomb", 0.0), ("static", None), ("stribeck", STRIBECK),
              ("band", BAND))}

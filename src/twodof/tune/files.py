@@ -13,6 +13,8 @@ from pathlib import PurePosixPath
 
 import numpy as np
 
+from ..control.digitize import discretize
+from ..ctrlfile import load_controller, save_controller
 from ..errors import TwoDOFError
 from . import model as M
 from .browser import Browser, guarded
@@ -33,8 +35,6 @@ class Files(Browser):
         or why nothing (or only part) was saved, is shown under the button; a bad input
         or a file that cannot be written is a message there, never an exception.
         """
-        from ..ctrlfile import save_controller
-        from ..control.digitize import discretize
         if self.view is None or self._failed:
             self._save_text("not saved: the page shows an error, so its inputs are not the "
                             "design drawn; fix them first", bad=True)
@@ -74,7 +74,6 @@ class Files(Browser):
         controller's h, q, k are shown, not redesigned. A file that cannot be read is a
         message under the button, never an exception.
         """
-        from ..ctrlfile import load_controller
         try:
             ctrl = load_controller(self._target(self._text("load_path")))
         except (TwoDOFError, OSError) as e:

@@ -12,13 +12,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 from scipy import optimize, signal
 
+from .. import _text
 from .. import analysis as A
 from .. import poly
-from .. import designer
+from .. import designer, robots
+from .._text import MAX_COEFFICIENTS
 from ..design import check_plant
 from ..errors import DesignError, TwoDOFError
 from ..pid import PD, PID, baseline_gains
@@ -54,8 +57,7 @@ def parse_numbers(text: str, what: str, *, allow_empty: bool = False) -> tuple:
         No number (unless `allow_empty`), more than 21, one that is not a number or not
         finite.
     """
-    from .._text import parse_numbers
-    return tuple(parse_numbers(text, what, TuneInputError, allow_empty=allow_empty))
+    return tuple(_text.parse_numbers(text, what, TuneInputError, allow_empty=allow_empty))
 
 
 def parse_polynomial(text: str, what: str) -> tuple:
@@ -78,8 +80,7 @@ def parse_polynomial(text: str, what: str) -> tuple:
         As :func:`parse_numbers` (empty text too), a coefficient other than 0 outside
         1e-150..1e150 in magnitude, or all coefficients zero.
     """
-    from .._text import parse_coefficients
-    return tuple(parse_coefficients(text, what, TuneInputError))
+    return tuple(_text.parse_coefficients(text, what, TuneInputError))
 
 
 def parse_one(text: str, what: str) -> float:
@@ -129,7 +130,6 @@ def parse_roots(text: str, what: str) -> tuple:
     TuneInputError
         More than 21 roots, or one that is not a number or not finite.
     """
-    from .._text import MAX_COEFFICIENTS
     t = str(text).strip().strip("[]()").replace(",", " ")
     toks = t.split()
     if len(toks) > MAX_COEFFICIENTS:
@@ -175,7 +175,6 @@ def load_robot(robot: str):
         An unknown name, or a file the robot loader refuses.
     """
     if str(robot).lower().endswith((".urdf", ".toml")):
-        from pathlib import Path
         p = Path(robot)
         st = p.stat() if p.is_file() else None
         if st is None:
@@ -187,13 +186,11 @@ def load_robot(robot: str):
 
 @lru_cache(maxsize=16)
 def _shipped(name):
-    from .. import robots
     return robots.load(name, "nominal")
 
 
 @lru_cache(maxsize=8)
 def _urdf(path, mtime_ns, size):
-    from .. import robots
     return robots.load(path, "nominal") if path.lower().endswith(".toml") else \
         robots.from_urdf(path)
 

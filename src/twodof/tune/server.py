@@ -96,7 +96,7 @@ def _gate(sessions, hosts):
     from bokeh.server.views.autoload_js_handler import AutoloadJsHandler
     from bokeh.server.views.doc_handler import DocHandler
 
-    from .page import BUSY
+    from .page import BUSY      # the page (~1 s): serve() loads it after Bokeh's check
 
     def refuse(handler, status, text):
         handler.set_status(status)
@@ -160,7 +160,7 @@ def make_server(port: int = 5006, host: str = "127.0.0.1", workdir=".",
         from bokeh.server.server import Server
     except ImportError:
         raise TuneServerError("twodof tune needs Bokeh: pip install 'twodof[tune]'") from None
-    from . import page
+    from . import page          # ~1 s: after Bokeh's check, so its absence is said at once
     workdir = Path(workdir).resolve()
     if not workdir.is_dir():
         raise TuneServerError(f"working folder {workdir} is not a directory")

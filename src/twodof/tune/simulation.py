@@ -13,6 +13,8 @@ from functools import partial
 import numpy as np
 
 from ..errors import TwoDOFError
+from ..sim import scenario as S
+from ..viz.embed import frame_inline
 from .browser import Browser, guarded, log
 
 NO_SCENARIO = "(no shipped scenario on this robot)"
@@ -25,7 +27,6 @@ def scenarios_for(robot: str) -> tuple:
     """Shipped scenarios on this robot with a 2DOF entry (the simulate button's choices);
     the shipped files do not change while the server runs, so each robot is looked up
     once, not at every change of the robot choice."""
-    from ..sim import scenario as S
     out = []
     for name in S.available():
         try:
@@ -87,7 +88,6 @@ class Simulation(Browser):
         self._sim_thread.start()
 
     def _simulate(self, name, j, inp, baseline):
-        from ..sim import scenario as S
         try:
             scn = S.load_scenario(name)
             spec = scn.controllers["2dof"].spec
@@ -101,7 +101,6 @@ class Simulation(Browser):
                                     np.asarray(inp.delta_r, float))
             which = ["2dof"] + ([baseline] if baseline in scn.controllers else [])
             results = {c: S.simulate(scn, c, on_diverge="mark") for c in which}
-            from ..viz.embed import frame_inline
             anim = frame_inline(results, S.build_plant(scn), scn.events, height=520, width=610,
                                 title=f"{name}, joint {j + 1} with this page's ρ, σ")
         except Exception as e:   # noqa: BLE001 - the button must come back whatever failed

@@ -22,10 +22,13 @@ Modules: :mod:`~twodof.viz.geometry` (the arm from a robot object),
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
+from .._io import atomic_write_text
 from .frames import FPS, Frames, Track, frames_of
 from .geometry import Arm, Joint, Shape, VizError, arm_of
+from .html import page
 
 __all__ = ["animation_html", "write_animation", "arm_of", "frames_of", "Arm", "Frames",
            "Track", "Shape", "Joint", "VizError", "FPS"]
@@ -62,9 +65,6 @@ def animation_html(results, robot, events=(), *, title: str = "", fps: float = F
         with trajectories of that robot; an event a run did not have; an fps out of
         range; the viewer (PyPI ``meshcat``, the ``viz`` extra) not installed.
     """
-    from collections.abc import Mapping
-
-    from .html import page
     if isinstance(robot, Mapping):
         made = {}
         arm = {k: made.setdefault(id(r), arm_of(r)) for k, r in robot.items()}
@@ -105,6 +105,5 @@ def write_animation(path, results, robot, events=(), *, title: str = "",
         Something other than a regular file at `path`
         (:class:`twodof.errors.OutputError`).
     """
-    from .._io import atomic_write_text
     text = animation_html(results, robot, events, title=title, fps=fps)
     return atomic_write_text(Path(path), text)

@@ -17,8 +17,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from matplotlib.colors import to_hex
 from scipy.spatial.transform import Rotation
 
+from ..control import kinds
 from ..sim.events import Event
 from ..sim.results import SimResult
 from .geometry import Arm, VizError
@@ -118,9 +120,6 @@ class Frames:
 def _colors(results: Mapping) -> dict:
     """Each result's label and colour: its controller kind's (as the figures use), told
     apart when two entries share a kind."""
-    from matplotlib.colors import to_hex
-
-    from ..control import kinds
     out, used = {}, set()
     for i, (name, res) in enumerate(results.items()):
         label = str(res.meta.get("label") or name)

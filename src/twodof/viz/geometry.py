@@ -31,6 +31,7 @@ import numpy as np
 from ..errors import TwoDOFError
 from ..robots import ChainRobot, FlexibleRobot, Planar2, Scara4
 from ..robots.kinematics import dh_transform
+from ..robots.urdf import _erd_root
 from .mesh import cluster
 
 __all__ = ["VizError", "Shape", "Joint", "Arm", "arm_of", "MESH_CELL"]
@@ -472,7 +473,6 @@ def _package_dirs(urdf: Path) -> list:
     example-robot-data's share/ folder when it is installed."""
     dirs = [str(p) for p in [urdf.parent, *list(urdf.parents)[:4]]]
     try:
-        from ..robots.urdf import _erd_root
         dirs.append(str(_erd_root().parents[1]))
     except TwoDOFError:
         pass

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
 from .frames import Frames
 from .geometry import Arm, Shape, VizError
 
@@ -227,7 +228,6 @@ def page(frames: Frames, title: str = "") -> str:
         The viewer (PyPI ``meshcat``) is not installed, or its bundle is not the one
         expected.
     """
-    from .. import __version__
     player = resources.files(__package__).joinpath("player.js").read_text(encoding="utf-8")
     blob = _script_safe(json.dumps(data(frames, title), separators=(",", ":"),
                                    allow_nan=False))
