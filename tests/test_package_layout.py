@@ -3,6 +3,9 @@ counting the imports inside functions (the ones that hid three cycles), and impo
 inside functions only where start-up time needs them."""
 
 import ast
+import io
+import re
+import tokenize
 from pathlib import Path
 
 import twodof
@@ -102,6 +105,81 @@ def test_the_cycle_finder_finds_a_cycle_through_an_import_inside_a_function():
     edges["twodof.sweep.summary"]["twodof.report"] = (1, True)
     assert ["twodof.report", "twodof.report.robustness", "twodof.sweep.summary"] in \
         _cycles(edges)
+
+
+#: the optional extras' modules (and the test and bench tools MuJoCo and playwright), whose
+#: import inside the function that needs one is its own reason (docs/develop.md)
+EXTRAS = {"pinocchio", "pyarrow", "dask", "distributed", "bokeh", "meshcat", "control",
+          "mujoco", "tqdm", "playwright", "coal", "example_robot_data"}
+#: "path: import line" -> why it carries no reason: none today. The compiled templates and
+#: kernels (sim/core.py, runtime/rt_core.py, control/kernels.py, robots/planar2.py,
+#: scara4.py, tv2.py, chain.py) have their text hashed into the engines' cache, so even a
+#: comment there recompiles every engine: one of their imports would be listed here.
+UNEXPLAINED_IMPORTS: dict[str, str] = {}
+
+
+def _comment_lines(text: str) -> set:
+    """Lines holding a comment that says something (not only a noqa or a type: ignore)."""
+    out = set()
+    for tok in tokenize.generate_tokens(io.StringIO(text).readline):
+        if tok.type == tokenize.COMMENT:
+            words = re.sub(r"noqa(:\s*[A-Z]+\d*(,\s*[A-Z]+\d*)*)?|type:\s*ignore(\[[\w,-]*\])?",
+                           "", tok.string.lstrip("#"))
+            if re.search(r"\w", words):
+                out.add(tok.start[0])
+    return out
+
+
+def _unexplained_imports(text: str) -> list:
+    """[(line, import line)] of the imports inside a function that are neither of an
+    optional extra nor given a reason: a comment on the statement's lines or the line
+    above it."""
+    tree = ast.parse(text)
+    said = _comment_lines(text)
+    lines = text.splitlines()
+    out = set()
+    for fn in ast.walk(tree):
+        if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for node in ast.walk(fn):
+            if isinstance(node, ast.Import):
+                mods = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                mods = [node.module or ""] if not node.level else ["." + (node.module or "")]
+            else:
+                continue
+            if all(m.split(".")[0] in EXTRAS for m in mods):
+                continue
+            if said & set(range(node.lineno - 1, node.end_lineno + 1)):
+                continue
+            out.add((node.lineno, lines[node.lineno - 1].strip()))
+    return sorted(out)
+
+
+def test_imports_inside_functions_are_of_an_extra_or_say_why_outside_the_commands():
+    """Issue 21: an import goes inside a function only for start-up time or an optional
+    extra (docs/develop.md), and one for start-up time says so where it stands: outside
+    cli/ (whose handlers import the library, as their docstrings say), every import
+    inside a function is of an extra or has its reason in a comment on its line or the
+    line above; the listed exceptions still exist (else the entry goes)."""
+    found = {}
+    for p in sorted(SRC.rglob("*.py")):
+        rel = p.relative_to(SRC).as_posix()
+        if rel.startswith("cli/"):
+            continue
+        for line, stmt in _unexplained_imports(p.read_text()):
+            found[f"{rel}: {stmt}"] = line
+    assert set(found) == set(UNEXPLAINED_IMPORTS), \
+        [f"{k} (line {v})" for k, v in found.items() if k not in UNEXPLAINED_IMPORTS]
+
+
+def test_the_import_check_finds_an_import_inside_a_function_without_its_reason():
+    """The check above can fail: a bare import in a function is found, and a comment that
+    only silences a linter is no reason; a reason on the line or above, or an extra, pass."""
+    text = ("import os\n\n\ndef f():\n    import json\n    import copy  # noqa: F401\n"
+            "    # heavy: only here\n    from .x import y\n    import numba  # ~0.2 s\n"
+            "    import bokeh.models\n    from pyarrow import parquet\n    return os\n")
+    assert _unexplained_imports(text) == [(5, "import json"), (6, "import copy  # noqa: F401")]
 
 
 def test_only_the_designer_designs():

@@ -76,10 +76,9 @@ nav li{break-inside:avoid;padding-left:2em;text-indent:-2em}
 def stamp() -> str:
     """What made this report: twodof's version (and git commit when run from a checkout),
     the date, Python and the numeric libraries' versions."""
-    # numba (~0.2 s), numpy, scipy: read only for the stamp's versions; the rest is light
-    import numba
-    import numpy
-    import scipy
+    import numba    # ~0.2 s, numpy ~0.1 s: read only for their versions; the helpers stay light
+    import numpy    # as numba
+    import scipy    # as numba
     where = Path(__file__).resolve().parents[2]
     commit = ""
     if (where / ".git").exists():
