@@ -17,7 +17,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.colors import to_hex
 from scipy.spatial.transform import Rotation
 
 from ..control import kinds
@@ -120,6 +119,8 @@ class Frames:
 def _colors(results: Mapping) -> dict:
     """Each result's label and colour: its controller kind's (as the figures use), told
     apart when two entries share a kind."""
+    from matplotlib.colors import to_hex    # ~50 ms: only when frames are made
+
     out, used = {}, set()
     for i, (name, res) in enumerate(results.items()):
         label = str(res.meta.get("label") or name)
