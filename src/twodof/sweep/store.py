@@ -29,7 +29,6 @@ the same folder is refused while the first runs.
 
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import json
 import os
@@ -193,6 +192,7 @@ class SweepStore:
         try:
             if not stat.S_ISREG(os.fstat(fd).st_mode):
                 raise SweepError(f"{p}: the sweep's lock file is not a regular file")
+            import fcntl        # POSIX only: here, so that reading a store needs no fcntl
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
