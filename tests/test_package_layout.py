@@ -5,6 +5,8 @@ inside functions only where start-up time needs them."""
 import ast
 import io
 import re
+import subprocess
+import sys
 import tokenize
 from pathlib import Path
 
@@ -211,7 +213,11 @@ LONG_FUNCTIONS = {
                                           "one O(n) pass (the joint-model search's batch)",
 }
 #: the modules over 600 lines (of code: docstrings do not count), each with its reason
-LONG_MODULES: dict[str, str] = {}
+LONG_MODULES: dict[str, str] = {
+    "sim/core.py": "the engine's template: what is inlined into the compiled loop is in the "
+                   "one file twodof.specialize copies per robot kind (a piece in another "
+                   "file is a second template to hash into the cache)",
+}
 
 
 def _docstring_lines(tree):
@@ -269,3 +275,22 @@ def test_the_developer_guide_names_only_modules_that_exist():
                                                           pkg / "runtime", pkg / "robots",
                                                           pkg / "control"))]
     assert not missing, missing
+
+
+SIMULATE_IMPORTS = """
+import contextlib, io, sys
+from twodof.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    status = main(["simulate", "planar-rigid", "--out", sys.argv[1]])
+print(status, *[m for m in ("scipy.signal", "scipy.stats", "matplotlib") if m in sys.modules])
+"""
+
+
+def test_twodof_simulate_imports_no_module_its_run_does_not_use(tmp_path):
+    """`twodof simulate planar-rigid` (analog controllers, no figure asked for) needs
+    neither scipy.signal nor scipy.stats (~0.6 s of imports together) nor matplotlib
+    (~0.3 s): each is imported where it is used (a controller to convert, a Sobol set
+    for many joints, a figure)."""
+    out = subprocess.run([sys.executable, "-c", SIMULATE_IMPORTS, str(tmp_path / "out")],
+                         capture_output=True, text=True, timeout=900)
+    assert out.stdout.split() == ["0"], out.stdout + out.stderr

@@ -216,3 +216,20 @@ def test_a_robot_evaluates_its_dynamics_without_the_simulator():
                          timeout=600)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_the_dynamics_evaluator_runs_one_compiled_signature_whatever_t_and_q_are():
+    """A scalar t is broadcast to a read-only view, a read-only array another numba
+    type: each new type compiles the evaluator again (0.2-0.3 s of a first run). Every
+    call passes writable C arrays."""
+    from twodof.robots.base import terms_for
+    r = robots.load("planar2")
+    q = np.array([0.1, 0.2])
+    q.setflags(write=False)
+    r.terms(q)
+    r.terms([0.1, 0.2], t=0.5)
+    r.terms(np.zeros((3, 2)), np.ones((3, 2)), t=np.zeros(3))
+    r.mass_matrix(np.broadcast_to(q, (2, 2)))
+    r.gravity([0, 1])
+    ev = terms_for(r.kind)
+    assert len(ev.eval_terms.signatures) == 1, ev.eval_terms.signatures

@@ -1,7 +1,9 @@
 """The engine compiled per robot kind from its template (twodof.sim.specialize)."""
 
 import os
+import subprocess
 import time
+from pathlib import Path
 
 import pytest
 
@@ -90,3 +92,116 @@ def test_engines_of_an_earlier_source_are_pruned_from_the_cache(tmp_path, monkey
     # another version's engine used within PRUNE_AGE is kept: two environments (or a CI
     # clone beside a checkout) share the cache, and pruning it broke the other's run
     assert recent.exists()
+
+
+# ------------------------------------------------------------------ what a copy leaves out
+
+def test_each_copy_binds_only_the_code_it_runs():
+    """A rigid copy binds stand-ins for the cascade and the rotors' friction, a flexible
+    one for the links' friction, a copy for one or two joints the closed-form solve: numba
+    compiles every branch of an inlined callee, so each copy would otherwise compile code
+    it never runs (sim/core.py, the end of the module)."""
+    planar, scara = robots.load("planar2").kind, robots.load("scara4").kind
+    rigid, flexible = engine_for(planar, False, 2), engine_for(planar, True, 2)
+    assert rigid._cascade is rigid._no_cascade
+    assert rigid._rotor_friction is rigid._no_rotor_friction
+    assert rigid._rigid_friction is not rigid._no_rigid_friction
+    assert flexible._cascade is not flexible._no_cascade
+    assert flexible._rigid_friction is flexible._no_rigid_friction
+    assert flexible._rotor_friction is not flexible._no_rotor_friction
+    assert rigid._solve_free is rigid._solve_small
+    four = engine_for(scara, False, 4)
+    assert four._solve_free is not four._solve_small
+
+
+# ------------------------------------------------------------------ compiled ahead
+
+def _fresh_engine(tmp_path, monkeypatch):
+    """A 1-joint engine module in an empty private cache (nothing of it compiled)."""
+    monkeypatch.setenv("TWODOF_CACHE_DIR", str(tmp_path / "c"))
+    monkeypatch.setattr(specialize, "_LOADED", {})
+    monkeypatch.setattr(specialize, "on_compile", None)
+    return engine_for(robots.load("ch3-plant").kind, flexible=False, n=1)
+
+
+def _cache_files(mod, entry, *suffixes):
+    """Files of numba's cache for mod.entry, as numba names them."""
+    where = Path(getattr(mod, entry)._cache._cache_path)
+    where.mkdir(parents=True, exist_ok=True)
+    for s in suffixes:
+        (where / f"{mod.__name__}.{entry}-100.py311{s}").write_bytes(b"")
+
+
+def test_compiled_needs_numba_index_and_data_of_the_function(tmp_path, monkeypatch):
+    """numba writes a function's index before its data: only both say it is cached."""
+    mod = _fresh_engine(tmp_path, monkeypatch)
+    assert not specialize.compiled(mod, "_integrate")
+    _cache_files(mod, "_integrate", ".nbi")
+    assert not specialize.compiled(mod, "_integrate")
+    _cache_files(mod, "_integrate", ".1.nbc")
+    assert specialize.compiled(mod, "_integrate")
+    assert not specialize.compiled(mod, "run_serial")
+
+
+class _Popen:
+    """subprocess.Popen recording its command lines, never started."""
+
+    started = []
+
+    def __init__(self, argv, **kw):
+        self.started.append((argv, kw))
+
+    def poll(self):
+        return 0
+
+
+def test_a_compile_ahead_is_started_only_where_it_can_help(tmp_path, monkeypatch):
+    """No second process when turned off, on one CPU, when the code is cached already,
+    or twice for one module; else one, quiet, that does not start another."""
+    mod = _fresh_engine(tmp_path, monkeypatch)
+    monkeypatch.setattr(specialize.subprocess, "Popen", _Popen)
+    monkeypatch.setattr(specialize, "_AHEAD", {})
+    monkeypatch.setattr(_Popen, "started", [])
+    monkeypatch.setattr(specialize, "_cpus", lambda: 1)
+    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])
+    monkeypatch.setattr(specialize, "_cpus", lambda: 2)
+    monkeypatch.setenv("TWODOF_COMPILE_AHEAD", "0")
+    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])
+    monkeypatch.delenv("TWODOF_COMPILE_AHEAD")
+    assert _Popen.started == []
+    assert specialize.ahead(mod, "run_serial", ["-c", "pass"])
+    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])      # one per module
+    (argv, kw), = _Popen.started
+    assert argv[1:] == ["-c", "pass"]
+    assert kw["env"]["TWODOF_COMPILE_AHEAD"] == "0"
+    assert kw["stdout"] is kw["stderr"] is subprocess.DEVNULL
+    specialize._AHEAD.clear()
+    _cache_files(mod, "run_serial", ".nbi", ".1.nbc")
+    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])      # cached already
+
+
+def test_settle_waits_for_the_compile_ahead_until_its_code_is_cached(tmp_path, monkeypatch):
+    """settle returns once the function's cache files are there, the process still
+    running (it may compile more), or once the process has ended; at exit a process
+    still running is stopped."""
+    mod = _fresh_engine(tmp_path, monkeypatch)
+    monkeypatch.setattr(specialize, "_AHEAD", {})
+    monkeypatch.setattr(specialize, "_cpus", lambda: 2)
+    where = Path(mod._integrate._cache._cache_path)
+    writes = (f"import pathlib, time\nw = pathlib.Path({str(where)!r})\n"
+              "w.mkdir(parents=True, exist_ok=True)\n"
+              f"(w / '{mod.__name__}._integrate-1.py311.nbi').write_bytes(b'')\n"
+              f"(w / '{mod.__name__}._integrate-1.py311.1.nbc').write_bytes(b'')\n"
+              "time.sleep(600)\n")
+    assert specialize.ahead(mod, "_integrate", ["-c", writes])
+    proc, _ = specialize._AHEAD[mod.__name__]
+    specialize.settle(mod)
+    assert specialize.compiled(mod, "_integrate") and proc.poll() is None
+    specialize._stop_ahead()
+    assert proc.poll() is not None and specialize._AHEAD == {}
+    # a process that ends without compiling (it failed): settle returns, this process
+    # compiles as it would have without it
+    assert specialize.ahead(mod, "run_serial", ["-c", "raise SystemExit(3)"])
+    specialize.settle(mod)
+    assert specialize._AHEAD == {} and not specialize.compiled(mod, "run_serial")
+    specialize.settle(mod)                     # nothing ahead: returns at once

@@ -24,7 +24,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
-from scipy.stats import qmc
 
 from .errors import TwoDOFError
 
@@ -88,6 +87,7 @@ def _samples(lim, n_grid, n_random, seed):
         axes = [np.linspace(a, b, n_grid) for a, b in lim]
         Q = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, n)
     else:
+        from scipy.stats import qmc    # scipy.stats (~0.5 s): only for arms of many joints
         m = int(np.ceil(np.log2(n_random)))
         Q = lo + (hi - lo) * qmc.Sobol(n, scramble=True, seed=seed).random_base2(m)
         extra = [0.5 * (lo + hi)[None, :]]

@@ -29,10 +29,12 @@ an edit of any is compiled anew.
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import importlib.util
 import os
 import stat
+import subprocess
 import sys
 import tempfile
 import threading
@@ -41,7 +43,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["specialized", "cache_dir", "on_compile", "PRUNE_AGE"]
+__all__ = ["specialized", "cache_dir", "compiled", "ahead", "settle", "on_compile", "PRUNE_AGE"]
 
 #: called as on_compile(text, done) when a specialized module is about to be compiled (not
 #: found in the cache): the first run of a robot kind takes 10-30 s. `done()` tells
@@ -200,16 +202,134 @@ def specialized(template: Path, kind, *, role: str, entry: str, flexible: bool =
                 f.write(src)
             os.replace(tmp, path)
             _prune(path.parent, name)
-        def compiled():
-            return any((path.parent / "__pycache__").glob(f"{name}.{entry}-*.nbi"))
-        if on_compile is not None and not compiled():
-            form = "flexible" if flexible else "rigid"
-            joints = f"{n} {form} joint{'' if n == 1 else 's'}" if n else f"{form} joints"
-            on_compile(f"compiling {what or role} for {kind.name} ({joints}): first run "
-                       "only, 10-30 s", compiled)
         spec = importlib.util.spec_from_file_location(name, path)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod
         spec.loader.exec_module(mod)
         _LOADED[key] = mod
+        if on_compile is not None and not compiled(mod, entry):
+            form = "flexible" if flexible else "rigid"
+            joints = f"{n} {form} joint{'' if n == 1 else 's'}" if n else f"{form} joints"
+            on_compile(f"compiling {what or role} for {kind.name} ({joints}): first run "
+                       "only, 10-30 s", lambda: compiled(mod, entry))
         return mod
+
+
+def compiled(mod, entry: str) -> bool:
+    """Whether numba's cache holds machine code of the function `entry` of the generated
+    module `mod` (for any types), in this process's cache directory (``NUMBA_CACHE_DIR``,
+    else the copy's ``__pycache__``).
+
+    Parameters
+    ----------
+    mod : module
+        A module :func:`specialized` returned.
+    entry : str
+        The name of one of its numba functions (``cache=True``).
+
+    Returns
+    -------
+    bool
+        Its index and a data file are both in the cache.
+    """
+    try:
+        where = Path(getattr(mod, entry)._cache._cache_path)
+    except AttributeError:            # not a cached dispatcher (numba's cache API moved)
+        where = Path(mod.__file__).parent / "__pycache__"
+    # numba writes the index before the data (each whole, by a rename): both must be there
+    stem = f"{mod.__name__}.{entry}-"
+    return any(where.glob(f"{stem}*.nbi")) and any(where.glob(f"{stem}*.nbc"))
+
+
+#: module name -> (process, entry) of a compile started ahead (:func:`ahead`)
+_AHEAD: dict = {}
+
+
+def ahead(mod, entry: str, argv) -> bool:
+    """Start compiling `mod` in a second process, for :func:`settle` to wait for.
+
+    A first run waits for the engine's compile (10-30 s) after its own work (the design,
+    other compiles, its imports) is done; compiled ahead, that work overlaps it, and the
+    result is loaded from the cache. Nothing is started when `mod.entry` is compiled
+    already, a process runs for `mod` already, this process may use fewer than two
+    CPUs, or ``TWODOF_COMPILE_AHEAD=0``; the process's output is discarded, and it is
+    stopped when this process exits.
+
+    Parameters
+    ----------
+    mod : module
+        A module :func:`specialized` returned.
+    entry : str
+        Its function whose compiled code is the goal (its cache files end the wait).
+    argv : sequence of str
+        The second process's command line after the interpreter (``python argv``); it
+        inherits the environment (the same caches) with ``TWODOF_COMPILE_AHEAD=0``.
+
+    Returns
+    -------
+    bool
+        Whether a process was started.
+    """
+    if (os.environ.get("TWODOF_COMPILE_AHEAD", "1") == "0" or mod.__name__ in _AHEAD
+            or _cpus() < 2 or compiled(mod, entry)):
+        return False
+    try:
+        proc = subprocess.Popen([sys.executable, *argv], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env=dict(os.environ, TWODOF_COMPILE_AHEAD="0",
+                                         TWODOF_COMPILE_NOTICES="0"))
+    except OSError:                   # no process to be had: this one compiles, as before
+        return False
+    if not _AHEAD:
+        atexit.register(_stop_ahead)
+    _AHEAD[mod.__name__] = (proc, entry)
+    return True
+
+
+def settle(mod, entry: str | None = None, poll: float = 0.05) -> None:
+    """Before this process compiles code of `mod`: wait while a process started by
+    :func:`ahead` compiles it.
+
+    The wait ends when `mod.entry` is in the cache or the process has ended; then,
+    whatever its outcome, this process loads or compiles as it would have without it.
+    Nothing to wait for: returns at once.
+
+    Parameters
+    ----------
+    mod : module
+        A module :func:`specialized` returned.
+    entry : str, optional
+        The function this process is about to call (default: the one `ahead` was
+        given).
+    poll : float
+        Seconds between two looks at the cache.
+    """
+    job = _AHEAD.get(mod.__name__)
+    if job is None:
+        return
+    proc, default = job
+    entry = entry or default
+    while proc.poll() is None and not compiled(mod, entry):
+        time.sleep(poll)
+    if proc.poll() is not None:
+        _AHEAD.pop(mod.__name__, None)
+
+
+def _stop_ahead():
+    """At exit: stop the compiles still running ahead (their results would serve no one
+    this run; numba writes its cache files whole, so none is left half written)."""
+    for proc, _ in list(_AHEAD.values()):
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(5.0)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+    _AHEAD.clear()
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1

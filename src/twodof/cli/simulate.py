@@ -94,7 +94,6 @@ def cmd_simulate(args):
     VizError
         ``--animate`` for an arm that cannot be drawn, or without the viz extra.
     """
-    from .. import plots
     from ..sim.scenario import load_scenario, simulate
     scn = load_scenario(args.scenario)
     which = list(scn.controllers) if args.controller == "all" else [args.controller]
@@ -139,6 +138,7 @@ def cmd_simulate(args):
         res.save_metrics(out / f"{stem}_metrics.json")
     print(_metrics_table(results))
     if args.plot:
+        from .. import plots    # matplotlib (~0.3 s): only when a figure is drawn
         fig = plots.time_response_figure(results, scn.title + (f" (figs. {scn.figures})"
                                                                if scn.figures else ""))
         path = plots.save(fig, out / f"{safe_name(scn.stem)}.png")

@@ -344,7 +344,10 @@ class RigidRobot:
         b = np.empty((M, n))
         ev = terms_for(registry.kind_of(self))
         f = ev.eval_terms_parallel if M >= PARALLEL_TERMS else ev.eval_terms
-        f(np.ascontiguousarray(P), np.ascontiguousarray(T), X, H, b, self.nconst)
+        # writable C arrays whatever came in: a read-only one (a broadcast scalar t) is
+        # another signature, compiled anew (0.2-0.3 s of a first run)
+        f(np.require(P, float, ("C", "W")), np.require(T, float, ("C", "W")), X, H, b,
+          self.nconst)
         return H.reshape(shape + (n, n)), b.reshape(shape + (n,))
 
     def mass_matrix(self, q, t=0.0) -> np.ndarray:

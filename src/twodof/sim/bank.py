@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from scipy import signal
-
 from ..control.linear import JointSS, as_joint_ss
 from ..errors import TwoDOFError
 from .layout import Control
@@ -50,6 +48,8 @@ def canonical(js: JointSS) -> JointSS:
     if m == 0 or (np.array_equal(A[:-1, 1:], np.eye(m - 1)) and not np.any(A[-1, 1:])
                   and np.array_equal(C[0], np.eye(m)[0])):
         return js
+    from scipy import signal    # ~0.6 s (it imports scipy.stats): a simulate call needs it
+    #                             only for a controller not in this form
     nums = []
     for c in range(4):
         num, den = signal.ss2tf(A, B[:, c:c + 1], C, np.zeros((1, 1)))

@@ -60,12 +60,6 @@ __all__ = ["run_serial", "run_parallel", "NJ"]
 def _solve_free(H, rhs, idx, f, out, M):
     """out = H⁻¹ rhs on the f free joints idx[:f] (Gaussian elimination with partial
     pivoting, closed form for one or two); 0 on locked joints."""
-    if NJ == 2 and f == 2:        # every joint free: constant indices (NJ is compiled in)
-        a, b, c, d = H[0, 0], H[0, 1], H[1, 0], H[1, 1]
-        det = a * d - b * c
-        out[0] = (d * rhs[0] - b * rhs[1]) / det
-        out[1] = (a * rhs[1] - c * rhs[0]) / det
-        return
     if f < NJ:
         for i in range(NJ):
             out[i] = 0.0
@@ -78,8 +72,6 @@ def _solve_free(H, rhs, idx, f, out, M):
         det = a * d - b * c
         out[i0] = (d * rhs[i0] - b * rhs[i1]) / det
         out[i1] = (a * rhs[i1] - c * rhs[i0]) / det
-        return
-    if NJ < 3:                    # pruned at compile time: one or two joints end above
         return
     for a in range(f):
         for c in range(f):
@@ -104,6 +96,24 @@ def _solve_free(H, rhs, idx, f, out, M):
         for cc in range(a + 1, f):
             s -= M[a, cc] * out[idx[cc]]
         out[idx[a]] = s / M[a, a]
+
+
+@njit(cache=True, inline="always")
+def _solve_small(H, rhs, idx, f, out, M):
+    """:func:`_solve_free` of a copy for one or two joints: the closed forms alone."""
+    if f == NJ:                   # every joint free: constant indices (NJ is compiled in)
+        if NJ == 1:
+            out[0] = rhs[0] / H[0, 0]
+            return
+        a, b, c, d = H[0, 0], H[0, 1], H[1, 0], H[1, 1]
+        det = a * d - b * c
+        out[0] = (d * rhs[0] - b * rhs[1]) / det
+        out[1] = (a * rhs[1] - c * rhs[0]) / det
+        return
+    for i in range(NJ):
+        out[i] = 0.0
+    if f == 1:
+        out[idx[0]] = rhs[idx[0]] / H[idx[0], idx[0]]
 
 
 @njit(cache=True, inline="always")
@@ -678,3 +688,36 @@ def run_parallel(plant, ctrl, dr, st, rec, met):
     """As :func:`run_serial`, the batch members spread over numba's threads."""
     for bi in prange(st.x.shape[0]):
         _member(plant, ctrl, dr, st, rec, met, bi)
+
+
+# ------------------------------------------------------------------ what a copy leaves out
+# numba types, lowers and optimizes every branch of an inlined callee, those on FLEXIBLE
+# and NJ too: a rigid copy compiled the cascade, and a two-joint copy the elimination for
+# any number of joints, that it never runs (binding stand-ins made planar2's first compile
+# 1.3 s shorter, min of 4 cold runs). Each copy binds the code it runs; _integrate looks
+# its callees up when it is compiled, after this.
+
+@njit(cache=True, inline="always")
+def _no_cascade(ctrl, dr, wk, xs, dx, t, ri):
+    """A rigid copy's _cascade: never called (the engine refuses mode 2 for a rigid
+    robot)."""
+
+
+@njit(cache=True, inline="always")
+def _no_rigid_friction(wk, xs):
+    """A flexible copy's _rigid_friction: never called (friction acts on its rotors)."""
+
+
+@njit(cache=True, inline="always")
+def _no_rotor_friction(wk, j, v, tm):
+    """A rigid copy's _rotor_friction: never called (it has no rotors)."""
+    return 0.0
+
+
+if FLEXIBLE:
+    _rigid_friction = _no_rigid_friction  # noqa: F811
+else:
+    _cascade = _no_cascade  # noqa: F811
+    _rotor_friction = _no_rotor_friction  # noqa: F811
+if 1 <= NJ <= 2:
+    _solve_free = _solve_small  # noqa: F811

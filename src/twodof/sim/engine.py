@@ -32,6 +32,7 @@ from .friction import FrictionError, no_friction
 from .sensors import SensorError, exact
 from .references import Reference
 from .results import SimResult, finish_metrics
+from ..specialize import settle
 from .specialize import engine_for
 
 __all__ = ["Event", "SimulationError", "SimulationDiverged", "RunPlan", "run",
@@ -331,7 +332,9 @@ def _sampled_reference(plan, n, N, dt, k0=0):
                 from None
         if not np.all(np.isfinite(REF[:, layout.UFF])):
             raise SimulationError("feedforward torques must be finite")
-    REF.setflags(write=False)
+    # writable, as the run-time loop's REF (runtime/rt_core.py) is: a read-only array is
+    # another type, and the loop's plant would compile the RK4 step again instead of
+    # loading the engine's from the cache. The core only reads it.
     return REF
 
 
@@ -396,6 +399,9 @@ def run(plan: RunPlan) -> SimResult:
     phases = _phases(plan.reference, events, plan.duration)
     met, event_labels = _metric_arrays(nb, n, phases, plan, umax)
     runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
+    # a compile of this engine started ahead in a second process (twodof.warm): wait for
+    # it, then load its work from the cache (the batch's run_parallel builds on its RK4)
+    settle(engine, "run_serial" if nb < PARALLEL_MIN else "_integrate")
     FR = _friction_rows(plan, nb, n)
     _segments(plan, runner, (ctrl, st, rec, met), events, REF if whole else None,
               (free, FR, SEN, DL, SEED), nb)
