@@ -10,6 +10,8 @@ import sys
 import tokenize
 from pathlib import Path
 
+import pytest
+
 import twodof
 
 SRC = Path(twodof.__file__).parent
@@ -286,6 +288,7 @@ print(status, *[m for m in ("scipy.signal", "scipy.stats", "matplotlib") if m in
 """
 
 
+@pytest.mark.slow          # a first run of the planar engine compiles it (~15 s)
 def test_twodof_simulate_imports_no_module_its_run_does_not_use(tmp_path):
     """`twodof simulate planar-rigid` (analog controllers, no figure asked for) needs
     neither scipy.signal nor scipy.stats (~0.6 s of imports together) nor matplotlib

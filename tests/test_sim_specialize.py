@@ -5,8 +5,10 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+import twodof
 from twodof import robots
 from twodof import specialize
 from twodof.sim.specialize import engine_for
@@ -119,6 +121,7 @@ def test_each_copy_binds_only_the_code_it_runs():
 def _fresh_engine(tmp_path, monkeypatch):
     """A 1-joint engine module in an empty private cache (nothing of it compiled)."""
     monkeypatch.setenv("TWODOF_CACHE_DIR", str(tmp_path / "c"))
+    monkeypatch.delenv("TWODOF_COMPILE_AHEAD", raising=False)     # conftest turns it off
     monkeypatch.setattr(specialize, "_LOADED", {})
     monkeypatch.setattr(specialize, "on_compile", None)
     return engine_for(robots.load("ch3-plant").kind, flexible=False, n=1)
@@ -169,11 +172,15 @@ def test_a_compile_ahead_is_started_only_where_it_can_help(tmp_path, monkeypatch
     assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])
     monkeypatch.delenv("TWODOF_COMPILE_AHEAD")
     assert _Popen.started == []
+    monkeypatch.setattr(specialize, "_PRIVATE_TMP", specialize.cache_dir())
+    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])      # its own tmp dir
+    monkeypatch.setattr(specialize, "_PRIVATE_TMP", None)
+    assert _Popen.started == []
     assert specialize.ahead(mod, "run_serial", ["-c", "pass"])
     assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])      # one per module
     (argv, kw), = _Popen.started
-    assert argv[1:] == ["-c", "pass"]
-    assert kw["env"]["TWODOF_COMPILE_AHEAD"] == "0"
+    assert argv[1:] == ["-P", "-c", "pass"]
+    assert kw["env"]["TWODOF_COMPILE_AHEAD"] == "0" and kw["start_new_session"]
     assert kw["stdout"] is kw["stderr"] is subprocess.DEVNULL
     specialize._AHEAD.clear()
     _cache_files(mod, "run_serial", ".nbi", ".1.nbc")
@@ -182,8 +189,8 @@ def test_a_compile_ahead_is_started_only_where_it_can_help(tmp_path, monkeypatch
 
 def test_settle_waits_for_the_compile_ahead_until_its_code_is_cached(tmp_path, monkeypatch):
     """settle returns once the function's cache files are there, the process still
-    running (it may compile more), or once the process has ended; at exit a process
-    still running is stopped."""
+    running (it may compile more), or once the process has ended; stop_ahead (at exit)
+    stops and reaps a process still running."""
     mod = _fresh_engine(tmp_path, monkeypatch)
     monkeypatch.setattr(specialize, "_AHEAD", {})
     monkeypatch.setattr(specialize, "_cpus", lambda: 2)
@@ -197,7 +204,7 @@ def test_settle_waits_for_the_compile_ahead_until_its_code_is_cached(tmp_path, m
     proc, _ = specialize._AHEAD[mod.__name__]
     specialize.settle(mod)
     assert specialize.compiled(mod, "_integrate") and proc.poll() is None
-    specialize._stop_ahead()
+    specialize.stop_ahead()
     assert proc.poll() is not None and specialize._AHEAD == {}
     # a process that ends without compiling (it failed): settle returns, this process
     # compiles as it would have without it
@@ -205,3 +212,24 @@ def test_settle_waits_for_the_compile_ahead_until_its_code_is_cached(tmp_path, m
     specialize.settle(mod)
     assert specialize._AHEAD == {} and not specialize.compiled(mod, "run_serial")
     specialize.settle(mod)                     # nothing ahead: returns at once
+
+
+def test_the_process_ahead_imports_this_twodof_not_one_in_the_working_directory(
+        tmp_path, monkeypatch):
+    """`python -m` puts the working directory first on the path: a twodof/ (or numpy.py)
+    planted there would have run as the user in the second process."""
+    mod = _fresh_engine(tmp_path, monkeypatch)
+    monkeypatch.setattr(specialize, "_AHEAD", {})
+    monkeypatch.setattr(specialize, "_cpus", lambda: 2)
+    planted = tmp_path / "work" / "twodof"
+    planted.mkdir(parents=True)
+    (planted / "__init__.py").write_text("raise SystemExit('the planted twodof ran')\n")
+    (planted.parent / "numpy.py").write_text("raise SystemExit('the planted numpy ran')\n")
+    monkeypatch.chdir(planted.parent)
+    seen = tmp_path / "seen"
+    code = (f"import pathlib, numpy, twodof\npathlib.Path({str(seen)!r}).write_text("
+            "twodof.__file__ + ' ' + numpy.__file__)\n")
+    assert specialize.ahead(mod, "run_serial", ["-c", code])
+    specialize.settle(mod)                     # the process ends: nothing is compiled
+    imported = seen.read_text().split()
+    assert imported == [twodof.__file__, np.__file__]

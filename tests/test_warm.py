@@ -27,7 +27,8 @@ print("compiled:", status, " ".join(names))
 
 
 @pytest.mark.slow          # compiles the 1-joint robot's engine and loop from scratch (~25 s)
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a second process needs a CPU")
+@pytest.mark.skipif(len(getattr(os, "sched_getaffinity", lambda _: [0, 1])(0)) < 2,
+                    reason="the second process needs a CPU of its own")
 def test_a_first_run_compiles_the_rk4_step_once_in_the_process_ahead(tmp_path):
     """On empty caches `twodof run` starts the simulation engine's compile in a second
     process; the loop's plant (hold_into) is compiled in this one on top of that engine's
@@ -44,5 +45,6 @@ def test_a_first_run_compiles_the_rk4_step_once_in_the_process_ahead(tmp_path):
     assert status == "0", out.stderr
     assert "hold_into" in compiled and "rt_block" in compiled
     assert "_integrate" not in compiled and "run_serial" not in compiled
-    cached = [p.name for p in (tmp_path / "n").rglob("*.nbi")]
-    assert any("_integrate-" in p for p in cached) and any("run_serial-" in p for p in cached)
+    # the second process compiled it (the loop stops that process once the RK4 step is
+    # there: what it would compile after is no use to a run)
+    assert any("._integrate-" in p.name for p in (tmp_path / "n").rglob("*.nbc"))

@@ -180,10 +180,10 @@ def c2d(num, den, T, method: str = "tustin", prewarp: float | None = None):
         return _substitute(num, m, ns, ds), _substitute(den, m, ns, ds)
     if num.size > den.size:
         raise DesignError(f"method {method!r} needs a proper transfer function")
-    from scipy import signal    # ~0.6 s (it imports scipy.stats): the zoh and impulse
-    #                             methods alone need it, not a simulate call's import
     if method == "matched":
         return _matched(num, den, T)
+    from scipy import signal    # ~0.6 s (it imports scipy.stats): the zoh and impulse
+    #                             methods alone need it, not a simulate call's import
     if method == "zoh":
         nz, dz, _ = signal.cont2discrete((num, den), T, method="zoh")
         return poly.trim(nz[0]), dz

@@ -33,6 +33,7 @@ import atexit
 import hashlib
 import importlib.util
 import os
+import site
 import stat
 import subprocess
 import sys
@@ -43,7 +44,8 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["specialized", "cache_dir", "compiled", "ahead", "settle", "on_compile", "PRUNE_AGE"]
+__all__ = ["specialized", "cache_dir", "compiled", "ahead", "settle", "stop_ahead", "on_compile",
+           "PRUNE_AGE"]
 
 #: called as on_compile(text, done) when a specialized module is about to be compiled (not
 #: found in the cache): the first run of a robot kind takes 10-30 s. `done()` tells
@@ -243,6 +245,7 @@ def compiled(mod, entry: str) -> bool:
 
 #: module name -> (process, entry) of a compile started ahead (:func:`ahead`)
 _AHEAD: dict = {}
+_AT_EXIT: list = []
 
 
 def ahead(mod, entry: str, argv) -> bool:
@@ -252,8 +255,10 @@ def ahead(mod, entry: str, argv) -> bool:
     other compiles, its imports) is done; compiled ahead, that work overlaps it, and the
     result is loaded from the cache. Nothing is started when `mod.entry` is compiled
     already, a process runs for `mod` already, this process may use fewer than two
-    CPUs, or ``TWODOF_COMPILE_AHEAD=0``; the process's output is discarded, and it is
-    stopped when this process exits.
+    CPUs, the cache is this process's own temporary directory (a second process would
+    have another), or ``TWODOF_COMPILE_AHEAD=0``. The process's output is discarded; it
+    runs in a session of its own (a Ctrl-C is the command's, which stops it on its way
+    out, see :func:`stop_ahead`).
 
     Parameters
     ----------
@@ -262,8 +267,10 @@ def ahead(mod, entry: str, argv) -> bool:
     entry : str
         Its function whose compiled code is the goal (its cache files end the wait).
     argv : sequence of str
-        The second process's command line after the interpreter (``python argv``); it
-        inherits the environment (the same caches) with ``TWODOF_COMPILE_AHEAD=0``.
+        The second process's command line after ``python -P`` (the working directory
+        is not on its path: only the twodof this process imported, and the
+        environment's packages, are); it inherits the environment (the same caches)
+        with ``TWODOF_COMPILE_AHEAD=0``.
 
     Returns
     -------
@@ -271,17 +278,26 @@ def ahead(mod, entry: str, argv) -> bool:
         Whether a process was started.
     """
     if (os.environ.get("TWODOF_COMPILE_AHEAD", "1") == "0" or mod.__name__ in _AHEAD
-            or _cpus() < 2 or compiled(mod, entry)):
+            or not sys.executable or _cpus() < 2 or cache_dir() == _PRIVATE_TMP
+            or compiled(mod, entry)):
         return False
+    # the package this process runs, on the path: `python -P` leaves the working
+    # directory out (a twodof/ or numpy.py planted there would run as this user)
+    # directory out (a twodof/ or numpy.py planted there would run as this user); an
+    # installed twodof is found as in this process
+    env = dict(os.environ, TWODOF_COMPILE_AHEAD="0", TWODOF_COMPILE_NOTICES="0")
+    root = str(Path(__file__).resolve().parent.parent)
+    if root not in site.getsitepackages() + [site.getusersitepackages()]:
+        env["PYTHONPATH"] = os.pathsep.join(
+            [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
     try:
-        proc = subprocess.Popen([sys.executable, *argv], stdin=subprocess.DEVNULL,
+        proc = subprocess.Popen([sys.executable, "-P", *argv], stdin=subprocess.DEVNULL,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=dict(os.environ, TWODOF_COMPILE_AHEAD="0",
-                                         TWODOF_COMPILE_NOTICES="0"))
+                                env=env, start_new_session=True)
     except OSError:                   # no process to be had: this one compiles, as before
         return False
-    if not _AHEAD:
-        atexit.register(_stop_ahead)
+    if not _AT_EXIT:
+        _AT_EXIT.append(atexit.register(stop_ahead))
     _AHEAD[mod.__name__] = (proc, entry)
     return True
 
@@ -315,17 +331,30 @@ def settle(mod, entry: str | None = None, poll: float = 0.05) -> None:
         _AHEAD.pop(mod.__name__, None)
 
 
-def _stop_ahead():
-    """At exit: stop the compiles still running ahead (their results would serve no one
-    this run; numba writes its cache files whole, so none is left half written)."""
-    for proc, _ in list(_AHEAD.values()):
+def stop_ahead(mod=None) -> None:
+    """Stop the compiles still running ahead (of `mod`, default: all) and reap them: at
+    exit (their results would serve no one this run), and before a run-time loop's first
+    cycle (a compile would compete with it for the CPUs). numba writes each cache file
+    whole (a temporary file, then a rename), so none is left half written.
+
+    Parameters
+    ----------
+    mod : module, optional
+        A module :func:`specialized` returned.
+    """
+    names = list(_AHEAD) if mod is None else [mod.__name__]
+    for name in names:
+        job = _AHEAD.pop(name, None)
+        if job is None:
+            continue
+        proc = job[0]
         if proc.poll() is None:
             proc.terminate()
             try:
                 proc.wait(5.0)
             except subprocess.TimeoutExpired:
                 proc.kill()
-    _AHEAD.clear()
+                proc.wait()
 
 
 def _cpus() -> int:

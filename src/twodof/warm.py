@@ -148,7 +148,8 @@ def engine_ahead(scenario) -> bool:
     ----------
     scenario : str or path
         A shipped scenario's name or a scenario file, as the command was given it (the
-        second process loads it again, from the same working directory).
+        second process loads it again, from the same working directory); anything else
+        starts nothing.
 
     Returns
     -------
@@ -159,10 +160,14 @@ def engine_ahead(scenario) -> bool:
     ScenarioError, RobotError
         As :func:`plan`.
     """
+    if not isinstance(scenario, (str, os.PathLike)):
+        return False                  # a Scenario object: the second process could not load it
     robot = build_plant(load_scenario(scenario))
     engine = engine_for(robot.kind, bool(robot.FLEXIBLE), robot.n)
-    return specialize.ahead(engine, "run_serial",
-                            ["-m", "twodof.warm", "--engine", str(scenario)])
+    # the goal is the RK4 step both a simulation and the run-time loop build on (the
+    # second process compiles it through run_serial, whose own part is seconds more)
+    return specialize.ahead(engine, "_integrate",
+                            ["-m", "twodof.warm", "--engine", os.fspath(scenario)])
 
 
 def _compile_engine(scenario) -> None:

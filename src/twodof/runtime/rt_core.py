@@ -53,10 +53,10 @@ def hold_work(rows, free, nconst, state, span, FR):
     rec = Rec(0, none, none, none, none, none)
     met = Met(1.0, np.zeros((2, 0), np.int64), np.zeros((2, 0), np.int64), np.zeros((1, n, 6)),
               np.zeros((1, n, 0)), np.zeros((1, n, 0), np.int64), np.full(n, np.inf))
-    # member 0 as a run-time int64 (the literal 0 is a type of its own): the calls of
-    # _new_work and _integrate then have the simulation engine's types, and are loaded
-    # from its cache instead of compiled again (10-15 s of a first run)
-    return (plant, ctrl, REF, st, rec, met, _new_work(plant, st, x.shape[0] - 1))
+    # member 0 as an int64 (the literal 0 is a type of its own): the calls of _new_work
+    # and _integrate then have the simulation engine's types, and are loaded from its
+    # cache instead of compiled again (10-15 s of a first run)
+    return (plant, ctrl, REF, st, rec, met, _new_work(plant, st, np.int64(0)))
 
 
 @njit(cache=True)
@@ -95,7 +95,7 @@ def hold_into(work, u, span):
         _reset(a)
     _reset(wk.sidx)
     dr = Drive(0, t0, dt, nsteps, REF, False)
-    _run_work(plant, ctrl, dr, st, rec, met, wk, st.x.shape[0] - 1)   # member 0 (hold_work)
+    _run_work(plant, ctrl, dr, st, rec, met, wk, np.int64(0))   # not a literal: hold_work
     return True
 
 

@@ -400,8 +400,8 @@ def run(plan: RunPlan) -> SimResult:
     met, event_labels = _metric_arrays(nb, n, phases, plan, umax)
     runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
     # a compile of this engine started ahead in a second process (twodof.warm): wait for
-    # it, then load its work from the cache (the batch's run_parallel builds on its RK4)
-    settle(engine, "run_serial" if nb < PARALLEL_MIN else "_integrate")
+    # it, then load its run_serial from the cache (or compile run_parallel after it)
+    settle(engine, "run_serial")
     FR = _friction_rows(plan, nb, n)
     _segments(plan, runner, (ctrl, st, rec, met), events, REF if whole else None,
               (free, FR, SEN, DL, SEED), nb)
