@@ -19,10 +19,6 @@ def absolute_pythonpath(value: str, cwd: str) -> str:
 # the compile notices ("twodof: compiling ...", on any stream) are off: the tests' checks
 # of stderr are of the error contract's one line (tests/test_cli_faults.py turns them on)
 os.environ["TWODOF_COMPILE_NOTICES"] = "0"
-# no compile in a second process (twodof.warm.engine_ahead) behind the tests' runs: it would
-# keep running into later tests, timing ones among them (tests/test_warm.py and
-# tests/test_sim_specialize.py turn it on)
-os.environ["TWODOF_COMPILE_AHEAD"] = "0"
 
 if os.environ.get("PYTHONPATH"):
     os.environ["PYTHONPATH"] = absolute_pythonpath(os.environ["PYTHONPATH"], os.getcwd())

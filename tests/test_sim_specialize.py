@@ -1,14 +1,11 @@
 """The engine compiled per robot kind from its template (twodof.sim.specialize)."""
 
 import os
-import subprocess
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-import twodof
 from twodof import robots
 from twodof import specialize
 from twodof.sim.specialize import engine_for
@@ -116,12 +113,11 @@ def test_each_copy_binds_only_the_code_it_runs():
     assert four._solve_free is not four._solve_small
 
 
-# ------------------------------------------------------------------ compiled ahead
+# ------------------------------------------------------------------ what is in the cache
 
 def _fresh_engine(tmp_path, monkeypatch):
     """A 1-joint engine module in an empty private cache (nothing of it compiled)."""
     monkeypatch.setenv("TWODOF_CACHE_DIR", str(tmp_path / "c"))
-    monkeypatch.delenv("TWODOF_COMPILE_AHEAD", raising=False)     # conftest turns it off
     monkeypatch.setattr(specialize, "_LOADED", {})
     monkeypatch.setattr(specialize, "on_compile", None)
     return engine_for(robots.load("ch3-plant").kind, flexible=False, n=1)
@@ -146,90 +142,20 @@ def test_compiled_needs_numba_index_and_data_of_the_function(tmp_path, monkeypat
     assert not specialize.compiled(mod, "run_serial")
 
 
-class _Popen:
-    """subprocess.Popen recording its command lines, never started."""
-
-    started = []
-
-    def __init__(self, argv, **kw):
-        self.started.append((argv, kw))
-
-    def poll(self):
-        return 0
-
-
-def test_a_compile_ahead_is_started_only_where_it_can_help(tmp_path, monkeypatch):
-    """No second process when turned off, on one CPU, when the code is cached already,
-    or twice for one module; else one, quiet, that does not start another."""
+def test_a_compile_on_top_of_a_cached_engine_is_announced_once(tmp_path, monkeypatch):
+    """A sweep's run_parallel compiles for ~30 s on an engine whose RK4 step is cached:
+    without its own notice that was the longest silence of a first `twodof reproduce`
+    (35.7 s; bench/first_run.py)."""
     mod = _fresh_engine(tmp_path, monkeypatch)
-    monkeypatch.setattr(specialize.subprocess, "Popen", _Popen)
-    monkeypatch.setattr(specialize, "_AHEAD", {})
-    monkeypatch.setattr(_Popen, "started", [])
-    monkeypatch.setattr(specialize, "_cpus", lambda: 1)
-    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])
-    monkeypatch.setattr(specialize, "_cpus", lambda: 2)
-    monkeypatch.setenv("TWODOF_COMPILE_AHEAD", "0")
-    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])
-    monkeypatch.delenv("TWODOF_COMPILE_AHEAD")
-    assert _Popen.started == []
-    monkeypatch.setattr(specialize, "_PRIVATE_TMP", specialize.cache_dir())
-    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])      # its own tmp dir
-    monkeypatch.setattr(specialize, "_PRIVATE_TMP", None)
-    assert _Popen.started == []
-    assert specialize.ahead(mod, "run_serial", ["-c", "pass"])
-    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])      # one per module
-    (argv, kw), = _Popen.started
-    assert argv[1:] == ["-P", "-c", "pass"]
-    assert kw["env"]["TWODOF_COMPILE_AHEAD"] == "0" and kw["start_new_session"]
-    assert kw["stdout"] is kw["stderr"] is subprocess.DEVNULL
-    specialize._AHEAD.clear()
-    _cache_files(mod, "run_serial", ".nbi", ".1.nbc")
-    assert not specialize.ahead(mod, "run_serial", ["-c", "pass"])      # cached already
-
-
-def test_settle_waits_for_the_compile_ahead_until_its_code_is_cached(tmp_path, monkeypatch):
-    """settle returns once the function's cache files are there, the process still
-    running (it may compile more), or once the process has ended; stop_ahead (at exit)
-    stops and reaps a process still running."""
-    mod = _fresh_engine(tmp_path, monkeypatch)
-    monkeypatch.setattr(specialize, "_AHEAD", {})
-    monkeypatch.setattr(specialize, "_cpus", lambda: 2)
-    where = Path(mod._integrate._cache._cache_path)
-    writes = (f"import pathlib, time\nw = pathlib.Path({str(where)!r})\n"
-              "w.mkdir(parents=True, exist_ok=True)\n"
-              f"(w / '{mod.__name__}._integrate-1.py311.nbi').write_bytes(b'')\n"
-              f"(w / '{mod.__name__}._integrate-1.py311.1.nbc').write_bytes(b'')\n"
-              "time.sleep(600)\n")
-    assert specialize.ahead(mod, "_integrate", ["-c", writes])
-    proc, _ = specialize._AHEAD[mod.__name__]
-    specialize.settle(mod)
-    assert specialize.compiled(mod, "_integrate") and proc.poll() is None
-    specialize.stop_ahead()
-    assert proc.poll() is not None and specialize._AHEAD == {}
-    # a process that ends without compiling (it failed): settle returns, this process
-    # compiles as it would have without it
-    assert specialize.ahead(mod, "run_serial", ["-c", "raise SystemExit(3)"])
-    specialize.settle(mod)
-    assert specialize._AHEAD == {} and not specialize.compiled(mod, "run_serial")
-    specialize.settle(mod)                     # nothing ahead: returns at once
-
-
-def test_the_process_ahead_imports_this_twodof_not_one_in_the_working_directory(
-        tmp_path, monkeypatch):
-    """`python -m` puts the working directory first on the path: a twodof/ (or numpy.py)
-    planted there would have run as the user in the second process."""
-    mod = _fresh_engine(tmp_path, monkeypatch)
-    monkeypatch.setattr(specialize, "_AHEAD", {})
-    monkeypatch.setattr(specialize, "_cpus", lambda: 2)
-    planted = tmp_path / "work" / "twodof"
-    planted.mkdir(parents=True)
-    (planted / "__init__.py").write_text("raise SystemExit('the planted twodof ran')\n")
-    (planted.parent / "numpy.py").write_text("raise SystemExit('the planted numpy ran')\n")
-    monkeypatch.chdir(planted.parent)
-    seen = tmp_path / "seen"
-    code = (f"import pathlib, numpy, twodof\npathlib.Path({str(seen)!r}).write_text("
-            "twodof.__file__ + ' ' + numpy.__file__)\n")
-    assert specialize.ahead(mod, "run_serial", ["-c", code])
-    specialize.settle(mod)                     # the process ends: nothing is compiled
-    imported = seen.read_text().split()
-    assert imported == [twodof.__file__, np.__file__]
+    said = []
+    monkeypatch.setattr(specialize, "on_compile", lambda text, done: said.append((text, done)))
+    monkeypatch.setattr(specialize, "_ANNOUNCED", set())
+    _cache_files(mod, "_integrate", ".nbi", ".1.nbc")
+    specialize.announce(mod, "_integrate", "the RK4 step")          # cached: nothing said
+    specialize.announce(mod, "run_parallel", "the batch engine")
+    specialize.announce(mod, "run_parallel", "the batch engine")
+    assert [t for t, _ in said] == ["compiling the batch engine: first run only, 10-30 s"]
+    done = said[0][1]
+    assert not done()
+    _cache_files(mod, "run_parallel", ".nbi", ".1.nbc")
+    assert done()

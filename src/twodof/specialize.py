@@ -29,13 +29,10 @@ an edit of any is compiled anew.
 
 from __future__ import annotations
 
-import atexit
 import hashlib
 import importlib.util
 import os
-import site
 import stat
-import subprocess
 import sys
 import tempfile
 import threading
@@ -44,8 +41,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["specialized", "cache_dir", "compiled", "ahead", "settle", "stop_ahead", "on_compile",
-           "PRUNE_AGE"]
+__all__ = ["specialized", "cache_dir", "compiled", "announce", "on_compile", "PRUNE_AGE"]
 
 #: called as on_compile(text, done) when a specialized module is about to be compiled (not
 #: found in the cache): the first run of a robot kind takes 10-30 s. `done()` tells
@@ -243,122 +239,28 @@ def compiled(mod, entry: str) -> bool:
     return any(where.glob(f"{stem}*.nbi")) and any(where.glob(f"{stem}*.nbc"))
 
 
-#: module name -> (process, entry) of a compile started ahead (:func:`ahead`)
-_AHEAD: dict = {}
-_AT_EXIT: list = []
+_ANNOUNCED: set = set()
 
 
-def ahead(mod, entry: str, argv) -> bool:
-    """Start compiling `mod` in a second process, for :func:`settle` to wait for.
-
-    A first run waits for the engine's compile (10-30 s) after its own work (the design,
-    other compiles, its imports) is done; compiled ahead, that work overlaps it, and the
-    result is loaded from the cache. Nothing is started when `mod.entry` is compiled
-    already, a process runs for `mod` already, this process may use fewer than two
-    CPUs, the cache is this process's own temporary directory (a second process would
-    have another), or ``TWODOF_COMPILE_AHEAD=0``. The process's output is discarded; it
-    runs in a session of its own (a Ctrl-C is the command's, which stops it on its way
-    out, see :func:`stop_ahead`).
+def announce(mod, entry: str, what: str) -> None:
+    """Tell `on_compile` (the CLI's notice) that `mod.entry` is about to be compiled, when
+    it is neither in the cache nor compiled in this process: a function compiled on top
+    of an engine already cached (a batch's ``run_parallel`` for a sweep, ~30 s) would
+    otherwise compile in silence. Once per function and process.
 
     Parameters
     ----------
     mod : module
         A module :func:`specialized` returned.
     entry : str
-        Its function whose compiled code is the goal (its cache files end the wait).
-    argv : sequence of str
-        The second process's command line after ``python -P`` (the working directory
-        is not on its path: only the twodof this process imported, and the
-        environment's packages, are); it inherits the environment (the same caches)
-        with ``TWODOF_COMPILE_AHEAD=0``.
-
-    Returns
-    -------
-    bool
-        Whether a process was started.
+        The name of the numba function about to be called.
+    what : str
+        Words for the notice ("the batch engine for scara4 (4 rigid joints)").
     """
-    if (os.environ.get("TWODOF_COMPILE_AHEAD", "1") == "0" or mod.__name__ in _AHEAD
-            or not sys.executable or _cpus() < 2 or cache_dir() == _PRIVATE_TMP
-            or compiled(mod, entry)):
-        return False
-    # the package this process runs, on the path: `python -P` leaves the working
-    # directory out (a twodof/ or numpy.py planted there would run as this user)
-    # directory out (a twodof/ or numpy.py planted there would run as this user); an
-    # installed twodof is found as in this process
-    env = dict(os.environ, TWODOF_COMPILE_AHEAD="0", TWODOF_COMPILE_NOTICES="0")
-    root = str(Path(__file__).resolve().parent.parent)
-    if root not in site.getsitepackages() + [site.getusersitepackages()]:
-        env["PYTHONPATH"] = os.pathsep.join(
-            [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
-    try:
-        proc = subprocess.Popen([sys.executable, "-P", *argv], stdin=subprocess.DEVNULL,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=env, start_new_session=True)
-    except OSError:                   # no process to be had: this one compiles, as before
-        return False
-    if not _AT_EXIT:
-        _AT_EXIT.append(atexit.register(stop_ahead))
-    _AHEAD[mod.__name__] = (proc, entry)
-    return True
-
-
-def settle(mod, entry: str | None = None, poll: float = 0.05) -> None:
-    """Before this process compiles code of `mod`: wait while a process started by
-    :func:`ahead` compiles it.
-
-    The wait ends when `mod.entry` is in the cache or the process has ended; then,
-    whatever its outcome, this process loads or compiles as it would have without it.
-    Nothing to wait for: returns at once.
-
-    Parameters
-    ----------
-    mod : module
-        A module :func:`specialized` returned.
-    entry : str, optional
-        The function this process is about to call (default: the one `ahead` was
-        given).
-    poll : float
-        Seconds between two looks at the cache.
-    """
-    job = _AHEAD.get(mod.__name__)
-    if job is None:
+    key = (mod.__name__, entry)
+    if on_compile is None or key in _ANNOUNCED:
         return
-    proc, default = job
-    entry = entry or default
-    while proc.poll() is None and not compiled(mod, entry):
-        time.sleep(poll)
-    if proc.poll() is not None:
-        _AHEAD.pop(mod.__name__, None)
-
-
-def stop_ahead(mod=None) -> None:
-    """Stop the compiles still running ahead (of `mod`, default: all) and reap them: at
-    exit (their results would serve no one this run), and before a run-time loop's first
-    cycle (a compile would compete with it for the CPUs). numba writes each cache file
-    whole (a temporary file, then a rename), so none is left half written.
-
-    Parameters
-    ----------
-    mod : module, optional
-        A module :func:`specialized` returned.
-    """
-    names = list(_AHEAD) if mod is None else [mod.__name__]
-    for name in names:
-        job = _AHEAD.pop(name, None)
-        if job is None:
-            continue
-        proc = job[0]
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(5.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-
-
-def _cpus() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
+    _ANNOUNCED.add(key)
+    if getattr(mod, entry).signatures or compiled(mod, entry):
+        return
+    on_compile(f"compiling {what}: first run only, 10-30 s", lambda: compiled(mod, entry))

@@ -6,27 +6,19 @@ disk; that first use takes 10-60 s. :func:`warm` makes each one a scenario needs
 running the scenario for a few steps with each of its controllers (and, for per-joint
 controllers, a few cycles of the run-time loop), one process per engine, so that two
 engines compile side by side on two cores.
-
-:func:`engine_ahead` is the same inside one command: the simulation engine compiles in
-a second process (``python -m twodof.warm --engine SCENARIO``) while the command
-designs its controllers and compiles the rest.
 """
 
 from __future__ import annotations
 
 import os
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-from . import specialize
 from .control import kinds
 from .runtime.run import prepare_run
-from .sim.engine import simulate_system
 from .sim.scenario import build_plant, load_scenario, simulate
-from .sim.specialize import engine_for
 
-__all__ = ["plan", "warm", "warm_one", "engine_ahead"]
+__all__ = ["plan", "warm", "warm_one"]
 
 
 def plan(scenarios) -> list:
@@ -135,51 +127,3 @@ def warm(scenarios, jobs: int | None = None, progress=None) -> list:
             if progress is not None:
                 progress(len(out), len(todo), futures[f], out[-1][1])
     return out
-
-
-def engine_ahead(scenario) -> bool:
-    """Start compiling the simulation engine of `scenario`'s robot in a second process
-    (:func:`twodof.specialize.ahead`: only when it is not in the cache and this process
-    may use two CPUs or more); the engine's callers wait for it
-    (:func:`twodof.specialize.settle`) before they would compile it themselves. Returns
-    whether a process was started.
-
-    Parameters
-    ----------
-    scenario : str or path
-        A shipped scenario's name or a scenario file, as the command was given it (the
-        second process loads it again, from the same working directory); anything else
-        starts nothing.
-
-    Returns
-    -------
-    bool
-
-    Raises
-    ------
-    ScenarioError, RobotError
-        As :func:`plan`.
-    """
-    if not isinstance(scenario, (str, os.PathLike)):
-        return False                  # a Scenario object: the second process could not load it
-    robot = build_plant(load_scenario(scenario))
-    engine = engine_for(robot.kind, bool(robot.FLEXIBLE), robot.n)
-    # the goal is the RK4 step both a simulation and the run-time loop build on (the
-    # second process compiles it through run_serial, whose own part is seconds more)
-    return specialize.ahead(engine, "_integrate",
-                            ["-m", "twodof.warm", "--engine", os.fspath(scenario)])
-
-
-def _compile_engine(scenario) -> None:
-    """The second process of :func:`engine_ahead`: two steps of `scenario`'s robot in
-    open loop from rest at zero (no design: the engine's types are those of any run)."""
-    scn = load_scenario(scenario)
-    simulate_system(build_plant(scn), None, scn.reference, duration=2 * scn.dt, dt=scn.dt,
-                    start="zero", metrics_only=True, on_diverge="mark")
-
-
-if __name__ == "__main__":            # the process engine_ahead starts
-    if sys.argv[1:2] == ["--engine"] and len(sys.argv) == 3:
-        _compile_engine(sys.argv[2])
-    else:
-        sys.exit("usage: python -m twodof.warm --engine SCENARIO (started by engine_ahead)")

@@ -141,7 +141,6 @@ def _prepare(args):
     from ..runtime import realtime
     from ..runtime.run import prepare_run, safety_policy
     from ..sim.scenario import load_scenario
-    from ..warm import engine_ahead
     scn = load_scenario(args.scenario)
     if args.controller not in scn.controllers:
         raise CLIError(f"--controller: {scn.origin} has no controller {args.controller!r} (it "
@@ -162,10 +161,6 @@ def _prepare(args):
     if args.max_misses is not None and args.max_misses < 0:
         raise CLIError(f"--max-misses must be >= 0, got {args.max_misses}")
     policy = safety_policy(scn, action=args.safe_action, misses=args.max_misses)
-    # a first run: the simulated robot's engine compiles in a second process while this one
-    # designs the controllers and compiles the loop's other parts (~6 s sooner to the
-    # first cycle; simulate's own work before its engine is too short to gain)
-    engine_ahead(args.scenario)
     loop, scn = prepare_run(scn, rate=args.rate, controller=args.controller, log=log)
     loop.keep = False                    # the streamed log is the record
     return loop, policy, duration, log, scn

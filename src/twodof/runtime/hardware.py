@@ -31,7 +31,7 @@ from ..sim import layout
 from ..sim.friction import FrictionError, no_friction
 from ..sim.sensors import SensorError
 from ..sim.specialize import engine_for
-from ..specialize import settle, specialized, stop_ahead
+from ..specialize import specialized
 from .rt_layout import RT_PERIOD, RT_TEV, RT_THW
 
 __all__ = ["JointState", "HardwareInterface", "SimulatedRobot", "HardwareError"]
@@ -291,13 +291,6 @@ class SimulatedRobot:
             self._work = self._rt.hold_work((p.P, p.K, p.J, p.TD), p.free, p.nconst,
                                                 (self._x, self._uhold, self._status),
                                                 self._span(0.0), p.FR)
-            # hold_into builds on the engine's RK4 step: a compile of it started ahead
-            # (twodof.warm.engine_ahead) is waited for, then loaded from the cache; the
-            # rest of that compile (run_serial) is no use to the loop, and would compete
-            # with its cycles for the CPUs
-            engine = engine_for(self.robot.kind, bool(self.robot.FLEXIBLE), self.robot.n)
-            settle(engine, "_integrate")
-            stop_ahead(engine)
             self._hold_into = entry(self._rt.hold_into,
                                     (self._work, self._u0, self._span(0.0)))
         return self._work

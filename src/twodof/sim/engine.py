@@ -32,7 +32,7 @@ from .friction import FrictionError, no_friction
 from .sensors import SensorError, exact
 from .references import Reference
 from .results import SimResult, finish_metrics
-from ..specialize import settle
+from ..specialize import announce
 from .specialize import engine_for
 
 __all__ = ["Event", "SimulationError", "SimulationDiverged", "RunPlan", "run",
@@ -399,9 +399,9 @@ def run(plan: RunPlan) -> SimResult:
     phases = _phases(plan.reference, events, plan.duration)
     met, event_labels = _metric_arrays(nb, n, phases, plan, umax)
     runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
-    # a compile of this engine started ahead in a second process (twodof.warm): wait for
-    # it, then load its run_serial from the cache (or compile run_parallel after it)
-    settle(engine, "run_serial")
+    if runner is engine.run_parallel:
+        announce(engine, "run_parallel", f"the batch engine for {robot.kind.name} ({n} "
+                 f"{'flexible' if flexible else 'rigid'} joints)")
     FR = _friction_rows(plan, nb, n)
     _segments(plan, runner, (ctrl, st, rec, met), events, REF if whole else None,
               (free, FR, SEN, DL, SEED), nb)
