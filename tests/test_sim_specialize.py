@@ -52,6 +52,7 @@ def test_a_first_compile_is_announced_once_and_a_cached_engine_is_not(tmp_path, 
     """The CLI prints the notice: the first run of a kind compiles for 10-30 s."""
     monkeypatch.setenv("TWODOF_CACHE_DIR", str(tmp_path / "c"))
     monkeypatch.setattr(specialize, "_LOADED", {})
+    monkeypatch.setattr(specialize, "_ANNOUNCED", set())
     said = []
     monkeypatch.setattr(specialize, "on_compile", lambda text, done: said.append(text))
     robot = robots.load("ch3-plant")
@@ -60,12 +61,15 @@ def test_a_first_compile_is_announced_once_and_a_cached_engine_is_not(tmp_path, 
     assert len(said) == 1 and "ch3-plant" in said[0] and "first run only" in said[0]
     assert "the robot's dynamics" in said[0]
     mod = engine_for(kind, flexible=False, n=1)
-    assert len(said) == 2 and "1 rigid joint)" in said[1] and "simulation engine" in said[1]
+    assert len(said) == 1, "the engine is announced at its runner's first call"
     import twodof
     twodof.simulate("ch3-example", "pd", duration=6.0)   # compiles and caches it
+    assert len(said) == 2 and "1 rigid joint)" in said[1] and "simulation engine" in said[1]
     monkeypatch.setattr(specialize, "_LOADED", {})
+    monkeypatch.setattr(specialize, "_ANNOUNCED", set())
     engine_for(kind, flexible=False, n=1)
     robot.gravity([0.0])
+    twodof.simulate("ch3-example", "pd", duration=6.0)
     assert len(said) == 2, "a cached engine is announced again"
     assert mod.__file__
 
@@ -152,9 +156,10 @@ def test_a_compile_on_top_of_a_cached_engine_is_announced_once(tmp_path, monkeyp
     monkeypatch.setattr(specialize, "_ANNOUNCED", set())
     _cache_files(mod, "_integrate", ".nbi", ".1.nbc")
     specialize.announce(mod, "_integrate", "the RK4 step")          # cached: nothing said
+    specialize.announce(mod, "run_parallel")
     specialize.announce(mod, "run_parallel", "the batch engine")
-    specialize.announce(mod, "run_parallel", "the batch engine")
-    assert [t for t, _ in said] == ["compiling the batch engine: first run only, 10-30 s"]
+    assert [t for t, _ in said] == ["compiling the simulation engine for ch3-plant (1 rigid "
+                                    "joint): first run only, 10-30 s"]
     done = said[0][1]
     assert not done()
     _cache_files(mod, "run_parallel", ".nbi", ".1.nbc")

@@ -144,7 +144,7 @@ def _digest_of(paths) -> str:
     return h.hexdigest()[:16]
 
 
-def specialized(template: Path, kind, *, role: str, entry: str, flexible: bool = False,
+def specialized(template: Path, kind, *, role: str, entry: str | None, flexible: bool = False,
                 n: int = 0, depends=(), modules: dict | None = None, what: str = ""):
     """The module compiled from `template` for robot kind `kind` (its ``prepare`` and
     ``dynamics`` in place of the template's ``SPECIALIZE`` imports), `flexible` plant
@@ -158,9 +158,10 @@ def specialized(template: Path, kind, *, role: str, entry: str, flexible: bool =
         The robot kind whose functions are put in.
     role : str
         Name part of the generated module (``engine``, ``terms``, ``rt``).
-    entry : str
+    entry : str or None
         A function of the template whose compiled code in numba's cache tells that
-        this copy was compiled before (else `on_compile` is told).
+        this copy was compiled before (else `on_compile` is told); None: the callers
+        tell it of the function they call (:func:`announce`).
     flexible : bool
         The flexible-joint plant form.
     n : int
@@ -205,11 +206,11 @@ def specialized(template: Path, kind, *, role: str, entry: str, flexible: bool =
         sys.modules[name] = mod
         spec.loader.exec_module(mod)
         _LOADED[key] = mod
-        if on_compile is not None and not compiled(mod, entry):
-            form = "flexible" if flexible else "rigid"
-            joints = f"{n} {form} joint{'' if n == 1 else 's'}" if n else f"{form} joints"
-            on_compile(f"compiling {what or role} for {kind.name} ({joints}): first run "
-                       "only, 10-30 s", lambda: compiled(mod, entry))
+        form = "flexible" if flexible else "rigid"
+        joints = f"{n} {form} joint{'' if n == 1 else 's'}" if n else f"{form} joints"
+        _LABELS[name] = f"{what or role} for {kind.name} ({joints})"
+        if entry is not None:
+            announce(mod, entry)
         return mod
 
 
@@ -240,13 +241,17 @@ def compiled(mod, entry: str) -> bool:
 
 
 _ANNOUNCED: set = set()
+#: generated module name -> its words in a notice ("the simulation engine for planar2 (2
+#: rigid joints)")
+_LABELS: dict = {}
 
 
-def announce(mod, entry: str, what: str) -> None:
+def announce(mod, entry: str, what: str | None = None) -> None:
     """Tell `on_compile` (the CLI's notice) that `mod.entry` is about to be compiled, when
-    it is neither in the cache nor compiled in this process: a function compiled on top
-    of an engine already cached (a batch's ``run_parallel`` for a sweep, ~30 s) would
-    otherwise compile in silence. Once per function and process.
+    it is neither in the cache nor compiled in this process; once per function and
+    process. The notice lasts until that function is in the cache: the engine's runner,
+    not its RK4 step alone, so that the runner's own compile (seconds more; a sweep's
+    ``run_parallel`` on a cached engine, ~30 s) is not a silence.
 
     Parameters
     ----------
@@ -254,8 +259,9 @@ def announce(mod, entry: str, what: str) -> None:
         A module :func:`specialized` returned.
     entry : str
         The name of the numba function about to be called.
-    what : str
-        Words for the notice ("the batch engine for scara4 (4 rigid joints)").
+    what : str, optional
+        Words for the notice (default: the module's, "the simulation engine for
+        planar2 (2 rigid joints)").
     """
     key = (mod.__name__, entry)
     if on_compile is None or key in _ANNOUNCED:
@@ -263,4 +269,5 @@ def announce(mod, entry: str, what: str) -> None:
     _ANNOUNCED.add(key)
     if getattr(mod, entry).signatures or compiled(mod, entry):
         return
+    what = what or _LABELS.get(mod.__name__, mod.__name__)
     on_compile(f"compiling {what}: first run only, 10-30 s", lambda: compiled(mod, entry))

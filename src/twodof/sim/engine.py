@@ -399,9 +399,8 @@ def run(plan: RunPlan) -> SimResult:
     phases = _phases(plan.reference, events, plan.duration)
     met, event_labels = _metric_arrays(nb, n, phases, plan, umax)
     runner = engine.run_parallel if nb >= PARALLEL_MIN else engine.run_serial
-    if runner is engine.run_parallel:
-        announce(engine, "run_parallel", f"the batch engine for {robot.kind.name} ({n} "
-                 f"{'flexible' if flexible else 'rigid'} joints)")
+    # the first run's notice, until this runner is in the cache
+    announce(engine, "run_parallel" if nb >= PARALLEL_MIN else "run_serial")
     FR = _friction_rows(plan, nb, n)
     _segments(plan, runner, (ctrl, st, rec, met), events, REF if whole else None,
               (free, FR, SEN, DL, SEED), nb)

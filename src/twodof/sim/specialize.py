@@ -39,5 +39,5 @@ def engine_for(kind: RobotKind, flexible: bool = False, n: int = 0):
         The engine, with ``run_serial`` and ``run_parallel`` (one call integrates one
         segment of a run, :func:`twodof.sim.core.run_serial`).
     """
-    return specialized(_TEMPLATE, kind, role="engine", entry="_integrate",
+    return specialized(_TEMPLATE, kind, role="engine", entry=None,
                        flexible=flexible, n=n, what="the simulation engine")
