@@ -1,9 +1,12 @@
 """The engine compiled per robot kind from its template (twodof.sim.specialize)."""
 
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from twodof import robots
@@ -164,3 +167,65 @@ def test_a_compile_on_top_of_a_cached_engine_is_announced_once(tmp_path, monkeyp
     assert not done()
     _cache_files(mod, "run_parallel", ".nbi", ".1.nbc")
     assert done()
+
+
+# ------------------------------------------------------------------ one set of types
+
+def test_every_run_of_an_engine_passes_it_the_same_types(monkeypatch):
+    """A read-only array is another numba type, so another compile of the whole engine
+    (20 s of a first reproduce: the flexible robot's cascade passed read-only K and J of
+    its nominal model, its per-joint controllers writable ones). The cascade, per-joint
+    controllers, a digital loop and a batch all pass one set of types."""
+    import numba
+    import twodof
+    from twodof.sim.scenario import build_plant, load_scenario
+    scn = load_scenario("planar-flexible")
+    robot = build_plant(scn)
+    eng = engine_for(robot.kind, True, robot.n)
+    seen = {}
+    for name in ("run_serial", "run_parallel"):
+        real = getattr(eng, name)
+
+        def spy(*args, _real=real, _name=name):
+            seen.setdefault(_name, set()).add(tuple(numba.typeof(a) for a in args))
+            return _real(*args)
+        monkeypatch.setattr(eng, name, spy)
+    for entry in scn.controllers:
+        twodof.simulate(scn, entry, metrics_only=True, on_diverge="mark")
+    twodof.simulate(scn, "pd", metrics_only=True, on_diverge="mark",
+                    params={"m1": np.linspace(0.9, 1.1, 64) * robot.rigid.params["m1"]})
+    assert len(seen["run_serial"]) == 1 and len(seen["run_parallel"]) == 1
+    assert seen["run_serial"] == seen["run_parallel"]
+
+
+BATCH_AFTER_SERIAL = """
+import numpy as np
+from numba.core import event
+import twodof
+names = []
+class Compiles(event.Listener):          # a function loaded from the cache is no compile
+    def on_start(self, e):
+        d = str(e.data.get("dispatcher", "")) if e.data else ""
+        names.append(d[d.find("function ") + 9:].split(" ")[0])
+    def on_end(self, e):
+        pass
+event.register("numba:compile", Compiles())
+twodof.simulate("ch3-example", "pd")
+twodof.simulate("ch3-example", "pd", params={"wa": np.linspace(2.9, 3.1, 64)}, metrics_only=True)
+print("compiled:", *names)
+"""
+
+
+@pytest.mark.slow          # compiles the 1-joint robot's engine, serial and batch (~20 s)
+def test_a_batch_builds_on_the_rk4_step_a_single_run_compiled(tmp_path):
+    """run_parallel passes prange's unsigned index to the member's integration: as it
+    was, a batch compiled _integrate and _new_work a second time (10-16 s per robot kind
+    of a first reproduce); as int64 they are run_serial's."""
+    env = dict(os.environ, TWODOF_CACHE_DIR=str(tmp_path / "c"),
+               NUMBA_CACHE_DIR=str(tmp_path / "n"))
+    out = subprocess.run([sys.executable, "-c", BATCH_AFTER_SERIAL], env=env, cwd=tmp_path,
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr
+    compiled = out.stdout.split("compiled:")[-1].split()
+    assert "run_serial" in compiled and "run_parallel" in compiled
+    assert compiled.count("_integrate") == 1 and compiled.count("_new_work") == 1

@@ -607,5 +607,6 @@ _fill_doc(RigidRobot)
 
 
 def _rows(P, nb):
-    """Rows of P (one, or one per batch member) as nb contiguous rows."""
-    return np.ascontiguousarray(np.broadcast_to(P, (nb, P.shape[-1])), dtype=float)
+    """Rows of P (one, or one per batch member) as nb contiguous rows, a new writable array
+    (a read-only one, as a broadcast view is, is another type to the compiled engine)."""
+    return np.array(np.broadcast_to(P, (nb, P.shape[-1])), dtype=float, order="C")

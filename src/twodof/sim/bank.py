@@ -216,9 +216,11 @@ def control_for(robot, controllers, free, umax, dt, error):
         if nominal.batch_shape:
             raise error("the cascade's nominal model must be a single robot")
         Pn = np.ascontiguousarray(nominal.rigid.param_matrix(()), dtype=float)
+        # new writable arrays (the robot's are read-only): the per-joint Control's Kn, Jn
+        # are writable, and a read-only one is another type, another compile of the engine
         ctrl = Control(2, 0, bool(need), *pack_banks(link, rotor), umax, Pn,
-                       np.ascontiguousarray(nominal.K, dtype=float),
-                       np.ascontiguousarray(nominal.J, dtype=float))
+                       np.array(nominal.K, dtype=float, order="C"),
+                       np.array(nominal.J, dtype=float, order="C"))
         return ctrl, {"T": None, "mode": "cascade", "zd_dot_needed": bool(need)}
     try:
         count = len(controllers)

@@ -687,7 +687,9 @@ def run_serial(plant, ctrl, dr, st, rec, met):
 def run_parallel(plant, ctrl, dr, st, rec, met):
     """As :func:`run_serial`, the batch members spread over numba's threads."""
     for bi in prange(st.x.shape[0]):
-        _member(plant, ctrl, dr, st, rec, met, bi)
+        # prange's index is unsigned: as int64, _integrate and _new_work are those of
+        # run_serial (compiled once, or loaded from its cache) instead of a second copy
+        _member(plant, ctrl, dr, st, rec, met, np.int64(bi))
 
 
 # ------------------------------------------------------------------ what a copy leaves out
