@@ -1,10 +1,7 @@
 """The run-time loop of appendix C (twodof.runtime): against the engine, bumpless
 switching, whole coefficient updates from another thread, logs, Ctrl-C."""
 
-import os
 import re
-import subprocess
-import sys
 import threading
 import time
 
@@ -12,6 +9,7 @@ import numpy as np
 import pytest
 import scipy.io
 
+from compile_events import compiled_in
 from twodof import robots
 from twodof.cli import main
 from twodof.control.digital import Coefficients, Digital2DOF
@@ -314,26 +312,12 @@ def test_a_simulated_robot_refuses_initial_states_of_the_wrong_length(kw, messag
         SimulatedRobot(robots.load("planar2", "nominal"), 1e-3, **kw)
 
 
-HOLD_AFTER_SIMULATE = """
-import sys
-from numba.core import event
-import twodof
+#: a simulation compiles the robot's engine; then one period of the simulated hardware
+SIMULATE = 'import twodof\ntwodof.simulate("ch3-example", "pd")\n'
+HOLD = """
 from twodof.runtime import SimulatedRobot
 from twodof.sim.scenario import build_plant, load_scenario
-if sys.argv[1] == "simulate":
-    twodof.simulate("ch3-example", "pd")
-    raise SystemExit
-names = []
-class Compiles(event.Listener):          # a function loaded from the cache is no compile
-    def on_start(self, e):
-        d = str(e.data.get("dispatcher", "")) if e.data else ""
-        names.append(d[d.find("function ") + 9:].split(" ")[0])
-    def on_end(self, e):
-        pass
-event.register("numba:compile", Compiles())
-hw = SimulatedRobot(build_plant(load_scenario("ch3-example")), 0.001)
-hw.write_command([0.5])
-print("compiled:", *names)
+SimulatedRobot(build_plant(load_scenario("ch3-example")), 0.001).write_command([0.5])
 """
 
 
@@ -344,12 +328,6 @@ def test_the_simulated_robot_builds_on_the_engines_compiled_rk4_step(tmp_path):
     (_integrate) or its work arrays (_new_work) again: the loop's calls have the engine's
     types (a writable reference, the member index an int64, not the literal 0). A first
     `twodof run` after a first `twodof simulate` took 15 s longer before."""
-    env = dict(os.environ, TWODOF_CACHE_DIR=str(tmp_path / "c"),
-               NUMBA_CACHE_DIR=str(tmp_path / "n"))
-    for step in ("simulate", "hold"):
-        out = subprocess.run([sys.executable, "-c", HOLD_AFTER_SIMULATE, step], env=env,
-                             cwd=tmp_path, capture_output=True, text=True, timeout=900)
-        assert out.returncode == 0, out.stderr
-    compiled = out.stdout.split("compiled:")[-1].split()
+    compiled = compiled_in([SIMULATE, HOLD], tmp_path)
     assert "hold_into" in compiled and "hold_work" in compiled
     assert "_integrate" not in compiled and "_new_work" not in compiled

@@ -1,14 +1,13 @@
 """The engine compiled per robot kind from its template (twodof.sim.specialize)."""
 
 import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from compile_events import compiled_in
 from twodof import robots
 from twodof import specialize
 from twodof.sim.specialize import engine_for
@@ -198,21 +197,12 @@ def test_every_run_of_an_engine_passes_it_the_same_types(monkeypatch):
     assert seen["run_serial"] == seen["run_parallel"]
 
 
+#: a single run, then a batch of 64 (run_parallel) of the same robot, in one process
 BATCH_AFTER_SERIAL = """
 import numpy as np
-from numba.core import event
 import twodof
-names = []
-class Compiles(event.Listener):          # a function loaded from the cache is no compile
-    def on_start(self, e):
-        d = str(e.data.get("dispatcher", "")) if e.data else ""
-        names.append(d[d.find("function ") + 9:].split(" ")[0])
-    def on_end(self, e):
-        pass
-event.register("numba:compile", Compiles())
 twodof.simulate("ch3-example", "pd")
 twodof.simulate("ch3-example", "pd", params={"wa": np.linspace(2.9, 3.1, 64)}, metrics_only=True)
-print("compiled:", *names)
 """
 
 
@@ -221,11 +211,6 @@ def test_a_batch_builds_on_the_rk4_step_a_single_run_compiled(tmp_path):
     """run_parallel passes prange's unsigned index to the member's integration: as it
     was, a batch compiled _integrate and _new_work a second time (10-16 s per robot kind
     of a first reproduce); as int64 they are run_serial's."""
-    env = dict(os.environ, TWODOF_CACHE_DIR=str(tmp_path / "c"),
-               NUMBA_CACHE_DIR=str(tmp_path / "n"))
-    out = subprocess.run([sys.executable, "-c", BATCH_AFTER_SERIAL], env=env, cwd=tmp_path,
-                         capture_output=True, text=True, timeout=900)
-    assert out.returncode == 0, out.stderr
-    compiled = out.stdout.split("compiled:")[-1].split()
+    compiled = compiled_in([BATCH_AFTER_SERIAL], tmp_path)
     assert "run_serial" in compiled and "run_parallel" in compiled
     assert compiled.count("_integrate") == 1 and compiled.count("_new_work") == 1
