@@ -292,3 +292,15 @@ def test_bad_coefficients_are_named():
             Coefficients.of([1], [1], [1], T))
     with pytest.raises(DesignError, match="improper"):
         DigitalController(h=[1, 2, 3], q=[1], k=[1, 2], T=T)
+
+
+@pytest.mark.parametrize("Ki, Kd", [(0.0, -0.1), (-1.0, 1.0), (float("nan"), 1.0),
+                                    (1.0, float("inf")),
+                                    (1.0, -3 * 1e-3 * 100.0)])   # Kd = -N T Kp: beta's 1/0
+def test_a_digital_pid_refuses_negative_or_non_finite_gains(Ki, Kd):
+    """Kd < 0 put the derivative filter's pole beta = Td/(Td + N T) anywhere (at Kd = -N T
+    Kp a ZeroDivisionError), Ki < 0 made an integral that drives the error up; both were
+    accepted at construction."""
+    with pytest.raises(DesignError, match="Ki >= 0 and Kd >= 0"):
+        DigitalPID(100.0, Ki, Kd, 3.0, 1e-3)
+    DigitalPID(100.0, 0.0, 0.0, 3.0, 1e-3)          # P alone stays a PID of (B.6)

@@ -207,3 +207,11 @@ def test_to_text_writes_terms_highest_first_and_leaves_zero_terms_out():
     assert poly.to_text([-1, 0, 2.5], "z") == "-z^2 + 2.5"
     assert poly.to_text([0.0]) == "0" and poly.to_text([7.0]) == "7"
     assert poly.to_text([1 / 3, 1], digits=3) == "0.333 s + 1"
+
+
+@pytest.mark.parametrize("p", [[0.0], [0.0, 0.0], [], [np.nan, 1.0], [1.0, np.inf]])
+def test_monic_refuses_the_zero_polynomial_and_coefficients_not_finite(p):
+    """The zero polynomial has no leading coefficient: monic divided by it and gave NaN."""
+    with pytest.raises(PolynomialError, match="monic"):
+        poly.monic(p)
+    assert poly.monic([0.0, 2.0, 4.0]).tolist() == [1.0, 2.0]

@@ -505,15 +505,21 @@ def pid_b6(Kp: float, Ki: float, Kd: float, N: float, T: float):
     Raises
     ------
     DesignError
-        `T` is not a finite number > 0 up to :data:`T_MAX`, or Kp <= 0 or N <= 0.
+        `T` is not a finite number > 0 up to :data:`T_MAX`, Kp <= 0 or N <= 0, Ki < 0 or
+        Kd < 0, or a gain that is not finite.
 
     References
     ----------
     Bisso (1999), (B.5)–(B.8); Chen (1993).
     """
     T = check_T(T)
-    if not (Kp > 0 and N > 0):
+    if not (Kp > 0 and N > 0 and math.isfinite(Kp) and math.isfinite(N)):
         raise DesignError(f"digital PID needs Kp > 0 and N > 0, got Kp = {Kp}, N = {N}")
+    # a negative Kd put the filter's pole β = Td/(Td + N T) anywhere (Kd = -N T Kp: a
+    # division by zero), a negative Ki an integral that pushes the error up
+    if not (Ki >= 0 and Kd >= 0 and math.isfinite(Ki) and math.isfinite(Kd)):
+        raise DesignError(f"digital PID needs finite Ki >= 0 and Kd >= 0, got Ki = {Ki}, "
+                          f"Kd = {Kd}")
     Td = Kd / Kp
     beta = Td / (Td + N * T)
     gamma = N * beta

@@ -272,8 +272,18 @@ def monic(p) -> np.ndarray:
     -------
     ndarray
         The monic polynomial (leading coefficient 1).
+
+    Raises
+    ------
+    PolynomialError
+        The zero polynomial (no leading coefficient to divide by: it gave NaN), or a
+        coefficient that is not finite.
     """
     p = trim(p)
+    if not np.all(np.isfinite(p)):
+        raise PolynomialError(f"monic: coefficients must be finite, got {p.tolist()}")
+    if p[0] == 0.0:
+        raise PolynomialError("monic: the zero polynomial has no leading coefficient")
     return p / p[0]
 
 

@@ -559,9 +559,9 @@ class DigitalPID(_Base):
     Kp : float
         Proportional gain, N m/rad (N/m for a prismatic joint), > 0.
     Ki : float
-        Integral gain, N m/(rad s).
+        Integral gain, N m/(rad s), >= 0.
     Kd : float
-        Derivative gain, N m s/rad.
+        Derivative gain, N m s/rad, >= 0.
     N : float
         The derivative filter's N of (B.5), > 0.
     T : float
@@ -580,8 +580,8 @@ class DigitalPID(_Base):
     Raises
     ------
     DesignError
-        Kp <= 0, N <= 0, a `T` that :func:`twodof.discrete.check_T` refuses, or a
-        `umax` that is not > 0.
+        Kp <= 0, N <= 0, Ki < 0 or Kd < 0 (or a gain not finite), a `T` that
+        :func:`twodof.discrete.check_T` refuses, or a `umax` that is not > 0.
 
     References
     ----------
