@@ -279,9 +279,10 @@ def monic(p) -> np.ndarray:
         The zero polynomial (no leading coefficient to divide by: it gave NaN), or a
         coefficient that is not finite.
     """
-    p = trim(p)
-    if not np.all(np.isfinite(p)):
+    p = np.atleast_1d(np.asarray(p, dtype=float))
+    if not np.all(np.isfinite(p)):      # before trim: its threshold of inf is a NaN warning
         raise PolynomialError(f"monic: coefficients must be finite, got {p.tolist()}")
+    p = trim(p)
     if p[0] == 0.0:
         raise PolynomialError("monic: the zero polynomial has no leading coefficient")
     return p / p[0]
