@@ -758,3 +758,24 @@ def test_a_signal_while_python_finalizes_does_not_change_the_exit_status(entry):
     p = subprocess.run([sys.executable, "-c", LATE_SIGINT.format(entry=entry)],
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, (p.returncode, p.stderr)
+
+
+FINALIZER_RAISES = """
+import sys
+from twodof import _signals
+class Left:                           # what a compile cut by the signal leaves behind
+    def __del__(self):
+        raise AttributeError("finalized too late")
+left = Left()
+_signals.quiet_after_interrupt(int(sys.argv[1]))
+"""
+
+
+@pytest.mark.parametrize("code, quiet", [(130, True), (143, True), (0, False), (2, False)])
+def test_an_interrupted_command_prints_no_finalizer_traceback_after_its_line(code, quiet):
+    """A Ctrl-C during a numba compile left llvmlite objects whose __del__ failed at exit,
+    a traceback after "twodof: interrupted" (seen in test_ctrl_c_during_start_up_is_one_line
+    once start-up got faster). After 130 or 143 such errors are dropped, not otherwise."""
+    out = subprocess.run([sys.executable, "-c", FINALIZER_RAISES, str(code)],
+                         capture_output=True, text=True, timeout=120)
+    assert ("Traceback" in out.stderr) is not quiet, out.stderr

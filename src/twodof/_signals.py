@@ -9,8 +9,9 @@ Standard library only.
 from __future__ import annotations
 
 import signal
+import sys
 
-__all__ = ["hold", "release", "held", "ignore_at_exit"]
+__all__ = ["hold", "release", "held", "ignore_at_exit", "quiet_after_interrupt"]
 
 #: the signals that arrived while held, in order
 held: list[int] = []
@@ -43,3 +44,16 @@ def ignore_at_exit() -> None:
     (status -2) instead of letting it exit with its own (130 after the first)."""
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
+
+
+def quiet_after_interrupt(code: int) -> None:
+    """After a command stopped by SIGINT or SIGTERM (exit status 130 or 143): what its
+    cut-short work left is finalized at exit (llvmlite's objects of a numba compile the
+    signal interrupted), and an error in their ``__del__`` printed a traceback after the
+    command's one line. Such errors are dropped from here on; any other exit keeps them."""
+    if code in (130, 143):
+        sys.unraisablehook = _drop
+
+
+def _drop(unraisable) -> None:
+    """sys.unraisablehook that prints nothing."""

@@ -11,7 +11,7 @@ Standard library only, and nothing else runs before the hold.
 
 from __future__ import annotations
 
-from ._signals import hold, ignore_at_exit
+from ._signals import hold, ignore_at_exit, quiet_after_interrupt
 
 __all__ = ["main"]
 
@@ -22,4 +22,5 @@ def main() -> int:
     from .cli import main as cli_main      # after the hold: a signal in these imports waits
     code = cli_main()
     ignore_at_exit()                # the status is decided: a late signal must not change it
+    quiet_after_interrupt(code)
     return code

@@ -10,4 +10,5 @@ from twodof.cli import main  # noqa: E402
 
 code = main()
 _signals.ignore_at_exit()           # the status is decided: a late signal must not change it
+_signals.quiet_after_interrupt(code)
 sys.exit(code)
